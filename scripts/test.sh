@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Every test and check of the project, on a brand-new machine (installs what it needs).
+# Usage: scripts/test.sh            (what CI runs through .ci/run)
+# Env:   SKIP_INSTALL=1 skips the pip/apt step; FAST=1 skips clippy and the bench smoke run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
+export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target}
+export PROPTEST_CASES=${PROPTEST_CASES:-256}
+
+step() { printf '\n==== %s ====\n' "$*"; }
+
+if [ -z "${SKIP_INSTALL:-}" ]; then
+  step "prerequisites"
+  command -v cargo >/dev/null || { echo "cargo is required (https://rustup.rs)"; exit 1; }
+  rustup component add rustfmt clippy >/dev/null 2>&1 || true
+  python3 -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt
+fi
+
+step "format"
+cargo fmt --all -- --check
+
+if [ -z "${FAST:-}" ]; then
+  step "clippy (all targets, warnings are errors)"
+  cargo clippy --workspace --all-targets --locked -- -D warnings
+fi
+
+step "no_std proof (core crates + dependencies, host-only)"
+cargo check --manifest-path tools/nostd-check/Cargo.toml
+
+step "Rust tests"
+if cargo nextest --version >/dev/null 2>&1; then
+  cargo nextest run --workspace --locked --no-fail-fast
+else
+  cargo test --workspace --locked --no-fail-fast --lib --bins --tests --examples
+fi
+step "Rust doc tests"
+cargo test --workspace --locked --doc
+
+if [ -z "${FAST:-}" ]; then
+  step "benchmarks compile and run once (criterion --test mode; figures come from cargo bench)"
+  cargo test --workspace --locked --benches --release
+fi
+
+if [ -d crates/py-bindings ]; then
+  step "Python extension (maturin wheel) and Python tests"
+  rm -rf "$CARGO_TARGET_DIR/wheels"
+  python3 -m maturin build --release --manifest-path crates/py-bindings/Cargo.toml \
+    --out "$CARGO_TARGET_DIR/wheels" --quiet
+  python3 -m pip install --quiet --force-reinstall --no-deps "$CARGO_TARGET_DIR"/wheels/*.whl
+fi
+if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
+  step "Python tests"
+  python3 -m pytest -q tests/python
+fi
+
+step "all checks passed"
