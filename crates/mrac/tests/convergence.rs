@@ -1,0 +1,166 @@
+//! Closed-loop proof of the adaptive law with an ideal position loop (`X = XC`) and an in-test
+//! spring surface of unknown stiffness and position: `f → xE + fR/kE` (3.7), `e → 0`, and the
+//! printed sign of (3.38) backs away from the surface.
+
+mod common;
+
+use common::{Spring, run_ideal};
+use mrac::{AxisConfig, AxisController, Discretisation, FLawSign, MracConfig, ReferenceChange};
+use proptest::prelude::*;
+
+fn config(method: Discretisation, sign: FLawSign) -> AxisConfig {
+    let mut cfg = AxisConfig::thesis_sec4();
+    cfg.impedance_method = method;
+    cfg.reference_method = method;
+    cfg.mrac = MracConfig::THESIS_SEC4
+        .to_builder()
+        .f_sign(sign)
+        .build()
+        .unwrap();
+    cfg
+}
+
+/// Settling time used for kE in [1, 200] N/mm with the §4 gains. The slowest case is the
+/// softest surface: the f-loop's rate is about a1·wp·kE ≈ 0.55 kE 1/s, so kE = 1 needs the most.
+fn t_end_s(k_e: f64) -> f64 {
+    if k_e < 5.0 { 60.0 } else { 25.0 }
+}
+
+fn check_converged(k_e: f64, x_e: f64, method: Discretisation, dt: f64) -> f64 {
+    let env = Spring {
+        k_e_n_per_mm: k_e,
+        x_e_mm: x_e,
+    };
+    let mut axis = AxisController::new(config(method, FLawSign::Derived), x_e - 2.0).unwrap();
+    let r = run_ideal(&mut axis, env, x_e - 2.0, 20.0, dt, t_end_s(k_e), |_, _| {});
+    let s = r.last;
+    let target = x_e + 10.0 / k_e; // (3.7)
+    assert!(s.in_contact, "kE={k_e} xE={x_e}: never in contact");
+    assert!(
+        (s.f_mm - target).abs() < 0.01,
+        "kE={k_e} xE={x_e}: f = {} mm, (3.7) = {target} mm",
+        s.f_mm
+    );
+    assert!(s.e_n.abs() < 0.05, "kE={k_e} xE={x_e}: e = {} N", s.e_n);
+    assert!(s.em_n.abs() < 1e-6, "reference model has decayed");
+    r.rms_e_minus_em_n
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { failure_persistence: None, ..ProptestConfig::with_cases(24) })]
+
+    /// (3.7) for unknown kE ∈ [1, 200] N/mm, xE ∈ [0, 200] mm, exact ZOH at 1 kHz.
+    #[test]
+    fn f_converges_to_xe_plus_fr_over_ke(k_e in 1.0f64..200.0, x_e in 0.0f64..200.0) {
+        check_converged(k_e, x_e, Discretisation::ExactZoh, 1e-3);
+    }
+
+    /// The same with the thesis's explicit Euler at 1 kHz.
+    #[test]
+    fn f_converges_with_thesis_euler(k_e in 1.0f64..200.0, x_e in 0.0f64..200.0) {
+        check_converged(k_e, x_e, Discretisation::Euler, 1e-3);
+    }
+}
+
+/// The ends of the ranges, and the contact force following `fR − em` (RMS of `e − em` reported).
+#[test]
+fn corners_of_the_range_and_rms_of_e_minus_em() {
+    for &k_e in &[1.0, 64.0, 200.0] {
+        for &x_e in &[0.0, 200.0] {
+            let rms = check_converged(k_e, x_e, Discretisation::ExactZoh, 1e-3);
+            println!(
+                "kE = {k_e:6.1} N/mm, xE = {x_e:5.1} mm: RMS(e - em) over contact = {rms:.4} N"
+            );
+            // the force follows the prescribed course fR - em to within a fraction of fR
+            assert!(rms < 3.0, "RMS(e - em) = {rms} N");
+        }
+    }
+}
+
+/// §5.1 rate (4.9 ms, 204 Hz) with the thesis's Euler and the §4 numbers (kE = 64, xE = 30).
+#[test]
+fn converges_at_the_thesis_sample_rate() {
+    let rms = check_converged(64.0, 30.0, Discretisation::Euler, 1.0 / 204.0);
+    println!("204 Hz Euler, kE = 64: RMS(e - em) = {rms:.4} N");
+}
+
+/// The printed sign `f = f(0) − a1∫q − a2 q` makes the robot back away: after contact the
+/// position retreats out of the surface and the force never reaches fR.
+#[test]
+fn printed_sign_backs_away_from_the_surface() {
+    for &k_e in &[1.0, 64.0, 200.0] {
+        let env = Spring {
+            k_e_n_per_mm: k_e,
+            x_e_mm: 30.0,
+        };
+        let mut axis =
+            AxisController::new(config(Discretisation::ExactZoh, FLawSign::AsPrinted), 28.0)
+                .unwrap();
+        let r = run_ideal(&mut axis, env, 28.0, 20.0, 1e-3, 20.0, |_, _| {});
+        assert!(r.lost_contact, "kE={k_e}: printed sign should lose contact");
+        assert!(
+            r.min_x_after_contact_mm < 30.0,
+            "kE={k_e}: it backs out of the surface"
+        );
+        assert!(
+            r.last.f_mm < 30.0,
+            "kE={k_e}: f = {} mm moves away",
+            r.last.f_mm
+        );
+        assert!(
+            r.last.force_n < 1.0,
+            "kE={k_e}: force {} N never held",
+            r.last.force_n
+        );
+        // and the derived sign, same run, holds fR
+        let mut good =
+            AxisController::new(config(Discretisation::ExactZoh, FLawSign::Derived), 28.0).unwrap();
+        let g = run_ideal(&mut good, env, 28.0, 20.0, 1e-3, 20.0, |_, _| {});
+        assert!(!g.lost_contact && (g.last.force_n - 10.0).abs() < 0.05);
+    }
+}
+
+/// Fig. 5.4: once in stable contact, Fr steps 10 → 5 → 12 N and is tracked (both reactions
+/// of the reference model to the change).
+#[test]
+fn reference_force_steps_are_tracked() {
+    for change in [ReferenceChange::Shift, ReferenceChange::Step] {
+        let mut cfg = config(Discretisation::Euler, FLawSign::Derived);
+        cfg.reference_change = change;
+        let mut axis = AxisController::new(cfg, 185.0).unwrap();
+        let env = Spring {
+            k_e_n_per_mm: 64.0,
+            x_e_mm: 187.0,
+        };
+        let mut checks = Vec::new();
+        let dt = 1.0 / 204.0;
+        let mut x = 185.0;
+        for n in 0..(45.0 / dt) as u32 {
+            let t = f64::from(n) * dt;
+            if (t - 15.0).abs() < dt / 2.0 {
+                axis.set_reference_force_n(5.0).unwrap();
+            }
+            if (t - 30.0).abs() < dt / 2.0 {
+                axis.set_reference_force_n(12.0).unwrap();
+            }
+            let s = axis.step_tracking(env.force_n(x), 185.0 + 40.0 * t, dt);
+            x = s.xc_mm;
+            for &(tc, fr) in &[(14.9, 10.0), (29.9, 5.0), (44.9, 12.0)] {
+                if (t - tc).abs() < dt / 2.0 {
+                    checks.push((fr, s.force_n, s.f_mm));
+                }
+            }
+        }
+        assert_eq!(checks.len(), 3);
+        for (fr, f, fpos) in checks {
+            assert!(
+                (f - fr).abs() < 0.05,
+                "{change:?}: force {f} N vs fR {fr} N"
+            );
+            assert!(
+                (fpos - (187.0 + fr / 64.0)).abs() < 0.01,
+                "{change:?}: f = {fpos}"
+            );
+        }
+    }
+}
