@@ -1,0 +1,1339 @@
+//! Sample-accurate emulator of one LM628 (feature `emulator`, no_std, no allocation).
+//!
+//! # Model
+//! * **Host interface** (HARDWARE.md §1.1): command port (write = command byte, read = status
+//!   byte) and data port (16-bit words, high byte first). After a command byte and after the
+//!   second byte of every data word the chip is busy for [`Lm628Config::busy_ns`] of *bus time*;
+//!   a write while busy is ignored, a read while busy returns the stale port latch. Reading the
+//!   data port where a write is expected (or the reverse) sets the command-error flag.
+//! * **Sample clock**: the chip does *not* run on bus time. The owner calls [`Lm628Emu::sample`]
+//!   once per LM628 sample period (default 1/640 s, [`Lm628Config::sample_period_ns`]): the
+//!   pending UDF and STT take effect, the trajectory generator advances, the PID filter (§1.5)
+//!   computes the DAC code, and the excessive-error and breakpoint checks run.
+//! * **Encoder input** between samples: [`Lm628Emu::add_counts`] (fast path) or quadrature edges
+//!   [`Lm628Emu::encoder_input`] (A, B, index; 4× decoding).
+//!
+//! # Documented choices for UNVERIFIED facts (also in `docs/errata/hardware.md`)
+//! * Busy lasts 20 µs (datasheet: "normally 15–25 µs"), RESET 1.5 ms (the "< 1.5 ms" bound);
+//!   during a reset the status reads 0x00 and every write is ignored.
+//! * After RESET all interrupt masks are 0 (HI never asserted), the breakpoint is disarmed
+//!   (HARDWARE.md §5.5); the status reads 0x84 (not 0xC4).
+//! * The excessive-error threshold after RESET is 0x7FFF ([`Lm628Config::reset_error_threshold`]);
+//!   the check compares the *unsaturated* 32-bit error.
+//! * Products and the sum of the PID law saturate to 16 bits (`Arithmetic::Saturating`, default)
+//!   or keep their low 16 bits (`Arithmetic::Wrapping`); coefficients are unsigned.
+//! * The position counter wraps at ±2^31 (`CounterWrap::Bits32`, default) or at ±2^30.
+//! * STT is rejected (command error) while moving when an acceleration was loaded since the last
+//!   STT ([`AccelChangeRule::AnyLoad`], default) or only when its value differs.
+//! * STT clears motor-off; the loaded trajectory is latched at the STT and starts at the next
+//!   sample, so STTs written to several chips between two samples start them in the same sample.
+//! * While the motor is off the desired position follows the actual one (no jump at re-enable)
+//!   and the integrator is cleared.
+//! * Relative position loads and SBPR are relative to the current target (in velocity mode: to
+//!   the current desired position); relative velocity/acceleration words are signed increments.
+//! * Abrupt stop holds the *desired* position where the profile is; DFH zeroes the actual
+//!   position and shifts desired and target by the same amount (the error is kept).
+//! * Breakpoints compare the desired position by default ([`BreakpointSource`]).
+//! * In velocity mode "on target" is set only when a stop has completed.
+//! * A data-port access with no command in progress and an unknown opcode set the command-error
+//!   flag; a new command byte aborts an unfinished one (nothing of it is applied).
+
+use super::profile::{Profile, ProfileMode, wrap48};
+use super::{
+    FilterParams, VEL_ACC_MAX_WORD, command_words, lfil_extra_words, ltrj_extra_words, opcode,
+    signals, status, traj_ctl,
+};
+use crate::bus::PortDevice;
+use crate::log::Ring;
+
+/// Default busy time after a command byte or data word, ns (HARDWARE.md §1.1: 15–25 µs typical).
+pub const DEFAULT_BUSY_NS: u32 = 20_000;
+/// Default reset duration, ns (HARDWARE.md §1.1: "< 1.5 ms").
+pub const DEFAULT_RESET_NS: u32 = 1_500_000;
+/// Default LM628 sample period, ns: 1/640 s (SPEC "values"; see HARDWARE.md §5.1).
+pub const DEFAULT_SAMPLE_PERIOD_NS: u32 = 1_562_500;
+/// Capacity of the command log.
+pub const LOG_CAPACITY: usize = 64;
+/// Capacity of the violation log (strict mode).
+pub const VIOLATION_CAPACITY: usize = 32;
+
+/// Arithmetic of the 16-bit PID products and sum (HARDWARE.md §1.5, UNVERIFIED).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Arithmetic {
+    /// Saturate each product and the sum to the 16-bit range (default).
+    Saturating,
+    /// Keep the low 16 bits (two's complement wrap).
+    Wrapping,
+}
+
+/// Width at which the position counter wraps (HARDWARE.md §1.3 bit 4, UNVERIFIED).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CounterWrap {
+    /// Wraps from 0x7FFFFFFF to 0x80000000 (a plain 32-bit counter, default).
+    Bits32,
+    /// Wraps from 0x3FFFFFFF to 0xC0000000 (the documented ±2^30 data range).
+    Bits31,
+}
+
+/// When an STT during motion is rejected for a changed acceleration (UNVERIFIED wording).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AccelChangeRule {
+    /// Any acceleration load since the last STT counts as a change (default, strict).
+    AnyLoad,
+    /// Only a load with a value different from the working acceleration counts.
+    ValueDiffers,
+}
+
+/// Which position the breakpoint is compared with (UNVERIFIED).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BreakpointSource {
+    /// The desired (profile) position (default).
+    Desired,
+    /// The actual (encoder) position.
+    Actual,
+}
+
+/// Parameters of the emulated chip. Every UNVERIFIED datasheet fact is a field here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Lm628Config {
+    /// Busy time after a command byte and after each data word, ns of bus time.
+    pub busy_ns: u32,
+    /// Reset duration (RESET command or RST pin), ns; the status reads 0x00 meanwhile.
+    pub reset_ns: u32,
+    /// Sample period, ns (informative for the owner who calls [`Lm628Emu::sample`]).
+    pub sample_period_ns: u32,
+    /// PID arithmetic.
+    pub arithmetic: Arithmetic,
+    /// Position counter width.
+    pub counter_wrap: CounterWrap,
+    /// STT-rejection rule for acceleration changes during motion.
+    pub accel_change: AccelChangeRule,
+    /// Breakpoint comparison source.
+    pub breakpoint_source: BreakpointSource,
+    /// Excessive-position-error threshold after reset.
+    pub reset_error_threshold: u16,
+    /// Strict mode: record every protocol violation in the violation log.
+    pub strict: bool,
+    /// Record commands and data words in the command log.
+    pub log_enabled: bool,
+}
+
+impl Default for Lm628Config {
+    fn default() -> Self {
+        Self {
+            busy_ns: DEFAULT_BUSY_NS,
+            reset_ns: DEFAULT_RESET_NS,
+            sample_period_ns: DEFAULT_SAMPLE_PERIOD_NS,
+            arithmetic: Arithmetic::Saturating,
+            counter_wrap: CounterWrap::Bits32,
+            accel_change: AccelChangeRule::AnyLoad,
+            breakpoint_source: BreakpointSource::Desired,
+            reset_error_threshold: 0x7FFF,
+            strict: true,
+            log_enabled: true,
+        }
+    }
+}
+
+impl Lm628Config {
+    /// Sample period from the chip clock: T_s = 2048 / f_clk (HARDWARE.md §1.4), in ns.
+    /// Returns `None` for a clock outside 1 kHz … 100 MHz.
+    #[must_use]
+    pub fn sample_period_ns_from_clock_hz(f_clk_hz: u32) -> Option<u32> {
+        if !(1_000..=100_000_000).contains(&f_clk_hz) {
+            return None;
+        }
+        let ns = 2048u64 * 1_000_000_000 / u64::from(f_clk_hz);
+        u32::try_from(ns).ok()
+    }
+}
+
+/// A protocol violation seen by the chip (recorded in strict mode).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Violation {
+    /// A byte was written while busy and ignored (`data_port` tells which port).
+    WriteWhileBusy {
+        /// `true` for the data port, `false` for the command port.
+        data_port: bool,
+    },
+    /// The data port was read while busy (stale data returned).
+    ReadWhileBusy,
+    /// The data port was read while the command expected data written (command error).
+    ReadDuringWrite {
+        /// The command in progress.
+        opcode: u8,
+    },
+    /// The data port was written while the command expected data read (command error).
+    WriteDuringRead {
+        /// The command in progress.
+        opcode: u8,
+    },
+    /// The data port was accessed with no command in progress (command error).
+    DataWithoutCommand {
+        /// `true` for a write.
+        write: bool,
+    },
+    /// A command byte that is no LM628 opcode (command error).
+    UnknownOpcode(u8),
+    /// A new command byte arrived before the previous command's data was complete.
+    CommandAborted {
+        /// The abandoned command.
+        opcode: u8,
+    },
+    /// A write during the reset interval (ignored).
+    AccessDuringReset,
+    /// STT during motion after an acceleration change (command error, STT ignored).
+    SttAccelChanged,
+    /// LTRJ with more than one of the stop bits 8–10 set (control word attached).
+    MultipleStopBits(u16),
+    /// A data value outside its documented range (clamped or taken as is).
+    ValueOutOfRange {
+        /// The command that carried it.
+        opcode: u8,
+    },
+    /// PORT8/PORT12 during motion ("not applicable").
+    PortSizeDuringMotion,
+    /// A quadrature transition that skipped a state (both A and B changed).
+    IllegalEncoderTransition,
+}
+
+/// One entry of the command log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogEvent {
+    /// A command byte was accepted.
+    Command(u8),
+    /// A data word was written (complete word, high byte first on the bus).
+    WordWritten(u16),
+    /// A data word was read.
+    WordRead(u16),
+    /// A hardware reset (RST pin).
+    HardwareReset,
+    /// A protocol violation (strict mode).
+    Violation(Violation),
+}
+
+/// A command-log entry with its bus time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LogEntry {
+    /// Bus time of the event, ns.
+    pub t_ns: u64,
+    /// What happened.
+    pub event: LogEvent,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Xfer {
+    Idle,
+    Write {
+        op: u8,
+        buf: [u16; 7],
+        got: u8,
+        need: u8,
+        hi: Option<u8>,
+    },
+    Read {
+        op: u8,
+        words: [u16; 2],
+        count: u8,
+        idx: u8,
+        low_next: bool,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct TrajBuffer {
+    ctrl: u16,
+    accel: u32,
+    vel: u32,
+    pos: i32,
+    accel_loaded: bool,
+    vel_loaded: bool,
+    pos_loaded: bool,
+    /// An acceleration was loaded while moving (for `AccelChangeRule::AnyLoad`).
+    accel_loaded_in_motion: bool,
+}
+
+/// One emulated LM628.
+#[derive(Debug, Clone)]
+pub struct Lm628Emu {
+    cfg: Lm628Config,
+    // host interface
+    busy_until_ns: u64,
+    reset_until_ns: u64,
+    xfer: Xfer,
+    latch: u8,
+    // status and signals
+    flags: u8,
+    motor_off: bool,
+    mask: u8,
+    output_8bit: bool,
+    turn_off_on_error: bool,
+    on_target: bool,
+    sig_velocity_mode: bool,
+    sig_forward: bool,
+    udf_executed: bool,
+    accel_loaded_sig: bool,
+    acquire_index: bool,
+    // position counter
+    actual: i32,
+    actual_at_last_sample: i32,
+    actual_velocity: i32,
+    index_reg: i32,
+    quad_state: u8,
+    index_cond: bool,
+    encoder_errors: u32,
+    // filter
+    fbuf: FilterParams,
+    fwork: FilterParams,
+    udf_pending: bool,
+    integ: i32,
+    i_term: i32,
+    d_term: i32,
+    d_prev_err: i32,
+    d_counter: u16,
+    last_error: i32,
+    u: i32,
+    err_threshold: u16,
+    // breakpoint
+    breakpoint: Option<i32>,
+    bp_prev_src: i32,
+    // trajectory
+    tbuf: TrajBuffer,
+    pending_start: Option<TrajBuffer>,
+    profile: Profile,
+    // output
+    output: u16,
+    samples: u64,
+    // logs
+    log: Ring<LogEntry, LOG_CAPACITY>,
+    violations: Ring<LogEntry, VIOLATION_CAPACITY>,
+    violation_count: u64,
+}
+
+#[inline]
+fn sat16(x: i64) -> i32 {
+    x.clamp(i64::from(i16::MIN), i64::from(i16::MAX)) as i32
+}
+
+#[inline]
+fn wrap16(x: i64) -> i32 {
+    i32::from(x as i16)
+}
+
+impl Default for Lm628Emu {
+    fn default() -> Self {
+        Self::new(Lm628Config::default())
+    }
+}
+
+impl Lm628Emu {
+    /// A chip in the state right after a completed reset (status 0x84, 8-bit port).
+    #[must_use]
+    pub fn new(cfg: Lm628Config) -> Self {
+        let mut c = Self {
+            cfg,
+            busy_until_ns: 0,
+            reset_until_ns: 0,
+            xfer: Xfer::Idle,
+            latch: 0,
+            flags: 0,
+            motor_off: true,
+            mask: 0,
+            output_8bit: true,
+            turn_off_on_error: false,
+            on_target: false,
+            sig_velocity_mode: false,
+            sig_forward: false,
+            udf_executed: false,
+            accel_loaded_sig: false,
+            acquire_index: false,
+            actual: 0,
+            actual_at_last_sample: 0,
+            actual_velocity: 0,
+            index_reg: 0,
+            quad_state: 0,
+            index_cond: false,
+            encoder_errors: 0,
+            fbuf: FilterParams::default(),
+            fwork: FilterParams::default(),
+            udf_pending: false,
+            integ: 0,
+            i_term: 0,
+            d_term: 0,
+            d_prev_err: 0,
+            d_counter: 0,
+            last_error: 0,
+            u: 0,
+            err_threshold: cfg.reset_error_threshold,
+            breakpoint: None,
+            bp_prev_src: 0,
+            tbuf: TrajBuffer::default(),
+            pending_start: None,
+            profile: Profile::new(),
+            output: 0x80,
+            samples: 0,
+            log: Ring::new(),
+            violations: Ring::new(),
+            violation_count: 0,
+        };
+        c.do_reset_state();
+        c
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub const fn config(&self) -> &Lm628Config {
+        &self.cfg
+    }
+
+    /// Changes the busy duration (ns) without touching the chip state.
+    pub fn set_busy_ns(&mut self, busy_ns: u32) {
+        self.cfg.busy_ns = busy_ns;
+    }
+
+    /// Turns strict mode (violation recording) on or off.
+    pub fn set_strict(&mut self, strict: bool) {
+        self.cfg.strict = strict;
+    }
+
+    /// Turns the command log on or off.
+    pub fn set_log_enabled(&mut self, on: bool) {
+        self.cfg.log_enabled = on;
+    }
+
+    // ------------------------------------------------------------------ reset
+
+    fn do_reset_state(&mut self) {
+        self.xfer = Xfer::Idle;
+        self.fbuf = FilterParams::default();
+        self.fwork = FilterParams::default();
+        self.udf_pending = false;
+        self.integ = 0;
+        self.i_term = 0;
+        self.d_term = 0;
+        self.d_prev_err = 0;
+        self.d_counter = 0;
+        self.last_error = 0;
+        self.u = 0;
+        self.tbuf = TrajBuffer::default();
+        self.pending_start = None;
+        self.profile = Profile::new();
+        self.actual = 0;
+        self.actual_at_last_sample = 0;
+        self.actual_velocity = 0;
+        self.output_8bit = true;
+        self.mask = 0;
+        self.breakpoint = None;
+        self.acquire_index = false;
+        self.turn_off_on_error = false;
+        self.err_threshold = self.cfg.reset_error_threshold;
+        self.sig_velocity_mode = false;
+        self.sig_forward = false;
+        self.udf_executed = false;
+        self.accel_loaded_sig = false;
+        self.on_target = false;
+        self.motor_off = true;
+        // 0x84: motor off + trajectory complete (HARDWARE.md §1.1, §5.6)
+        self.flags = status::TRAJECTORY_COMPLETE;
+        self.output = self.zero_code();
+    }
+
+    /// Pulses the RST pin at bus time `now_ns`: the chip resets and reads status 0x00 for
+    /// [`Lm628Config::reset_ns`].
+    pub fn hardware_reset(&mut self, now_ns: u64) {
+        self.do_reset_state();
+        self.reset_until_ns = now_ns.saturating_add(u64::from(self.cfg.reset_ns));
+        self.busy_until_ns = 0;
+        self.push_log(now_ns, LogEvent::HardwareReset);
+    }
+
+    #[inline]
+    fn zero_code(&self) -> u16 {
+        if self.output_8bit { 0x80 } else { 0x800 }
+    }
+
+    // ------------------------------------------------------------------ logs
+
+    #[inline]
+    fn push_log(&mut self, t_ns: u64, event: LogEvent) {
+        if self.cfg.log_enabled {
+            self.log.push(LogEntry { t_ns, event });
+        }
+    }
+
+    #[inline]
+    fn violation(&mut self, t_ns: u64, v: Violation) {
+        self.violation_count = self.violation_count.saturating_add(1);
+        if self.cfg.strict {
+            let e = LogEntry {
+                t_ns,
+                event: LogEvent::Violation(v),
+            };
+            self.violations.push(e);
+            if self.cfg.log_enabled {
+                self.log.push(e);
+            }
+        }
+    }
+
+    /// The command log (commands, data words, resets and — in strict mode — violations).
+    #[must_use]
+    pub const fn log(&self) -> &Ring<LogEntry, LOG_CAPACITY> {
+        &self.log
+    }
+
+    /// Clears the command log.
+    pub fn clear_log(&mut self) {
+        self.log.clear();
+    }
+
+    /// The violations recorded in strict mode (newest `VIOLATION_CAPACITY`).
+    #[must_use]
+    pub const fn violations(&self) -> &Ring<LogEntry, VIOLATION_CAPACITY> {
+        &self.violations
+    }
+
+    /// Number of violations seen (in any mode).
+    #[must_use]
+    pub const fn violation_count(&self) -> u64 {
+        self.violation_count
+    }
+
+    /// Clears the violation log and count.
+    pub fn clear_violations(&mut self) {
+        self.violations.clear();
+        self.violation_count = 0;
+    }
+
+    // ------------------------------------------------------------------ observers
+
+    /// The status byte as the command port would return it at bus time `now_ns`.
+    #[inline]
+    #[must_use]
+    pub fn status_at(&self, now_ns: u64) -> u8 {
+        if now_ns < self.reset_until_ns {
+            return 0x00;
+        }
+        let busy = u8::from(now_ns < self.busy_until_ns);
+        (u8::from(self.motor_off) << 7) | self.flags | busy
+    }
+
+    /// The signals register (RDSIGS).
+    #[must_use]
+    pub fn signals(&self) -> u16 {
+        let st = (u16::from(self.motor_off) << 7) | u16::from(self.flags);
+        let mut s = st & 0x00FE;
+        if self.hi() {
+            s |= signals::HOST_INTERRUPT;
+        }
+        if self.accel_loaded_sig {
+            s |= signals::ACCEL_LOADED;
+        }
+        if self.udf_executed {
+            s |= signals::UDF_EXECUTED;
+        }
+        if self.sig_forward {
+            s |= signals::FORWARD;
+        }
+        if self.sig_velocity_mode {
+            s |= signals::VELOCITY_MODE;
+        }
+        if self.on_target {
+            s |= signals::ON_TARGET;
+        }
+        if self.turn_off_on_error {
+            s |= signals::TURN_OFF_ON_ERROR;
+        }
+        if self.output_8bit {
+            s |= signals::OUTPUT_8BIT;
+        }
+        if self.acquire_index {
+            s |= signals::ACQUIRE_INDEX;
+        }
+        s
+    }
+
+    /// The host-interrupt output HI: OR over the six flags AND their masks.
+    #[inline]
+    #[must_use]
+    pub fn hi(&self) -> bool {
+        self.flags & self.mask & status::INTERRUPT_FLAGS != 0
+    }
+
+    /// The interrupt mask set by MSKI (bits 1–6).
+    #[must_use]
+    pub const fn interrupt_mask(&self) -> u8 {
+        self.mask
+    }
+
+    /// The six interrupt flags (status bits 1–6).
+    #[must_use]
+    pub const fn flags(&self) -> u8 {
+        self.flags
+    }
+
+    /// `true` while the motor is off (status bit 7).
+    #[must_use]
+    pub const fn motor_off(&self) -> bool {
+        self.motor_off
+    }
+
+    /// The chip's output code: 12-bit offset binary (0x000–0xFFF, 0x800 = zero) after PORT12,
+    /// 8-bit (0x00–0xFF, 0x80 = zero) after reset/PORT8.
+    #[inline]
+    #[must_use]
+    pub const fn output_code(&self) -> u16 {
+        self.output
+    }
+
+    /// `true` while the output port is in 8-bit mode.
+    #[must_use]
+    pub const fn output_is_8bit(&self) -> bool {
+        self.output_8bit
+    }
+
+    /// The 16-bit filter output `u(n)` of the last sample (before the DAC shift).
+    #[must_use]
+    pub const fn filter_output(&self) -> i32 {
+        self.u
+    }
+
+    /// The saturated position error `e(n)` of the last sample.
+    #[must_use]
+    pub const fn last_error(&self) -> i32 {
+        self.last_error
+    }
+
+    /// The clamped integral term (what RDSUM returns).
+    #[must_use]
+    pub const fn integral_term(&self) -> i32 {
+        self.i_term
+    }
+
+    /// The raw 24-bit integrator `I(n)`.
+    #[must_use]
+    pub const fn integrator(&self) -> i32 {
+        self.integ
+    }
+
+    /// The held derivative term.
+    #[must_use]
+    pub const fn derivative_term(&self) -> i32 {
+        self.d_term
+    }
+
+    /// The actual position counter (counts).
+    #[inline]
+    #[must_use]
+    pub const fn actual_position(&self) -> i32 {
+        self.actual
+    }
+
+    /// The desired (profile) position, integer counts, wrapped like the counter.
+    #[inline]
+    #[must_use]
+    pub fn desired_position(&self) -> i32 {
+        self.wrap_counts(self.profile.position_counts())
+    }
+
+    /// The desired velocity, signed 16.16 counts/sample (RDDV).
+    #[must_use]
+    pub fn desired_velocity_fp(&self) -> i32 {
+        self.profile
+            .vel_fp
+            .clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
+    }
+
+    /// The actual velocity over the last sample, counts/sample (RDRV before saturation).
+    #[must_use]
+    pub const fn actual_velocity(&self) -> i32 {
+        self.actual_velocity
+    }
+
+    /// The target position of position mode, counts.
+    #[must_use]
+    pub fn target_position(&self) -> i32 {
+        self.wrap_counts(self.profile.target_fp >> 16)
+    }
+
+    /// The index register (RDIP).
+    #[must_use]
+    pub const fn index_position(&self) -> i32 {
+        self.index_reg
+    }
+
+    /// The working filter coefficients.
+    #[must_use]
+    pub const fn filter(&self) -> FilterParams {
+        self.fwork
+    }
+
+    /// The filter input buffer (loaded by LFIL, copied by UDF).
+    #[must_use]
+    pub const fn filter_buffer(&self) -> FilterParams {
+        self.fbuf
+    }
+
+    /// The excessive-position-error threshold (LPEI/LPES).
+    #[must_use]
+    pub const fn error_threshold(&self) -> u16 {
+        self.err_threshold
+    }
+
+    /// The armed breakpoint, if any.
+    #[must_use]
+    pub const fn breakpoint(&self) -> Option<i32> {
+        self.breakpoint
+    }
+
+    /// Working acceleration, 16.16 counts/sample².
+    #[must_use]
+    pub const fn working_acceleration(&self) -> i64 {
+        self.profile.accel
+    }
+
+    /// Working velocity limit, 16.16 counts/sample.
+    #[must_use]
+    pub const fn working_velocity(&self) -> i64 {
+        self.profile.vmax
+    }
+
+    /// `true` while the trajectory generator is producing motion (not finished, motor on).
+    #[must_use]
+    pub fn is_moving(&self) -> bool {
+        !self.motor_off && !matches!(self.profile.mode, ProfileMode::Hold)
+    }
+
+    /// Number of samples executed since construction.
+    #[must_use]
+    pub const fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Number of illegal quadrature transitions seen.
+    #[must_use]
+    pub const fn encoder_errors(&self) -> u32 {
+        self.encoder_errors
+    }
+
+    /// `true` while a reset is in progress at bus time `now_ns`.
+    #[must_use]
+    pub const fn in_reset(&self, now_ns: u64) -> bool {
+        now_ns < self.reset_until_ns
+    }
+
+    #[inline]
+    fn wrap_counts(&self, x: i64) -> i32 {
+        match self.cfg.counter_wrap {
+            CounterWrap::Bits32 => x as i32,
+            CounterWrap::Bits31 => ((x as i32) << 1) >> 1,
+        }
+    }
+
+    // ------------------------------------------------------------------ encoder input
+
+    /// Adds `delta` encoder counts (fast path for 4×-decoded quadrature). Sets the wrap-around
+    /// flag when the counter wraps.
+    #[inline]
+    pub fn add_counts(&mut self, delta: i32) {
+        let sum = i64::from(self.actual) + i64::from(delta);
+        let w = self.wrap_counts(sum);
+        if i64::from(w) != sum {
+            self.flags |= status::WRAPAROUND;
+        }
+        self.actual = w;
+    }
+
+    /// Sets the counter directly (test/simulation convenience; no wrap flag).
+    pub fn set_actual_position(&mut self, counts: i32) {
+        self.actual = self.wrap_counts(i64::from(counts));
+    }
+
+    /// An index pulse (with A and B low): captures the position if SIP armed it.
+    pub fn index_pulse(&mut self) {
+        if self.acquire_index {
+            self.index_reg = self.actual;
+            self.flags |= status::INDEX;
+            self.acquire_index = false;
+        }
+    }
+
+    /// Presents the encoder inputs A, B and IN (index) at bus time `now_ns`. Each change of A or B
+    /// is one count (4× decoding; +1 when A leads B, i.e. 00→10→11→01). A transition that changes
+    /// both A and B is illegal: no count, the encoder-error counter increments. The index is
+    /// recognised on the rising edge of (IN and A low and B low) (HARDWARE.md §1.4).
+    pub fn encoder_input(&mut self, a: bool, b: bool, index: bool, now_ns: u64) {
+        // gray-code phase: 00→0, 10→1, 11→2, 01→3
+        let phase = |a: bool, b: bool| -> u8 {
+            match (a, b) {
+                (false, false) => 0,
+                (true, false) => 1,
+                (true, true) => 2,
+                (false, true) => 3,
+            }
+        };
+        let new = phase(a, b);
+        let d = new.wrapping_sub(self.quad_state) & 3;
+        match d {
+            1 => self.add_counts(1),
+            3 => self.add_counts(-1),
+            2 => {
+                self.encoder_errors = self.encoder_errors.saturating_add(1);
+                self.violation(now_ns, Violation::IllegalEncoderTransition);
+            }
+            _ => {}
+        }
+        self.quad_state = new;
+        let cond = index && !a && !b;
+        if cond && !self.index_cond {
+            self.index_pulse();
+        }
+        self.index_cond = cond;
+    }
+
+    // ------------------------------------------------------------------ sample
+
+    /// Executes one LM628 sample: pending UDF and STT, trajectory step, error check, PID filter,
+    /// DAC code, breakpoint check, actual-velocity update. No allocation, no panic.
+    pub fn sample(&mut self) {
+        self.samples = self.samples.wrapping_add(1);
+        self.udf_executed = false;
+        if self.udf_pending {
+            self.fwork = self.fbuf;
+            self.udf_pending = false;
+            self.udf_executed = true;
+            self.d_counter = 0;
+        }
+        if let Some(start) = self.pending_start.take() {
+            self.apply_start(start);
+        }
+
+        if self.motor_off {
+            // desired follows actual, filter state cleared
+            self.profile.pos_fp = i64::from(self.actual) << 16;
+            self.profile.vel_fp = 0;
+            self.profile.target_fp = self.profile.pos_fp;
+            self.profile.mode = ProfileMode::Hold;
+            self.integ = 0;
+            self.i_term = 0;
+            self.d_term = 0;
+            self.d_prev_err = 0;
+            self.last_error = 0;
+            self.u = 0;
+            self.output = self.zero_code();
+        } else {
+            if self.profile.step() && !self.on_target {
+                self.on_target = true;
+                self.flags |= status::TRAJECTORY_COMPLETE;
+            }
+            let raw = self.wrap_counts(i64::from(self.desired_position()) - i64::from(self.actual));
+            if raw.unsigned_abs() > u32::from(self.err_threshold) {
+                self.flags |= status::POSITION_ERROR;
+                if self.turn_off_on_error {
+                    self.turn_motor_off();
+                }
+            }
+            if self.motor_off {
+                self.output = self.zero_code();
+                self.u = 0;
+            } else {
+                self.pid(raw);
+            }
+        }
+
+        // breakpoint
+        let src = match self.cfg.breakpoint_source {
+            BreakpointSource::Desired => self.desired_position(),
+            BreakpointSource::Actual => self.actual,
+        };
+        if let Some(bp) = self.breakpoint {
+            let (lo, hi) = if self.bp_prev_src <= src {
+                (self.bp_prev_src, src)
+            } else {
+                (src, self.bp_prev_src)
+            };
+            if lo <= bp && bp <= hi {
+                self.flags |= status::BREAKPOINT;
+                self.breakpoint = None;
+            }
+        }
+        self.bp_prev_src = src;
+
+        self.actual_velocity = self.actual.wrapping_sub(self.actual_at_last_sample);
+        self.actual_at_last_sample = self.actual;
+    }
+
+    #[inline]
+    fn pid(&mut self, raw_error: i32) {
+        let f = self.fwork;
+        let sat = matches!(self.cfg.arithmetic, Arithmetic::Saturating);
+        let red = |x: i64| if sat { sat16(x) } else { wrap16(x) };
+        let e = sat16(i64::from(raw_error));
+        self.last_error = e;
+        // 24-bit integrator
+        let isum = i64::from(self.integ) + i64::from(e);
+        self.integ = if sat {
+            isum.clamp(-(1 << 23), (1 << 23) - 1) as i32
+        } else {
+            ((isum as i32) << 8) >> 8
+        };
+        let il = i32::from(f.il);
+        let iprod = red(i64::from(f.ki) * i64::from(self.integ >> 8));
+        self.i_term = iprod.clamp(-il, il);
+        if self.d_counter == 0 {
+            self.d_term = red(i64::from(f.kd) * i64::from(e - self.d_prev_err));
+            self.d_prev_err = e;
+            self.d_counter = u16::from(f.ds);
+        } else {
+            self.d_counter -= 1;
+        }
+        let p = red(i64::from(f.kp) * i64::from(e));
+        let u = red(i64::from(p) + i64::from(self.i_term) + i64::from(self.d_term));
+        self.u = u;
+        self.output = if self.output_8bit {
+            (0x80 + (u >> 8)) as u16 & 0xFF
+        } else {
+            (0x800 + (u >> 4)) as u16 & 0xFFF
+        };
+    }
+
+    fn turn_motor_off(&mut self) {
+        if !self.motor_off {
+            self.motor_off = true;
+            self.flags |= status::TRAJECTORY_COMPLETE;
+        }
+        self.profile.vel_fp = 0;
+        self.profile.mode = ProfileMode::Hold;
+        self.output = self.zero_code();
+    }
+
+    fn apply_start(&mut self, t: TrajBuffer) {
+        let ctrl = t.ctrl;
+        if ctrl & traj_ctl::MOTOR_OFF != 0 {
+            self.turn_motor_off();
+            return;
+        }
+        if ctrl & traj_ctl::STOP_ABRUPT != 0 {
+            self.motor_off = false;
+            self.profile.vel_fp = 0;
+            self.profile.target_fp = self.profile.pos_fp;
+            self.profile.mode = ProfileMode::Hold;
+            self.on_target = true;
+            self.flags |= status::TRAJECTORY_COMPLETE;
+            return;
+        }
+        if ctrl & traj_ctl::STOP_SMOOTH != 0 {
+            self.motor_off = false;
+            self.on_target = false;
+            self.profile.mode = ProfileMode::Stopping;
+            return;
+        }
+        let p = &mut self.profile;
+        if t.accel_loaded {
+            p.accel = if ctrl & traj_ctl::ACCEL_RELATIVE != 0 {
+                (p.accel + i64::from(t.accel as i32)).clamp(0, i64::from(VEL_ACC_MAX_WORD))
+            } else {
+                i64::from(t.accel)
+            };
+        }
+        if t.vel_loaded {
+            p.vmax = if ctrl & traj_ctl::VEL_RELATIVE != 0 {
+                (p.vmax + i64::from(t.vel as i32)).clamp(0, i64::from(VEL_ACC_MAX_WORD))
+            } else {
+                i64::from(t.vel)
+            };
+        }
+        let velocity_mode = ctrl & traj_ctl::VELOCITY_MODE != 0;
+        let forward = ctrl & traj_ctl::FORWARD != 0;
+        if t.pos_loaded {
+            let base = match p.mode {
+                ProfileMode::Velocity { .. } | ProfileMode::Stopping => p.pos_fp >> 16 << 16,
+                _ => p.target_fp,
+            };
+            p.target_fp = if ctrl & traj_ctl::POS_RELATIVE != 0 {
+                wrap48(base.wrapping_add(i64::from(t.pos) << 16))
+            } else {
+                i64::from(t.pos) << 16
+            };
+        }
+        p.mode = if velocity_mode {
+            ProfileMode::Velocity { forward }
+        } else {
+            ProfileMode::Position
+        };
+        self.sig_velocity_mode = velocity_mode;
+        self.sig_forward = forward && velocity_mode;
+        self.motor_off = false;
+        self.on_target = false;
+    }
+
+    // ------------------------------------------------------------------ host interface
+
+    fn begin_command(&mut self, op: u8, now_ns: u64) {
+        match self.xfer {
+            Xfer::Write { op: prev, .. } | Xfer::Read { op: prev, .. } => {
+                self.violation(now_ns, Violation::CommandAborted { opcode: prev });
+            }
+            Xfer::Idle => {}
+        }
+        self.xfer = Xfer::Idle;
+        let Some((words, write)) = command_words(op) else {
+            self.flags |= status::COMMAND_ERROR;
+            self.violation(now_ns, Violation::UnknownOpcode(op));
+            return;
+        };
+        self.push_log(now_ns, LogEvent::Command(op));
+        self.busy_until_ns = now_ns.saturating_add(u64::from(self.cfg.busy_ns));
+        if words == 0 {
+            self.execute_simple(op, now_ns);
+        } else if write {
+            self.xfer = Xfer::Write {
+                op,
+                buf: [0; 7],
+                got: 0,
+                need: words,
+                hi: None,
+            };
+        } else {
+            let (w, count) = self.read_words(op);
+            self.xfer = Xfer::Read {
+                op,
+                words: w,
+                count,
+                idx: 0,
+                low_next: false,
+            };
+        }
+    }
+
+    fn read_words(&self, op: u8) -> ([u16; 2], u8) {
+        let split = |v: i32| {
+            let u = v as u32;
+            ([(u >> 16) as u16, u as u16], 2u8)
+        };
+        match op {
+            opcode::RDDV => split(self.desired_velocity_fp()),
+            opcode::RDDP => split(self.desired_position()),
+            opcode::RDIP => split(self.index_reg),
+            opcode::RDRP => split(self.actual),
+            opcode::RDRV => ([sat16(i64::from(self.actual_velocity)) as u16, 0], 1),
+            opcode::RDSIGS => ([self.signals(), 0], 1),
+            opcode::RDSUM => ([self.i_term as u16, 0], 1),
+            _ => ([0, 0], 0),
+        }
+    }
+
+    fn execute_simple(&mut self, op: u8, now_ns: u64) {
+        match op {
+            opcode::RESET => {
+                self.do_reset_state();
+                self.reset_until_ns = now_ns.saturating_add(u64::from(self.cfg.reset_ns));
+                self.busy_until_ns = 0;
+            }
+            opcode::PORT8 | opcode::PORT12 => {
+                if self.is_moving() {
+                    self.violation(now_ns, Violation::PortSizeDuringMotion);
+                }
+                self.output_8bit = op == opcode::PORT8;
+                // re-express the current output in the new width
+                let u = if self.motor_off { 0 } else { self.u };
+                self.output = if self.output_8bit {
+                    (0x80 + (u >> 8)) as u16 & 0xFF
+                } else {
+                    (0x800 + (u >> 4)) as u16 & 0xFFF
+                };
+            }
+            opcode::DFH => {
+                let shift = i64::from(self.actual) << 16;
+                self.profile.pos_fp = wrap48(self.profile.pos_fp.wrapping_sub(shift));
+                self.profile.target_fp = wrap48(self.profile.target_fp.wrapping_sub(shift));
+                self.actual = 0;
+                self.actual_at_last_sample = 0;
+                self.bp_prev_src = match self.cfg.breakpoint_source {
+                    BreakpointSource::Desired => self.desired_position(),
+                    BreakpointSource::Actual => 0,
+                };
+            }
+            opcode::SIP => self.acquire_index = true,
+            opcode::UDF => self.udf_pending = true,
+            opcode::STT => self.stt(now_ns),
+            _ => {}
+        }
+    }
+
+    fn stt(&mut self, now_ns: u64) {
+        let moving = self.is_moving();
+        let changed = match self.cfg.accel_change {
+            AccelChangeRule::AnyLoad => self.tbuf.accel_loaded_in_motion,
+            AccelChangeRule::ValueDiffers => {
+                self.tbuf.accel_loaded && i64::from(self.tbuf.accel) != self.profile.accel
+            }
+        };
+        if moving && changed && self.tbuf.accel_loaded {
+            self.flags |= status::COMMAND_ERROR;
+            self.violation(now_ns, Violation::SttAccelChanged);
+            return;
+        }
+        self.pending_start = Some(self.tbuf);
+        self.tbuf.accel_loaded = false;
+        self.tbuf.vel_loaded = false;
+        self.tbuf.pos_loaded = false;
+        self.tbuf.accel_loaded_in_motion = false;
+        // the stop bits are one-shot; mode bits persist in the buffer
+        self.tbuf.ctrl &= !(traj_ctl::STOP_BITS);
+        self.accel_loaded_sig = false;
+    }
+
+    fn execute_write(&mut self, op: u8, buf: &[u16; 7], n: u8, now_ns: u64) {
+        let long = |i: usize| (u32::from(buf[i]) << 16) | u32::from(buf[i + 1]);
+        match op {
+            opcode::LPEI | opcode::LPES => {
+                let v = buf[0];
+                if v > super::ERROR_THRESHOLD_MAX {
+                    self.violation(now_ns, Violation::ValueOutOfRange { opcode: op });
+                }
+                self.err_threshold = v;
+                self.turn_off_on_error = op == opcode::LPES;
+            }
+            opcode::MSKI => self.mask = (buf[0] as u8) & status::INTERRUPT_FLAGS,
+            opcode::RSTI => {
+                let keep = (buf[0] as u8) | !status::INTERRUPT_FLAGS;
+                self.flags &= keep;
+            }
+            opcode::SBPA | opcode::SBPR => {
+                let v = long(0) as i32;
+                let bp = if op == opcode::SBPR {
+                    i64::from(self.target_position()) + i64::from(v)
+                } else {
+                    i64::from(v)
+                };
+                if !(i64::from(super::POSITION_MIN_COUNTS)..=i64::from(super::POSITION_MAX_COUNTS))
+                    .contains(&bp)
+                {
+                    self.violation(now_ns, Violation::ValueOutOfRange { opcode: op });
+                }
+                self.breakpoint = Some(self.wrap_counts(bp));
+                self.bp_prev_src = match self.cfg.breakpoint_source {
+                    BreakpointSource::Desired => self.desired_position(),
+                    BreakpointSource::Actual => self.actual,
+                };
+            }
+            opcode::LFIL => {
+                let ctl = buf[0];
+                let mut i = 1usize;
+                let mut next = || {
+                    let v = buf[i.min(6)];
+                    i += 1;
+                    v
+                };
+                self.fbuf.ds = (ctl >> 8) as u8;
+                if ctl & super::filter_ctl::LOAD_KP != 0 {
+                    self.fbuf.kp = next();
+                }
+                if ctl & super::filter_ctl::LOAD_KI != 0 {
+                    self.fbuf.ki = next();
+                }
+                if ctl & super::filter_ctl::LOAD_KD != 0 {
+                    self.fbuf.kd = next();
+                }
+                if ctl & super::filter_ctl::LOAD_IL != 0 {
+                    self.fbuf.il = next();
+                }
+                let _ = n;
+            }
+            opcode::LTRJ => {
+                let ctl = buf[0];
+                if (ctl & traj_ctl::STOP_BITS).count_ones() > 1 {
+                    self.violation(now_ns, Violation::MultipleStopBits(ctl));
+                }
+                let mut i = 1usize;
+                let mut oor = false;
+                if ctl & traj_ctl::LOAD_ACCEL != 0 {
+                    let mut a = long(i);
+                    i += 2;
+                    if ctl & traj_ctl::ACCEL_RELATIVE == 0 && a > VEL_ACC_MAX_WORD {
+                        a = VEL_ACC_MAX_WORD;
+                        oor = true;
+                    }
+                    self.tbuf.accel = a;
+                    self.tbuf.accel_loaded = true;
+                    self.accel_loaded_sig = true;
+                    if self.is_moving() {
+                        self.tbuf.accel_loaded_in_motion = true;
+                    }
+                }
+                if ctl & traj_ctl::LOAD_VEL != 0 {
+                    let mut v = long(i);
+                    i += 2;
+                    if ctl & traj_ctl::VEL_RELATIVE == 0 && v > VEL_ACC_MAX_WORD {
+                        v = VEL_ACC_MAX_WORD;
+                        oor = true;
+                    }
+                    self.tbuf.vel = v;
+                    self.tbuf.vel_loaded = true;
+                }
+                if ctl & traj_ctl::LOAD_POS != 0 {
+                    let p = long(i) as i32;
+                    if ctl & traj_ctl::POS_RELATIVE == 0
+                        && !(super::POSITION_MIN_COUNTS..=super::POSITION_MAX_COUNTS).contains(&p)
+                    {
+                        oor = true;
+                    }
+                    self.tbuf.pos = p;
+                    self.tbuf.pos_loaded = true;
+                }
+                if oor {
+                    self.violation(now_ns, Violation::ValueOutOfRange { opcode: op });
+                }
+                // stop bits, mode and relative flags replace the previous control word
+                self.tbuf.ctrl = ctl;
+            }
+            _ => {}
+        }
+    }
+
+    /// Command-port read (status byte) at bus time `now_ns`.
+    #[inline]
+    pub fn read_command_port(&mut self, now_ns: u64) -> u8 {
+        self.status_at(now_ns)
+    }
+
+    /// Command-port write (command byte) at bus time `now_ns`.
+    pub fn write_command_port(&mut self, value: u8, now_ns: u64) {
+        if now_ns < self.reset_until_ns {
+            self.violation(now_ns, Violation::AccessDuringReset);
+            return;
+        }
+        if now_ns < self.busy_until_ns {
+            self.violation(now_ns, Violation::WriteWhileBusy { data_port: false });
+            return;
+        }
+        self.begin_command(value, now_ns);
+    }
+
+    /// Data-port write at bus time `now_ns`.
+    #[inline]
+    pub fn write_data_port(&mut self, value: u8, now_ns: u64) {
+        if now_ns < self.reset_until_ns {
+            self.violation(now_ns, Violation::AccessDuringReset);
+            return;
+        }
+        if now_ns < self.busy_until_ns {
+            self.violation(now_ns, Violation::WriteWhileBusy { data_port: true });
+            return;
+        }
+        self.latch = value;
+        match &mut self.xfer {
+            Xfer::Idle => {
+                self.flags |= status::COMMAND_ERROR;
+                self.violation(now_ns, Violation::DataWithoutCommand { write: true });
+            }
+            Xfer::Read { op, .. } => {
+                let op = *op;
+                self.flags |= status::COMMAND_ERROR;
+                self.violation(now_ns, Violation::WriteDuringRead { opcode: op });
+            }
+            Xfer::Write {
+                op,
+                buf,
+                got,
+                need,
+                hi,
+            } => match hi.take() {
+                None => *hi = Some(value),
+                Some(h) => {
+                    let word = u16::from_be_bytes([h, value]);
+                    let idx = usize::from(*got).min(6);
+                    buf[idx] = word;
+                    *got += 1;
+                    if *got == 1 && (*op == opcode::LFIL || *op == opcode::LTRJ) {
+                        *need = 1 + if *op == opcode::LFIL {
+                            lfil_extra_words(word)
+                        } else {
+                            ltrj_extra_words(word)
+                        };
+                    }
+                    let done = *got >= *need;
+                    let (op, b, n) = (*op, *buf, *got);
+                    self.busy_until_ns = now_ns.saturating_add(u64::from(self.cfg.busy_ns));
+                    self.push_log(now_ns, LogEvent::WordWritten(word));
+                    if done {
+                        self.xfer = Xfer::Idle;
+                        self.execute_write(op, &b, n, now_ns);
+                    }
+                }
+            },
+        }
+    }
+
+    /// Data-port read at bus time `now_ns`.
+    #[inline]
+    pub fn read_data_port(&mut self, now_ns: u64) -> u8 {
+        if now_ns < self.reset_until_ns || now_ns < self.busy_until_ns {
+            self.violation(now_ns, Violation::ReadWhileBusy);
+            return self.latch;
+        }
+        match &mut self.xfer {
+            Xfer::Idle => {
+                self.flags |= status::COMMAND_ERROR;
+                self.violation(now_ns, Violation::DataWithoutCommand { write: false });
+                self.latch
+            }
+            Xfer::Write { op, .. } => {
+                let op = *op;
+                self.flags |= status::COMMAND_ERROR;
+                self.violation(now_ns, Violation::ReadDuringWrite { opcode: op });
+                self.latch
+            }
+            Xfer::Read {
+                words,
+                count,
+                idx,
+                low_next,
+                ..
+            } => {
+                let w = words[usize::from(*idx).min(1)];
+                if *low_next {
+                    let b = w as u8;
+                    *low_next = false;
+                    *idx += 1;
+                    let finished = *idx >= *count;
+                    self.latch = b;
+                    self.busy_until_ns = now_ns.saturating_add(u64::from(self.cfg.busy_ns));
+                    self.push_log(now_ns, LogEvent::WordRead(w));
+                    if finished {
+                        self.xfer = Xfer::Idle;
+                    }
+                    b
+                } else {
+                    *low_next = true;
+                    let b = (w >> 8) as u8;
+                    self.latch = b;
+                    b
+                }
+            }
+        }
+    }
+}
+
+impl PortDevice for Lm628Emu {
+    fn port_count(&self) -> u16 {
+        2
+    }
+
+    fn read_port(&mut self, offset: u16, now_ns: u64) -> u8 {
+        if offset == 0 {
+            self.read_command_port(now_ns)
+        } else {
+            self.read_data_port(now_ns)
+        }
+    }
+
+    fn write_port(&mut self, offset: u16, value: u8, now_ns: u64) {
+        if offset == 0 {
+            self.write_command_port(value, now_ns);
+        } else {
+            self.write_data_port(value, now_ns);
+        }
+    }
+}
