@@ -1,0 +1,763 @@
+//! The AD2S90 tracking resolver-to-digital converter, built from its parts.
+//!
+//! # Structure (datasheet Rev D p.9, thesis §2.2, Fig. 2.5)
+//!
+//! ```text
+//!  S,C ──► ratio multipliers ──► S·cosφ − C·sinφ = sin(θ−φ) (on the carrier)    (2.3)
+//!          ──► phase-sensitive demodulator (× REF)  ──► e  [LSB-equivalent]
+//!          ──► integrator/compensator A1(s) = K1 (1 + s t1) / (s (1 + s t2))  ──► VCO input
+//!          ──► VCO  A2(s) = K2 / s  (rate saturates at the maximum tracking rate)
+//!          ──► up/down counter φ (12-bit angle; feeds back to the multipliers)
+//! ```
+//!
+//! A1 is realised as an integrator in parallel with a first-order lag:
+//! `A1 = K1/s + K1 (t1 − t2)/(1 + s t2)`, with states `v = K2·(integrator output)` (LSB/s) and
+//! `z` (the lagged error, LSB). The VCO rate is `φ' = v + Ka (t1 − t2) z`, `Ka = K1 K2`. In
+//! small signal (`sin(θ−φ) ≈ θ−φ`, no saturation) the closed loop is exactly (2.4):
+//! `φ/θ = (1 + s t1) / (1 + s t1 + s²/Ka + s³ t2/Ka)`.
+//!
+//! Nothing of the large-signal behaviour is scripted: the slower 179° step comes from the
+//! `sin(θ−φ)` nonlinearity (its small slope near 180°) and the VCO rate limit; the maximum
+//! tracking rate is the VCO saturation (`max_tracking_rps`); loss of track happens when the
+//! input outruns the saturated VCO or the signals vanish and the integrator offset drives the
+//! VCO away.
+//!
+//! # Discretisation
+//!
+//! Each step holds the *nonlinear residual* `n = δ − L sin(δ/L)` (`δ = θ − φ` at the step start,
+//! `L = 4096/2π`) and treats the rest of the loop as linear with the input `θ` varying linearly
+//! over the step (first-order hold). That linear part is integrated **exactly** with the matrix
+//! exponential of the augmented system (`[x; u; r]`, `u' = r`) — so in small signal with a
+//! piecewise-linear `θ` the emulator reproduces the continuous loop exactly at any step rate.
+//! Where it does not apply:
+//! - large errors: the residual `n` is held over the step (explicit, first order in `dt`);
+//! - VCO saturation: a step whose unsaturated solution would exceed the rate limit is redone
+//!   with the VCO rate at ±limit for the whole step and the integrator (exact for the held
+//!   residual, integrator clamped at the rail); a step that enters or leaves saturation
+//!   mid-step is therefore approximated to within one step;
+//! - envelope and carrier inputs: the error's input-driven change over the step is taken from
+//!   the multipliers evaluated at the step-start angle `φ0` (first-order hold of the error),
+//!   the feedback slope is the small-signal 1 (exact for ideal signals in small signal).
+//!
+//! # Carrier path
+//! The phase-sensitive demodulator is a multiplier by the reference `REF = A sin ωt`,
+//! normalised so that `sin(θ−φ)·sin ωt × sin ωt` averages to `sin(θ−φ)`. Its `2ω` ripple
+//! (6.4 kHz) is not filtered separately: the loop's own integrator and `t2` lag average it over
+//! the carrier period, as in the chip (an explicit low-pass would add delay the datasheet
+//! response (2.4) does not have). The carrier path must run at ≥ 16 samples per carrier period.
+
+use crate::encoder::{EncoderConfig, EncoderEdges, EncoderLevels};
+use crate::error::ResolverError;
+use crate::math::{M5, expm5, floor_i64, sincos_lsb};
+use crate::resolver::{CarrierSample, Envelope, MAX_ANGLE_RAD};
+use core::f64::consts::TAU;
+
+/// LSB (counts) per revolution of the 12-bit converter.
+pub const LSB_PER_REV: f64 = 4096.0;
+/// LSB per radian, `L = 4096 / 2π`.
+pub const LSB_PER_RAD: f64 = LSB_PER_REV / TAU;
+/// Shortest accepted step, seconds (1 ns).
+pub const MIN_STEP_S: f64 = 1.0e-9;
+/// Longest accepted step, seconds (50 µs = 20 kHz; a tiny rounding allowance is accepted).
+pub const MAX_STEP_S: f64 = 50.0e-6;
+/// Largest accepted input voltage magnitude on the envelope/carrier paths, V.
+pub const MAX_INPUT_V: f64 = 1000.0;
+
+/// The loop gain `Ka = K1·K2` of (2.4) and the VCO gain `K2`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum LoopGain {
+    /// AD2S90 datasheet Rev D: `K1 = 4.875 V/(LSB·s)`, `K2 = 614 400 LSB/(V·s)`,
+    /// `Ka ≈ 3.0·10⁶ s⁻²` (≈ 770 Hz bandwidth, < 7 ms settling). The project default.
+    #[default]
+    DatasheetRevD,
+    /// As printed in the thesis under (2.4): `K1 = 364`, `K2 = 200 000`, `Ka = 7.28·10⁷ s⁻²`
+    /// (≈ 6.9 kHz bandwidth, contradicting the thesis's own 1 kHz / 7 ms; see the errata).
+    ThesisPrinted,
+    /// Custom constants (both > 0).
+    Custom {
+        /// Integrator gain `K1`, V/(LSB·s).
+        k1: f64,
+        /// VCO gain `K2`, LSB/(V·s).
+        k2: f64,
+    },
+}
+
+impl LoopGain {
+    /// `K1`, V/(LSB·s).
+    #[must_use]
+    pub fn k1(self) -> f64 {
+        match self {
+            Self::DatasheetRevD => 4.875,
+            Self::ThesisPrinted => 364.0,
+            Self::Custom { k1, .. } => k1,
+        }
+    }
+    /// `K2`, LSB/(V·s).
+    #[must_use]
+    pub fn k2(self) -> f64 {
+        match self {
+            Self::DatasheetRevD => 614_400.0,
+            Self::ThesisPrinted => 200_000.0,
+            Self::Custom { k2, .. } => k2,
+        }
+    }
+    /// `Ka = K1·K2`, s⁻².
+    #[must_use]
+    pub fn ka(self) -> f64 {
+        self.k1() * self.k2()
+    }
+}
+
+/// Converter parameters. Defaults: datasheet Rev D loop, thesis module values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ad2s90Params {
+    /// Loop gain (default [`LoopGain::DatasheetRevD`]).
+    pub loop_gain: LoopGain,
+    /// Compensation zero `t1` of (2.4): 1.0 ms.
+    pub t1_s: f64,
+    /// Compensation pole `t2` of (2.4): 90 µs.
+    pub t2_s: f64,
+    /// Maximum tracking rate = VCO rate limit, rev/s: 375 [TH] (datasheet value UNVERIFIED).
+    pub max_tracking_rps: f64,
+    /// Stator signal peak amplitude at which the loop gain is `Ka`, V (module: 2.4 V × R).
+    /// The loop gain scales with the actual amplitude on the envelope/carrier paths.
+    pub nominal_signal_peak_v: f64,
+    /// Reference (REF input) peak amplitude used by the demodulator normalisation, V.
+    pub reference_peak_v: f64,
+    /// Input offset of the integrator, expressed as an equivalent angle error in LSB.
+    /// UNVERIFIED, default 0.05 LSB (0.26′ static error). With the signals lost it is what
+    /// drives the VCO away (how the module's comparator notices a broken resolver).
+    pub integrator_offset_lsb: f64,
+    /// Encoder emulation settings.
+    pub encoder: EncoderConfig,
+}
+
+impl Default for Ad2s90Params {
+    fn default() -> Self {
+        Self {
+            loop_gain: LoopGain::DatasheetRevD,
+            t1_s: 1.0e-3,
+            t2_s: 90.0e-6,
+            max_tracking_rps: 375.0,
+            nominal_signal_peak_v: 2.4,
+            reference_peak_v: 2.4,
+            integrator_offset_lsb: 0.05,
+            encoder: EncoderConfig::default(),
+        }
+    }
+}
+
+impl Ad2s90Params {
+    /// Ideal converter for linear-theory tests: default values with zero integrator offset.
+    #[must_use]
+    pub fn ideal() -> Self {
+        Self {
+            integrator_offset_lsb: 0.0,
+            ..Self::default()
+        }
+    }
+
+    /// Checks every field; returns the first offending one.
+    ///
+    /// # Errors
+    /// [`ResolverError::InvalidParameter`] naming the field.
+    pub fn validate(&self) -> Result<(), ResolverError> {
+        let bad = |name, value: f64| Err(ResolverError::InvalidParameter { name, value });
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        let (k1, k2) = (self.loop_gain.k1(), self.loop_gain.k2());
+        if !(pos(k1) && k1 < 1e9) {
+            return bad("loop_gain.k1", k1);
+        }
+        if !(pos(k2) && k2 < 1e12) {
+            return bad("loop_gain.k2", k2);
+        }
+        if !(pos(self.t1_s) && self.t1_s < 1.0) {
+            return bad("t1_s", self.t1_s);
+        }
+        if !(pos(self.t2_s) && self.t2_s < self.t1_s) {
+            return bad("t2_s", self.t2_s);
+        }
+        if !(pos(self.max_tracking_rps) && self.max_tracking_rps < 1e5) {
+            return bad("max_tracking_rps", self.max_tracking_rps);
+        }
+        if !(pos(self.nominal_signal_peak_v) && self.nominal_signal_peak_v < MAX_INPUT_V) {
+            return bad("nominal_signal_peak_v", self.nominal_signal_peak_v);
+        }
+        if !(pos(self.reference_peak_v) && self.reference_peak_v < MAX_INPUT_V) {
+            return bad("reference_peak_v", self.reference_peak_v);
+        }
+        if !(self.integrator_offset_lsb.is_finite() && self.integrator_offset_lsb.abs() < 100.0) {
+            return bad("integrator_offset_lsb", self.integrator_offset_lsb);
+        }
+        Ok(())
+    }
+}
+
+/// Result of one converter step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutput {
+    /// Encoder count increments during this step (= counter change; 1 count = 1 LSB = one
+    /// A/B edge), for the LM628 fast path.
+    pub counts_delta: i32,
+    /// Multi-turn up/down counter after the step (`floor` of the VCO phase in LSB).
+    pub counter: i64,
+    /// 12-bit digital angle `φ` (counter mod 4096).
+    pub angle_12bit: u16,
+    /// Continuous VCO phase `φ`, radians (multi-turn; the counter is its floor in LSB).
+    pub phi_rad: f64,
+    /// Velocity (VCO rate) after the step, rev/s.
+    pub velocity_rps: f64,
+    /// VEL (tacho) output, V: the VCO input voltage, `velocity · 4096 / K2`
+    /// (Rev D: 6.67 mV per rev/s, 2.5 V at 375 rev/s; scale UNVERIFIED, see
+    /// [`Ad2s90::vel_scale_v_per_rps`]).
+    pub vel_v: f64,
+    /// Demodulated error `≈ sin(θ−φ)` at the step start, in LSB-equivalent
+    /// (`L·sin(δ/L)` for ideal signals).
+    pub error_lsb: f64,
+    /// Whether the VCO was at its rate limit during the step.
+    pub vco_saturated: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Discretisation {
+    dt_s: f64,
+    /// State transition of `[v, z, φ]`.
+    phi: [[f64; 3]; 3],
+    /// Response to the held input `u0`.
+    gam: [f64; 3],
+    /// Response to the input slope `r`.
+    lam: [f64; 3],
+    /// `exp(−dt/t2)`.
+    alpha: f64,
+}
+
+/// Exact discretisation of the small-signal closed loop with first-order-hold input.
+fn discretise(ka: f64, t1: f64, t2: f64, dt: f64) -> Discretisation {
+    let c = ka * (t1 - t2);
+    // Augmented continuous system over [v, z, φ, u, r]: v' = Ka(u−φ), z' = (u−φ−z)/t2,
+    // φ' = v + c z, u' = r, r' = 0.
+    let mut m: M5 = [[0.0; 5]; 5];
+    m[0][2] = -ka;
+    m[0][3] = ka;
+    m[1][1] = -1.0 / t2;
+    m[1][2] = -1.0 / t2;
+    m[1][3] = 1.0 / t2;
+    m[2][0] = 1.0;
+    m[2][1] = c;
+    m[3][4] = 1.0;
+    // Balance with D = diag(dt, 1, 1, 1, dt) so all entries of D (M dt) D⁻¹ are O(1).
+    let d = [dt, 1.0, 1.0, 1.0, dt];
+    let mut mb = [[0.0; 5]; 5];
+    for i in 0..5 {
+        for j in 0..5 {
+            mb[i][j] = m[i][j] * dt * d[i] / d[j];
+        }
+    }
+    let eb = expm5(&mb);
+    let e = |i: usize, j: usize| eb[i][j] * d[j] / d[i];
+    let mut phi = [[0.0; 3]; 3];
+    for (i, row) in phi.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = e(i, j);
+        }
+    }
+    Discretisation {
+        dt_s: dt,
+        phi,
+        gam: [e(0, 3), e(1, 3), e(2, 3)],
+        lam: [e(0, 4), e(1, 4), e(2, 4)],
+        alpha: libm::exp(-dt / t2),
+    }
+}
+
+/// `n(δ) = δ − L sin(δ/L)`: the part of the error the linear model gets wrong (LSB).
+#[inline]
+fn residual_lsb(delta_lsb: f64) -> f64 {
+    let x = delta_lsb * (1.0 / LSB_PER_RAD);
+    if x.abs() < 0.1 {
+        // x − sin x = x³/6 − x⁵/120 + x⁷/5040 − x⁹/362880 (+ O(x¹¹) < 3e-19).
+        let x2 = x * x;
+        LSB_PER_RAD
+            * x
+            * x2
+            * (1.0 / 6.0 + x2 * (-1.0 / 120.0 + x2 * (1.0 / 5040.0 - x2 * (1.0 / 362_880.0))))
+    } else {
+        delta_lsb - LSB_PER_RAD * sincos_lsb(delta_lsb).0
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PrevInput {
+    None,
+    Angle(f64),
+    Envelope(f64, f64),
+    Carrier(f64, f64, f64),
+}
+
+/// The AD2S90 converter emulation (one module's chip).
+///
+/// See the [module docs](self) for the structure and the discretisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ad2s90 {
+    params: Ad2s90Params,
+    ka: f64,
+    k2: f64,
+    c: f64,
+    vmax_lsb_s: f64,
+    disc: Discretisation,
+    disc_sub: Discretisation,
+    sincos_cache: SinCosCache,
+    // State.
+    v: f64,
+    z: f64,
+    phi: f64,
+    counter: i64,
+    // Last step, for the outputs and the edge iterator.
+    prev_phi: f64,
+    prev_counter: i64,
+    last_dt_s: f64,
+    last_error_lsb: f64,
+    saturated: bool,
+    prev_input: PrevInput,
+}
+
+impl Ad2s90 {
+    /// A converter at rest with `φ = 0` (it acquires the input angle on the first steps, as
+    /// the chip does after power-up).
+    ///
+    /// # Errors
+    /// [`ResolverError::InvalidParameter`] for a bad parameter.
+    pub fn new(params: Ad2s90Params) -> Result<Self, ResolverError> {
+        params.validate()?;
+        let ka = params.loop_gain.ka();
+        let dt = MAX_STEP_S;
+        Ok(Self {
+            params,
+            ka,
+            k2: params.loop_gain.k2(),
+            c: ka * (params.t1_s - params.t2_s),
+            vmax_lsb_s: params.max_tracking_rps * LSB_PER_REV,
+            disc: discretise(ka, params.t1_s, params.t2_s, dt),
+            disc_sub: discretise(ka, params.t1_s, params.t2_s, dt / SUBSTEPS as f64),
+            sincos_cache: SinCosCache::new(),
+            v: 0.0,
+            z: 0.0,
+            phi: 0.0,
+            counter: 0,
+            prev_phi: 0.0,
+            prev_counter: 0,
+            last_dt_s: dt,
+            last_error_lsb: 0.0,
+            saturated: false,
+            prev_input: PrevInput::None,
+        })
+    }
+
+    /// A converter already locked (at rest) onto `theta_rad`: `φ = θ`, zero velocity.
+    ///
+    /// # Errors
+    /// As [`Ad2s90::new`], and for a non-finite or too large angle.
+    pub fn locked_at(params: Ad2s90Params, theta_rad: f64) -> Result<Self, ResolverError> {
+        let mut s = Self::new(params)?;
+        check_angle(theta_rad)?;
+        // Equilibrium at rest: the error cancels the integrator offset, δ = θ − φ = −offset.
+        s.phi = theta_rad * LSB_PER_RAD + params.integrator_offset_lsb;
+        s.counter = floor_i64(s.phi);
+        s.prev_phi = s.phi;
+        s.prev_counter = s.counter;
+        Ok(s)
+    }
+
+    /// The parameters.
+    #[must_use]
+    pub fn params(&self) -> &Ad2s90Params {
+        &self.params
+    }
+
+    /// `Ka = K1 K2`, s⁻².
+    #[must_use]
+    pub fn ka(&self) -> f64 {
+        self.ka
+    }
+
+    /// Scale of the VEL output, V per rev/s (`4096 / K2`; UNVERIFIED, derived from the model
+    /// in which VEL is the VCO input voltage).
+    #[must_use]
+    pub fn vel_scale_v_per_rps(&self) -> f64 {
+        LSB_PER_REV / self.k2
+    }
+
+    /// Continuous VCO phase `φ`, radians (multi-turn).
+    #[must_use]
+    pub fn phi_rad(&self) -> f64 {
+        self.phi / LSB_PER_RAD
+    }
+
+    /// Continuous VCO phase `φ`, LSB (multi-turn).
+    #[must_use]
+    pub fn phi_lsb(&self) -> f64 {
+        self.phi
+    }
+
+    /// Multi-turn up/down counter.
+    #[must_use]
+    pub fn counter(&self) -> i64 {
+        self.counter
+    }
+
+    /// 12-bit digital angle (counter mod 4096).
+    #[must_use]
+    pub fn angle_12bit(&self) -> u16 {
+        // rem_euclid(4096) is in 0..4096, so the cast is lossless.
+        self.counter.rem_euclid(4096) as u16
+    }
+
+    /// Current VCO rate, LSB/s (clamped to the limit).
+    #[must_use]
+    pub fn velocity_lsb_s(&self) -> f64 {
+        (self.v + self.c * self.z).clamp(-self.vmax_lsb_s, self.vmax_lsb_s)
+    }
+
+    /// Demodulated error `≈ L·sin(θ−φ)` at the start of the last step, LSB.
+    #[must_use]
+    pub fn error_lsb(&self) -> f64 {
+        self.last_error_lsb
+    }
+
+    /// Current encoder output levels.
+    #[must_use]
+    pub fn encoder_levels(&self) -> EncoderLevels {
+        self.params.encoder.levels(self.counter)
+    }
+
+    /// The encoder edges of the last step, in order, with their times inside the step.
+    #[must_use]
+    pub fn last_edges(&self) -> EncoderEdges {
+        EncoderEdges {
+            next: self.prev_counter,
+            end: self.counter,
+            phi0_lsb: self.prev_phi,
+            phi1_lsb: self.phi,
+            dt_s: self.last_dt_s,
+            cfg: self.params.encoder,
+        }
+    }
+
+    fn check_dt(&mut self, dt_s: f64) -> Result<(), ResolverError> {
+        if !(dt_s.is_finite() && (MIN_STEP_S..=MAX_STEP_S * (1.0 + 1e-9)).contains(&dt_s)) {
+            return Err(ResolverError::InvalidStep { dt_s });
+        }
+        if dt_s.to_bits() != self.disc.dt_s.to_bits() {
+            let (ka, t1, t2) = (self.ka, self.params.t1_s, self.params.t2_s);
+            self.disc = discretise(ka, t1, t2, dt_s);
+            self.disc_sub = discretise(ka, t1, t2, dt_s / SUBSTEPS as f64);
+        }
+        Ok(())
+    }
+
+    /// Fast path with ideal resolver signals: the shaft angle `theta_rad` (multi-turn) at the
+    /// end of the step of length `dt_s`. Equivalent to ideal envelopes
+    /// `(sin θ, cos θ)·nominal amplitude`, without computing them.
+    ///
+    /// # Errors
+    /// [`ResolverError::NonFiniteInput`], [`ResolverError::InputOutOfRange`] (|θ| > 1e12 rad),
+    /// [`ResolverError::InvalidStep`]; the state is unchanged on error.
+    pub fn step(&mut self, theta_rad: f64, dt_s: f64) -> Result<StepOutput, ResolverError> {
+        check_angle(theta_rad)?;
+        self.check_dt(dt_s)?;
+        let th1 = theta_rad * LSB_PER_RAD;
+        let th0 = match self.prev_input {
+            PrevInput::Angle(t) => t,
+            _ => th1,
+        };
+        self.prev_input = PrevInput::Angle(th1);
+        let dth = th1 - th0;
+        // Ideal multipliers + demodulator: L·sin((θ − φ)/L), via the residual for accuracy.
+        Ok(self.integrate(
+            |frac, phi| {
+                let d = th0 + frac * dth - phi;
+                d - residual_lsb(d)
+            },
+            dt_s,
+        ))
+    }
+
+    /// Envelope path: demodulated stator amplitudes at the end of the step (volts, see
+    /// [`Envelope`]). The ratio multipliers form `S cosφ − C sinφ`; the loop gain scales with
+    /// the amplitude relative to `nominal_signal_peak_v`.
+    ///
+    /// # Errors
+    /// [`ResolverError::NonFiniteInput`], [`ResolverError::InputOutOfRange`] (> 1000 V),
+    /// [`ResolverError::InvalidStep`]; the state is unchanged on error.
+    pub fn step_envelope(&mut self, env: Envelope, dt_s: f64) -> Result<StepOutput, ResolverError> {
+        check_volts("sin_v", env.sin_v)?;
+        check_volts("cos_v", env.cos_v)?;
+        self.check_dt(dt_s)?;
+        let (s0, c0) = match self.prev_input {
+            PrevInput::Envelope(s, c) => (s, c),
+            _ => (env.sin_v, env.cos_v),
+        };
+        self.prev_input = PrevInput::Envelope(env.sin_v, env.cos_v);
+        let (ds, dc) = (env.sin_v - s0, env.cos_v - c0);
+        let g = LSB_PER_RAD / self.params.nominal_signal_peak_v;
+        let mut cache = self.sincos_cache;
+        let out = self.integrate(
+            |frac, phi| {
+                let (sp, cp) = cache.get(phi);
+                g * ((s0 + frac * ds) * cp - (c0 + frac * dc) * sp)
+            },
+            dt_s,
+        );
+        self.sincos_cache = cache;
+        Ok(out)
+    }
+
+    /// Carrier path: instantaneous stator and reference voltages at the end of the step. The
+    /// multipliers form `(S cosφ − C sinφ)` on the carrier, the demodulator multiplies by
+    /// `2·REF/(A_ref·A_sig)`. Use ≥ 16 steps per carrier period (e.g. `dt ≤ 19.5 µs` at
+    /// 3.2 kHz; 64 per period recommended). Inputs are interpolated linearly inside a step.
+    ///
+    /// # Errors
+    /// As [`Ad2s90::step_envelope`] (also for `ref_v`).
+    pub fn step_carrier(
+        &mut self,
+        sample: CarrierSample,
+        dt_s: f64,
+    ) -> Result<StepOutput, ResolverError> {
+        check_volts("sin_v", sample.sin_v)?;
+        check_volts("cos_v", sample.cos_v)?;
+        check_volts("ref_v", sample.ref_v)?;
+        self.check_dt(dt_s)?;
+        let (s0, c0, r0) = match self.prev_input {
+            PrevInput::Carrier(s, c, r) => (s, c, r),
+            _ => (sample.sin_v, sample.cos_v, sample.ref_v),
+        };
+        self.prev_input = PrevInput::Carrier(sample.sin_v, sample.cos_v, sample.ref_v);
+        let (ds, dc, dr) = (sample.sin_v - s0, sample.cos_v - c0, sample.ref_v - r0);
+        let g =
+            2.0 * LSB_PER_RAD / (self.params.nominal_signal_peak_v * self.params.reference_peak_v);
+        let mut cache = self.sincos_cache;
+        let out = self.integrate(
+            |frac, phi| {
+                let (sp, cp) = cache.get(phi);
+                // Ratio multipliers and subtractor: the error on the carrier, V …
+                let e_carrier = (s0 + frac * ds) * cp - (c0 + frac * dc) * sp;
+                // … and the phase-sensitive demodulator (× reference).
+                g * e_carrier * (r0 + frac * dr)
+            },
+            dt_s,
+        );
+        self.sincos_cache = cache;
+        Ok(out)
+    }
+
+    /// Integrates one step. `eval(frac, φ)` is the demodulated error (LSB) with the inputs at
+    /// fraction `frac` of the step and the counter angle `φ`.
+    fn integrate<F: FnMut(f64, f64) -> f64>(&mut self, mut eval: F, dt: f64) -> StepOutput {
+        let x0 = [self.v, self.z, self.phi];
+        let e0 = eval(0.0, x0[2]);
+        let disc = self.disc;
+        let (mut x1, mut sat) = self.substep(x0, &mut eval, 1.0, e0, &disc, dt);
+        if sat || self.saturated {
+            // Entering, leaving or riding the VCO rate limit: resolve the switching time to
+            // 1/SUBSTEPS of a step.
+            let sub = self.disc_sub;
+            let h = dt / SUBSTEPS as f64;
+            let mut x = x0;
+            let mut e = e0;
+            sat = false;
+            for j in 0..SUBSTEPS {
+                let f0 = j as f64 / SUBSTEPS as f64;
+                let f1 = (j + 1) as f64 / SUBSTEPS as f64;
+                if j > 0 {
+                    e = eval(f0, x[2]);
+                }
+                let (xn, s) = self.substep(x, &mut eval, f1, e, &sub, h);
+                x = xn;
+                sat |= s;
+            }
+            x1 = x;
+        }
+        self.commit(x1, sat, e0, dt)
+    }
+
+    /// One (sub)step from `x0` (inputs at the start already in `e0`) to inputs at fraction `f1`, length `h`: predictor with the
+    /// error's input-driven change at `φ0`, corrector with the change at the predicted `φ1`.
+    #[allow(clippy::too_many_arguments)]
+    fn substep<F: FnMut(f64, f64) -> f64>(
+        &self,
+        x0: [f64; 3],
+        eval: &mut F,
+        f1: f64,
+        e0: f64,
+        disc: &Discretisation,
+        h: f64,
+    ) -> ([f64; 3], bool) {
+        let u0 = x0[2] + e0 + self.params.integrator_offset_lsb;
+        let r_p = (eval(f1, x0[2]) - e0) / h;
+        let (xp, sp) = self.lin_step(x0, u0, r_p, disc, h);
+        // The linear model's error change is r·h − Δφ; match it to the multipliers' change.
+        let r_c = (eval(f1, xp[2]) - e0 + (xp[2] - x0[2])) / h;
+        if ((r_c - r_p) * h).abs() <= CORRECTOR_TOL_LSB {
+            return (xp, sp);
+        }
+        self.lin_step(x0, u0, r_c, disc, h)
+    }
+
+    /// Exact step of the linear loop with input `u(τ) = u0 + r τ` (error `u − φ`), or of the
+    /// saturated loop if the VCO rate would exceed its limit.
+    fn lin_step(
+        &self,
+        x0: [f64; 3],
+        u0: f64,
+        r: f64,
+        d: &Discretisation,
+        dt: f64,
+    ) -> ([f64; 3], bool) {
+        let mut x1 = [0.0; 3];
+        for (i, xi) in x1.iter_mut().enumerate() {
+            *xi = d.phi[i][0] * x0[0]
+                + d.phi[i][1] * x0[1]
+                + d.phi[i][2] * x0[2]
+                + d.gam[i] * u0
+                + d.lam[i] * r;
+        }
+        let vmax = self.vmax_lsb_s;
+        let vel1 = x1[0] + self.c * x1[1];
+        let saturated = vel1.abs() > vmax;
+        if saturated {
+            // VCO at ±limit for the whole (sub)step; integrator and lag exact for an error
+            // that changes linearly: e(τ) = e0 + (r ∓ vmax) τ.
+            let sigma = if vel1 > 0.0 { 1.0 } else { -1.0 };
+            let e0 = u0 - x0[2];
+            let s = r - sigma * vmax;
+            x1[0] = x0[0] + self.ka * (e0 * dt + 0.5 * s * dt * dt);
+            let t2 = self.params.t2_s;
+            x1[1] = e0 + s * (dt - t2) + (x0[1] - e0 + s * t2) * d.alpha;
+            x1[2] = x0[2] + sigma * vmax * dt;
+        }
+        // Integrator output rail.
+        x1[0] = x1[0].clamp(-vmax, vmax);
+        (x1, saturated)
+    }
+
+    fn commit(&mut self, x1: [f64; 3], saturated: bool, e0_report: f64, dt: f64) -> StepOutput {
+        self.prev_phi = self.phi;
+        self.prev_counter = self.counter;
+        self.v = x1[0];
+        self.z = x1[1];
+        self.phi = x1[2];
+        self.counter = floor_i64(self.phi);
+        self.last_dt_s = dt;
+        self.last_error_lsb = e0_report;
+        self.saturated = saturated;
+        let vel = self.velocity_lsb_s();
+        let delta = self.counter - self.prev_counter;
+        StepOutput {
+            counts_delta: i32::try_from(delta).unwrap_or(if delta > 0 {
+                i32::MAX
+            } else {
+                i32::MIN
+            }),
+            counter: self.counter,
+            angle_12bit: self.angle_12bit(),
+            phi_rad: self.phi / LSB_PER_RAD,
+            velocity_rps: vel / LSB_PER_REV,
+            vel_v: vel / self.k2,
+            error_lsb: e0_report,
+            vco_saturated: saturated,
+        }
+    }
+}
+
+/// Sub-steps per step while the VCO is at (or crosses) its rate limit.
+const SUBSTEPS: usize = 8;
+/// Corrector threshold: skip the corrector when it would change the error ramp by less than
+/// this over the step (LSB).
+const CORRECTOR_TOL_LSB: f64 = 1e-6;
+
+/// Remembers `sin φ, cos φ` of the last evaluated angle (the predictor's `φ1` is usually the
+/// next step's `φ0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SinCosCache {
+    phi: f64,
+    s: f64,
+    c: f64,
+}
+
+impl SinCosCache {
+    const fn new() -> Self {
+        Self {
+            phi: 0.0,
+            s: 0.0,
+            c: 1.0,
+        }
+    }
+
+    #[inline]
+    fn get(&mut self, phi: f64) -> (f64, f64) {
+        if phi.to_bits() != self.phi.to_bits() {
+            let (s, c) = sincos_lsb(phi);
+            *self = Self { phi, s, c };
+        }
+        (self.s, self.c)
+    }
+}
+
+fn check_angle(theta_rad: f64) -> Result<(), ResolverError> {
+    if !theta_rad.is_finite() {
+        return Err(ResolverError::NonFiniteInput { name: "theta_rad" });
+    }
+    if theta_rad.abs() > MAX_ANGLE_RAD {
+        return Err(ResolverError::InputOutOfRange {
+            name: "theta_rad",
+            value: theta_rad,
+            limit: MAX_ANGLE_RAD,
+        });
+    }
+    Ok(())
+}
+
+fn check_volts(name: &'static str, x: f64) -> Result<(), ResolverError> {
+    if !x.is_finite() {
+        return Err(ResolverError::NonFiniteInput { name });
+    }
+    if x.abs() > MAX_INPUT_V {
+        return Err(ResolverError::InputOutOfRange {
+            name,
+            value: x,
+            limit: MAX_INPUT_V,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn residual_series_matches_direct() {
+        for &d in &[1e-3, 1.0, 10.0, 60.0, 65.0, -64.0, 200.0, 2047.0, 5000.0] {
+            let direct = d - LSB_PER_RAD * libm::sin(d / LSB_PER_RAD);
+            assert!(
+                (residual_lsb(d) - direct).abs() < 1e-9 * (1.0 + direct.abs()),
+                "{d}"
+            );
+        }
+    }
+
+    #[test]
+    fn discretisation_composes() {
+        // Φ(2dt) = Φ(dt)², Γ/Λ follow the semigroup rule; checks the expm and the balancing.
+        let (ka, t1, t2) = (LoopGain::DatasheetRevD.ka(), 1e-3, 90e-6);
+        let a = discretise(ka, t1, t2, 25e-6);
+        let b = discretise(ka, t1, t2, 50e-6);
+        for i in 0..3 {
+            for j in 0..3 {
+                let sq: f64 = (0..3).map(|k| a.phi[i][k] * a.phi[k][j]).sum();
+                assert!((sq - b.phi[i][j]).abs() < 1e-9 * (1.0 + b.phi[i][j].abs()));
+            }
+        }
+    }
+}
