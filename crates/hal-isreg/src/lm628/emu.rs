@@ -1062,6 +1062,12 @@ impl Lm628Emu {
     }
 
     fn stt(&mut self, now_ns: u64) {
+        if self.tbuf.ctrl & traj_ctl::STOP_BITS != 0 {
+            // Stops are never refused; the buffered loads stay for the next STT.
+            self.pending_start = Some(self.tbuf);
+            self.tbuf.ctrl &= !traj_ctl::STOP_BITS;
+            return;
+        }
         let moving = self.is_moving();
         let changed = match self.cfg.accel_change {
             AccelChangeRule::AnyLoad => self.tbuf.accel_loaded_in_motion,
@@ -1079,8 +1085,6 @@ impl Lm628Emu {
         self.tbuf.vel_loaded = false;
         self.tbuf.pos_loaded = false;
         self.tbuf.accel_loaded_in_motion = false;
-        // the stop bits are one-shot; mode bits persist in the buffer
-        self.tbuf.ctrl &= !(traj_ctl::STOP_BITS);
         self.accel_loaded_sig = false;
     }
 
