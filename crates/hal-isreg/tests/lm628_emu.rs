@@ -359,6 +359,11 @@ fn pid_matches_formula_scripted() {
         assert_eq!(bus.dac_code(0), Some(dac));
         assert!(c.integral_term().abs() <= 2000);
         d_held.push(c.derivative_term());
+        if n == 310 {
+            // 300 samples of e = sat16(−100000) = −32768 exceed the 24-bit range
+            assert_eq!(c.integrator(), -(1 << 23));
+            assert_eq!(c.integral_term(), -2000);
+        }
         if n == 0 {
             // hand-computed: e = −10; P = −500; I = 20·(−10 >> 8) = 20·(−1) = −20;
             // D = 300·(−10 − 0) = −3000; u = −3520; DAC = 0x800 − 220 = 1828
@@ -374,7 +379,6 @@ fn pid_matches_formula_scripted() {
     assert_eq!(d_held[5], d_held[3]);
     // the integrator saturated at 24 bits and the I term at il
     let c = bus.chip(0).unwrap();
-    assert!(c.integrator() <= (1 << 23) - 1);
     assert_eq!(
         drv.read_integration_sum(&mut bus).unwrap(),
         bus.chip(0).unwrap().integral_term() as i16
