@@ -10,7 +10,7 @@ pub struct ComparatorParams {
     /// the VCO voltage (equivalently VEL = rate·4096/K2 volts). UNVERIFIED default 100 rev/s,
     /// twice the motors' ≈ 50 rev/s no-load speed.
     pub velocity_threshold_rps: Option<f64>,
-    /// Trip when the true tracking error |θ − φ| exceeds this, radians (multi-turn). An
+    /// Trip when the true tracking error |θ − φ| (wrapped to ±π) exceeds this, radians. An
     /// observer the twin adds (it knows θ); the real module had only the VCO criterion.
     /// UNVERIFIED default 10°.
     pub error_threshold_rad: Option<f64>,

@@ -38,7 +38,8 @@ pub struct ModuleParams {
 pub struct ModuleOutput {
     /// The converter's outputs (counts, angle, velocity, …).
     pub converter: StepOutput,
-    /// True tracking error `θ − φ`, radians (multi-turn).
+    /// True tracking error `θ − φ`, radians (multi-turn; the comparator uses it modulo 2π,
+    /// wrapped to ±π).
     pub tracking_error_rad: f64,
     /// Servo-enable signal from the comparator (`false` = servo amplifiers off, latched).
     pub servo_enabled: bool,
@@ -91,7 +92,10 @@ impl ResolverModule {
 
     fn finish(&mut self, theta_rad: f64, out: StepOutput) -> ModuleOutput {
         let err = theta_rad - out.phi_rad;
-        let servo_enabled = self.comparator.update(out.velocity_rps, err);
+        // The comparator sees the error modulo one turn: a converter that slipped whole
+        // turns and re-locked tracks again (its lost counts are the LM628's problem).
+        let wrapped = err - core::f64::consts::TAU * libm::round(err / core::f64::consts::TAU);
+        let servo_enabled = self.comparator.update(out.velocity_rps, wrapped);
         ModuleOutput {
             converter: out,
             tracking_error_rad: err,
