@@ -5,7 +5,10 @@
 mod common;
 
 use common::{Spring, run_ideal};
-use mrac::{AxisConfig, AxisController, Discretisation, FLawSign, MracConfig, ReferenceChange};
+use mrac::{
+    AxisConfig, AxisController, Butterworth, Discretisation, FLawSign, Iir, MracConfig,
+    ReferenceChange,
+};
 use proptest::prelude::*;
 
 fn config(method: Discretisation, sign: FLawSign) -> AxisConfig {
@@ -163,4 +166,72 @@ fn reference_force_steps_are_tracked() {
             );
         }
     }
+}
+
+/// With the 5 Hz Butterworth in the loop (designed filter, unity DC) at the thesis's 204 Hz
+/// and 120 Hz, the ideal loop still converges to (3.7) on surfaces up to 20 N/mm.
+#[test]
+fn converges_with_the_5_hz_filter_in_the_loop() {
+    for fs in [204.0, 120.0] {
+        for k_e in [1.0, 5.0, 20.0] {
+            let mut cfg = config(Discretisation::Euler, FLawSign::Derived);
+            cfg.force_filter = Butterworth::lowpass(3, 5.0, fs).unwrap();
+            let mut axis = AxisController::new(cfg, 98.0).unwrap();
+            let env = Spring {
+                k_e_n_per_mm: k_e,
+                x_e_mm: 100.0,
+            };
+            let r = run_ideal(&mut axis, env, 98.0, 20.0, 1.0 / fs, 60.0, |_, _| {});
+            let force = env.force_n(r.last.xc_mm);
+            assert!((force - 10.0).abs() < 0.05, "fs={fs} kE={k_e}: {force} N");
+            assert!((r.last.f_mm - (100.0 + 10.0 / k_e)).abs() < 0.01);
+        }
+    }
+}
+
+/// Pinned finding (SPEC, "Contact stiffness"): a 64 N/mm surface behind an *ideal* position
+/// loop with the 5 Hz force filter at 120 Hz or 204 Hz is not stable — the force bounces off
+/// the surface with hundreds of N. The plant must add the robot's series compliance.
+#[test]
+fn stiff_surface_with_the_5_hz_filter_and_an_ideal_loop_is_unstable() {
+    for fs in [204.0, 120.0] {
+        let mut cfg = config(Discretisation::Euler, FLawSign::Derived);
+        cfg.force_filter = Butterworth::lowpass(3, 5.0, fs).unwrap();
+        let mut axis = AxisController::new(cfg, 98.0).unwrap();
+        let env = Spring {
+            k_e_n_per_mm: 64.0,
+            x_e_mm: 100.0,
+        };
+        let mut peak: f64 = 0.0;
+        let mut x = 98.0;
+        for n in 0..(20.0 * fs) as u32 {
+            let f = env.force_n(x);
+            peak = peak.max(f);
+            x = axis
+                .step_tracking(f, 98.0 + 20.0 * f64::from(n) / fs, 1.0 / fs)
+                .xc_mm;
+        }
+        assert!(peak > 100.0, "fs={fs}: peak {peak} N");
+    }
+}
+
+/// The printed (5.1) run verbatim has DC gain 1.0323: the loop regulates the *filtered* force
+/// to fR, so the true contact force settles 3.1 % low, at fR/1.0323.
+#[test]
+fn printed_5_1_filter_leaves_a_3_percent_force_error() {
+    let mut cfg = config(Discretisation::Euler, FLawSign::Derived);
+    cfg.force_filter = Iir::thesis_5_1();
+    let mut axis = AxisController::new(cfg, 98.0).unwrap();
+    let env = Spring {
+        k_e_n_per_mm: 5.0,
+        x_e_mm: 100.0,
+    };
+    let r = run_ideal(&mut axis, env, 98.0, 20.0, 1.0 / 204.0, 60.0, |_, _| {});
+    let force = env.force_n(r.last.xc_mm);
+    let dc = 0.0032 / 0.0031;
+    assert!(
+        (r.last.force_n - 10.0).abs() < 0.01,
+        "filtered force regulated to fR"
+    );
+    assert!((force - 10.0 / dc).abs() < 0.01, "true force {force} N");
 }

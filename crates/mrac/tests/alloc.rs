@@ -1,0 +1,81 @@
+//! A counting global allocator proves the control cycle allocates nothing: axis and Cartesian
+//! steps (both discretisations, contact transition, faults), the filters, the PID and the
+//! filter design itself.
+
+use mrac::{
+    AxisConfig, AxisController, Butterworth, CartesianContact, CartesianForceController,
+    Discretisation, PidForceController, PidGains,
+};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn count<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let r = f();
+    (r, ALLOCATIONS.load(Ordering::SeqCst) - before)
+}
+
+#[test]
+fn control_cycle_allocates_nothing() {
+    for method in [Discretisation::Euler, Discretisation::ExactZoh] {
+        let mut cfg = AxisConfig::thesis_sec5_1();
+        cfg.impedance_method = method;
+        cfg.reference_method = method;
+        let mut axis = AxisController::new(cfg, 185.0).unwrap();
+        let mut cart = CartesianForceController::new(
+            [AxisConfig::thesis_sec5_2(); 3],
+            [0.0, 0.0, 185.0],
+            CartesianContact::CommonZ,
+        )
+        .unwrap();
+        let mut pid = PidForceController::new(PidGains::new(0.01, 0.1, 0.0, 5.0, 0.01).unwrap());
+        let ((), n) = count(|| {
+            let dt = 1.0 / 204.0;
+            let mut x = 185.0;
+            for k in 0..3000u32 {
+                let t = f64::from(k) * dt;
+                if k == 1500 {
+                    axis.set_reference_force_n(5.0).unwrap();
+                }
+                let f = if x > 187.0 { 64.0 * (x - 187.0) } else { 0.0 };
+                x = axis.step_tracking(f, 185.0 + 20.0 * t, dt).xc_mm;
+                let s = cart.step([0.1, -0.1, f], dt);
+                std::hint::black_box(s);
+                std::hint::black_box(pid.step(10.0, f, dt).ok());
+            }
+            // fault paths
+            std::hint::black_box(axis.step(f64::NAN, dt));
+            std::hint::black_box(axis.step(1.0, -1.0));
+            std::hint::black_box(cart.step([f64::NAN, 0.0, 0.0], dt));
+            let mut bw = Butterworth::lowpass(8, 40.0, 1000.0).unwrap();
+            std::hint::black_box(bw.step(1.0));
+        });
+        assert!(axis.in_contact());
+        assert_eq!(n, 0, "{method:?}: {n} allocations in the cycle");
+    }
+}
