@@ -377,8 +377,7 @@ fn pid_matches_formula_scripted() {
     assert_ne!(d_held[3], d_held[2]);
     assert_eq!(d_held[4], d_held[3]);
     assert_eq!(d_held[5], d_held[3]);
-    // the integrator saturated at 24 bits and the I term at il
-    let c = bus.chip(0).unwrap();
+    // RDSUM returns the clamped I term
     assert_eq!(
         drv.read_integration_sum(&mut bus).unwrap(),
         bus.chip(0).unwrap().integral_term() as i16
