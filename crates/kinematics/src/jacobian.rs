@@ -61,6 +61,26 @@ impl Irb6 {
     }
 }
 
+impl Irb6 {
+    /// Forward kinematics and the Jacobian in one pass (shared trigonometry), e.g. for a
+    /// control cycle that needs both.
+    pub fn fk_and_jacobian(
+        &self,
+        q_rad: &[f64; 5],
+    ) -> Result<(crate::fk::Frame, Matrix6x5<f64>), KinematicsError> {
+        check_finite("q_rad", q_rad)?;
+        let c = self.chain(q_rad);
+        let j = to_matrix(&self.jacobian_columns(&c));
+        Ok((
+            crate::fk::Frame {
+                rotation: c.r,
+                position_mm: c.p,
+            },
+            j,
+        ))
+    }
+}
+
 pub(crate) fn to_matrix(cols: &JacobianColumns) -> Matrix6x5<f64> {
     let mut j = Matrix6x5::zeros();
     for i in 0..5 {

@@ -24,7 +24,7 @@
 //!   [`Irb6::ik_nearest`], [`Irb6::ik_branch`], [`Irb6::check_joint_limits`], with typed
 //!   reachability errors;
 //! - the 6×5 geometric Jacobian [`Irb6::jacobian`];
-//! - velocity resolution [`Irb6::resolve_velocity`] (weighted (2.69) by the Doolittle LU
+//! - velocity resolution [`Irb6::resolve_velocity`] / [`Irb6::resolve_joint_velocity`] (weighted (2.69) by the Doolittle LU
 //!   [`Lu5`] (2.70)–(2.71), singularity measure, damped fallback) and motor rates
 //!   [`Irb6::motor_rates_deg_s`] (2.72)–(2.76);
 //! - the 1-DOF chain (4.1)–(4.4): [`one_dof`].
@@ -70,7 +70,7 @@ pub use ik::{
     Branch, Elbow, IK_BASE_AXIS_TOLERANCE_MM, IK_ORIENTATION_TOLERANCE, IK_ROTATION_TOLERANCE,
     IkSolution, IkSolutions, Shoulder,
 };
-pub use velocity::{Lu5, Solver, VelocityConfig, VelocityStep};
+pub use velocity::{JointVelocity, Lu5, Solver, VelocityConfig, VelocityStep};
 
 /// Re-export of the nalgebra version this crate's API uses.
 pub use nalgebra;

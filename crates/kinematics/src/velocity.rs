@@ -21,7 +21,7 @@ use crate::math;
 /// **Singularity handling.** `μ = √(det(J_wᵀJ_w) / (L⁴ a2² a3² (R² + L²)))` ∈ [0, 1]
 /// (`R` = [`Irb6::reach_mm`]) is computed from the LU pivots. Below `manipulability_threshold`
 /// the step uses damped least squares `(J_wᵀJ_w + λ² I)⁻¹ J_wᵀ W du` with
-/// `λ² = λ_max² (1 − (μ/μ0)²)`, continuous at `μ = μ0`.
+/// `λ² = λ_max² (1 − μ/μ0)²` (Nakamura's schedule: continuous with zero slope at `μ = μ0`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VelocityConfig {
     rotation_length_mm: f64,
@@ -121,7 +121,21 @@ pub enum Solver {
     },
 }
 
-/// Result of one velocity step.
+/// Joint-space result of one velocity step (no motor rates), see
+/// [`Irb6::resolve_joint_velocity`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointVelocity {
+    /// Joint rates, rad/s.
+    pub dq_rad_s: [f64; 5],
+    /// `det(J_wᵀJ_w)` = product of the LU pivots, mm¹⁰ (0 when a pivot vanished).
+    pub det_jtj: f64,
+    /// Normalised manipulability `μ` ∈ [0, 1] (see [`VelocityConfig`]).
+    pub manipulability: f64,
+    /// Which solver produced `dq_rad_s`.
+    pub solver: Solver,
+}
+
+/// Result of one full velocity step (joint and motor rates), see [`Irb6::resolve_velocity`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VelocityStep {
     /// Joint rates, rad/s.
@@ -339,13 +353,29 @@ impl Irb6 {
         if r.is_finite() { math::sqrt(r) } else { 0.0 }
     }
 
-    /// One velocity step: Cartesian velocity `du = [vx, vy, vz (mm/s), ωx, ωy, ωz (rad/s)]`
-    /// (tool point, base axes) → joint rates (rad/s) → motor rates (motor deg/s).
+    /// Joint-space velocity step: Cartesian velocity `du = [vx, vy, vz (mm/s), ωx, ωy, ωz
+    /// (rad/s)]` (tool point, base axes) → joint rates (rad/s).
     ///
     /// Solves the weighted (2.69) through the Doolittle LU (2.70)–(2.71) of `J_wᵀJ_w`; reports
     /// `det(J_wᵀJ_w)` from the pivots and the manipulability; near a singularity (or on a zero
-    /// pivot) it falls back to damped least squares and says so in [`VelocityStep::solver`].
-    /// Never returns NaN: non-finite inputs or results are errors.
+    /// pivot) it falls back to damped least squares and says so in [`JointVelocity::solver`].
+    /// Defined for every finite `q` (also beyond the linkage dead points, unlike
+    /// [`resolve_velocity`](Self::resolve_velocity)). Never returns NaN.
+    pub fn resolve_joint_velocity(
+        &self,
+        q_rad: &[f64; 5],
+        du: &[f64; 6],
+        config: &VelocityConfig,
+    ) -> Result<JointVelocity, KinematicsError> {
+        check_finite("q_rad", q_rad)?;
+        check_finite("du", du)?;
+        let c = self.chain(q_rad);
+        self.solve_step(&c, du, config)
+    }
+
+    /// One full velocity step: [`resolve_joint_velocity`](Self::resolve_joint_velocity), then the
+    /// motor rates (motor deg/s) of (2.72)–(2.76) ([`motor_rates_deg_s`](Self::motor_rates_deg_s)),
+    /// sharing the trigonometry. Errors additionally when a screw linkage is at its dead point.
     pub fn resolve_velocity(
         &self,
         q_rad: &[f64; 5],
@@ -355,7 +385,26 @@ impl Irb6 {
         check_finite("q_rad", q_rad)?;
         check_finite("du", du)?;
         let c = self.chain(q_rad);
-        let cols = self.jacobian_columns(&c);
+        let j = self.solve_step(&c, du, config)?;
+        let t = &c.t;
+        let motor = self.motor_rates_from_trig(q_rad, t.sq2, t.cq2, t.s23, t.c23, &j.dq_rad_s)?;
+        Ok(VelocityStep {
+            dq_rad_s: j.dq_rad_s,
+            motor_rates_deg_s: motor,
+            det_jtj: j.det_jtj,
+            manipulability: j.manipulability,
+            solver: j.solver,
+        })
+    }
+
+    #[inline]
+    fn solve_step(
+        &self,
+        c: &crate::fk::Chain,
+        du: &[f64; 6],
+        config: &VelocityConfig,
+    ) -> Result<JointVelocity, KinematicsError> {
+        let cols = self.jacobian_columns(c);
         let l_mm = config.rotation_length_mm;
         let (a, b) = normal_equations(&cols, du, l_mm);
         let lu = Lu5::decompose(a);
@@ -379,9 +428,10 @@ impl Irb6 {
             None => {
                 let ratio = if mu0 > 0.0 { (mu / mu0).min(1.0) } else { 0.0 };
                 let lam_max = config.max_damping_mm;
-                // λ never below 1e-3 λ_max, so that the damped matrix is safely positive definite.
-                let lam2 =
-                    (lam_max * lam_max * (1.0 - ratio * ratio)).max(1e-6 * lam_max * lam_max);
+                // λ never below 1e-4 λ_max, so that the damped matrix is safely positive
+                // definite even when the plain LU failed at μ ≥ μ0.
+                let lam = lam_max * (1.0 - ratio);
+                let lam2 = (lam * lam).max(1e-8 * lam_max * lam_max);
                 let mut ad = a;
                 for (k, row) in ad.iter_mut().enumerate() {
                     row[k] += lam2;
@@ -399,11 +449,8 @@ impl Irb6 {
                 )
             }
         };
-        let t = &c.t;
-        let motor = self.motor_rates_from_trig(q_rad, t.sq2, t.cq2, t.s23, t.c23, &dq)?;
-        Ok(VelocityStep {
+        Ok(JointVelocity {
             dq_rad_s: dq,
-            motor_rates_deg_s: motor,
             det_jtj: det,
             manipulability: mu,
             solver,
