@@ -147,9 +147,16 @@ impl Bounds {
         }
     }
 
+    /// Clamp `x` (NaN passes through; callers check finiteness).
     #[inline]
     fn clamp(self, x: f64) -> f64 {
-        x.max(self.low).min(self.high)
+        if x < self.low {
+            self.low
+        } else if x > self.high {
+            self.high
+        } else {
+            x
+        }
     }
 }
 

@@ -193,6 +193,7 @@ pub struct AxisController {
     f0_mm: f64,
     prev_force_n: f64,
     primed: bool,
+    inv_dt_cache: (f64, f64),
     faults: FaultFlags,
     last: AxisState,
 }
@@ -237,6 +238,7 @@ impl AxisController {
             f0_mm: x0,
             prev_force_n: 0.0,
             primed: false,
+            inv_dt_cache: (1.0, 1.0),
             faults: FaultFlags::NONE,
             last,
         })
@@ -389,16 +391,19 @@ impl AxisController {
         }
         // save what the step mutates, to restore on a numerical blow-up
         let saved_filter: [f64; MAX_ORDER] = self.force_filter.state();
-        let saved_impedance = self.impedance;
-        let saved_reference = self.reference;
+        let saved_impedance = (self.impedance.position_mm(), self.impedance.velocity_mm_s());
+        let saved_reference = self.reference.raw_state();
         let saved_integrals = self.law.integrals();
-        let saved_detector = self.detector;
+        let saved_contact = self.detector.in_contact();
 
         let fr = self.config.reference_force_n;
         let force = self.force_filter.step(force_raw_n);
         let e = fr - force;
+        if dt_s.to_bits() != self.inv_dt_cache.0.to_bits() {
+            self.inv_dt_cache = (dt_s, 1.0 / dt_s);
+        }
         let mut e_dot = if self.primed {
-            -(force - self.prev_force_n) / dt_s
+            -(force - self.prev_force_n) * self.inv_dt_cache.1
         } else {
             0.0
         };
@@ -488,10 +493,11 @@ impl AxisController {
             && force.is_finite();
         if !all_finite {
             self.force_filter.set_state(saved_filter);
-            self.impedance = saved_impedance;
-            self.reference = saved_reference;
+            self.impedance
+                .set_state(saved_impedance.0, saved_impedance.1);
+            self.reference.set_raw_state(saved_reference);
             self.law.set_integrals(saved_integrals);
-            self.detector = saved_detector;
+            self.detector.set_in_contact(saved_contact);
             self.f0_mm = self.last.f0_mm;
             self.fault(Fault::NonFiniteState);
             return self.reject();

@@ -2,7 +2,7 @@
 //! transform with pre-warping. Fixed maximum order, no allocation.
 
 use crate::error::{ConfigError, Param, positive};
-use crate::math::{cos, sin, sqrt, tan};
+use crate::math::{cos, flush, sin, sqrt, tan};
 
 /// Largest supported filter order.
 pub const MAX_ORDER: usize = 8;
@@ -122,14 +122,15 @@ impl Iir {
     }
 
     /// Filter one sample (direct form II transposed):
-    /// `y = b0 x + s0`, `s_i = b_{i+1} x − a_{i+1} y + s_{i+1}`.
+    /// `y = b0 x + s0`, `s_i = b_{i+1} x − a_{i+1} y + s_{i+1}` (states below 1e-200 are
+    /// flushed to 0 so a decaying filter never runs on slow subnormal numbers).
     #[inline]
     pub fn step(&mut self, x: f64) -> f64 {
         let n = self.order;
         let y = self.b[0] * x + if n > 0 { self.s[0] } else { 0.0 };
         for i in 0..n {
             let next = if i + 1 < n { self.s[i + 1] } else { 0.0 };
-            self.s[i] = self.b[i + 1] * x - self.a[i + 1] * y + next;
+            self.s[i] = flush(self.b[i + 1] * x - self.a[i + 1] * y + next);
         }
         y
     }

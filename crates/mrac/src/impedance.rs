@@ -1,7 +1,7 @@
 //! The impedance filter (3.1) `E = M ẌC + B ẊC + K (XC − XR)`, one Cartesian axis.
 
 use crate::error::{ConfigError, Fault, Param, non_negative, positive};
-use crate::math::expm_companion;
+use crate::math::{expm_companion, flush};
 
 /// How a continuous second-order block is advanced over one sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -21,6 +21,7 @@ pub struct ImpedanceParams {
     mass: f64,
     damping: f64,
     stiffness: f64,
+    inv_mass: f64,
 }
 
 impl ImpedanceParams {
@@ -30,6 +31,7 @@ impl ImpedanceParams {
         mass: 1.0,
         damping: 6.32,
         stiffness: 10.0,
+        inv_mass: 1.0,
     };
 
     /// Validated parameters: `m > 0` (N·s²/mm), `b ≥ 0` (N·s/mm), `k > 0` (N/mm).
@@ -42,10 +44,12 @@ impl ImpedanceParams {
         damping_n_s_per_mm: f64,
         stiffness_n_per_mm: f64,
     ) -> Result<Self, ConfigError> {
+        let mass = positive(Param::Mass, mass_n_s2_per_mm)?;
         Ok(Self {
-            mass: positive(Param::Mass, mass_n_s2_per_mm)?,
+            mass,
             damping: non_negative(Param::Damping, damping_n_s_per_mm)?,
             stiffness: positive(Param::Stiffness, stiffness_n_per_mm)?,
+            inv_mass: 1.0 / mass,
         })
     }
 
@@ -169,6 +173,7 @@ impl ImpedanceFilter {
     ///
     /// # Errors
     /// A [`Fault`] (state unchanged) for non-finite inputs, `dt_s <= 0`, or a non-finite result.
+    #[inline]
     pub fn step(&mut self, force_error_n: f64, x_ref_mm: f64, dt_s: f64) -> Result<f64, Fault> {
         if !force_error_n.is_finite() {
             return Err(Fault::NonFiniteForce);
@@ -181,10 +186,11 @@ impl ImpedanceFilter {
             mass: m,
             damping: b,
             stiffness: k,
+            inv_mass,
         } = self.params;
         let (x, v) = match self.method {
             Discretisation::Euler => {
-                let a = (force_error_n - b * self.vc_mm_s - k * (self.xc_mm - x_ref_mm)) / m;
+                let a = (force_error_n - b * self.vc_mm_s - k * (self.xc_mm - x_ref_mm)) * inv_mass;
                 (self.xc_mm + dt_s * self.vc_mm_s, self.vc_mm_s + dt_s * a)
             }
             Discretisation::ExactZoh => {
@@ -206,12 +212,13 @@ impl ImpedanceFilter {
             return Err(Fault::NonFiniteState);
         }
         self.xc_mm = x;
-        self.vc_mm_s = v;
+        self.vc_mm_s = flush(v);
         Ok(x)
     }
 }
 
 /// Check a time step.
+#[inline]
 pub(crate) fn check_dt(dt_s: f64) -> Result<(), Fault> {
     if !dt_s.is_finite() {
         Err(Fault::NonFiniteDt)

@@ -66,6 +66,18 @@ mod imp {
 
 pub(crate) use imp::*;
 
+/// Values below this magnitude are flushed to zero in decaying states. Decaying states of a
+/// long-running loop (reference model, filter states in free motion, impedance velocity at
+/// rest) otherwise end in subnormal numbers, whose arithmetic is up to ~100× slower on x86 —
+/// real-time jitter. No physical quantity in N, mm, s is this small.
+pub(crate) const FLUSH_BELOW: f64 = 1e-200;
+
+/// `x`, or 0 if `|x| < FLUSH_BELOW`.
+#[inline]
+pub(crate) fn flush(x: f64) -> f64 {
+    if x.abs() < FLUSH_BELOW { 0.0 } else { x }
+}
+
 /// `e^{A t}` of the companion matrix `A = [[0, 1], [-w2, -c]]` (the form of (3.1) and (3.11)),
 /// returned row-major as `[[p11, p12], [p21, p22]]`.
 ///

@@ -3,7 +3,7 @@
 
 use crate::error::{ConfigError, Fault, Param, positive};
 use crate::impedance::{Discretisation, check_dt};
-use crate::math::expm_companion;
+use crate::math::{expm_companion, flush};
 
 /// The desired course of the force error.
 ///
@@ -108,6 +108,16 @@ impl ReferenceModel {
         }
     }
 
+    /// The mutable state `(em, ėm, active)`, for save/restore.
+    pub(crate) const fn raw_state(&self) -> (f64, f64, bool) {
+        (self.em_n, self.em_dot_n_s, self.active)
+    }
+
+    /// Restore a state saved by [`Self::raw_state`].
+    pub(crate) fn set_raw_state(&mut self, s: (f64, f64, bool)) {
+        (self.em_n, self.em_dot_n_s, self.active) = s;
+    }
+
     /// Shift the transient by `delta_n` (used when the reference force is changed in contact,
     /// so the error follows a prescribed second-order course to the new reference).
     pub fn shift(&mut self, delta_n: f64) {
@@ -120,6 +130,7 @@ impl ReferenceModel {
     ///
     /// # Errors
     /// [`Fault::NonFiniteDt`] / [`Fault::NonPositiveDt`] (state unchanged).
+    #[inline]
     pub fn step(&mut self, dt_s: f64) -> Result<(f64, f64), Fault> {
         check_dt(dt_s)?;
         if self.active {
@@ -140,8 +151,8 @@ impl ReferenceModel {
             if !(a.is_finite() && b.is_finite()) {
                 return Err(Fault::NonFiniteState);
             }
-            self.em_n = a;
-            self.em_dot_n_s = b;
+            self.em_n = flush(a);
+            self.em_dot_n_s = flush(b);
         }
         Ok((self.em_n, self.em_dot_n_s))
     }

@@ -5,7 +5,9 @@
 mod common;
 
 use common::Spring;
-use mrac::{AdaptationMode, AxisConfig, AxisController, Discretisation, ImpedanceParams};
+use mrac::{
+    AdaptationMode, AxisConfig, AxisController, Discretisation, FreeMotion, ImpedanceParams,
+};
 use proptest::prelude::*;
 
 fn settle(k: f64, k_e: f64, x_e: f64, x_r: f64, f_r: f64, method: Discretisation) -> (f64, bool) {
@@ -16,6 +18,9 @@ fn settle(k: f64, k_e: f64, x_e: f64, x_r: f64, f_r: f64, method: Discretisation
     cfg.impedance = ImpedanceParams::new(m, b, k).unwrap();
     cfg.impedance_method = method;
     cfg.adaptation = AdaptationMode::Off;
+    // the literal (3.1)–(3.4): the filter runs before contact too, so E = fR pushes XC into
+    // the surface even when xR = xE (with TrackReference XC would rest at xR = xE, F = 0)
+    cfg.free_motion = FreeMotion::Filter;
     cfg.reference_force_n = f_r;
     let env = Spring {
         k_e_n_per_mm: k_e,
@@ -49,7 +54,7 @@ proptest! {
         let ess = k / (k + k_e) * ((f_r + k_e * x_e) - k_e * x_r); // (3.6)
         for method in [Discretisation::ExactZoh, Discretisation::Euler] {
             let (e, contact) = settle(k, k_e, x_e, x_r, f_r, method);
-            prop_assert!(contact);
+            prop_assert!(contact || f_r * k_e / (k + k_e) < 1.0, "contact (F_ss above the 1 N threshold)");
             prop_assert!(
                 (e - ess).abs() < 1e-6 * (1.0 + ess.abs()),
                 "{method:?}: e = {e} N, (3.6) = {ess} N"
