@@ -114,6 +114,9 @@ impl AxisConfig {
 pub struct AxisState {
     /// Control trajectory `XC` for the position loop, mm. Always finite.
     pub xc_mm: f64,
+    /// Its rate `ẊC` (the impedance filter's velocity state; 0 while tracking in free
+    /// motion), mm/s.
+    pub xc_velocity_mm_s: f64,
     /// Adaptive reference `xR` (3.8), mm.
     pub x_ref_mm: f64,
     /// Desired free-motion trajectory, mm.
@@ -464,6 +467,7 @@ impl AxisController {
         };
         let state = AxisState {
             xc_mm: xc,
+            xc_velocity_mm_s: self.impedance.velocity_mm_s(),
             x_ref_mm: out.x_ref_mm,
             x_desired_mm: self.x_desired_mm,
             f0_mm: self.f0_mm,

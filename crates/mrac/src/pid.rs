@@ -1,6 +1,6 @@
 //! A plain PID *external* force controller, the Fig. 5.10 baseline.
 //!
-//! The thesis only says it was "realised on the ASEA robot after Dégoulange and Dauchez [43]"
+//! The thesis only says it was "realised on the ASEA robot after Dégoulange and Dauchez \[43\]"
 //! (External force control of an industrial PUMA 560 robot, J. Robotic Systems 11(6), 1994) and
 //! that it works on soft surfaces and below ≈ 10 N on the hard table but overshoots strongly
 //! and keeps oscillating at 40 N (Fig. 5.10). External force control wraps the unchanged

@@ -163,6 +163,20 @@ mod tests {
     use super::*;
 
     #[test]
+    fn decayed_transient_reaches_exact_zero_not_subnormals() {
+        for method in [Discretisation::Euler, Discretisation::ExactZoh] {
+            let mut r = ReferenceModel::new(1.0, 20.0, method).unwrap();
+            r.start_contact(10.0);
+            for _ in 0..200_000 {
+                let (em, emd) = r.step(1e-3).unwrap();
+                assert!(em == 0.0 || em.abs() >= 1e-200, "{em}");
+                assert!(emd == 0.0 || emd.abs() >= 1e-200, "{emd}");
+            }
+            assert_eq!((r.em_n(), r.em_dot_n_s()), (0.0, 0.0));
+        }
+    }
+
+    #[test]
     fn idle_model_follows_and_parameters_are_validated() {
         let mut r = ReferenceModel::new(1.0, 20.0, Discretisation::Euler).unwrap();
         r.follow(10.0, 0.5);

@@ -235,3 +235,39 @@ fn printed_5_1_filter_leaves_a_3_percent_force_error() {
     );
     assert!((force - 10.0 / dc).abs() < 0.01, "true force {force} N");
 }
+
+/// (4.5) prints the contact condition `Xm < Xe` with `Fc = Ke (Xm − Xe)`: a force that is
+/// *negative* while in contact, which contradicts (3.2)/(3.3) and §4's `Fr = +10 N`. With that
+/// literal environment and fR = +10 N no positive force can ever be produced (the wrong version
+/// fails); the law itself only needs `F = +kE (X − XE)` along the axis, so a surface on the −x
+/// side works with a negative reference (as §5.2's `Fz = −40 N`).
+#[test]
+fn contact_side_is_set_by_the_sign_of_the_reference() {
+    let x_e = 30.0;
+    let k_e = 64.0;
+    // literal (4.5): contact for X < XE, F = kE (X − XE) ≤ 0
+    let literal_4_5 = |x: f64| if x < x_e { k_e * (x - x_e) } else { 0.0 };
+    let run = |f_r: f64, start: f64, speed: f64| {
+        let mut cfg = config(Discretisation::ExactZoh, FLawSign::Derived);
+        cfg.reference_force_n = f_r;
+        let mut axis = AxisController::new(cfg, start).unwrap();
+        let dt = 1e-3;
+        let mut x = start;
+        let mut max_force: f64 = f64::NEG_INFINITY;
+        for n in 0..30_000u32 {
+            let f = literal_4_5(x);
+            max_force = max_force.max(f);
+            x = axis
+                .step_tracking(f, start + speed * dt * f64::from(n), dt)
+                .xc_mm;
+        }
+        (axis.state(), max_force)
+    };
+    // approaching from above (decreasing X) with fR = +10 N as §4: never a positive force
+    let (s, max_force) = run(10.0, 35.0, -20.0);
+    assert!(max_force <= 0.0 && (s.force_n - 10.0).abs() > 5.0);
+    // the same surface with fR = −10 N: converges to (3.7) xE + fR/kE, below the surface
+    let (s, _) = run(-10.0, 35.0, -20.0);
+    assert!((s.force_n + 10.0).abs() < 0.05, "{}", s.force_n);
+    assert!((s.f_mm - (x_e - 10.0 / k_e)).abs() < 0.01);
+}
