@@ -1181,3 +1181,52 @@ fn public_driver_sequences() {
         "0x04 at the end"
     );
 }
+
+#[test]
+fn hardware_reset_pin() {
+    let (mut bus, drv) = bus_and_driver(0);
+    init(&mut bus, &drv, FilterParams { kp: 5, ..NO_FILTER });
+    bus.chip_mut(0).unwrap().add_counts(77);
+    let t = bus.now_ns();
+    bus.chip_mut(0).unwrap().hardware_reset(t);
+    assert_eq!(bus.read_u8(drv.ports.command), 0x00);
+    assert!(bus.chip(0).unwrap().in_reset(t + 1_499_999));
+    assert!(!bus.chip(0).unwrap().in_reset(t + 1_500_000));
+    bus.advance_ns(1_500_000);
+    assert_eq!(bus.read_u8(drv.ports.command), 0x84);
+    let c = bus.chip(0).unwrap();
+    assert_eq!(c.actual_position(), 0, "position becomes home");
+    assert_eq!(c.filter(), NO_FILTER);
+    assert!(c.output_is_8bit());
+    assert_eq!(
+        c.log().last().map(|e| e.event),
+        Some(LogEvent::HardwareReset)
+    );
+}
+
+/// A 1024-line encoder (4096 counts/rev) with one index per revolution: successive captures
+/// differ by an integer multiple of 4 × lines (HARDWARE.md §1.4).
+#[test]
+fn index_captures_are_one_revolution_apart() {
+    let (mut bus, drv) = bus_and_driver(0);
+    drv.reset(&mut bus).unwrap();
+    let seq = [(false, false), (true, false), (true, true), (false, true)];
+    let mut captures = Vec::new();
+    let mut phase = 0usize;
+    let mut pos: i64 = 0;
+    for _rev in 0..3 {
+        drv.sip(&mut bus).unwrap();
+        for _ in 0..4096 {
+            phase = (phase + 1) % 4;
+            pos += 1;
+            let (a, b) = seq[phase];
+            let t = bus.now_ns();
+            // the marker sits at angle 0 of each revolution (pos ≡ 100 mod 4096, A = B = 0)
+            let idx = pos.rem_euclid(4096) == 100;
+            bus.chip_mut(0).unwrap().encoder_input(a, b, idx, t);
+        }
+        captures.push(drv.read_index_position(&mut bus).unwrap());
+    }
+    assert_eq!(captures, vec![100, 100 + 4096, 100 + 2 * 4096]);
+    assert_eq!(bus.chip(0).unwrap().encoder_errors(), 0);
+}

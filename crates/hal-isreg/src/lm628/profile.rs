@@ -48,6 +48,8 @@ pub(crate) struct Profile {
     pub target_fp: i64,
     /// Mode.
     pub mode: ProfileMode,
+    /// One-entry cache of the stopping distance: (w, a, D(w)).
+    dcache: (i64, i64, i64),
 }
 
 impl Profile {
@@ -60,6 +62,7 @@ impl Profile {
             vmax: 0,
             target_fp: 0,
             mode: ProfileMode::Hold,
+            dcache: (0, 0, 0),
         }
     }
 
@@ -83,6 +86,26 @@ impl Profile {
         } else {
             d as i64
         }
+    }
+
+    /// `D(w)` through a one-entry cache, using `D(w + a) = D(w) + w` and
+    /// `D(w − a) = D(w) − (w − a)` (for `w − a ≥ 0`), so that a ramp or cruise needs no division.
+    #[inline]
+    fn stop_distance_cached(&mut self, w: i64, a: i64) -> i64 {
+        let (cw, ca, cd) = self.dcache;
+        let d = if ca != a || cd == i64::MAX {
+            Self::stop_distance(w, a)
+        } else if w == cw {
+            cd
+        } else if w == cw + a && cw >= 0 {
+            cd.saturating_add(cw)
+        } else if w == cw - a && w >= 0 {
+            cd - w
+        } else {
+            Self::stop_distance(w, a)
+        };
+        self.dcache = (w, a, d);
+        d
     }
 
     /// Advances one sample. Returns `true` when the generator has just finished (position mode
@@ -158,9 +181,9 @@ impl Profile {
             } else {
                 u
             };
-            if r - cand >= Self::stop_distance(cand, a) {
+            if r - cand >= self.stop_distance_cached(cand, a) {
                 cand
-            } else if cand > u && r - u >= Self::stop_distance(u, a) {
+            } else if cand > u && r - u >= self.stop_distance_cached(u, a) {
                 u
             } else if r < u && u <= a {
                 r // final partial step lands on the target
@@ -219,6 +242,35 @@ mod tests {
             }
             assert_eq!(Profile::stop_distance(w, a), s, "w={w} a={a}");
         }
+    }
+
+    #[test]
+    fn cached_stop_distance_equals_direct() {
+        let mut p = Profile::new();
+        let a = 777;
+        let mut w = 0i64;
+        // ramp up, cruise, ramp down, jumps: the cache must always agree with the formula
+        let mut seq = Vec::new();
+        for _ in 0..50 {
+            w += a;
+            seq.push(w);
+        }
+        seq.extend([w, w, w + 5, w + 5 - a, 3 * a, 2 * a, a, 0, 10 * a]);
+        for _ in 0..20 {
+            w -= a;
+            seq.push(w.max(0));
+        }
+        for &x in &seq {
+            assert_eq!(
+                p.stop_distance_cached(x, a),
+                Profile::stop_distance(x, a),
+                "w={x}"
+            );
+        }
+        assert_eq!(
+            p.stop_distance_cached(5000, 3),
+            Profile::stop_distance(5000, 3)
+        );
     }
 
     #[test]
