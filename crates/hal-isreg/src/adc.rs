@@ -16,6 +16,18 @@
 //! `code = clamp(round(v / LSB), −2048, 2047)`, LSB = 20 V / 4096 = 4.8828 mV.
 //!
 //! JR3 scaling (thesis §5, HARDWARE.md §4): Fz 22 N/V, Fx/Fy 11 N/V, Mz 1 N·m/V.
+//!
+//! ```
+//! # #[cfg(feature = "emulator")] {
+//! use hal_isreg::XtBus;
+//! use hal_isreg::adc::{AdcDriver, DEFAULT_ADC_BASE, Jr3Scaling, read_jr3};
+//! let mut bus = XtBus::with_defaults();
+//! bus.adc_mut().set_input_v(2, 40.0 / 22.0).unwrap(); // Fz = 40 N
+//! let r = read_jr3(&mut bus, &AdcDriver::new(DEFAULT_ADC_BASE), &Jr3Scaling::default()).unwrap();
+//! assert!((r.fz_n - 40.0).abs() < 0.06);
+//! assert!(!r.any_saturated());
+//! # }
+//! ```
 
 use core::fmt;
 

@@ -10,6 +10,21 @@
 //! 65536 → 0 lasts half of the 55 ms period. For loop timing reprogram counter 0 to mode 2
 //! (rate generator, −1 per clock) with [`PitDriver::program`]; [`ticks_between`] converts two
 //! readings to elapsed clock ticks in either mode.
+//!
+//! ```
+//! # #[cfg(feature = "emulator")] {
+//! use hal_isreg::XtBus;
+//! use hal_isreg::pit::{DEFAULT_PIT_BASE, PitDriver, PitMode, ticks_between, ticks_to_s};
+//! let mut bus = XtBus::with_defaults();
+//! let pit = PitDriver::new(DEFAULT_PIT_BASE);
+//! pit.program(&mut bus, 0, PitMode::RateGenerator, 0); // 65536-tick period, −1 per tick
+//! let a = pit.read_counter(&mut bus, 0);
+//! bus.advance_ns(5_000_000); // the firmware's cycle: 5 ms
+//! let b = pit.read_counter(&mut bus, 0);
+//! let dt = ticks_to_s(u64::from(ticks_between(a, b, PitMode::RateGenerator)));
+//! assert!((dt - 0.005).abs() < 5e-6);
+//! # }
+//! ```
 
 use crate::bus::IoBus;
 

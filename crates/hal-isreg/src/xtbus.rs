@@ -178,8 +178,13 @@ impl XtBus {
                 }
             }
         }
+        Ok(Self::build(&cfg))
+    }
+
+    /// Builds the bus without checking the map (callers checked it).
+    fn build(cfg: &XtBusConfig) -> Self {
         let board = Isreg2Board::new(cfg.lm628, cfg.dac_span_v);
-        Ok(Self {
+        Self {
             now_ns: 0,
             io_cycle_ns: u64::from(cfg.io_cycle_ns),
             board_bases: cfg.board_bases,
@@ -190,17 +195,14 @@ impl XtBus {
             pit: Pit8253::new(cfg.pit),
             unmapped_reads: 0,
             unmapped_writes: 0,
-        })
+        }
     }
 
-    /// The bus with the default map (see [`XtBusConfig::default`]).
+    /// The bus with the default map (see [`XtBusConfig::default`]; the map is valid, which a
+    /// unit test checks through [`XtBus::new`]).
     #[must_use]
     pub fn with_defaults() -> Self {
-        match Self::new(XtBusConfig::default()) {
-            Ok(b) => b,
-            // the default map is checked by a unit test; this arm is unreachable in practice
-            Err(_) => unreachable_default(),
-        }
+        Self::build(&XtBusConfig::default())
     }
 
     /// Bus time, ns.
@@ -323,22 +325,6 @@ impl XtBus {
     #[must_use]
     pub const fn unmapped_accesses(&self) -> (u64, u64) {
         (self.unmapped_reads, self.unmapped_writes)
-    }
-}
-
-#[cold]
-fn unreachable_default() -> XtBus {
-    // Only reached if the hard-coded default map were inconsistent; build a bus with no
-    // devices rather than panicking.
-    let cfg = XtBusConfig {
-        board_bases: [None; BOARDS],
-        adc_base: None,
-        pit_base: None,
-        ..XtBusConfig::default()
-    };
-    match XtBus::new(cfg) {
-        Ok(b) => b,
-        Err(_) => unreachable_default(),
     }
 }
 

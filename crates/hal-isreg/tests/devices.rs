@@ -213,3 +213,58 @@ fn board_ports_route_to_the_right_chip() {
     assert!(bus.channel_ports(2).is_none());
     assert_eq!(bus.channel_ports(5).unwrap().command, 0x282);
 }
+
+/// Units end to end: 1 rev/s in velocity mode (word from deg/s at 1/640 s) moves the counter
+/// 4096 counts per second once at speed; 1 rev/s² reaches it in 1 s.
+#[test]
+fn units_end_to_end_velocity_mode() {
+    use hal_isreg::lm628::FilterParams;
+    use hal_isreg::lm628::driver::{Lm628Driver, Load, Trajectory};
+    use hal_isreg::units::{accel_word_from_deg_s2, signed_velocity_from_deg_s};
+    let ts = SamplePeriod::DEFAULT;
+    let (v, fwd) = signed_velocity_from_deg_s(-360.0, ts).unwrap();
+    let a = accel_word_from_deg_s2(360.0, ts).unwrap();
+    let mut bus = XtBus::with_defaults();
+    let drv = Lm628Driver::new(bus.channel_ports(1).unwrap());
+    drv.reset(&mut bus).unwrap();
+    drv.port12(&mut bus).unwrap();
+    drv.lfil(
+        &mut bus,
+        &FilterParams {
+            kp: 10,
+            ki: 0,
+            kd: 0,
+            il: 0,
+            ds: 0,
+        },
+    )
+    .unwrap();
+    drv.udf(&mut bus).unwrap();
+    let t = Trajectory {
+        accel: Some(Load::absolute(a)),
+        ..Trajectory::velocity(v, fwd)
+    };
+    drv.ltrj(&mut bus, &t).unwrap();
+    drv.stt(&mut bus).unwrap();
+    let mut samples_to_speed = None;
+    for n in 1..=1280u32 {
+        bus.sample();
+        let c = bus.chip_mut(1).unwrap();
+        let d = c.desired_position().wrapping_sub(c.actual_position());
+        c.add_counts(d);
+        if samples_to_speed.is_none() && c.desired_velocity_fp() == -(v as i32) {
+            samples_to_speed = Some(n);
+        }
+    }
+    // 419430 / 655 = 640.4 → at speed after 641 samples ≈ 1 s
+    assert_eq!(samples_to_speed, Some(641));
+    let p1 = drv.read_real_position(&mut bus).unwrap();
+    for _ in 0..640 {
+        bus.sample();
+        let c = bus.chip_mut(1).unwrap();
+        let d = c.desired_position().wrapping_sub(c.actual_position());
+        c.add_counts(d);
+    }
+    let p2 = drv.read_real_position(&mut bus).unwrap();
+    assert!((p2 - p1 + 4096).abs() <= 1, "{} counts in 1 s", p2 - p1);
+}

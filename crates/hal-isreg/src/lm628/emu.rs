@@ -13,6 +13,32 @@
 //! * **Encoder input** between samples: [`Lm628Emu::add_counts`] (fast path) or quadrature edges
 //!   [`Lm628Emu::encoder_input`] (A, B, index; 4× decoding).
 //!
+//! # Example: drive one chip directly (no bus)
+//! ```
+//! use hal_isreg::lm628::emu::{Lm628Config, Lm628Emu};
+//! use hal_isreg::lm628::{opcode, status};
+//!
+//! let mut chip = Lm628Emu::new(Lm628Config::default());
+//! let mut t = 0u64; // bus time, ns
+//! assert_eq!(chip.read_command_port(t), status::AFTER_RESET); // 0x84
+//! chip.write_command_port(opcode::PORT12, t);
+//! t += 20_000; // wait out the busy time
+//! chip.write_command_port(opcode::LTRJ, t);
+//! t += 20_000;
+//! for w in [0x000Au16, 0x0001, 0x0000, 0x0000, 0x0100] {
+//!     // velocity 1.0 counts/sample, target 256 counts (the accel stays 0 after reset)
+//!     chip.write_data_port((w >> 8) as u8, t);
+//!     chip.write_data_port(w as u8, t);
+//!     t += 20_000;
+//! }
+//! chip.write_command_port(opcode::STT, t);
+//! chip.sample(); // STT takes effect at the next sample
+//! assert!(!chip.motor_off());
+//! chip.encoder_input(true, false, false, t); // one quadrature edge: +1 count
+//! assert_eq!(chip.actual_position(), 1);
+//! assert_eq!(chip.violation_count(), 0);
+//! ```
+//!
 //! # Documented choices for UNVERIFIED facts (also in `docs/errata/hardware.md`)
 //! * Busy lasts 20 µs (datasheet: "normally 15–25 µs"), RESET 1.5 ms (the "< 1.5 ms" bound);
 //!   during a reset the status reads 0x00 and every write is ignored.
@@ -197,7 +223,7 @@ pub enum Violation {
     IllegalEncoderTransition,
 }
 
-/// One entry of the command log.
+/// One entry of the command log (status reads are not logged: they are polled too often).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LogEvent {
     /// A command byte was accepted.
