@@ -56,6 +56,8 @@ use core::f64::consts::TAU;
 pub const LSB_PER_REV: f64 = 4096.0;
 /// LSB per radian, `L = 4096 / 2π`.
 pub const LSB_PER_RAD: f64 = LSB_PER_REV / TAU;
+/// Radians per LSB, `2π / 4096`.
+pub const RAD_PER_LSB: f64 = TAU / LSB_PER_REV;
 /// Shortest accepted step, seconds (1 ns).
 pub const MIN_STEP_S: f64 = 1.0e-9;
 /// Longest accepted step, seconds (50 µs = 20 kHz; a tiny rounding allowance is accepted).
@@ -229,6 +231,8 @@ struct Discretisation {
     lam: [f64; 3],
     /// `exp(−dt/t2)`.
     alpha: f64,
+    /// `1/dt`.
+    inv_dt: f64,
 }
 
 /// Exact discretisation of the small-signal closed loop with first-order-hold input.
@@ -267,11 +271,12 @@ fn discretise(ka: f64, t1: f64, t2: f64, dt: f64) -> Discretisation {
         gam: [e(0, 3), e(1, 3), e(2, 3)],
         lam: [e(0, 4), e(1, 4), e(2, 4)],
         alpha: libm::exp(-dt / t2),
+        inv_dt: 1.0 / dt,
     }
 }
 
 /// `n(δ) = δ − L sin(δ/L)`: the part of the error the linear model gets wrong (LSB).
-#[inline]
+#[inline(always)]
 fn residual_lsb(delta_lsb: f64) -> f64 {
     let x = delta_lsb * (1.0 / LSB_PER_RAD);
     if x.abs() < 0.1 {
@@ -283,6 +288,25 @@ fn residual_lsb(delta_lsb: f64) -> f64 {
             * (1.0 / 6.0 + x2 * (-1.0 / 120.0 + x2 * (1.0 / 5040.0 - x2 * (1.0 / 362_880.0))))
     } else {
         delta_lsb - LSB_PER_RAD * sincos_lsb(delta_lsb).0
+    }
+}
+
+/// `(n(δ), κ(δ))` with `κ = 1 − cos(δ/L)`, the deficit of the multipliers' slope.
+#[inline(always)]
+fn residual_and_deficit(delta_lsb: f64) -> (f64, f64) {
+    let x = delta_lsb * (1.0 / LSB_PER_RAD);
+    if x.abs() < 0.1 {
+        let x2 = x * x;
+        let n = LSB_PER_RAD
+            * x
+            * x2
+            * (1.0 / 6.0 + x2 * (-1.0 / 120.0 + x2 * (1.0 / 5040.0 - x2 * (1.0 / 362_880.0))));
+        // 1 − cos x = x²/2 − x⁴/24 + x⁶/720 − x⁸/40320 (+ O(x¹⁰) < 3e-17).
+        let k = x2 * (0.5 + x2 * (-1.0 / 24.0 + x2 * (1.0 / 720.0 - x2 * (1.0 / 40_320.0))));
+        (n, k)
+    } else {
+        let (s, c) = sincos_lsb(delta_lsb);
+        (delta_lsb - LSB_PER_RAD * s, 1.0 - c)
     }
 }
 
@@ -302,11 +326,14 @@ pub struct Ad2s90 {
     params: Ad2s90Params,
     ka: f64,
     k2: f64,
+    inv_k2: f64,
     c: f64,
     vmax_lsb_s: f64,
     disc: Discretisation,
     disc_sub: Discretisation,
     sincos_cache: SinCosCache,
+    /// `sin`/`cos` of the last predicted per-step rotation `φ' dt`.
+    rot_cache: SinCosCache,
     // State.
     v: f64,
     z: f64,
@@ -335,11 +362,13 @@ impl Ad2s90 {
             params,
             ka,
             k2: params.loop_gain.k2(),
+            inv_k2: 1.0 / params.loop_gain.k2(),
             c: ka * (params.t1_s - params.t2_s),
             vmax_lsb_s: params.max_tracking_rps * LSB_PER_REV,
             disc: discretise(ka, params.t1_s, params.t2_s, dt),
             disc_sub: discretise(ka, params.t1_s, params.t2_s, dt / SUBSTEPS as f64),
             sincos_cache: SinCosCache::new(),
+            rot_cache: SinCosCache::new(),
             v: 0.0,
             z: 0.0,
             phi: 0.0,
@@ -472,14 +501,58 @@ impl Ad2s90 {
         };
         self.prev_input = PrevInput::Angle(th1);
         let dth = th1 - th0;
+        if let Some(out) = self.step_small_signal(th0, th1) {
+            return Ok(out);
+        }
         // Ideal multipliers + demodulator: L·sin((θ − φ)/L), via the residual for accuracy.
-        Ok(self.integrate(
-            |frac, phi| {
-                let d = th0 + frac * dth - phi;
-                d - residual_lsb(d)
-            },
-            dt_s,
-        ))
+        Ok(self.integrate(AngleInput { th0, dth }, dt_s))
+    }
+
+    /// The common case of [`Ad2s90::step`], the same algorithm as [`Ad2s90::integrate`]
+    /// specialised for small errors (|θ−φ| < 0.01 rad, where `n = L x³ (1/6 − x²/120)` to
+    /// 1e-13 LSB) and no saturation, arranged so the tiny residual terms come last. `None`
+    /// if the general path is needed.
+    #[inline(always)]
+    fn step_small_signal(&mut self, th0: f64, th1: f64) -> Option<StepOutput> {
+        if self.saturated {
+            return None;
+        }
+        let d = &self.disc;
+        let x0 = [self.v, self.z, self.phi];
+        let vel0 = x0[0] + self.c * x0[1];
+        let phi_hat = x0[2] + vel0 * d.dt_s;
+        let a0 = (th0 - x0[2]) * RAD_PER_LSB;
+        let a1 = (th1 - phi_hat) * RAD_PER_LSB;
+        if !(a0.abs() < 0.01 && a1.abs() < 0.01) {
+            return None;
+        }
+        let (q0, q1) = (a0 * a0, a1 * a1);
+        let n0 = LSB_PER_RAD * a0 * q0 * (1.0 / 6.0 - q0 * (1.0 / 120.0));
+        let n1 = LSB_PER_RAD * a1 * q1 * (1.0 / 6.0 - q1 * (1.0 / 120.0));
+        let kappa1 = q1 * (0.5 - q1 * (1.0 / 24.0));
+        // u0 = φ0 + e0 + offset = θ0 − n0 + offset; ramp r = (Δθ − (n1 − n0)) / dt.
+        let u_lin = th0 + self.params.integrator_offset_lsb;
+        let r_lin = (th1 - th0) * d.inv_dt;
+        let dn = (n1 - n0) * d.inv_dt;
+        let mut x1 = [0.0; 3];
+        for (i, xi) in x1.iter_mut().enumerate() {
+            let base = d.phi[i][0] * x0[0]
+                + d.phi[i][1] * x0[1]
+                + d.phi[i][2] * x0[2]
+                + d.gam[i] * u_lin
+                + d.lam[i] * r_lin;
+            *xi = base - (d.gam[i] * n0 + d.lam[i] * dn);
+        }
+        let vel1 = x1[0] + self.c * x1[1];
+        if vel1.abs() > self.vmax_lsb_s
+            || x1[0].abs() > self.vmax_lsb_s
+            || (kappa1 * (x1[2] - phi_hat)).abs() > CORRECTOR_TOL_LSB
+        {
+            return None;
+        }
+        let e0 = (th0 - x0[2]) - n0;
+        let dt = d.dt_s;
+        Some(self.commit(x1, false, e0, dt))
     }
 
     /// Envelope path: demodulated stator amplitudes at the end of the step (volts, see
@@ -500,16 +573,80 @@ impl Ad2s90 {
         self.prev_input = PrevInput::Envelope(env.sin_v, env.cos_v);
         let (ds, dc) = (env.sin_v - s0, env.cos_v - c0);
         let g = LSB_PER_RAD / self.params.nominal_signal_peak_v;
-        let mut cache = self.sincos_cache;
-        let out = self.integrate(
-            |frac, phi| {
-                let (sp, cp) = cache.get(phi);
-                g * ((s0 + frac * ds) * cp - (c0 + frac * dc) * sp)
-            },
-            dt_s,
-        );
-        self.sincos_cache = cache;
-        Ok(out)
+        if let Some(out) = self.step_envelope_fast(s0, c0, env.sin_v, env.cos_v, g) {
+            return Ok(out);
+        }
+        let input = EnvelopeInput {
+            s0,
+            c0,
+            ds,
+            dc,
+            g,
+            cache: self.sincos_cache,
+        };
+        Ok(self.integrate(input, dt_s))
+    }
+
+    /// The common case of [`Ad2s90::step_envelope`]: the same predictor as
+    /// [`Ad2s90::integrate`] (no saturation, corrector not needed), with `sin`/`cos` of the
+    /// predicted angle obtained by rotating the cached `sin φ0, cos φ0` by the cached rotation
+    /// `φ' dt` (both refreshed by tiny exact rotations and re-synchronised periodically).
+    #[inline(always)]
+    fn step_envelope_fast(
+        &mut self,
+        s0: f64,
+        c0: f64,
+        s1: f64,
+        c1: f64,
+        g: f64,
+    ) -> Option<StepOutput> {
+        if self.saturated {
+            return None;
+        }
+        let d = &self.disc;
+        let x0 = [self.v, self.z, self.phi];
+        let (sp, cp) = self.sincos_cache.get(x0[2]);
+        let e0 = g * (s0 * cp - c0 * sp);
+        let vel0 = x0[0] + self.c * x0[1];
+        let dhat = vel0 * d.dt_s;
+        let (sd, cd) = self.rot_cache.get(dhat);
+        // Multipliers with the end-of-step inputs at φ̂ = φ0 + dhat.
+        let a = g * (s1 * cp - c1 * sp);
+        let b = g * (s1 * sp + c1 * cp);
+        let e1 = a * cd - b * sd;
+        let kappa1 = 1.0 - (b * cd + a * sd) * RAD_PER_LSB;
+        let u0 = x0[2] + e0 + self.params.integrator_offset_lsb;
+        let r = (e1 - e0 + dhat) * d.inv_dt;
+        let mut x1 = [0.0; 3];
+        for (i, xi) in x1.iter_mut().enumerate() {
+            *xi = d.phi[i][0] * x0[0]
+                + d.phi[i][1] * x0[1]
+                + d.phi[i][2] * x0[2]
+                + d.gam[i] * u0
+                + d.lam[i] * r;
+        }
+        let vel1 = x1[0] + self.c * x1[1];
+        let eps = x1[2] - (x0[2] + dhat);
+        if vel1.abs() > self.vmax_lsb_s
+            || x1[0].abs() > self.vmax_lsb_s
+            || (kappa1 * eps).abs() > CORRECTOR_TOL_LSB
+        {
+            return None;
+        }
+        // sin/cos at φ1 = φ̂ + ε for the next step (tiny rotation when possible).
+        let (sh, ch) = (sp * cd + cp * sd, cp * cd - sp * sd);
+        let fresh = self.sincos_cache.fresh.max(self.rot_cache.fresh);
+        if eps.abs() <= 0.05 && fresh < 4096 {
+            let (se, ce) = tiny_rotation(eps);
+            self.sincos_cache = SinCosCache {
+                phi: x1[2],
+                s: sh * ce + ch * se,
+                c: ch * ce - sh * se,
+                fresh: fresh + 1,
+            };
+        }
+        let dt = d.dt_s;
+        Some(self.commit(x1, false, e0, dt))
     }
 
     /// Carrier path: instantaneous stator and reference voltages at the end of the step. The
@@ -536,33 +673,30 @@ impl Ad2s90 {
         let (ds, dc, dr) = (sample.sin_v - s0, sample.cos_v - c0, sample.ref_v - r0);
         let g =
             2.0 * LSB_PER_RAD / (self.params.nominal_signal_peak_v * self.params.reference_peak_v);
-        let mut cache = self.sincos_cache;
-        let out = self.integrate(
-            |frac, phi| {
-                let (sp, cp) = cache.get(phi);
-                // Ratio multipliers and subtractor: the error on the carrier, V …
-                let e_carrier = (s0 + frac * ds) * cp - (c0 + frac * dc) * sp;
-                // … and the phase-sensitive demodulator (× reference).
-                g * e_carrier * (r0 + frac * dr)
-            },
-            dt_s,
-        );
-        self.sincos_cache = cache;
-        Ok(out)
+        let input = CarrierInput {
+            s0,
+            c0,
+            r0,
+            ds,
+            dc,
+            dr,
+            g,
+            cache: self.sincos_cache,
+        };
+        Ok(self.integrate(input, dt_s))
     }
 
     /// Integrates one step. `eval(frac, φ)` is the demodulated error (LSB) with the inputs at
     /// fraction `frac` of the step and the counter angle `φ`.
-    fn integrate<F: FnMut(f64, f64) -> f64>(&mut self, mut eval: F, dt: f64) -> StepOutput {
+    #[inline(always)]
+    fn integrate<F: ErrorSource>(&mut self, mut eval: F, dt: f64) -> StepOutput {
         let x0 = [self.v, self.z, self.phi];
-        let e0 = eval(0.0, x0[2]);
-        let disc = self.disc;
-        let (mut x1, mut sat) = self.substep(x0, &mut eval, 1.0, e0, &disc, dt);
-        if sat || self.saturated {
-            // Entering, leaving or riding the VCO rate limit: resolve the switching time to
-            // 1/SUBSTEPS of a step.
-            let sub = self.disc_sub;
-            let h = dt / SUBSTEPS as f64;
+        let (e0, kappa0) = eval.eval_slope(0.0, x0[2]);
+        let (mut x1, mut sat) = self.substep(x0, &mut eval, 1.0, e0, &self.disc);
+        if sat || self.saturated || kappa0.abs() > KAPPA_SUBSTEPS {
+            // Entering, leaving or riding the VCO rate limit, or a large error where the
+            // multipliers' slope is far from 1: resolve the switching time and the curvature
+            // of sin(θ−φ) to 1/SUBSTEPS of a step.
             let mut x = x0;
             let mut e = e0;
             sat = false;
@@ -570,50 +704,66 @@ impl Ad2s90 {
                 let f0 = j as f64 / SUBSTEPS as f64;
                 let f1 = (j + 1) as f64 / SUBSTEPS as f64;
                 if j > 0 {
-                    e = eval(f0, x[2]);
+                    e = eval.eval(f0, x[2]);
                 }
-                let (xn, s) = self.substep(x, &mut eval, f1, e, &sub, h);
+                let (xn, s) = self.substep(x, &mut eval, f1, e, &self.disc_sub);
                 x = xn;
                 sat |= s;
             }
             x1 = x;
         }
+        if let Some(c) = eval.cache() {
+            self.sincos_cache = c;
+        }
         self.commit(x1, sat, e0, dt)
     }
 
-    /// One (sub)step from `x0` (inputs at the start already in `e0`) to inputs at fraction `f1`, length `h`: predictor with the
-    /// error's input-driven change at `φ0`, corrector with the change at the predicted `φ1`.
-    #[allow(clippy::too_many_arguments)]
-    fn substep<F: FnMut(f64, f64) -> f64>(
+    /// One (sub)step from `x0` (error at the start `e0`) to the inputs at fraction `f1` of the
+    /// step, with the (sub)step's discretisation `disc`.
+    ///
+    /// Predictor: evaluate the multipliers at the extrapolated end angle
+    /// `φ̂ = φ0 + φ'0·h` and choose the error ramp so that the slope-1 linear model reproduces
+    /// that error at `φ̂`. If the step ends at `φ1 ≠ φ̂` and the multipliers' slope there
+    /// differs from 1 (`κ = 1 − M cos δ`), the ramp is off by `κ (φ1 − φ̂)`; beyond
+    /// `CORRECTOR_TOL_LSB` the step is redone with the multipliers evaluated at `φ1`.
+    #[inline(always)]
+    fn substep<F: ErrorSource>(
         &self,
         x0: [f64; 3],
         eval: &mut F,
         f1: f64,
         e0: f64,
         disc: &Discretisation,
-        h: f64,
     ) -> ([f64; 3], bool) {
         let u0 = x0[2] + e0 + self.params.integrator_offset_lsb;
-        let r_p = (eval(f1, x0[2]) - e0) / h;
-        let (xp, sp) = self.lin_step(x0, u0, r_p, disc, h);
-        // The linear model's error change is r·h − Δφ; match it to the multipliers' change.
-        let r_c = (eval(f1, xp[2]) - e0 + (xp[2] - x0[2])) / h;
-        if ((r_c - r_p) * h).abs() <= CORRECTOR_TOL_LSB {
+        let vel0 = (x0[0] + self.c * x0[1]).clamp(-self.vmax_lsb_s, self.vmax_lsb_s);
+        let phi_hat = x0[2] + vel0 * disc.dt_s;
+        let (e1, kappa) = eval.eval_slope(f1, phi_hat);
+        let r_p = (e1 - e0 + (phi_hat - x0[2])) * disc.inv_dt;
+        let (xp, sp) = self.lin_step(x0, u0, r_p, disc);
+        if (kappa * (xp[2] - phi_hat)).abs() <= CORRECTOR_TOL_LSB {
             return (xp, sp);
         }
-        self.lin_step(x0, u0, r_c, disc, h)
+        // Corrector, iterated (fixed point in the end angle) while it still moves the ramp.
+        let mut r = r_p;
+        let mut x = (xp, sp);
+        for _ in 0..CORRECTOR_ITERATIONS {
+            let r_c = (eval.eval(f1, x.0[2]) - e0 + (x.0[2] - x0[2])) * disc.inv_dt;
+            let done = ((r_c - r) * disc.dt_s).abs() <= CORRECTOR_TOL_LSB;
+            r = r_c;
+            x = self.lin_step(x0, u0, r, disc);
+            if done {
+                break;
+            }
+        }
+        x
     }
 
     /// Exact step of the linear loop with input `u(τ) = u0 + r τ` (error `u − φ`), or of the
     /// saturated loop if the VCO rate would exceed its limit.
-    fn lin_step(
-        &self,
-        x0: [f64; 3],
-        u0: f64,
-        r: f64,
-        d: &Discretisation,
-        dt: f64,
-    ) -> ([f64; 3], bool) {
+    #[inline(always)]
+    fn lin_step(&self, x0: [f64; 3], u0: f64, r: f64, d: &Discretisation) -> ([f64; 3], bool) {
+        let dt = d.dt_s;
         let mut x1 = [0.0; 3];
         for (i, xi) in x1.iter_mut().enumerate() {
             *xi = d.phi[i][0] * x0[0]
@@ -641,6 +791,7 @@ impl Ad2s90 {
         (x1, saturated)
     }
 
+    #[inline(always)]
     fn commit(&mut self, x1: [f64; 3], saturated: bool, e0_report: f64, dt: f64) -> StepOutput {
         self.prev_phi = self.phi;
         self.prev_counter = self.counter;
@@ -661,20 +812,135 @@ impl Ad2s90 {
             }),
             counter: self.counter,
             angle_12bit: self.angle_12bit(),
-            phi_rad: self.phi / LSB_PER_RAD,
-            velocity_rps: vel / LSB_PER_REV,
-            vel_v: vel / self.k2,
+            phi_rad: self.phi * RAD_PER_LSB,
+            velocity_rps: vel * (1.0 / LSB_PER_REV),
+            vel_v: vel * self.inv_k2,
             error_lsb: e0_report,
             vco_saturated: saturated,
         }
     }
 }
 
+/// The demodulated error as a function of the position inside the step and the counter angle.
+trait ErrorSource {
+    /// Error (LSB) with the inputs at fraction `frac` of the step and counter angle `phi`.
+    fn eval(&mut self, frac: f64, phi: f64) -> f64;
+    /// The error and its slope deficit `κ = 1 + ∂e/∂φ` (0 for an ideal small error).
+    fn eval_slope(&mut self, frac: f64, phi: f64) -> (f64, f64);
+    /// The updated `sin φ`/`cos φ` cache, if this source uses one.
+    fn cache(&self) -> Option<SinCosCache>;
+}
+
+/// Ideal signals: `L·sin((θ − φ)/L)` with `θ` linear over the step.
+struct AngleInput {
+    th0: f64,
+    dth: f64,
+}
+
+impl ErrorSource for AngleInput {
+    #[inline(always)]
+    fn eval(&mut self, frac: f64, phi: f64) -> f64 {
+        let d = self.th0 + frac * self.dth - phi;
+        d - residual_lsb(d)
+    }
+    #[inline(always)]
+    fn eval_slope(&mut self, frac: f64, phi: f64) -> (f64, f64) {
+        let d = self.th0 + frac * self.dth - phi;
+        let (n, kappa) = residual_and_deficit(d);
+        (d - n, kappa)
+    }
+    #[inline(always)]
+    fn cache(&self) -> Option<SinCosCache> {
+        None
+    }
+}
+
+/// Envelopes: ratio multipliers `g (S cosφ − C sinφ)` with `S`, `C` linear over the step.
+struct EnvelopeInput {
+    s0: f64,
+    c0: f64,
+    ds: f64,
+    dc: f64,
+    g: f64,
+    cache: SinCosCache,
+}
+
+impl ErrorSource for EnvelopeInput {
+    #[inline(always)]
+    fn eval(&mut self, frac: f64, phi: f64) -> f64 {
+        let (sp, cp) = self.cache.get(phi);
+        self.g * ((self.s0 + frac * self.ds) * cp - (self.c0 + frac * self.dc) * sp)
+    }
+    #[inline(always)]
+    fn eval_slope(&mut self, frac: f64, phi: f64) -> (f64, f64) {
+        let (sp, cp) = self.cache.get(phi);
+        let (s, c) = (self.s0 + frac * self.ds, self.c0 + frac * self.dc);
+        // ∂e/∂φ = −g (S sinφ + C cosφ) / L.
+        let q = self.g * (s * sp + c * cp) * RAD_PER_LSB;
+        (self.g * (s * cp - c * sp), 1.0 - q)
+    }
+    #[inline(always)]
+    fn cache(&self) -> Option<SinCosCache> {
+        Some(self.cache)
+    }
+}
+
+/// Carrier level: multipliers on the carrier, then the demodulator (× reference).
+struct CarrierInput {
+    s0: f64,
+    c0: f64,
+    r0: f64,
+    ds: f64,
+    dc: f64,
+    dr: f64,
+    g: f64,
+    cache: SinCosCache,
+}
+
+impl ErrorSource for CarrierInput {
+    #[inline(always)]
+    fn eval(&mut self, frac: f64, phi: f64) -> f64 {
+        let (sp, cp) = self.cache.get(phi);
+        // Ratio multipliers and subtractor: the error on the carrier, V …
+        let e_carrier = (self.s0 + frac * self.ds) * cp - (self.c0 + frac * self.dc) * sp;
+        // … and the phase-sensitive demodulator (× reference).
+        self.g * e_carrier * (self.r0 + frac * self.dr)
+    }
+    #[inline(always)]
+    fn eval_slope(&mut self, frac: f64, phi: f64) -> (f64, f64) {
+        let (sp, cp) = self.cache.get(phi);
+        let (s, c) = (self.s0 + frac * self.ds, self.c0 + frac * self.dc);
+        let gr = self.g * (self.r0 + frac * self.dr);
+        let q = gr * (s * sp + c * cp) * RAD_PER_LSB;
+        (gr * (s * cp - c * sp), 1.0 - q)
+    }
+    #[inline(always)]
+    fn cache(&self) -> Option<SinCosCache> {
+        Some(self.cache)
+    }
+}
+
 /// Sub-steps per step while the VCO is at (or crosses) its rate limit.
 const SUBSTEPS: usize = 8;
+/// Slope deficit `1 − M cos δ` beyond which a step is sub-divided (|δ| ≳ 18° ideal).
+const KAPPA_SUBSTEPS: f64 = 0.05;
+/// Most corrector iterations per (sub)step (only large errors need more than one).
+const CORRECTOR_ITERATIONS: usize = 4;
 /// Corrector threshold: skip the corrector when it would change the error ramp by less than
 /// this over the step (LSB).
 const CORRECTOR_TOL_LSB: f64 = 1e-6;
+
+/// `(sin ε, cos ε)` for `|ε| ≤ 0.05 LSB` (7.7e-5 rad): `ε − ε³/6`, `1 − ε²/2 + ε⁴/24`,
+/// truncation < 1e-22.
+#[inline(always)]
+fn tiny_rotation(eps_lsb: f64) -> (f64, f64) {
+    let e = eps_lsb * RAD_PER_LSB;
+    let e2 = e * e;
+    (
+        e * (1.0 - e2 * (1.0 / 6.0)),
+        1.0 - e2 * (0.5 - e2 * (1.0 / 24.0)),
+    )
+}
 
 /// Remembers `sin φ, cos φ` of the last evaluated angle (the predictor's `φ1` is usually the
 /// next step's `φ0`).
@@ -683,6 +949,8 @@ struct SinCosCache {
     phi: f64,
     s: f64,
     c: f64,
+    /// Rotations since the last full evaluation.
+    fresh: u32,
 }
 
 impl SinCosCache {
@@ -691,14 +959,34 @@ impl SinCosCache {
             phi: 0.0,
             s: 0.0,
             c: 1.0,
+            fresh: 0,
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn get(&mut self, phi: f64) -> (f64, f64) {
-        if phi.to_bits() != self.phi.to_bits() {
+        let d = phi - self.phi;
+        if d == 0.0 {
+            return (self.s, self.c);
+        }
+        if d.abs() <= 0.05 && self.fresh < 4096 {
+            // Tiny rotation; re-synchronised with a full evaluation every 4096 uses.
+            let (se, ce) = tiny_rotation(d);
+            let (s, c) = (self.s * ce + self.c * se, self.c * ce - self.s * se);
+            *self = Self {
+                phi,
+                s,
+                c,
+                fresh: self.fresh + 1,
+            };
+        } else {
             let (s, c) = sincos_lsb(phi);
-            *self = Self { phi, s, c };
+            *self = Self {
+                phi,
+                s,
+                c,
+                fresh: 0,
+            };
         }
         (self.s, self.c)
     }

@@ -41,16 +41,23 @@ const C12: f64 = 1.0 / 479_001_600.0;
 const C14: f64 = -1.0 / 87_178_291_200.0;
 const C16: f64 = 1.0 / 20_922_789_888_000.0;
 
-/// `(sin r, cos r)` for `|r| ≤ π/4` by Taylor polynomials (error < 2e-16).
-#[inline]
+/// `(sin r, cos r)` for `|r| ≤ π/4` by Taylor polynomials (error < 2e-16), evaluated in
+/// Estrin form for instruction-level parallelism.
+#[inline(always)]
 fn sincos_reduced(r: f64) -> (f64, f64) {
-    let r2 = r * r;
-    let s = r
-        * (1.0
-            + r2 * (S3 + r2 * (S5 + r2 * (S7 + r2 * (S9 + r2 * (S11 + r2 * (S13 + r2 * S15)))))));
-    let c = 1.0
-        + r2 * (C2
-            + r2 * (C4 + r2 * (C6 + r2 * (C8 + r2 * (C10 + r2 * (C12 + r2 * (C14 + r2 * C16)))))));
+    let y = r * r;
+    let y2 = y * y;
+    let y4 = y2 * y2;
+    let s01 = 1.0 + S3 * y;
+    let s23 = S5 + S7 * y;
+    let s45 = S9 + S11 * y;
+    let s67 = S13 + S15 * y;
+    let s = r * ((s01 + y2 * s23) + y4 * (s45 + y2 * s67));
+    let c01 = 1.0 + C2 * y;
+    let c23 = C4 + C6 * y;
+    let c45 = C8 + C10 * y;
+    let c67 = C12 + C14 * y;
+    let c = (c01 + y2 * c23) + y4 * ((c45 + y2 * c67) + y4 * C16);
     (s, c)
 }
 
@@ -67,7 +74,7 @@ fn quadrant(k: i64, s: f64, c: f64) -> (f64, f64) {
 
 /// `(sin, cos)` of an angle given in 12-bit LSB (4096 LSB = one turn). Exact quadrant
 /// reduction in LSB (1024 LSB per quarter turn), then polynomials; valid for `|x| < 2^52`.
-#[inline]
+#[inline(always)]
 pub(crate) fn sincos_lsb(x_lsb: f64) -> (f64, f64) {
     let k = round_i64(x_lsb * (1.0 / 1024.0));
     let r = (x_lsb - (k as f64) * 1024.0) * (FRAC_PI_2 / 1024.0);

@@ -252,3 +252,26 @@ fn ideal_and_envelope_paths_agree() {
         assert!((a.phi_lsb() - b.phi_lsb()).abs() < 1e-3, "step {k}");
     }
 }
+
+#[test]
+fn envelope_fast_path_trig_cache_does_not_drift() {
+    // 10 s at 20 kHz (200 000 steps, 300 revolutions with speed changes): the envelope path
+    // with its rotated sin/cos cache stays on the ideal-angle path's trajectory.
+    let mut a = Ad2s90::locked_at(Ad2s90Params::default(), 0.0).unwrap();
+    let mut b = a;
+    let mut worst: f64 = 0.0;
+    for k in 1..=200_000u32 {
+        let t = f64::from(k) * DT;
+        let th = TAU * (30.0 * t + 2.0 * (TAU * 0.5 * t).sin());
+        a.step(th, DT).unwrap();
+        let env = Envelope {
+            sin_v: 2.4 * th.sin(),
+            cos_v: 2.4 * th.cos(),
+        };
+        b.step_envelope(env, DT).unwrap();
+        worst = worst.max((a.phi_lsb() - b.phi_lsb()).abs());
+    }
+    eprintln!("envelope vs angle path over 10 s: {worst:.2e} LSB");
+    assert!(worst < 1e-6, "{worst}");
+    assert_eq!(a.counter(), b.counter());
+}

@@ -282,9 +282,9 @@ fn discretisation_matches_fine_continuous_reference() {
         }
         eprintln!("{deg}° step: max |φ − φ_ref| = {worst:.4} LSB");
         // Near-linear regime (1°: sin residual 5e-5 of the error): the exact discretisation
-        // leaves only the held residual's tiny share. Large steps: held residual and
-        // saturation switching cost < 0.2 % of the step.
-        let tol = if deg <= 1.0 { 1e-5 * s } else { 2e-3 * s };
+        // leaves only the residual's interpolation error. Large steps (sub-stepped, VCO
+        // saturation switching): < 2e-4 of the step.
+        let tol = if deg <= 1.0 { 1e-5 * s } else { 2e-4 * s };
         assert!(worst < tol, "{deg}°: {worst} LSB");
     }
 }
