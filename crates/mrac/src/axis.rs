@@ -354,21 +354,25 @@ impl AxisController {
 
     /// One step with the stored desired position: measured force (N) and time step (s).
     pub fn step(&mut self, force_n: f64, dt_s: f64) -> AxisState {
-        self.advance(force_n, dt_s, None)
+        self.advance(force_n, dt_s, None);
+        self.last
     }
 
     /// One step with a new desired free-motion position `x_desired_mm`.
     pub fn step_tracking(&mut self, force_n: f64, x_desired_mm: f64, dt_s: f64) -> AxisState {
         if self.set_desired_position_mm(x_desired_mm).is_err() {
-            return self.reject();
+            self.reject();
+        } else {
+            self.advance(force_n, dt_s, None);
         }
-        self.advance(force_n, dt_s, None)
+        self.last
     }
 
     /// One step with the contact state given from outside (e.g. a common contact decision of
     /// a Cartesian controller) instead of this axis's own detector.
     pub fn step_with_contact(&mut self, force_n: f64, dt_s: f64, in_contact: bool) -> AxisState {
-        self.advance(force_n, dt_s, Some(in_contact))
+        self.advance(force_n, dt_s, Some(in_contact));
+        self.last
     }
 
     fn fault(&mut self, f: Fault) {
@@ -376,21 +380,23 @@ impl AxisController {
         self.last.faults = self.faults;
     }
 
-    fn reject(&mut self) -> AxisState {
-        let mut s = self.last;
-        s.rejected = true;
-        s.faults = self.faults;
-        s
+    /// Mark the held snapshot as rejected (output unchanged).
+    fn reject(&mut self) {
+        self.last.rejected = true;
+        self.last.faults = self.faults;
     }
 
-    fn advance(&mut self, force_raw_n: f64, dt_s: f64, contact: Option<bool>) -> AxisState {
+    /// One step; the result is in `self.last`.
+    pub(crate) fn advance(&mut self, force_raw_n: f64, dt_s: f64, contact: Option<bool>) {
         if !force_raw_n.is_finite() {
             self.fault(Fault::NonFiniteForce);
-            return self.reject();
+            self.reject();
+            return;
         }
         if let Err(f) = check_dt(dt_s) {
             self.fault(f);
-            return self.reject();
+            self.reject();
+            return;
         }
         // save what the step mutates, to restore on a numerical blow-up
         let saved_filter: [f64; MAX_ORDER] = self.force_filter.state();
@@ -465,7 +471,30 @@ impl AxisController {
             self.impedance.set_state(out.x_ref_mm, 0.0);
             out.x_ref_mm
         };
-        let state = AxisState {
+        let all_finite = step_ok
+            && xc.is_finite()
+            && out.x_ref_mm.is_finite()
+            && out.f_mm.is_finite()
+            && out.kp_mm_per_n.is_finite()
+            && out.kd_mm_s_per_n.is_finite()
+            && out.q_n.is_finite()
+            && e_dot.is_finite()
+            && force.is_finite();
+        if !all_finite {
+            self.force_filter.set_state(saved_filter);
+            self.impedance
+                .set_state(saved_impedance.0, saved_impedance.1);
+            self.reference.set_raw_state(saved_reference);
+            self.law.set_integrals(saved_integrals);
+            self.detector.set_in_contact(saved_contact);
+            self.f0_mm = self.last.f0_mm;
+            self.fault(Fault::NonFiniteState);
+            self.reject();
+            return;
+        }
+        self.prev_force_n = force;
+        self.primed = true;
+        self.last = AxisState {
             xc_mm: xc,
             xc_velocity_mm_s: self.impedance.velocity_mm_s(),
             x_ref_mm: out.x_ref_mm,
@@ -486,29 +515,5 @@ impl AxisController {
             rejected: false,
             faults: self.faults,
         };
-        let all_finite = step_ok
-            && xc.is_finite()
-            && out.x_ref_mm.is_finite()
-            && out.f_mm.is_finite()
-            && out.kp_mm_per_n.is_finite()
-            && out.kd_mm_s_per_n.is_finite()
-            && out.q_n.is_finite()
-            && e_dot.is_finite()
-            && force.is_finite();
-        if !all_finite {
-            self.force_filter.set_state(saved_filter);
-            self.impedance
-                .set_state(saved_impedance.0, saved_impedance.1);
-            self.reference.set_raw_state(saved_reference);
-            self.law.set_integrals(saved_integrals);
-            self.detector.set_in_contact(saved_contact);
-            self.f0_mm = self.last.f0_mm;
-            self.fault(Fault::NonFiniteState);
-            return self.reject();
-        }
-        self.prev_force_n = force;
-        self.primed = true;
-        self.last = state;
-        state
     }
 }

@@ -146,38 +146,30 @@ impl CartesianForceController {
 
     /// One step with the stored desired position: forces (N) and time step (s).
     pub fn step(&mut self, forces_n: [f64; 3], dt_s: f64) -> CartesianState {
-        let bad = forces_n.iter().any(|f| !f.is_finite()) || !(dt_s.is_finite() && dt_s > 0.0);
-        if bad {
+        self.advance(forces_n, dt_s);
+        self.state()
+    }
+
+    fn advance(&mut self, forces_n: [f64; 3], dt_s: f64) {
+        let all_finite = forces_n.iter().all(|f| f.is_finite());
+        if !(all_finite && dt_s.is_finite() && dt_s > 0.0) {
             // let every axis see (and latch) the fault without integrating anything
-            let mut out = CartesianState::default();
-            for (i, a) in self.axes.iter_mut().enumerate() {
-                let f = if forces_n.iter().all(|f| f.is_finite()) {
-                    forces_n[i]
-                } else {
-                    f64::NAN
-                };
-                out.axes[i] = a.step(f, dt_s);
+            for (a, f) in self.axes.iter_mut().zip(forces_n) {
+                a.advance(if all_finite { f } else { f64::NAN }, dt_s, None);
             }
-            return out;
+            return;
         }
         match self.contact {
-            CartesianContact::PerAxis => CartesianState {
-                axes: [
-                    self.axes[0].step(forces_n[0], dt_s),
-                    self.axes[1].step(forces_n[1], dt_s),
-                    self.axes[2].step(forces_n[2], dt_s),
-                ],
-            },
-            CartesianContact::CommonZ => {
-                let z = self.axes[2].step(forces_n[2], dt_s);
-                let c = z.in_contact;
-                CartesianState {
-                    axes: [
-                        self.axes[0].step_with_contact(forces_n[0], dt_s, c),
-                        self.axes[1].step_with_contact(forces_n[1], dt_s, c),
-                        z,
-                    ],
+            CartesianContact::PerAxis => {
+                for (a, f) in self.axes.iter_mut().zip(forces_n) {
+                    a.advance(f, dt_s, None);
                 }
+            }
+            CartesianContact::CommonZ => {
+                self.axes[2].advance(forces_n[2], dt_s, None);
+                let c = self.axes[2].in_contact();
+                self.axes[0].advance(forces_n[0], dt_s, Some(c));
+                self.axes[1].advance(forces_n[1], dt_s, Some(c));
             }
         }
     }
