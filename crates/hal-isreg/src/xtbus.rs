@@ -36,6 +36,8 @@ pub enum BusDevice {
     Adc,
     /// The 8253 PIT.
     Pit,
+    /// The (hypothetical) shared-CS command port that reaches every LM628.
+    Broadcast,
 }
 
 impl fmt::Display for BusDevice {
@@ -44,6 +46,7 @@ impl fmt::Display for BusDevice {
             Self::Board(i) => write!(f, "ISREG-2 board {i}"),
             Self::Adc => write!(f, "A/D card"),
             Self::Pit => write!(f, "8253 PIT"),
+            Self::Broadcast => write!(f, "LM628 broadcast command port"),
         }
     }
 }
@@ -100,6 +103,10 @@ pub struct XtBusConfig {
     pub adc_base: Option<u16>,
     /// Base of the 8253 (0x40 on a PC).
     pub pit_base: Option<u16>,
+    /// Optional write-only port whose command byte reaches the command port of **every** fitted
+    /// LM628 at once (the "shared CS" of HARDWARE.md §1.2, STT row). Whether ISREG-2 decoded such
+    /// a port is unknown (§1.7), so the default is `None`.
+    pub broadcast_command_port: Option<u16>,
     /// Configuration of every LM628.
     pub lm628: Lm628Config,
     /// DAC span, ±volts.
@@ -121,6 +128,7 @@ impl Default for XtBusConfig {
             ],
             adc_base: Some(DEFAULT_ADC_BASE),
             pit_base: Some(DEFAULT_PIT_BASE),
+            broadcast_command_port: None,
             lm628: Lm628Config::default(),
             dac_span_v: DEFAULT_DAC_SPAN_V,
             adc: AdcConfig::default(),
@@ -140,6 +148,7 @@ pub struct XtBus {
     adc: BurrBrownAdc,
     pit_base: Option<u16>,
     pit: Pit8253,
+    broadcast: Option<u16>,
     unmapped_reads: u64,
     unmapped_writes: u64,
 }
@@ -153,12 +162,15 @@ impl XtBus {
         if !(cfg.dac_span_v.is_finite() && cfg.dac_span_v > 0.0) {
             return Err(BusConfigError::InvalidDacSpan);
         }
-        let mut blocks: [Option<(BusDevice, u16, u16)>; BOARDS + 2] = [None; BOARDS + 2];
+        let mut blocks: [Option<(BusDevice, u16, u16)>; BOARDS + 3] = [None; BOARDS + 3];
         for (i, b) in cfg.board_bases.iter().enumerate() {
             blocks[i] = b.map(|base| (BusDevice::Board(i as u8), base, PORTS_PER_BOARD));
         }
         blocks[BOARDS] = cfg.adc_base.map(|b| (BusDevice::Adc, b, ADC_PORTS));
         blocks[BOARDS + 1] = cfg.pit_base.map(|b| (BusDevice::Pit, b, PIT_PORTS));
+        blocks[BOARDS + 2] = cfg
+            .broadcast_command_port
+            .map(|b| (BusDevice::Broadcast, b, 1));
         for &(dev, base, n) in blocks.iter().flatten() {
             if u32::from(base) + u32::from(n) > 0x1_0000 {
                 return Err(BusConfigError::OutOfSpace { device: dev, base });
@@ -193,6 +205,7 @@ impl XtBus {
             adc: BurrBrownAdc::new(cfg.adc),
             pit_base: cfg.pit_base,
             pit: Pit8253::new(cfg.pit),
+            broadcast: cfg.broadcast_command_port,
             unmapped_reads: 0,
             unmapped_writes: 0,
         }
@@ -305,6 +318,12 @@ impl XtBus {
         &self.pit
     }
 
+    /// The broadcast command port, if configured.
+    #[must_use]
+    pub const fn broadcast_command_port(&self) -> Option<u16> {
+        self.broadcast
+    }
+
     /// The PIT base, if fitted.
     #[must_use]
     pub const fn pit_base(&self) -> Option<u16> {
@@ -383,6 +402,16 @@ impl IoBus for XtBus {
                 self.pit.write_port(off, value, t);
                 return;
             }
+        }
+        if self.broadcast == Some(port) {
+            for (b, base) in self.boards.iter_mut().zip(self.board_bases.iter()) {
+                if base.is_some() {
+                    for c in &mut b.chips {
+                        c.write_command_port(value, t);
+                    }
+                }
+            }
+            return;
         }
         self.unmapped_writes = self.unmapped_writes.saturating_add(1);
     }

@@ -4,7 +4,9 @@
 mod common;
 
 use common::{bus_and_driver, init, run, run_following};
-use hal_isreg::lm628::driver::{DriverError, Lm628Driver, Load, Trajectory, load_and_start};
+use hal_isreg::lm628::driver::{
+    DriverError, Lm628Driver, Load, Trajectory, load_and_start, start_all_shared_cs,
+};
 use hal_isreg::lm628::emu::{
     AccelChangeRule, Arithmetic, CounterWrap, Lm628Config, LogEvent, Violation,
 };
@@ -1229,4 +1231,58 @@ fn index_captures_are_one_revolution_apart() {
     }
     assert_eq!(captures, vec![100, 100 + 4096, 100 + 2 * 4096]);
     assert_eq!(bus.chip(0).unwrap().encoder_errors(), 0);
+}
+
+/// One STT byte on a (configured) shared-CS port reaches every chip in the same bus cycle.
+#[test]
+fn one_stt_on_shared_cs_starts_all_chips() {
+    let mut bus = XtBus::new(XtBusConfig {
+        broadcast_command_port: Some(0x30F),
+        ..XtBusConfig::default()
+    })
+    .unwrap();
+    let drvs: Vec<Lm628Driver> = (0..5)
+        .map(|c| Lm628Driver::new(bus.channel_ports(c).unwrap()))
+        .collect();
+    for (i, d) in drvs.iter().enumerate() {
+        init(
+            &mut bus,
+            d,
+            FilterParams {
+                kp: 10,
+                ..NO_FILTER
+            },
+        );
+        d.ltrj(
+            &mut bus,
+            &Trajectory::position_move(1000 * (i as u32 + 1), 90_000, 5000),
+        )
+        .unwrap();
+    }
+    for c in 0..6 {
+        bus.chip_mut(c).unwrap().clear_log();
+    }
+    start_all_shared_cs(&mut bus, &drvs, 0x30F).unwrap();
+    let t: Vec<u64> = (0..6)
+        .map(|c| {
+            let e = bus.chip(c).unwrap().log().last().unwrap();
+            assert_eq!(e.event, LogEvent::Command(opcode::STT));
+            e.t_ns
+        })
+        .collect();
+    assert!(t.iter().all(|&x| x == t[0]), "same bus cycle: {t:?}");
+    run(&mut bus, 1);
+    for (i, _) in drvs.iter().enumerate() {
+        assert_eq!(
+            bus.chip(i).unwrap().desired_velocity_fp(),
+            1000 * (i as i32 + 1)
+        );
+    }
+    assert_eq!(bus.violation_count(), 0);
+    // the broadcast port must not overlap a device
+    let e = XtBus::new(XtBusConfig {
+        broadcast_command_port: Some(0x302),
+        ..XtBusConfig::default()
+    });
+    assert!(matches!(e, Err(hal_isreg::BusConfigError::Overlap { .. })));
 }

@@ -670,3 +670,21 @@ pub fn start_all<'a, B: IoBus + ?Sized>(
     }
     Ok(())
 }
+
+/// Starts several chips with **one** STT byte written to a shared-CS broadcast command port
+/// (see `XtBusConfig::broadcast_command_port`): waits until every chip is ready, then writes
+/// STT once, so all chips latch it in the same bus cycle.
+///
+/// # Errors
+/// The first [`DriverError::BusyTimeout`] (nothing is written then).
+pub fn start_all_shared_cs<'a, B: IoBus + ?Sized>(
+    bus: &mut B,
+    chips: impl IntoIterator<Item = &'a Lm628Driver>,
+    broadcast_port: u16,
+) -> Result<(), DriverError> {
+    for d in chips {
+        d.wait_ready(bus)?;
+    }
+    bus.write_u8(broadcast_port, opcode::STT);
+    Ok(())
+}
