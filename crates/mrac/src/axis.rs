@@ -162,6 +162,10 @@ pub struct AxisState {
 /// velocity reset establishes); then the reference model, the laws (3.38) with the derived sign
 /// and the impedance filter (3.1) produce `XC`.
 ///
+/// With [`ContactLatch::Rearm`](crate::ContactLatch::Rearm), losing contact returns the axis
+/// to free motion: the integrals are cleared and `XC` follows the desired trajectory again from
+/// the next sample (the caller should let that trajectory start at the last `XC`).
+///
 /// A non-finite force or `dt`, or `dt ≤ 0`, latches a fault flag, integrates nothing and
 /// returns the previous snapshot (marked `rejected`). Faults stay latched until
 /// [`Self::clear_faults`]; later valid samples are processed normally.
@@ -381,7 +385,7 @@ impl AxisController {
     }
 
     /// Mark the held snapshot as rejected (output unchanged).
-    fn reject(&mut self) {
+    pub(crate) fn reject(&mut self) {
         self.last.rejected = true;
         self.last.faults = self.faults;
     }

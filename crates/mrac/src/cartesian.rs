@@ -182,13 +182,11 @@ impl CartesianForceController {
         dt_s: f64,
     ) -> CartesianState {
         if self.set_desired_position_mm(x_desired_mm).is_err() {
-            let mut out = self.state();
-            for (a, s) in self.axes.iter_mut().zip(out.axes.iter_mut()) {
-                let _ = a.set_desired_position_mm(f64::NAN); // latch the fault per axis
-                *s = a.state();
-                s.rejected = true;
+            for a in &mut self.axes {
+                let _ = a.set_desired_position_mm(f64::NAN); // latch the fault on every axis
+                a.reject();
             }
-            return out;
+            return self.state();
         }
         self.step(forces_n, dt_s)
     }

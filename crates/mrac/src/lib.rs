@@ -38,6 +38,14 @@
 //! blocks; this crate takes `omega_rad_s` and the thesis presets use the printed numbers as
 //! rad/s (see `docs/errata/mrac.md` for the evidence and the test that pins it).
 //!
+//! ## Faults and numerics
+//!
+//! A non-finite force or time step (or `dt ≤ 0`) latches a [`Fault`] in [`FaultFlags`], integrates
+//! nothing and returns the previous snapshot marked `rejected`; a step that would produce a
+//! non-finite value is rolled back the same way ([`Fault::NonFiniteState`]), so `XC` is always
+//! finite. Configuration errors are [`ConfigError`]s naming the [`Param`]. Decaying states are
+//! flushed to zero below 1e-200 so a long contact never computes on slow subnormal numbers.
+//!
 //! ## Example
 //!
 //! ```

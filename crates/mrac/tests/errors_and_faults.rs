@@ -266,3 +266,15 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn cartesian_rejects_a_non_finite_desired_position() {
+    let cfg = AxisConfig::thesis_sec5_2();
+    let mut c = CartesianForceController::new([cfg; 3], [1.0, 2.0, 3.0], CartesianContact::CommonZ)
+        .unwrap();
+    let s = c.step_tracking([0.0; 3], [0.0, f64::INFINITY, 0.0], 1.0 / 120.0);
+    for a in s.axes {
+        assert!(a.rejected && a.faults.contains(Fault::NonFiniteSetpoint));
+    }
+    assert_eq!(s.xc_mm(), [1.0, 2.0, 3.0]);
+}
