@@ -1286,3 +1286,122 @@ fn one_stt_on_shared_cs_starts_all_chips() {
     });
     assert!(matches!(e, Err(hal_isreg::BusConfigError::Overlap { .. })));
 }
+
+/// The C1 driver's (FilippoPardini/Robot_PID_controller `lm629.lib`) Wakeup_Robot,
+/// Drive_Forward, Change_Current_Move_Velocity and Sleep_Robot sequences, replayed byte for
+/// byte through the driver on two chips, with the status values that library tests for.
+#[test]
+fn c1_wakeup_drive_and_stop_sequence() {
+    let mut bus = XtBus::with_defaults();
+    let d = [
+        Lm628Driver::new(bus.channel_ports(0).unwrap()),
+        Lm628Driver::new(bus.channel_ports(1).unwrap()),
+    ];
+    // Hardware_Reset: RST pulse, 2 ms, status must be 0x84/0xC4; MSKI 0, RSTI 0 → 0x80/0xC0
+    for (ch, drv) in d.iter().enumerate() {
+        let t = bus.now_ns();
+        bus.chip_mut(ch).unwrap().hardware_reset(t);
+        bus.advance_ns(2_000_000);
+        assert_eq!(drv.read_status(&mut bus), 0x84);
+        drv.mski(&mut bus, 0x00).unwrap();
+        drv.rsti(&mut bus, 0x00).unwrap();
+        assert_eq!(drv.wait_ready(&mut bus).unwrap(), 0x80);
+    }
+    // Software_Reset: RESET, 2 ms, MSKI 0, RSTI 0
+    for drv in &d {
+        bus.write_u8(drv.ports.command, opcode::RESET);
+    }
+    bus.advance_ns(2_000_000);
+    for drv in &d {
+        drv.mski(&mut bus, 0).unwrap();
+        drv.rsti(&mut bus, 0).unwrap();
+        assert_eq!(drv.wait_ready(&mut bus).unwrap(), 0x80);
+    }
+    // Update_Filter(0x0F) with C1's tuning Ds=2, Kp=10, Ki=0, Kd=1000, Ii=1000, then UDF
+    let f = FilterParams {
+        kp: 10,
+        ki: 0,
+        kd: 1000,
+        il: 1000,
+        ds: 2,
+    };
+    for drv in &d {
+        drv.port12(&mut bus).unwrap(); // ISREG-2 addition (12-bit DAC)
+        drv.lfil_selective(&mut bus, 0x020F, &f).unwrap();
+        drv.udf(&mut bus).unwrap();
+    }
+    // Relative_Position_Move(LMB, …): control word 0x002B (accel, vel, pos; pos relative)
+    for (i, drv) in d.iter().enumerate() {
+        let t = Trajectory {
+            position: Some(Load::relative(if i == 0 { 3000 } else { -3000 })),
+            ..Trajectory::position_move(400, 80_000, 0)
+        };
+        assert_eq!(t.control_word(), 0x002B);
+        drv.ltrj(&mut bus, &t).unwrap();
+    }
+    hal_isreg::lm628::driver::start_all(&mut bus, &d).unwrap();
+    run_following(&mut bus, 0, 1);
+    for drv in &d {
+        assert_eq!(drv.wait_ready(&mut bus).unwrap(), 0x00, "moving, motor on");
+    }
+    // Wait_Robot_OnTarget: status bit 2 on both
+    for _ in 0..4000 {
+        run_following(&mut bus, 0, 1);
+        let c1 = bus.chip_mut(1).unwrap();
+        let e = c1.desired_position().wrapping_sub(c1.actual_position());
+        c1.add_counts(e);
+    }
+    for drv in &d {
+        assert_eq!(
+            drv.wait_ready(&mut bus).unwrap(),
+            status::TRAJECTORY_COMPLETE
+        );
+    }
+    assert_eq!(d[0].read_real_position(&mut bus).unwrap(), 3000);
+    assert_eq!(d[1].read_real_position(&mut bus).unwrap(), -3000);
+    // Drive_Forward: RSTI 0, LTRJ velocity mode with accel + vel (0x1828 / 0x0828), STT
+    for (i, drv) in d.iter().enumerate() {
+        drv.rsti(&mut bus, 0).unwrap();
+        let t = Trajectory {
+            accel: Some(Load::absolute(400)),
+            ..Trajectory::velocity(60_000, i == 0)
+        };
+        assert_eq!(t.control_word(), if i == 0 { 0x1828 } else { 0x0828 });
+        drv.ltrj(&mut bus, &t).unwrap();
+    }
+    hal_isreg::lm628::driver::start_all(&mut bus, &d).unwrap();
+    run_following(&mut bus, 0, 300);
+    for (i, drv) in d.iter().enumerate() {
+        assert_eq!(drv.wait_ready(&mut bus).unwrap(), 0x00);
+        let sig = drv.read_signals(&mut bus).unwrap();
+        // Is_Velocity_Mode: high byte bit 3
+        assert_ne!((sig >> 8) & (1 << 3), 0);
+        assert_eq!((sig >> 8) & (1 << 4) != 0, i == 0, "forward bit");
+    }
+    // Change_Current_Move_Velocity: velocity only (0x1808), no accel → accepted while moving
+    let t = Trajectory::velocity(30_000, true);
+    assert_eq!(t.control_word(), 0x1808);
+    d[0].ltrj(&mut bus, &t).unwrap();
+    d[0].stt(&mut bus).unwrap();
+    run_following(&mut bus, 0, 200);
+    assert_eq!(
+        d[0].wait_ready(&mut bus).unwrap() & status::COMMAND_ERROR,
+        0
+    );
+    assert_eq!(bus.chip(0).unwrap().desired_velocity_fp(), 30_000);
+    // Sleep_Robot: Stop_Motion(LMB, 9) = LTRJ 0x0200 + STT
+    for drv in &d {
+        drv.command(&mut bus, opcode::LTRJ).unwrap();
+        drv.write_word(&mut bus, 1 << 9).unwrap();
+    }
+    hal_isreg::lm628::driver::start_all(&mut bus, &d).unwrap();
+    run_following(&mut bus, 0, 1);
+    for ch in 0..2 {
+        assert_eq!(bus.chip(ch).unwrap().desired_velocity_fp(), 0);
+        assert_ne!(
+            bus.chip(ch).unwrap().flags() & status::TRAJECTORY_COMPLETE,
+            0
+        );
+    }
+    assert_eq!(bus.violation_count(), 0);
+}
