@@ -294,6 +294,18 @@ mod tests {
     }
 
     #[test]
+    fn euler_step_is_the_thesis_forward_euler() {
+        let p = ImpedanceParams::new(2.0, 6.0, 10.0).unwrap();
+        let mut f = ImpedanceFilter::new(p, Discretisation::Euler, 1.0);
+        f.set_state(1.0, 4.0);
+        let (e, xr, dt) = (10.0, 3.0, 0.01);
+        let x1 = f.step(e, xr, dt).unwrap();
+        // a = (E − b v − k (x − xR))/m = (10 − 24 + 20)/2 = 3
+        assert!((x1 - (1.0 + 0.01 * 4.0)).abs() < 1e-15);
+        assert!((f.velocity_mm_s() - (4.0 + 0.01 * 3.0)).abs() < 1e-15);
+    }
+
+    #[test]
     fn online_parameter_change_is_bumpless() {
         let mut f = ImpedanceFilter::new(ImpedanceParams::THESIS, Discretisation::ExactZoh, 0.0);
         for _ in 0..100 {

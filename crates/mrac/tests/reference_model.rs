@@ -147,3 +147,19 @@ fn omega_numbers_of_the_thesis_are_rad_per_s() {
     assert_eq!(MracConfig::THESIS_SEC4.omega_rad_s(), 20.0);
     assert_eq!(MracConfig::THESIS_SEC5_2.omega_rad_s(), 10.0);
 }
+
+/// The exact discretisation caches its transition matrix per `dt`; with a jittering time step
+/// (as a PC cycle has) it must still equal the closed form at the accumulated time.
+#[test]
+fn exact_model_with_jittering_dt_equals_closed_form() {
+    let mut r = ReferenceModel::new(1.5, 20.0, Discretisation::ExactZoh).unwrap();
+    r.start_contact(10.0);
+    let mut t = 0.0;
+    for n in 0..2000u32 {
+        let dt = 4.9e-3 * (1.0 + 0.2 * f64::from(n % 7) / 7.0) * if n % 3 == 0 { 1.0 } else { 0.9 };
+        let (em, emd) = r.step(dt).unwrap();
+        t += dt;
+        let (ce, ced) = closed_form(1.5, 20.0, 10.0, t);
+        assert!((em - ce).abs() < 1e-10 && (emd - ced).abs() < 1e-8, "n={n}");
+    }
+}
