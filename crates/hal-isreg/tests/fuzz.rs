@@ -6,6 +6,14 @@ use hal_isreg::lm628::status;
 use hal_isreg::{IoBus, XtBus, XtBusConfig};
 use proptest::prelude::*;
 
+/// Case count: `default`, or `PROPTEST_CASES` from the environment for a longer fuzz run.
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
 #[derive(Debug, Clone)]
 enum Op {
     Write(u16, u8),
@@ -113,7 +121,7 @@ fn run(ops: &[Op], arith: Arithmetic) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(64), ..ProptestConfig::default() })]
 
     #[test]
     fn random_port_operations_keep_invariants(ops in prop::collection::vec(op(), 1..300)) {
@@ -135,7 +143,7 @@ mod valid_streams {
     use proptest::prelude::*;
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: super::cases(32), ..ProptestConfig::default() })]
         #[test]
         fn driver_streams_are_violation_free(
             moves in prop::collection::vec((1u32..5000, 1u32..500_000, -100_000i32..100_000, 0usize..50), 1..8),
