@@ -8,10 +8,26 @@ use resolver::{Ad2s90, Ad2s90Params, LSB_PER_RAD, LSB_PER_REV, LoopGain};
 
 const DT20K: f64 = 50e-6;
 
-/// −3 dB bandwidths of (2.4) computed with scipy.signal.freqs (tools/reference.py):
-/// Rev D `Ka = 2.9952e6` → 773.2 Hz; printed `Ka = 7.28e7` → 6864.6 Hz.
-const BW_REV_D_SCIPY_HZ: f64 = 773.2;
-const BW_THESIS_SCIPY_HZ: f64 = 6864.6;
+/// −3 dB bandwidths of (2.4) computed with scipy.signal (tools/reference.py):
+/// Rev D `Ka = 2.9952e6` → 771.5 Hz; printed `Ka = 7.28e7` → 6855.2 Hz.
+const BW_REV_D_SCIPY_HZ: f64 = 771.5;
+const BW_THESIS_SCIPY_HZ: f64 = 6855.2;
+
+#[test]
+fn test_formula_for_2_4_matches_scipy() {
+    // (f, dB, deg) from tools/reference.py (scipy.signal.freqresp), Rev D gain.
+    let reference = [
+        (100.0, 0.879, -3.43),
+        (500.0, 0.297, -63.74),
+        (1000.0, -5.681, -104.53),
+        (2000.0, -14.881, -136.85),
+    ];
+    for (f, gain_db, phase_deg) in reference {
+        let (m, p) = h24(LoopGain::DatasheetRevD.ka(), 1e-3, 90e-6, f);
+        assert!((db(m) - gain_db).abs() < 0.002, "{f}");
+        assert!((p.to_degrees() - phase_deg).abs() < 0.01, "{f}");
+    }
+}
 
 fn db(x: f64) -> f64 {
     20.0 * x.log10()
