@@ -231,6 +231,22 @@ impl XtBus {
         self.now_ns = self.now_ns.saturating_add(dt_ns);
     }
 
+    /// Advances bus time to `t_ns` (e.g. the simulator's clock); never goes backwards.
+    #[inline]
+    pub fn advance_to_ns(&mut self, t_ns: u64) {
+        self.now_ns = self.now_ns.max(t_ns);
+    }
+
+    /// `true` while any fitted LM628 drives its HI output (the boards' interrupt request).
+    #[must_use]
+    pub fn any_host_interrupt(&self) -> bool {
+        self.boards
+            .iter()
+            .zip(self.board_bases.iter())
+            .filter(|(_, base)| base.is_some())
+            .any(|(b, _)| b.chips.iter().any(Lm628Emu::hi))
+    }
+
     /// Sets the I/O cycle time, ns.
     pub fn set_io_cycle_ns(&mut self, ns: u32) {
         self.io_cycle_ns = u64::from(ns);
@@ -461,5 +477,25 @@ mod tests {
         assert_eq!(bus.now_ns(), 2 * u64::from(DEFAULT_IO_CYCLE_NS));
         bus.advance_ns(5);
         assert_eq!(bus.now_ns(), 2005);
+        bus.advance_to_ns(1000);
+        assert_eq!(bus.now_ns(), 2005, "never backwards");
+        bus.advance_to_ns(1_000_000);
+        assert_eq!(bus.now_ns(), 1_000_000);
+    }
+
+    #[test]
+    fn host_interrupt_line_ors_all_chips() {
+        let mut bus = XtBus::with_defaults();
+        assert!(!bus.any_host_interrupt());
+        let p = bus.channel_ports(5).unwrap();
+        // MSKI 0x0002 (command error enabled), then an unknown opcode raises the flag
+        bus.write_u8(p.command, crate::lm628::opcode::MSKI);
+        bus.advance_ns(30_000);
+        bus.write_word_msb_first(p.data, 0x0002);
+        bus.advance_ns(30_000);
+        assert!(!bus.any_host_interrupt());
+        bus.write_u8(p.command, 0x10);
+        assert!(bus.any_host_interrupt());
+        assert!(bus.chip(5).unwrap().hi());
     }
 }
