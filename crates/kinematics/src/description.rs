@@ -580,10 +580,12 @@ impl Irb6 {
     /// Largest distance of the tool point from the shoulder, `a2 + a3 + d5 + |tool|`, mm.
     pub fn reach_mm(&self) -> f64 {
         let t = self.p.tool_offset_mm;
-        self.p.dh.a2_mm
-            + self.p.dh.a3_mm
-            + self.p.dh.d5_mm
-            + math::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
+        let tool = if t == [0.0; 3] {
+            0.0
+        } else {
+            math::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
+        };
+        self.p.dh.a2_mm + self.p.dh.a3_mm + self.p.dh.d5_mm + tool
     }
 }
 

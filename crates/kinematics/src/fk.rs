@@ -110,6 +110,46 @@ impl Irb6 {
         }
     }
 
+    /// The chain without `n`, `o` (the `q5` trigonometry) when the tool offset has no lateral
+    /// part: all the Jacobian needs. `r` then holds only the approach column (others zero).
+    #[inline(always)]
+    pub(crate) fn chain_for_jacobian(&self, q: &[f64; 5]) -> Chain {
+        let tool = self.p.tool_offset_mm;
+        if tool[0] != 0.0 || tool[1] != 0.0 {
+            return self.chain(q);
+        }
+        let (s1, c1) = math::sin_cos(q[0]);
+        let (sq2, cq2) = math::sin_cos(q[1]);
+        let q23 = q[1] + q[2];
+        let (s23, c23) = math::sin_cos(q23);
+        let (sq234, cq234) = math::sin_cos(q23 + q[3]);
+        let t = Trig {
+            s1,
+            c1,
+            sq2,
+            cq2,
+            s23,
+            c23,
+            s234: -cq234,
+            c234: sq234,
+            s5: 0.0,
+            c5: 1.0,
+        };
+        let dh = &self.p.dh;
+        let a = Vector3::new(-c1 * t.s234, -s1 * t.s234, -t.c234);
+        let wrist_r = dh.a2_mm * t.c2() + dh.a3_mm * t.c23;
+        let d5 = dh.d5_mm + tool[2];
+        let rad = wrist_r - d5 * t.s234;
+        let pz = dh.d1_mm - d5 * t.c234 - dh.a2_mm * t.s2() - dh.a3_mm * t.s23;
+        let z = Vector3::zeros();
+        Chain {
+            t,
+            r: Matrix3::from_columns(&[z, z, a]),
+            p: Vector3::new(c1 * rad, s1 * rad, pz),
+            wrist_r,
+        }
+    }
+
     /// Forward kinematics of the tool point as a [`Frame`] (rotation `[n o a]` of `T5` (2.28)
     /// and position in mm). `q_rad` are the thesis's joint angles; (2.20) is applied inside.
     pub fn fk_frame(&self, q_rad: &[f64; 5]) -> Result<Frame, KinematicsError> {

@@ -56,7 +56,7 @@ impl Irb6 {
     /// `(−s1, c1, 0)` (×3) and the approach vector `a`.
     pub fn jacobian(&self, q_rad: &[f64; 5]) -> Result<Matrix6x5<f64>, KinematicsError> {
         check_finite("q_rad", q_rad)?;
-        let c = self.chain(q_rad);
+        let c = self.chain_for_jacobian(q_rad);
         Ok(to_matrix(&self.jacobian_columns(&c)))
     }
 }

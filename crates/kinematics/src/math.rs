@@ -1,63 +1,31 @@
-//! Scalar math used by the whole crate: the platform `f64` methods with `std`, the `libm`
-//! crate without it. Every function here is total (NaN in, NaN out); callers validate.
+//! Scalar math used by the whole crate, always through the `libm` crate (with and without
+//! `std`), so that host and microcontroller builds give bit-identical results. Every function
+//! here is total (NaN in, NaN out); callers validate.
 
-#[cfg(feature = "std")]
-mod imp {
-    #[inline(always)]
-    pub fn sin_cos(x: f64) -> (f64, f64) {
-        x.sin_cos()
-    }
-    #[inline(always)]
-    pub fn sqrt(x: f64) -> f64 {
-        x.sqrt()
-    }
-    #[inline(always)]
-    pub fn acos(x: f64) -> f64 {
-        x.acos()
-    }
-    #[inline(always)]
-    pub fn asin(x: f64) -> f64 {
-        x.asin()
-    }
-    #[inline(always)]
-    pub fn atan2(y: f64, x: f64) -> f64 {
-        y.atan2(x)
-    }
-    #[inline(always)]
-    pub fn hypot(x: f64, y: f64) -> f64 {
-        x.hypot(y)
-    }
+#[inline(always)]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    libm::sincos(x)
 }
-
-#[cfg(not(feature = "std"))]
-mod imp {
-    #[inline(always)]
-    pub fn sin_cos(x: f64) -> (f64, f64) {
-        libm::sincos(x)
-    }
-    #[inline(always)]
-    pub fn sqrt(x: f64) -> f64 {
-        libm::sqrt(x)
-    }
-    #[inline(always)]
-    pub fn acos(x: f64) -> f64 {
-        libm::acos(x)
-    }
-    #[inline(always)]
-    pub fn asin(x: f64) -> f64 {
-        libm::asin(x)
-    }
-    #[inline(always)]
-    pub fn atan2(y: f64, x: f64) -> f64 {
-        libm::atan2(y, x)
-    }
-    #[inline(always)]
-    pub fn hypot(x: f64, y: f64) -> f64 {
-        libm::hypot(x, y)
-    }
+#[inline(always)]
+pub(crate) fn sqrt(x: f64) -> f64 {
+    libm::sqrt(x)
 }
-
-pub(crate) use imp::{acos, asin, atan2, hypot, sin_cos, sqrt};
+#[inline(always)]
+pub(crate) fn acos(x: f64) -> f64 {
+    libm::acos(x)
+}
+#[inline(always)]
+pub(crate) fn asin(x: f64) -> f64 {
+    libm::asin(x)
+}
+#[inline(always)]
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    libm::atan2(y, x)
+}
+#[inline(always)]
+pub(crate) fn hypot(x: f64, y: f64) -> f64 {
+    libm::hypot(x, y)
+}
 
 /// π as used everywhere in the crate.
 pub(crate) const PI: f64 = core::f64::consts::PI;

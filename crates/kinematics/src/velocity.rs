@@ -7,6 +7,7 @@
 
 use crate::description::Irb6;
 use crate::error::{DescriptionError, KinematicsError, check_finite};
+use crate::fk::Chain;
 use crate::jacobian::JacobianColumns;
 use crate::math;
 
@@ -157,12 +158,14 @@ pub struct VelocityStep {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lu5 {
     lu: [[f64; 5]; 5],
+    inv_pivot: [f64; 5],
 }
 
 impl Lu5 {
     /// Decomposes `a` (row-major) by (2.70). Fails on a zero or non-finite pivot `u_kk`.
     #[inline]
     pub fn decompose(mut a: [[f64; 5]; 5]) -> Result<Self, KinematicsError> {
+        let mut inv_pivot = [0.0; 5];
         for j in 0..5 {
             // Row j of U: u_jk = a_jk − Σ_{s<j} l_js u_sk, k ≥ j.
             for k in j..5 {
@@ -172,14 +175,10 @@ impl Lu5 {
                 }
                 a[j][k] = v;
             }
-            let piv = a[j][j];
-            if piv == 0.0 || !piv.is_finite() {
-                return Err(KinematicsError::ZeroPivot {
-                    index: j as u8,
-                    value: piv,
-                });
-            }
-            let inv = 1.0 / piv;
+            // No early exit (it would keep the loop from being unrolled): a zero pivot makes
+            // `inv` infinite and is reported after the loop.
+            let inv = 1.0 / a[j][j];
+            inv_pivot[j] = inv;
             // Column j of L: l_ij = (a_ij − Σ_{s<j} l_is u_sj) / u_jj, i > j.
             for i in j + 1..5 {
                 let mut v = a[i][j];
@@ -189,7 +188,44 @@ impl Lu5 {
                 a[i][j] = v * inv;
             }
         }
-        Ok(Self { lu: a })
+        Self::checked(a, inv_pivot)
+    }
+
+    /// (2.70) for a **symmetric** `a` (such as `JᵀJ`): the same `L` and `U` as
+    /// [`decompose`](Self::decompose), computed with half the work, because for symmetric `A`
+    /// the Doolittle column `l_ij = (a_ij − Σ l_is u_sj)/u_jj` equals `u_ji / u_jj`. Only the
+    /// upper triangle of `a` is read.
+    #[inline(always)]
+    pub fn decompose_symmetric(mut a: [[f64; 5]; 5]) -> Result<Self, KinematicsError> {
+        let mut inv_pivot = [0.0; 5];
+        for j in 0..5 {
+            for k in j..5 {
+                let mut v = a[j][k];
+                for s in 0..j {
+                    v -= a[j][s] * a[s][k];
+                }
+                a[j][k] = v;
+            }
+            let inv = 1.0 / a[j][j];
+            inv_pivot[j] = inv;
+            for i in j + 1..5 {
+                a[i][j] = a[j][i] * inv;
+            }
+        }
+        Self::checked(a, inv_pivot)
+    }
+
+    fn checked(a: [[f64; 5]; 5], inv_pivot: [f64; 5]) -> Result<Self, KinematicsError> {
+        for (j, &inv) in inv_pivot.iter().enumerate() {
+            let piv = a[j][j];
+            if piv == 0.0 || !piv.is_finite() || !inv.is_finite() {
+                return Err(KinematicsError::ZeroPivot {
+                    index: j as u8,
+                    value: piv,
+                });
+            }
+        }
+        Ok(Self { lu: a, inv_pivot })
     }
 
     /// The pivots `u_kk`.
@@ -206,7 +242,7 @@ impl Lu5 {
 
     /// Solves `A x = b` by forward (`L y = b`) and back (`U x = y`) substitution, i.e.
     /// `x = U⁻¹ L⁻¹ b` (2.71) without forming the inverses.
-    #[inline]
+    #[inline(always)]
     pub fn solve(&self, b: &[f64; 5]) -> [f64; 5] {
         let l = &self.lu;
         let mut y = *b;
@@ -219,7 +255,7 @@ impl Lu5 {
             for s in i + 1..5 {
                 y[i] -= l[i][s] * y[s];
             }
-            y[i] /= l[i][i];
+            y[i] *= self.inv_pivot[i];
         }
         y
     }
@@ -262,32 +298,108 @@ impl Lu5 {
     }
 }
 
-/// `J_wᵀJ_w` (row-major) and `J_wᵀ W du` for weighting length `L`.
+/// `J_wᵀJ_w` (row-major) and `J_wᵀ W du` for weighting length `L`, from the Jacobian columns
+/// (any tool offset).
 #[inline]
 pub(crate) fn normal_equations(
     cols: &JacobianColumns,
     du: &[f64; 6],
     l_mm: f64,
 ) -> ([[f64; 5]; 5], [f64; 5]) {
-    let l2 = l_mm * l_mm;
+    let w = l_mm * l_mm;
+    let col: [[f64; 6]; 5] = core::array::from_fn(|i| {
+        let (li, ai) = (&cols.lin[i], &cols.ang[i]);
+        [li.x, li.y, li.z, ai.x, ai.y, ai.z]
+    });
     let mut a = [[0.0; 5]; 5];
     let mut b = [0.0; 5];
     for i in 0..5 {
-        let (li, ai) = (&cols.lin[i], &cols.ang[i]);
+        let ci = &col[i];
         for j in i..5 {
-            let v = li.dot(&cols.lin[j]) + l2 * ai.dot(&cols.ang[j]);
+            let cj = &col[j];
+            let v = ci[0] * cj[0]
+                + ci[1] * cj[1]
+                + ci[2] * cj[2]
+                + w * (ci[3] * cj[3] + ci[4] * cj[4] + ci[5] * cj[5]);
             a[i][j] = v;
             a[j][i] = v;
         }
-        b[i] = li[0] * du[0]
-            + li[1] * du[1]
-            + li[2] * du[2]
-            + l2 * (ai[0] * du[3] + ai[1] * du[4] + ai[2] * du[5]);
+        b[i] = ci[0] * du[0]
+            + ci[1] * du[1]
+            + ci[2] * du[2]
+            + w * (ci[3] * du[3] + ci[4] * du[4] + ci[5] * du[5]);
     }
     (a, b)
 }
 
+/// The same normal equations in closed form when the tool point lies in the arm plane (no
+/// lateral tool offset), using the geometric Jacobian's structure: joint axes
+/// `z0 = e_z`, `z1 = z2 = z3 = (−s1, c1, 0)`, `z4 = a`, linear columns `X·z1`,
+/// `(c1 Δz_k, s1 Δz_k, −Δr_k)` and `0` (pinned against [`normal_equations`] by a unit test).
+#[inline(always)]
+pub(crate) fn normal_equations_planar(
+    irb: &Irb6,
+    c: &Chain,
+    du: &[f64; 6],
+    l_mm: f64,
+) -> ([[f64; 5]; 5], [f64; 5]) {
+    let w = l_mm * l_mm;
+    let t = &c.t;
+    let dh = &irb.p.dh;
+    let (s1, c1) = (t.s1, t.c1);
+    let x = c1 * c.p.x + s1 * c.p.y; // radial coordinate of the tool point
+    let pz = c.p.z;
+    // Origins (radial, height) of the joint-2, -3, -4 axes: shoulder, elbow, wrist.
+    let z_sh = dh.d1_mm;
+    let r_el = dh.a2_mm * t.c2();
+    let z_el = z_sh - dh.a2_mm * t.s2();
+    let r_wr = c.wrist_r;
+    let z_wr = z_el - dh.a3_mm * t.s23;
+    let dz = [pz - z_sh, pz - z_el, pz - z_wr];
+    let dr = [x, x - r_el, x - r_wr];
+    let mut a = [[0.0; 5]; 5];
+    a[0][0] = x * x + w;
+    a[0][4] = -w * t.c234;
+    a[4][0] = a[0][4];
+    a[4][4] = w;
+    for k in 0..3 {
+        for m in k..3 {
+            let v = dz[k] * dz[m] + dr[k] * dr[m] + w;
+            a[k + 1][m + 1] = v;
+            a[m + 1][k + 1] = v;
+        }
+    }
+    let (vx, vy, vz) = (du[0], du[1], du[2]);
+    let (wx, wy, wz) = (du[3], du[4], du[5]);
+    let horiz = c1 * vx + s1 * vy;
+    let zh_w = -s1 * wx + c1 * wy;
+    let a_w = -c1 * t.s234 * wx - s1 * t.s234 * wy - t.c234 * wz;
+    let mut b = [0.0; 5];
+    b[0] = x * (-s1 * vx + c1 * vy) + w * wz;
+    for k in 0..3 {
+        b[k + 1] = dz[k] * horiz - dr[k] * vz + w * zh_w;
+    }
+    b[4] = w * a_w;
+    (a, b)
+}
+
 impl Irb6 {
+    /// Normal equations, by the closed form when the tool point is in the arm plane.
+    #[inline]
+    fn normal_equations_for(
+        &self,
+        c: &Chain,
+        du: &[f64; 6],
+        l_mm: f64,
+    ) -> ([[f64; 5]; 5], [f64; 5]) {
+        let t = self.p.tool_offset_mm;
+        if t[0] == 0.0 && t[1] == 0.0 {
+            normal_equations_planar(self, c, du, l_mm)
+        } else {
+            normal_equations(&self.jacobian_columns(c), du, l_mm)
+        }
+    }
+
     /// `L⁴ a2² a3² (R² + L²)`: the normaliser of the manipulability, mm¹⁰.
     #[inline]
     fn det_reference(&self, l_mm: f64) -> f64 {
@@ -315,7 +427,7 @@ impl Irb6 {
         if t[0] != 0.0 || t[1] != 0.0 || !math::all_finite(q_rad) {
             return None;
         }
-        let c = self.chain(q_rad);
+        let c = self.chain_for_jacobian(q_rad);
         let dh = &self.p.dh;
         let x = c.t.c1 * c.p.x + c.t.s1 * c.p.y;
         let s3 = math::sin_cos(q_rad[2]).1; // sin θ3 = cos q3
@@ -340,10 +452,11 @@ impl Irb6 {
         config: &VelocityConfig,
     ) -> Result<f64, KinematicsError> {
         check_finite("q_rad", q_rad)?;
-        let c = self.chain(q_rad);
-        let cols = self.jacobian_columns(&c);
-        let (a, _) = normal_equations(&cols, &[0.0; 6], config.rotation_length_mm);
-        let det = Lu5::decompose(a).map(|lu| lu.determinant()).unwrap_or(0.0);
+        let c = self.chain_for_jacobian(q_rad);
+        let (a, _) = self.normal_equations_for(&c, &[0.0; 6], config.rotation_length_mm);
+        let det = Lu5::decompose_symmetric(a)
+            .map(|lu| lu.determinant())
+            .unwrap_or(0.0);
         Ok(self.mu_from_det(det, config.rotation_length_mm))
     }
 
@@ -384,7 +497,7 @@ impl Irb6 {
     ) -> Result<VelocityStep, KinematicsError> {
         check_finite("q_rad", q_rad)?;
         check_finite("du", du)?;
-        let c = self.chain(q_rad);
+        let c = self.chain_for_jacobian(q_rad);
         let j = self.solve_step(&c, du, config)?;
         let t = &c.t;
         let motor = self.motor_rates_from_trig(q_rad, t.sq2, t.cq2, t.s23, t.c23, &j.dq_rad_s)?;
@@ -400,14 +513,13 @@ impl Irb6 {
     #[inline]
     fn solve_step(
         &self,
-        c: &crate::fk::Chain,
+        c: &Chain,
         du: &[f64; 6],
         config: &VelocityConfig,
     ) -> Result<JointVelocity, KinematicsError> {
-        let cols = self.jacobian_columns(c);
         let l_mm = config.rotation_length_mm;
-        let (a, b) = normal_equations(&cols, du, l_mm);
-        let lu = Lu5::decompose(a);
+        let (a, b) = self.normal_equations_for(c, du, l_mm);
+        let lu = Lu5::decompose_symmetric(a);
         let det = match &lu {
             Ok(lu) => lu.determinant(),
             Err(_) => 0.0,
@@ -436,7 +548,8 @@ impl Irb6 {
                 for (k, row) in ad.iter_mut().enumerate() {
                     row[k] += lam2;
                 }
-                let lu = Lu5::decompose(ad).map_err(|_| KinematicsError::NumericalFailure)?;
+                let lu =
+                    Lu5::decompose_symmetric(ad).map_err(|_| KinematicsError::NumericalFailure)?;
                 let dq = lu.solve(&b);
                 if !math::all_finite(&dq) {
                     return Err(KinematicsError::NumericalFailure);
@@ -455,5 +568,66 @@ impl Irb6 {
             manipulability: mu,
             solver,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn symmetric_doolittle_equals_the_general_one() {
+        let robot = Irb6::DEFAULT;
+        for i in 0..50 {
+            let q = [
+                0.1 * i as f64,
+                0.3 - 0.01 * i as f64,
+                0.2,
+                -0.5 + 0.02 * i as f64,
+                1.0,
+            ];
+            let c = robot.chain_for_jacobian(&q);
+            let (a, _) = normal_equations_planar(&robot, &c, &[0.0; 6], 500.0);
+            let g = Lu5::decompose(a).unwrap();
+            let s = Lu5::decompose_symmetric(a).unwrap();
+            for r in 0..5 {
+                for k in 0..5 {
+                    let tol = 1e-12 * (1.0 + g.lu[r][k].abs());
+                    assert!((g.lu[r][k] - s.lu[r][k]).abs() <= tol, "{r}{k}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn planar_normal_equations_equal_the_generic_ones() {
+        let robots = [
+            Irb6::DEFAULT,
+            Irb6::DEFAULT
+                .with_tool_offset_mm([0.0, 0.0, 75.0])
+                .unwrap_or(Irb6::DEFAULT),
+        ];
+        let mut k = 0u32;
+        for robot in robots {
+            for i in 0..200 {
+                // Deterministic spread of joint angles over (−π, π).
+                let f = |m: u32| (((i * 7919 + m * 104_729 + k) % 6283) as f64) * 1e-3 - 3.1415;
+                let q = [f(1), f(2), f(3), f(4), f(5)];
+                let du = [f(6), f(7), f(8), f(9) * 1e-2, f(10) * 1e-2, f(11) * 1e-2];
+                let c = robot.chain_for_jacobian(&q);
+                for l in [1.0, 500.0] {
+                    let (a1, b1) = normal_equations(&robot.jacobian_columns(&c), &du, l);
+                    let (a2, b2) = normal_equations_planar(&robot, &c, &du, l);
+                    let scale = a1[0][0].abs() + a1[1][1].abs() + 1.0;
+                    for r in 0..5 {
+                        assert!((b1[r] - b2[r]).abs() <= 1e-9 * (1.0 + b1[r].abs()) * scale);
+                        for s in 0..5 {
+                            assert!((a1[r][s] - a2[r][s]).abs() <= 1e-12 * scale, "{r}{s}");
+                        }
+                    }
+                }
+            }
+            k += 1;
+        }
     }
 }
