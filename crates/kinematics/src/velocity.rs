@@ -611,7 +611,9 @@ mod tests {
             let k = k as u32;
             for i in 0..200 {
                 // Deterministic spread of joint angles over (−π, π).
-                let f = |m: u32| (((i * 7919 + m * 104_729 + k) % 6283) as f64) * 1e-3 - 3.14;
+                let f = |m: u32| {
+                    (((i * 7919 + m * 104_729 + k) % 6283) as f64) * 1e-3 - crate::math::PI
+                };
                 let q = [f(1), f(2), f(3), f(4), f(5)];
                 let du = [f(6), f(7), f(8), f(9) * 1e-2, f(10) * 1e-2, f(11) * 1e-2];
                 let c = robot.chain_for_jacobian(&q);
