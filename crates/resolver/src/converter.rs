@@ -233,6 +233,12 @@ struct Discretisation {
     alpha: f64,
     /// `1/dt`.
     inv_dt: f64,
+    /// `Λ/dt` (response to a ramp that changes the error by 1 LSB over the step).
+    lam_dt: [f64; 3],
+    /// `Γ − Λ/dt`.
+    gam_minus_lam_dt: [f64; 3],
+    /// Row giving the velocity-extrapolated end angle `φ̂ = φ + dt (v + c z)`.
+    phi_hat_row: [f64; 3],
 }
 
 /// Exact discretisation of the small-signal closed loop with first-order-hold input.
@@ -272,6 +278,13 @@ fn discretise(ka: f64, t1: f64, t2: f64, dt: f64) -> Discretisation {
         lam: [e(0, 4), e(1, 4), e(2, 4)],
         alpha: libm::exp(-dt / t2),
         inv_dt: 1.0 / dt,
+        lam_dt: [e(0, 4) / dt, e(1, 4) / dt, e(2, 4) / dt],
+        gam_minus_lam_dt: [
+            e(0, 3) - e(0, 4) / dt,
+            e(1, 3) - e(1, 4) / dt,
+            e(2, 3) - e(2, 4) / dt,
+        ],
+        phi_hat_row: [dt, dt * c, 1.0],
     }
 }
 
@@ -332,8 +345,6 @@ pub struct Ad2s90 {
     disc: Discretisation,
     disc_sub: Discretisation,
     sincos_cache: SinCosCache,
-    /// `sin`/`cos` of the last predicted per-step rotation `φ' dt`.
-    rot_cache: SinCosCache,
     // State.
     v: f64,
     z: f64,
@@ -368,7 +379,6 @@ impl Ad2s90 {
             disc: discretise(ka, params.t1_s, params.t2_s, dt),
             disc_sub: discretise(ka, params.t1_s, params.t2_s, dt / SUBSTEPS as f64),
             sincos_cache: SinCosCache::new(),
-            rot_cache: SinCosCache::new(),
             v: 0.0,
             z: 0.0,
             phi: 0.0,
@@ -519,29 +529,31 @@ impl Ad2s90 {
         }
         let d = &self.disc;
         let x0 = [self.v, self.z, self.phi];
-        let vel0 = x0[0] + self.c * x0[1];
-        let phi_hat = x0[2] + vel0 * d.dt_s;
+        // Written as balanced sums so the loop-carried dependency chain stays short.
+        let w = d.phi_hat_row;
+        let phi_hat = (w[0] * x0[0] + w[1] * x0[1]) + x0[2];
         let a0 = (th0 - x0[2]) * RAD_PER_LSB;
         let a1 = (th1 - phi_hat) * RAD_PER_LSB;
         if !(a0.abs() < 0.01 && a1.abs() < 0.01) {
             return None;
         }
+        // n = L (x³/6 − x⁵/120) (+ O(L x⁷/5040) < 1.3e-13 LSB); κ = x²/2 − x⁴/24.
         let (q0, q1) = (a0 * a0, a1 * a1);
-        let n0 = LSB_PER_RAD * a0 * q0 * (1.0 / 6.0 - q0 * (1.0 / 120.0));
-        let n1 = LSB_PER_RAD * a1 * q1 * (1.0 / 6.0 - q1 * (1.0 / 120.0));
+        const N3: f64 = LSB_PER_RAD / 6.0;
+        const N5: f64 = LSB_PER_RAD / 120.0;
+        let n0 = (a0 * q0) * (N3 - q0 * N5);
+        let n1 = (a1 * q1) * (N3 - q1 * N5);
         let kappa1 = q1 * (0.5 - q1 * (1.0 / 24.0));
-        // u0 = φ0 + e0 + offset = θ0 − n0 + offset; ramp r = (Δθ − (n1 − n0)) / dt.
+        // u0 = φ0 + e0 + offset = θ0 − n0 + offset; ramp r = (Δθ − (n1 − n0)) / dt, so
+        // x1 = Φ x0 + Γ (θ0 + offset) + Λ Δθ/dt − [(Γ − Λ/dt) n0 + (Λ/dt) n1].
         let u_lin = th0 + self.params.integrator_offset_lsb;
-        let r_lin = (th1 - th0) * d.inv_dt;
-        let dn = (n1 - n0) * d.inv_dt;
+        let dth = th1 - th0;
         let mut x1 = [0.0; 3];
         for (i, xi) in x1.iter_mut().enumerate() {
-            let base = d.phi[i][0] * x0[0]
-                + d.phi[i][1] * x0[1]
-                + d.phi[i][2] * x0[2]
-                + d.gam[i] * u_lin
-                + d.lam[i] * r_lin;
-            *xi = base - (d.gam[i] * n0 + d.lam[i] * dn);
+            let base = (d.phi[i][0] * x0[0] + d.phi[i][1] * x0[1])
+                + (d.phi[i][2] * x0[2] + (d.gam[i] * u_lin + d.lam_dt[i] * dth));
+            let corr = d.gam_minus_lam_dt[i] * n0 + d.lam_dt[i] * n1;
+            *xi = base - corr;
         }
         let vel1 = x1[0] + self.c * x1[1];
         if vel1.abs() > self.vmax_lsb_s
@@ -589,8 +601,9 @@ impl Ad2s90 {
 
     /// The common case of [`Ad2s90::step_envelope`]: the same predictor as
     /// [`Ad2s90::integrate`] (no saturation, corrector not needed), with `sin`/`cos` of the
-    /// predicted angle obtained by rotating the cached `sin φ0, cos φ0` by the cached rotation
-    /// `φ' dt` (both refreshed by tiny exact rotations and re-synchronised periodically).
+    /// predicted angle `φ̂ = φ0 + φ' dt` obtained by rotating the cached `sin φ0, cos φ0` by
+    /// `φ' dt` (≤ 0.12 rad: short Taylor series), and the cache moved on to `φ1` by a tiny
+    /// exact rotation (re-synchronised with a full evaluation every 4096 steps).
     #[inline(always)]
     fn step_envelope_fast(
         &mut self,
@@ -605,25 +618,28 @@ impl Ad2s90 {
         }
         let d = &self.disc;
         let x0 = [self.v, self.z, self.phi];
+        let w = d.phi_hat_row;
+        let dhat = w[0] * x0[0] + w[1] * x0[1];
+        let rot = dhat * RAD_PER_LSB;
+        if rot.abs() > 0.2 {
+            return None;
+        }
         let (sp, cp) = self.sincos_cache.get(x0[2]);
+        let (sd, cd) = sincos_small(rot);
         let e0 = g * (s0 * cp - c0 * sp);
-        let vel0 = x0[0] + self.c * x0[1];
-        let dhat = vel0 * d.dt_s;
-        let (sd, cd) = self.rot_cache.get(dhat);
         // Multipliers with the end-of-step inputs at φ̂ = φ0 + dhat.
         let a = g * (s1 * cp - c1 * sp);
         let b = g * (s1 * sp + c1 * cp);
         let e1 = a * cd - b * sd;
         let kappa1 = 1.0 - (b * cd + a * sd) * RAD_PER_LSB;
+        // u0 = φ0 + e0 + offset; ramp r = (e1 − e0 + dhat)/dt.
         let u0 = x0[2] + e0 + self.params.integrator_offset_lsb;
-        let r = (e1 - e0 + dhat) * d.inv_dt;
+        let early = dhat - e0;
         let mut x1 = [0.0; 3];
         for (i, xi) in x1.iter_mut().enumerate() {
-            *xi = d.phi[i][0] * x0[0]
-                + d.phi[i][1] * x0[1]
-                + d.phi[i][2] * x0[2]
-                + d.gam[i] * u0
-                + d.lam[i] * r;
+            let base = (d.phi[i][0] * x0[0] + d.phi[i][1] * x0[1])
+                + (d.phi[i][2] * x0[2] + (d.gam[i] * u0 + d.lam_dt[i] * early));
+            *xi = base + d.lam_dt[i] * e1;
         }
         let vel1 = x1[0] + self.c * x1[1];
         let eps = x1[2] - (x0[2] + dhat);
@@ -634,9 +650,9 @@ impl Ad2s90 {
             return None;
         }
         // sin/cos at φ1 = φ̂ + ε for the next step (tiny rotation when possible).
-        let (sh, ch) = (sp * cd + cp * sd, cp * cd - sp * sd);
-        let fresh = self.sincos_cache.fresh.max(self.rot_cache.fresh);
+        let fresh = self.sincos_cache.fresh;
         if eps.abs() <= 0.05 && fresh < 4096 {
+            let (sh, ch) = (sp * cd + cp * sd, cp * cd - sp * sd);
             let (se, ce) = tiny_rotation(eps);
             self.sincos_cache = SinCosCache {
                 phi: x1[2],
@@ -940,6 +956,19 @@ fn tiny_rotation(eps_lsb: f64) -> (f64, f64) {
         e * (1.0 - e2 * (1.0 / 6.0)),
         1.0 - e2 * (0.5 - e2 * (1.0 / 24.0)),
     )
+}
+
+/// `(sin x, cos x)` for `|x| ≤ 0.2` rad: Taylor to x⁹ / x¹⁰ (error < 3e-16), Estrin form.
+#[inline(always)]
+fn sincos_small(x: f64) -> (f64, f64) {
+    let y = x * x;
+    let y2 = y * y;
+    let s = x
+        * ((1.0 - y * (1.0 / 6.0))
+            + y2 * ((1.0 / 120.0 - y * (1.0 / 5040.0)) + y2 * (1.0 / 362_880.0)));
+    let c = (1.0 - y * 0.5)
+        + y2 * ((1.0 / 24.0 - y * (1.0 / 720.0)) + y2 * (1.0 / 40_320.0 - y * (1.0 / 3_628_800.0)));
+    (s, c)
 }
 
 /// Remembers `sin φ, cos φ` of the last evaluated angle (the predictor's `φ1` is usually the
