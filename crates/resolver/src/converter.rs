@@ -24,20 +24,26 @@
 //!
 //! # Discretisation
 //!
-//! Each step holds the *nonlinear residual* `n = δ − L sin(δ/L)` (`δ = θ − φ` at the step start,
-//! `L = 4096/2π`) and treats the rest of the loop as linear with the input `θ` varying linearly
-//! over the step (first-order hold). That linear part is integrated **exactly** with the matrix
-//! exponential of the augmented system (`[x; u; r]`, `u' = r`) — so in small signal with a
-//! piecewise-linear `θ` the emulator reproduces the continuous loop exactly at any step rate.
-//! Where it does not apply:
-//! - large errors: the residual `n` is held over the step (explicit, first order in `dt`);
-//! - VCO saturation: a step whose unsaturated solution would exceed the rate limit is redone
-//!   with the VCO rate at ±limit for the whole step and the integrator (exact for the held
-//!   residual, integrator clamped at the rail); a step that enters or leaves saturation
-//!   mid-step is therefore approximated to within one step;
-//! - envelope and carrier inputs: the error's input-driven change over the step is taken from
-//!   the multipliers evaluated at the step-start angle `φ0` (first-order hold of the error),
-//!   the feedback slope is the small-signal 1 (exact for ideal signals in small signal).
+//! The linear part of the loop — everything except `sin(θ−φ)` and the VCO limit — is
+//! integrated **exactly** over each step with the matrix exponential of the augmented system
+//! `[v, z, φ, u, r]` (`u' = r`: the error input varies linearly over the step, first-order
+//! hold). For ideal signals in small signal this reproduces the continuous loop (2.4) exactly
+//! at any step rate (verified against scipy and against a 0.1 µs RK4 reference). The
+//! nonlinearity enters through the error ramp: the multipliers are evaluated at the step start
+//! and at the velocity-extrapolated end angle `φ̂ = φ0 + φ'0·dt`, and the ramp is chosen so the
+//! linear model (feedback slope 1) reproduces them. Where that does not hold exactly:
+//! - if the step ends elsewhere (`φ1 ≠ φ̂`) and the multipliers' slope differs from 1
+//!   (`κ = 1 − M cos δ`, amplitude `M`), the ramp is off by `κ (φ1 − φ̂)`; beyond 1e-6 LSB a
+//!   corrector re-evaluates the multipliers at `φ1` (fixed-point iteration, ≤ 4 times);
+//! - large errors (`κ > 0.05`, |δ| ≳ 18°) and VCO saturation: the step is split into 8
+//!   sub-steps (each exact for its linear part); a saturated (sub)step runs the VCO at ±limit
+//!   with the integrator and lag integrated exactly for the linearly varying error, the
+//!   integrator clamped at its rail, so entering/leaving saturation is resolved to 1/8 step;
+//! - the `sin` residual of ideal signals is interpolated linearly in time within a step
+//!   (its size is `L x³/6`, ≤ 1.1e-4 LSB for |δ| < 0.01 rad).
+//! The common small-signal steps run specialised fast paths with the same arithmetic
+//! (`sin`/`cos φ` on the envelope path are carried by exact small rotations, re-synchronised
+//! every 4096 steps).
 //!
 //! # Carrier path
 //! The phase-sensitive demodulator is a multiplier by the reference `REF = A sin ωt`,
@@ -119,7 +125,7 @@ pub struct Ad2s90Params {
     pub t1_s: f64,
     /// Compensation pole `t2` of (2.4): 90 µs.
     pub t2_s: f64,
-    /// Maximum tracking rate = VCO rate limit, rev/s: 375 [TH] (datasheet value UNVERIFIED).
+    /// Maximum tracking rate = VCO rate limit, rev/s: 375 (thesis) (datasheet value UNVERIFIED).
     pub max_tracking_rps: f64,
     /// Stator signal peak amplitude at which the loop gain is `Ka`, V (module: 2.4 V × R).
     /// The loop gain scales with the actual amplitude on the envelope/carrier paths.

@@ -148,6 +148,8 @@ pub struct Resolver {
     /// Carrier phase in cycles, kept in [0, 1).
     carrier_phase_cycles: f64,
     signal_lost: bool,
+    /// `R·A·cos(phase_shift)`: the in-phase envelope gain.
+    envelope_gain_v: f64,
 }
 
 impl Resolver {
@@ -162,17 +164,20 @@ impl Resolver {
             rng: SplitMix64::new(params.noise_seed),
             carrier_phase_cycles: 0.0,
             signal_lost: false,
+            envelope_gain_v: params.signal_peak_v() * libm::cos(params.phase_shift_rad),
         })
     }
 
     /// An ideal resolver with the thesis excitation (3.2 kHz, 2.4 V) and `R = 1`.
     #[must_use]
     pub fn ideal() -> Self {
+        let params = ResolverParams::default();
         Self {
-            params: ResolverParams::default(),
-            rng: SplitMix64::new(ResolverParams::default().noise_seed),
+            params,
+            rng: SplitMix64::new(params.noise_seed),
             carrier_phase_cycles: 0.0,
             signal_lost: false,
+            envelope_gain_v: params.signal_peak_v(),
         }
     }
 
@@ -242,8 +247,7 @@ impl Resolver {
             (0.0, 0.0)
         } else {
             let (s, c) = self.winding(theta_rad);
-            let g = p.signal_peak_v() * libm::cos(p.phase_shift_rad);
-            (g * s, g * c)
+            (self.envelope_gain_v * s, self.envelope_gain_v * c)
         };
         if p.noise_rms_v > 0.0 {
             sv += p.noise_rms_v * self.rng.next_normal();
