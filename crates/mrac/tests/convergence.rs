@@ -271,3 +271,35 @@ fn contact_side_is_set_by_the_sign_of_the_reference() {
     assert!((s.force_n + 10.0).abs() < 0.05, "{}", s.force_n);
     assert!((s.f_mm - (x_e - 10.0 / k_e)).abs() < 0.01);
 }
+
+/// Fig. 4.9: the adaptive loop follows a slow (ζ = 1.5, ω = 5 rad/s) and a fast (ζ = 1.5,
+/// ω = 100 rad/s) reference model: both end at fR, and the force stays within a small RMS of
+/// the prescribed course `fR − em` (reported).
+#[test]
+fn follows_fast_and_slow_reference_models() {
+    for w in [5.0, 100.0] {
+        let mut cfg = config(Discretisation::ExactZoh, FLawSign::Derived);
+        cfg.mrac = cfg
+            .mrac
+            .to_builder()
+            .reference_model(1.5, w)
+            .build()
+            .unwrap();
+        let mut axis = AxisController::new(cfg, 28.0).unwrap();
+        let env = Spring {
+            k_e_n_per_mm: 64.0,
+            x_e_mm: 30.0,
+        };
+        let r = run_ideal(&mut axis, env, 28.0, 20.0, 1e-3, 20.0, |_, _| {});
+        println!(
+            "ζ = 1.5, ω = {w} rad/s: RMS(e − em) = {:.4} N",
+            r.rms_e_minus_em_n
+        );
+        assert!((r.last.force_n - 10.0).abs() < 0.05);
+        assert!(
+            r.rms_e_minus_em_n < 0.5,
+            "RMS(e − em) = {} N",
+            r.rms_e_minus_em_n
+        );
+    }
+}
