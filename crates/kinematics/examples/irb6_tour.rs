@@ -6,9 +6,14 @@ use kinematics::{Irb6, KinematicsError, Pose, Solver, VelocityConfig};
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
+/// `-0.000` reads badly: print tiny values as zero.
+fn clean(x: f64) -> f64 {
+    if x.abs() < 5e-13 { 0.0 } else { x }
+}
+
 fn fmt_q_deg(q: &[f64; 5]) -> String {
     q.iter()
-        .map(|x| format!("{:8.3}", x * DEG))
+        .map(|x| format!("{:8.3}", clean(x * DEG)))
         .collect::<Vec<_>>()
         .join(" ")
 }
@@ -16,12 +21,12 @@ fn fmt_q_deg(q: &[f64; 5]) -> String {
 fn print_pose(label: &str, p: &Pose) {
     println!(
         "{label}: position [{:9.3} {:9.3} {:9.3}] mm, RPY [psi_z {:8.3}  psi_y {:8.3}  psi_x {:8.3}] deg",
-        p.position_mm[0],
-        p.position_mm[1],
-        p.position_mm[2],
-        p.rpy_rad[0] * DEG,
-        p.rpy_rad[1] * DEG,
-        p.rpy_rad[2] * DEG
+        clean(p.position_mm[0]),
+        clean(p.position_mm[1]),
+        clean(p.position_mm[2]),
+        clean(p.rpy_rad[0] * DEG),
+        clean(p.rpy_rad[1] * DEG),
+        clean(p.rpy_rad[2] * DEG)
     );
 }
 
@@ -56,9 +61,8 @@ fn main() -> Result<(), KinematicsError> {
     println!("   {} branches (q in deg):", sols.len());
     for s in &sols {
         println!(
-            "     {:?}/{:<4?} [{}]  {}",
-            s.branch.shoulder,
-            s.branch.elbow,
+            "     {:<10} [{}]  {}",
+            format!("{:?}/{:?}", s.branch.shoulder, s.branch.elbow),
             fmt_q_deg(&s.q_rad),
             if s.within_limits {
                 "within limits"
@@ -132,18 +136,17 @@ fn main() -> Result<(), KinematicsError> {
     );
     let j = robot.jacobian(&q_goal)?;
     let achieved = j * nalgebra::SVector::<f64, 5>::from(step.dq_rad_s);
-    println!(
-        "   J dq = [{}] (mm/s, rad/s): the 5-DOF arm {} this du exactly",
-        achieved
-            .iter()
-            .map(|x| format!("{x:8.4}"))
-            .collect::<Vec<_>>()
-            .join(" "),
-        if (0..6).all(|i| (achieved[i] - du[i]).abs() < 1e-6) {
-            "realises"
-        } else {
-            "cannot realise"
-        }
-    );
+    let achieved_str: Vec<String> = achieved
+        .iter()
+        .map(|x| format!("{:8.4}", clean(*x)))
+        .collect();
+    println!("   J dq = [{}] (mm/s, rad/s)", achieved_str.join(" "));
+    if (0..6).any(|i| (achieved[i] - du[i]).abs() > 1e-6) {
+        println!(
+            "   (a 5-DOF arm cannot translate this way with its orientation frozen: dq is the\n    \
+             weighted least-squares answer, 1 rad/s of rotation error weighing as {} mm/s)",
+            cfg.rotation_length_mm()
+        );
+    }
     Ok(())
 }
