@@ -35,10 +35,11 @@
 //! - if the step ends elsewhere (`φ1 ≠ φ̂`) and the multipliers' slope differs from 1
 //!   (`κ = 1 − M cos δ`, amplitude `M`), the ramp is off by `κ (φ1 − φ̂)`; beyond 1e-6 LSB a
 //!   corrector re-evaluates the multipliers at `φ1` (fixed-point iteration, ≤ 4 times);
-//! - large errors (`κ > 0.05`, |δ| ≳ 18°) and VCO saturation: the step is split into 8
-//!   sub-steps (each exact for its linear part); a saturated (sub)step runs the VCO at ±limit
-//!   with the integrator and lag integrated exactly for the linearly varying error, the
-//!   integrator clamped at its rail, so entering/leaving saturation is resolved to 1/8 step;
+//! - large errors (|δ| > 18°, from the in-phase and quadrature parts) and VCO saturation: the
+//!   step is split into 8 sub-steps (each exact for its linear part); a saturated (sub)step
+//!   runs the VCO at ±limit with the integrator and lag integrated exactly for the linearly
+//!   varying error, the integrator clamped at its rail, so entering/leaving saturation is
+//!   resolved to 1/8 step;
 //! - the `sin` residual of ideal signals is interpolated linearly in time within a step
 //!   (its size is `L x³/6`, ≤ 1.1e-4 LSB for |δ| < 0.01 rad).
 //! The common small-signal steps run specialised fast paths with the same arithmetic
@@ -715,7 +716,10 @@ impl Ad2s90 {
         let x0 = [self.v, self.z, self.phi];
         let (e0, kappa0) = eval.eval_slope(0.0, x0[2]);
         let (mut x1, mut sat) = self.substep(x0, &mut eval, 1.0, e0, &self.disc);
-        if sat || self.saturated || kappa0.abs() > KAPPA_SUBSTEPS {
+        // Error angle δ from the in-phase (e = M L sin δ) and quadrature ((1 − κ) L = M L cos δ)
+        // parts: large when |tan δ| > tan 18° or |δ| > 90°, independent of the amplitude M.
+        let large = e0.abs() > TAN_LARGE_ERROR * (1.0 - kappa0) * LSB_PER_RAD;
+        if sat || self.saturated || large {
             // Entering, leaving or riding the VCO rate limit, or a large error where the
             // multipliers' slope is far from 1: resolve the switching time and the curvature
             // of sin(θ−φ) to 1/SUBSTEPS of a step.
@@ -944,8 +948,8 @@ impl ErrorSource for CarrierInput {
 
 /// Sub-steps per step while the VCO is at (or crosses) its rate limit.
 const SUBSTEPS: usize = 8;
-/// Slope deficit `1 − M cos δ` beyond which a step is sub-divided (|δ| ≳ 18° ideal).
-const KAPPA_SUBSTEPS: f64 = 0.05;
+/// `tan 18°`: errors larger than 18° are sub-stepped (curvature of `sin(θ−φ)`).
+const TAN_LARGE_ERROR: f64 = 0.325;
 /// Most corrector iterations per (sub)step (only large errors need more than one).
 const CORRECTOR_ITERATIONS: usize = 4;
 /// Corrector threshold: skip the corrector when it would change the error ramp by less than
