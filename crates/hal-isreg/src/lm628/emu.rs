@@ -1283,11 +1283,10 @@ impl Lm628Emu {
                             ltrj_extra_words(word)
                         };
                     }
-                    let done = *got >= *need;
-                    let (op, b, n) = (*op, *buf, *got);
+                    let done = (*got >= *need).then(|| (*op, *buf, *got));
                     self.busy_until_ns = now_ns.saturating_add(u64::from(self.cfg.busy_ns));
                     self.push_log(now_ns, LogEvent::WordWritten(word));
-                    if done {
+                    if let Some((op, b, n)) = done {
                         self.xfer = Xfer::Idle;
                         self.execute_write(op, &b, n, now_ns);
                     }
