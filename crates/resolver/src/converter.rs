@@ -42,6 +42,7 @@
 //!   resolved to 1/8 step;
 //! - the `sin` residual of ideal signals is interpolated linearly in time within a step
 //!   (its size is `L x³/6`, ≤ 1.1e-4 LSB for |δ| < 0.01 rad).
+//!
 //! The common small-signal steps run specialised fast paths with the same arithmetic
 //! (`sin`/`cos φ` on the envelope path are carried by exact small rotations, re-synchronised
 //! every 4096 steps).

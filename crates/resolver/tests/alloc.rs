@@ -2,15 +2,27 @@
 //! comparator, module) allocate nothing.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Per-thread: only the measuring test's own allocations count (the harness and the other
+    // tests run on other threads).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator, only counting calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNTING.with(Cell::get) {
+            ALLOCS.with(|a| a.set(a.get() + 1));
+        }
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -39,7 +51,8 @@ fn hot_paths_do_not_allocate() {
     let mut m = ResolverModule::new(params, 0.0).unwrap();
     let mut c = Ad2s90::locked_at(Ad2s90Params::default(), 0.0).unwrap();
     let mut sink = 0i64;
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
+    COUNTING.with(|c| c.set(true));
     for k in 1..=20_000u32 {
         let th = 0.002 * f64::from(k) + 1e-7 * f64::from(k * k);
         let out = m.step(th, 50e-6).unwrap();
@@ -57,7 +70,18 @@ fn hot_paths_do_not_allocate() {
         m.serial_set_cs(true);
         m.reset_comparator();
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
+    let after = allocs();
     assert_eq!(after - before, 0, "allocations in the hot path");
     assert_ne!(sink, 0);
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let before = allocs();
+    COUNTING.with(|c| c.set(true));
+    let v: Vec<u64> = std::hint::black_box(vec![1, 2, 3]);
+    COUNTING.with(|c| c.set(false));
+    assert!(allocs() > before);
+    drop(v);
 }
