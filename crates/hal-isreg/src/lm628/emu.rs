@@ -1283,7 +1283,11 @@ impl Lm628Emu {
                             ltrj_extra_words(word)
                         };
                     }
-                    let done = (*got >= *need).then(|| (*op, *buf, *got));
+                    let done = if *got >= *need {
+                        Some((*op, *buf, *got))
+                    } else {
+                        None
+                    };
                     self.busy_until_ns = now_ns.saturating_add(u64::from(self.cfg.busy_ns));
                     self.push_log(now_ns, LogEvent::WordWritten(word));
                     if let Some((op, b, n)) = done {
