@@ -76,6 +76,8 @@ proptest! {
     #[test]
     fn ik_of_fk_recovers_q_on_its_branch(q in q_in_limits()) {
         let r = Irb6::DEFAULT;
+        // The placeholder box reaches (barely) the shoulder singularity, wrist over the base axis.
+        prop_assume!((450.0 * q[1].sin() + 670.0 * (q[1] + q[2]).cos()).abs() > 1e-3);
         let pose = r.fk(&q).unwrap();
         let sols = r.ik(&pose).unwrap();
         prop_assert_eq!(sols.len(), 4);
