@@ -127,3 +127,90 @@ fn screw_linkage_validation() {
         ScrewLinkage::from_sides(243.88909364709198, 141.5684993210001, 66.95272113134627).unwrap();
     assert!((l.l0_mm() - 229.10593619546393).abs() < 1e-10);
 }
+
+#[test]
+fn every_error_message_names_its_value_and_unit() {
+    use kinematics::KinematicsError as K;
+    let cases: [(K, &[&str]); 12] = [
+        (
+            K::NonFinite {
+                input: "q_rad",
+                index: 2,
+                value: f64::NAN,
+            },
+            &["q_rad[2]", "NaN"],
+        ),
+        (
+            K::ScrewOutOfReach {
+                joint: 2,
+                length_mm: 500.0,
+                min_mm: 100.0,
+                max_mm: 380.0,
+            },
+            &["joint 2", "500", "mm"],
+        ),
+        (
+            K::LinkageDeadPoint {
+                joint: 3,
+                psi_deg: -14.5,
+            },
+            &["joint 3", "-14.5", "deg"],
+        ),
+        (
+            K::JointLimit {
+                joint: 1,
+                value_rad: 3.0,
+                min_rad: -2.9,
+                max_rad: 2.9,
+            },
+            &["joint 1", "3.0", "rad"],
+        ),
+        (
+            K::OutOfWorkspace {
+                wrist_distance_mm: 1500.0,
+                min_mm: 220.0,
+                max_mm: 1120.0,
+            },
+            &["1500", "mm"],
+        ),
+        (
+            K::OrientationNotAchievable {
+                out_of_plane: 0.5,
+                tolerance: 1e-6,
+            },
+            &["5.000e-1", "plane"],
+        ),
+        (K::OnBaseAxis { radius_mm: 0.0 }, &["base axis", "mm"]),
+        (K::NotARotation { deviation: 1.0 }, &["orthonormal"]),
+        (
+            K::ZeroPivot {
+                index: 3,
+                value: 0.0,
+            },
+            &["u[3][3]"],
+        ),
+        (
+            K::OutOfStroke {
+                x_mm: 700.0,
+                max_abs_mm: 670.0,
+            },
+            &["700", "mm"],
+        ),
+        (K::NoSolutionWithinLimits, &["joint ranges"]),
+        (K::NumericalFailure, &["overflow"]),
+    ];
+    for (e, needles) in cases {
+        let msg = e.to_string();
+        for n in needles {
+            assert!(msg.contains(n), "`{msg}` lacks `{n}`");
+        }
+        let _: &dyn core::error::Error = &e;
+    }
+    let d = DescriptionError::OutOfRange {
+        field: "linkage.psi0_deg",
+        value: 190.0,
+        min: 0.0,
+        max: 180.0,
+    };
+    assert!(d.to_string().contains("linkage.psi0_deg") && d.to_string().contains("190"));
+}

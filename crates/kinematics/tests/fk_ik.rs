@@ -371,3 +371,34 @@ fn erratum_2_48_and_2_53_printed_versions_fail_the_round_trip() {
     assert!((b2_fixed - b2).abs() < 1e-9);
     assert!((b2_printed - b2).abs() > 1.0);
 }
+
+#[test]
+fn ik_of_the_home_pose_at_gimbal_lock_returns_zero() {
+    // The home pose is exactly at the RPY singularity; IK from its printed-convention RPY
+    // must still give q = 0 on the home branch.
+    let r = Irb6::DEFAULT;
+    let home = r.fk(&[0.0; 5]).unwrap();
+    let s = r.ik_nearest(&home, &[0.0; 5]).unwrap();
+    assert_eq!(s.branch, Branch::HOME);
+    assert!(max_ang_diff(&s.q_rad, &[0.0; 5]) < 1e-12, "{:?}", s.q_rad);
+    // And from a user-typed pose: (765, 0, 1150) mm, RPY (0°, −90°, 180°).
+    let typed = Pose {
+        position_mm: [765.0, 0.0, 1150.0],
+        rpy_rad: [0.0, -FRAC_PI_2, PI],
+    };
+    let s = r.ik_nearest(&typed, &[0.1; 5]).unwrap();
+    assert!(max_ang_diff(&s.q_rad, &[0.0; 5]) < 1e-9, "{:?}", s.q_rad);
+}
+
+#[test]
+fn fk_and_jacobian_in_one_pass_equal_the_separate_calls() {
+    for r in [
+        Irb6::DEFAULT,
+        Irb6::DEFAULT.with_tool_offset_mm([3.0, 4.0, 5.0]).unwrap(),
+    ] {
+        let q = [0.4, -0.2, 0.3, 0.5, -1.0];
+        let (f, j) = r.fk_and_jacobian(&q).unwrap();
+        assert_eq!(f, r.fk_frame(&q).unwrap());
+        assert!((j - r.jacobian(&q).unwrap()).abs().max() < 1e-12);
+    }
+}
