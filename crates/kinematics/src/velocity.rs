@@ -19,7 +19,8 @@ use crate::math;
 /// error of 1 rad/s weighs as much as a linear one of `L` mm/s. `L = 1 mm` is the thesis's
 /// unweighted (2.69).
 ///
-/// **Singularity handling.** `μ = √(det(J_wᵀJ_w) / (L⁴ a2² a3² (R² + L²)))` ∈ [0, 1]
+/// **Singularity handling.** `μ = √(det(J_wᵀJ_w) / (L⁴ a2² a3² (R² + L²)))` ∈ [0, 1] (exactly
+/// so for tool offsets along the approach axis)
 /// (`R` = [`Irb6::reach_mm`]) is computed from the LU pivots. Below `manipulability_threshold`
 /// the step uses damped least squares `(J_wᵀJ_w + λ² I)⁻¹ J_wᵀ W du` with
 /// `λ² = λ_max² (1 − μ/μ0)²` (Nakamura's schedule: continuous with zero slope at `μ = μ0`).
