@@ -41,7 +41,8 @@
 //!   varying error, the integrator clamped at its rail, so entering/leaving saturation is
 //!   resolved to 1/8 step;
 //! - the `sin` residual of ideal signals is interpolated linearly in time within a step
-//!   (its size is `L x³/6`, ≤ 1.1e-4 LSB for |δ| < 0.01 rad).
+//!   (its size is `L x³/6`, ≤ 1.1e-4 LSB for |δ| < 0.01 rad), and neglected below
+//!   |δ| < 1e-3 rad (< 1.1e-7 LSB), where the step is the exact discretisation of (2.4).
 //!
 //! The common small-signal steps run specialised fast paths with the same arithmetic
 //! (`sin`/`cos φ` on the envelope path are carried by exact small rotations, re-synchronised
@@ -112,6 +113,7 @@ impl LoopGain {
         }
     }
     /// `Ka = K1·K2`, s⁻².
+    #[inline]
     #[must_use]
     pub fn ka(self) -> f64 {
         self.k1() * self.k2()
@@ -429,30 +431,35 @@ impl Ad2s90 {
 
     /// Scale of the VEL output, V per rev/s (`4096 / K2`; UNVERIFIED, derived from the model
     /// in which VEL is the VCO input voltage).
+    #[inline]
     #[must_use]
     pub fn vel_scale_v_per_rps(&self) -> f64 {
         LSB_PER_REV / self.k2
     }
 
     /// Continuous VCO phase `φ`, radians (multi-turn).
+    #[inline]
     #[must_use]
     pub fn phi_rad(&self) -> f64 {
         self.phi / LSB_PER_RAD
     }
 
     /// Continuous VCO phase `φ`, LSB (multi-turn).
+    #[inline]
     #[must_use]
     pub fn phi_lsb(&self) -> f64 {
         self.phi
     }
 
     /// Multi-turn up/down counter.
+    #[inline]
     #[must_use]
     pub fn counter(&self) -> i64 {
         self.counter
     }
 
     /// 12-bit digital angle (counter mod 4096).
+    #[inline]
     #[must_use]
     pub fn angle_12bit(&self) -> u16 {
         // rem_euclid(4096) is in 0..4096, so the cast is lossless.
@@ -460,24 +467,28 @@ impl Ad2s90 {
     }
 
     /// Current VCO rate, LSB/s (clamped to the limit).
+    #[inline]
     #[must_use]
     pub fn velocity_lsb_s(&self) -> f64 {
         (self.v + self.c * self.z).clamp(-self.vmax_lsb_s, self.vmax_lsb_s)
     }
 
     /// Demodulated error `≈ L·sin(θ−φ)` at the start of the last step, LSB.
+    #[inline]
     #[must_use]
     pub fn error_lsb(&self) -> f64 {
         self.last_error_lsb
     }
 
     /// Current encoder output levels.
+    #[inline]
     #[must_use]
     pub fn encoder_levels(&self) -> EncoderLevels {
         self.params.encoder.levels(self.counter)
     }
 
     /// The encoder edges of the last step, in order, with their times inside the step.
+    #[inline]
     #[must_use]
     pub fn last_edges(&self) -> EncoderEdges {
         EncoderEdges {
@@ -542,6 +553,24 @@ impl Ad2s90 {
         let phi_hat = (w[0] * x0[0] + w[1] * x0[1]) + x0[2];
         let a0 = (th0 - x0[2]) * RAD_PER_LSB;
         let a1 = (th1 - phi_hat) * RAD_PER_LSB;
+        let u_lin = th0 + self.params.integrator_offset_lsb;
+        let dth = th1 - th0;
+        if a0.abs() < LINEAR_LIMIT_RAD && a1.abs() < LINEAR_LIMIT_RAD {
+            // Linear regime: the sin residual is < L·x³/6 = 1.1e-7 LSB and κ < 5e-7; the step
+            // is the exact discretisation of (2.4) alone.
+            let mut x1 = [0.0; 3];
+            for (i, xi) in x1.iter_mut().enumerate() {
+                *xi = (d.phi[i][0] * x0[0] + d.phi[i][1] * x0[1])
+                    + (d.phi[i][2] * x0[2] + (d.gam[i] * u_lin + d.lam_dt[i] * dth));
+            }
+            let vel1 = x1[0] + self.c * x1[1];
+            if vel1.abs() > self.vmax_lsb_s || x1[0].abs() > self.vmax_lsb_s {
+                return None;
+            }
+            let e0 = th0 - x0[2];
+            let dt = d.dt_s;
+            return Some(self.commit(x1, false, e0, dt));
+        }
         if !(a0.abs() < 0.01 && a1.abs() < 0.01) {
             return None;
         }
@@ -554,8 +583,6 @@ impl Ad2s90 {
         let kappa1 = q1 * (0.5 - q1 * (1.0 / 24.0));
         // u0 = φ0 + e0 + offset = θ0 − n0 + offset; ramp r = (Δθ − (n1 − n0)) / dt, so
         // x1 = Φ x0 + Γ (θ0 + offset) + Λ Δθ/dt − [(Γ − Λ/dt) n0 + (Λ/dt) n1].
-        let u_lin = th0 + self.params.integrator_offset_lsb;
-        let dth = th1 - th0;
         let mut x1 = [0.0; 3];
         for (i, xi) in x1.iter_mut().enumerate() {
             let base = (d.phi[i][0] * x0[0] + d.phi[i][1] * x0[1])
@@ -949,6 +976,9 @@ impl ErrorSource for CarrierInput {
 
 /// Sub-steps per step while the VCO is at (or crosses) its rate limit.
 const SUBSTEPS: usize = 8;
+/// Below this error (rad, 0.65 LSB) the `sin` residual (< 1.1e-7 LSB) is neglected in the
+/// ideal-signal fast path.
+const LINEAR_LIMIT_RAD: f64 = 1e-3;
 /// `tan 18°`: errors larger than 18° are sub-stepped (curvature of `sin(θ−φ)`).
 const TAN_LARGE_ERROR: f64 = 0.325;
 /// Most corrector iterations per (sub)step (only large errors need more than one).

@@ -65,6 +65,7 @@ pub struct EncoderLevels {
 
 impl EncoderConfig {
     /// Output levels when the up/down counter holds `count` (multi-turn counts).
+    #[inline]
     #[must_use]
     pub fn levels(&self, count: i64) -> EncoderLevels {
         let (a, b) = match (self.phasing, count.rem_euclid(4)) {
