@@ -359,3 +359,23 @@ fn placeholder_ranges_contain_a_linkage_dead_point_and_limits_catch_it() {
         .unwrap_err();
     assert!(matches!(e, KinematicsError::JointLimit { joint: 1, .. }));
 }
+
+#[test]
+fn thesis_printed_set_is_literally_2_10_and_2_16() {
+    // (2.10): q2 = acos[((M2/72 + 229.1)² − 79519.52)/(−69054.02)] − 66.95°
+    // (2.16): q3 = acos[((M3/72 + 188.78)² − 79504.58)/(−69020.61)] − 50.54° − q2
+    let r = printed();
+    for (m2, m3) in [
+        (0.0, 0.0),
+        (500.0, -300.0),
+        (-1200.0, 2500.0),
+        (3000.0, 700.0),
+    ] {
+        let q = r.motor_to_joint_deg(&[0.0, m2, m3, 0.0, 0.0]).unwrap();
+        let q2 = ((((m2 / 72.0 + 229.1f64).powi(2) - 79519.52) / -69054.02).acos()) * DEG - 66.95;
+        let q3 =
+            ((((m3 / 72.0 + 188.78f64).powi(2) - 79504.58) / -69020.61).acos()) * DEG - 50.54 - q2;
+        assert!((q[1] - q2).abs() < 1e-10, "{} vs {q2}", q[1]);
+        assert!((q[2] - q3).abs() < 1e-10, "{} vs {q3}", q[2]);
+    }
+}
