@@ -57,7 +57,7 @@
 
 use crate::encoder::{EncoderConfig, EncoderEdges, EncoderLevels};
 use crate::error::ResolverError;
-use crate::math::{M5, expm5, floor_i64, sincos_lsb};
+use crate::math::{M5, clamp_sym, expm5, floor_i64, sincos_lsb};
 use crate::resolver::{CarrierSample, Envelope, MAX_ANGLE_RAD};
 use core::f64::consts::TAU;
 
@@ -470,7 +470,7 @@ impl Ad2s90 {
     #[inline]
     #[must_use]
     pub fn velocity_lsb_s(&self) -> f64 {
-        (self.v + self.c * self.z).clamp(-self.vmax_lsb_s, self.vmax_lsb_s)
+        clamp_sym(self.v + self.c * self.z, self.vmax_lsb_s)
     }
 
     /// Demodulated error `≈ L·sin(θ−φ)` at the start of the last step, LSB.
@@ -790,7 +790,7 @@ impl Ad2s90 {
         disc: &Discretisation,
     ) -> ([f64; 3], bool) {
         let u0 = x0[2] + e0 + self.params.integrator_offset_lsb;
-        let vel0 = (x0[0] + self.c * x0[1]).clamp(-self.vmax_lsb_s, self.vmax_lsb_s);
+        let vel0 = clamp_sym(x0[0] + self.c * x0[1], self.vmax_lsb_s);
         let phi_hat = x0[2] + vel0 * disc.dt_s;
         let (e1, kappa) = eval.eval_slope(f1, phi_hat);
         let r_p = (e1 - e0 + (phi_hat - x0[2])) * disc.inv_dt;
@@ -841,7 +841,7 @@ impl Ad2s90 {
             x1[2] = x0[2] + sigma * vmax * dt;
         }
         // Integrator output rail.
-        x1[0] = x1[0].clamp(-vmax, vmax);
+        x1[0] = clamp_sym(x1[0], vmax);
         (x1, saturated)
     }
 

@@ -13,9 +13,21 @@ pub(crate) fn floor_i64(x: f64) -> i64 {
     if x.is_nan() {
         return 0;
     }
-    let x = x.clamp(-FLOOR_LIMIT, FLOOR_LIMIT);
+    let x = clamp_sym(x, FLOOR_LIMIT);
     let i = x as i64;
     if (i as f64) > x { i - 1 } else { i }
+}
+
+/// `x` limited to `[−m, m]` (`m ≥ 0`); never panics (unlike `f64::clamp`), NaN passes.
+#[inline(always)]
+pub(crate) fn clamp_sym(x: f64, m: f64) -> f64 {
+    if x > m {
+        m
+    } else if x < -m {
+        -m
+    } else {
+        x
+    }
 }
 
 /// `round(x)` (ties away from zero are irrelevant here) as an integer.
