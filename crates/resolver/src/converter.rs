@@ -350,6 +350,10 @@ pub struct Ad2s90 {
     ka: f64,
     k2: f64,
     inv_k2: f64,
+    /// `L / nominal_signal_peak_v`: envelope volts → error LSB.
+    env_gain: f64,
+    /// `2 L / (nominal_signal_peak_v · reference_peak_v)`: demodulated carrier → error LSB.
+    carrier_gain: f64,
     c: f64,
     vmax_lsb_s: f64,
     disc: Discretisation,
@@ -384,6 +388,9 @@ impl Ad2s90 {
             ka,
             k2: params.loop_gain.k2(),
             inv_k2: 1.0 / params.loop_gain.k2(),
+            env_gain: LSB_PER_RAD / params.nominal_signal_peak_v,
+            carrier_gain: 2.0 * LSB_PER_RAD
+                / (params.nominal_signal_peak_v * params.reference_peak_v),
             c: ka * (params.t1_s - params.t2_s),
             vmax_lsb_s: params.max_tracking_rps * LSB_PER_REV,
             disc: discretise(ka, params.t1_s, params.t2_s, dt),
@@ -619,7 +626,7 @@ impl Ad2s90 {
         };
         self.prev_input = PrevInput::Envelope(env.sin_v, env.cos_v);
         let (ds, dc) = (env.sin_v - s0, env.cos_v - c0);
-        let g = LSB_PER_RAD / self.params.nominal_signal_peak_v;
+        let g = self.env_gain;
         if let Some(out) = self.step_envelope_fast(s0, c0, env.sin_v, env.cos_v, g) {
             return Ok(out);
         }
@@ -722,8 +729,7 @@ impl Ad2s90 {
         };
         self.prev_input = PrevInput::Carrier(sample.sin_v, sample.cos_v, sample.ref_v);
         let (ds, dc, dr) = (sample.sin_v - s0, sample.cos_v - c0, sample.ref_v - r0);
-        let g =
-            2.0 * LSB_PER_RAD / (self.params.nominal_signal_peak_v * self.params.reference_peak_v);
+        let g = self.carrier_gain;
         let input = CarrierInput {
             s0,
             c0,
