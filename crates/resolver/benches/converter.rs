@@ -9,27 +9,27 @@ use std::hint::black_box;
 const DT: f64 = 50e-6;
 
 fn one_step(c: &mut Criterion) {
-    // Inputs: a shaft turning at 30 rev/s, precomputed so only the converter is timed.
+    // Inputs: a shaft turning at 6 rev per 4096 steps (29.3 rev/s), precomputed and periodic,
+    // so only the converter is timed and the input sequence wraps around seamlessly.
     let n = 4096;
-    let envs: Vec<Envelope> = (0..n)
-        .map(|k| {
-            let th = TAU * 30.0 * DT * k as f64;
-            Envelope {
-                sin_v: 2.4 * th.sin(),
-                cos_v: 2.4 * th.cos(),
-            }
+    let rps = 6.0 / (n as f64 * DT);
+    let thetas: Vec<f64> = (0..n).map(|k| TAU * rps * DT * k as f64).collect();
+    let envs: Vec<Envelope> = thetas
+        .iter()
+        .map(|th| Envelope {
+            sin_v: 2.4 * th.sin(),
+            cos_v: 2.4 * th.cos(),
         })
         .collect();
-    let thetas: Vec<f64> = (0..n).map(|k| TAU * 30.0 * DT * k as f64).collect();
 
     let mut conv = Ad2s90::locked_at(Ad2s90Params::default(), 0.0).expect("params");
+    for e in &envs {
+        conv.step_envelope(*e, DT).expect("step"); // lock onto the motion first
+    }
     let mut k = 0usize;
     c.bench_function("ad2s90_step_envelope", |b| {
         b.iter(|| {
             k = (k + 1) & (n - 1);
-            if k == 0 {
-                conv = Ad2s90::locked_at(Ad2s90Params::default(), 0.0).expect("params");
-            }
             black_box(conv.step_envelope(black_box(envs[k]), DT).expect("step"))
         });
     });
@@ -37,11 +37,15 @@ fn one_step(c: &mut Criterion) {
     let mut conv = Ad2s90::locked_at(Ad2s90Params::default(), 0.0).expect("params");
     let mut k = 0usize;
     let mut turns = 0.0;
+    for &t in &thetas {
+        conv.step(t, DT).expect("step");
+    }
+    turns += TAU * 6.0;
     c.bench_function("ad2s90_step_angle", |b| {
         b.iter(|| {
             k = (k + 1) & (n - 1);
             if k == 0 {
-                turns += thetas[n - 1] + TAU * 30.0 * DT;
+                turns += TAU * 6.0;
             }
             black_box(conv.step(black_box(turns + thetas[k]), DT).expect("step"))
         });
