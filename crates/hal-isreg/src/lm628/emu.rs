@@ -252,7 +252,6 @@ enum Xfer {
     Idle,
     Write {
         op: u8,
-        buf: [u16; 7],
         got: u8,
         need: u8,
         hi: Option<u8>,
@@ -287,6 +286,8 @@ pub struct Lm628Emu {
     busy_until_ns: u64,
     reset_until_ns: u64,
     xfer: Xfer,
+    /// Data words of the write command in progress (kept out of `Xfer` so completion needs no copy).
+    wbuf: [u16; 7],
     latch: u8,
     // status and signals
     flags: u8,
@@ -361,6 +362,7 @@ impl Lm628Emu {
             busy_until_ns: 0,
             reset_until_ns: 0,
             xfer: Xfer::Idle,
+            wbuf: [0; 7],
             latch: 0,
             flags: 0,
             motor_off: true,
@@ -1015,7 +1017,6 @@ impl Lm628Emu {
         } else if write {
             self.xfer = Xfer::Write {
                 op,
-                buf: [0; 7],
                 got: 0,
                 need: words,
                 hi: None,
@@ -1114,24 +1115,33 @@ impl Lm628Emu {
         self.accel_loaded_sig = false;
     }
 
-    fn execute_write(&mut self, op: u8, buf: &[u16; 7], n: u8, now_ns: u64) {
-        let long = |i: usize| (u32::from(buf[i]) << 16) | u32::from(buf[i + 1]);
+    #[inline]
+    fn w(&self, i: usize) -> u16 {
+        self.wbuf[i.min(6)]
+    }
+
+    #[inline]
+    fn wlong(&self, i: usize) -> u32 {
+        (u32::from(self.w(i)) << 16) | u32::from(self.w(i + 1))
+    }
+
+    fn execute_write(&mut self, op: u8, now_ns: u64) {
         match op {
             opcode::LPEI | opcode::LPES => {
-                let v = buf[0];
+                let v = self.w(0);
                 if v > super::ERROR_THRESHOLD_MAX {
                     self.violation(now_ns, Violation::ValueOutOfRange { opcode: op });
                 }
                 self.err_threshold = v;
                 self.turn_off_on_error = op == opcode::LPES;
             }
-            opcode::MSKI => self.mask = (buf[0] as u8) & status::INTERRUPT_FLAGS,
+            opcode::MSKI => self.mask = (self.w(0) as u8) & status::INTERRUPT_FLAGS,
             opcode::RSTI => {
-                let keep = (buf[0] as u8) | !status::INTERRUPT_FLAGS;
+                let keep = (self.w(0) as u8) | !status::INTERRUPT_FLAGS;
                 self.flags &= keep;
             }
             opcode::SBPA | opcode::SBPR => {
-                let v = long(0) as i32;
+                let v = self.wlong(0) as i32;
                 let bp = if op == opcode::SBPR {
                     i64::from(self.target_position()) + i64::from(v)
                 } else {
@@ -1149,37 +1159,34 @@ impl Lm628Emu {
                 };
             }
             opcode::LFIL => {
-                let ctl = buf[0];
+                let ctl = self.w(0);
                 let mut i = 1usize;
-                let mut next = || {
-                    let v = buf[i.min(6)];
-                    i += 1;
-                    v
-                };
                 self.fbuf.ds = (ctl >> 8) as u8;
                 if ctl & super::filter_ctl::LOAD_KP != 0 {
-                    self.fbuf.kp = next();
+                    self.fbuf.kp = self.w(i);
+                    i += 1;
                 }
                 if ctl & super::filter_ctl::LOAD_KI != 0 {
-                    self.fbuf.ki = next();
+                    self.fbuf.ki = self.w(i);
+                    i += 1;
                 }
                 if ctl & super::filter_ctl::LOAD_KD != 0 {
-                    self.fbuf.kd = next();
+                    self.fbuf.kd = self.w(i);
+                    i += 1;
                 }
                 if ctl & super::filter_ctl::LOAD_IL != 0 {
-                    self.fbuf.il = next();
+                    self.fbuf.il = self.w(i);
                 }
-                let _ = n;
             }
             opcode::LTRJ => {
-                let ctl = buf[0];
+                let ctl = self.w(0);
                 if (ctl & traj_ctl::STOP_BITS).count_ones() > 1 {
                     self.violation(now_ns, Violation::MultipleStopBits(ctl));
                 }
                 let mut i = 1usize;
                 let mut oor = false;
                 if ctl & traj_ctl::LOAD_ACCEL != 0 {
-                    let mut a = long(i);
+                    let mut a = self.wlong(i);
                     i += 2;
                     if ctl & traj_ctl::ACCEL_RELATIVE == 0 && a > VEL_ACC_MAX_WORD {
                         a = VEL_ACC_MAX_WORD;
@@ -1193,7 +1200,7 @@ impl Lm628Emu {
                     }
                 }
                 if ctl & traj_ctl::LOAD_VEL != 0 {
-                    let mut v = long(i);
+                    let mut v = self.wlong(i);
                     i += 2;
                     if ctl & traj_ctl::VEL_RELATIVE == 0 && v > VEL_ACC_MAX_WORD {
                         v = VEL_ACC_MAX_WORD;
@@ -1203,7 +1210,7 @@ impl Lm628Emu {
                     self.tbuf.vel_loaded = true;
                 }
                 if ctl & traj_ctl::LOAD_POS != 0 {
-                    let p = long(i) as i32;
+                    let p = self.wlong(i) as i32;
                     if ctl & traj_ctl::POS_RELATIVE == 0
                         && !(super::POSITION_MIN_COUNTS..=super::POSITION_MAX_COUNTS).contains(&p)
                     {
@@ -1263,18 +1270,11 @@ impl Lm628Emu {
                 self.flags |= status::COMMAND_ERROR;
                 self.violation(now_ns, Violation::WriteDuringRead { opcode: op });
             }
-            Xfer::Write {
-                op,
-                buf,
-                got,
-                need,
-                hi,
-            } => match hi.take() {
+            Xfer::Write { op, got, need, hi } => match hi.take() {
                 None => *hi = Some(value),
                 Some(h) => {
                     let word = u16::from_be_bytes([h, value]);
                     let idx = usize::from(*got).min(6);
-                    buf[idx] = word;
                     *got += 1;
                     if *got == 1 && (*op == opcode::LFIL || *op == opcode::LTRJ) {
                         *need = 1 + if *op == opcode::LFIL {
@@ -1283,16 +1283,13 @@ impl Lm628Emu {
                             ltrj_extra_words(word)
                         };
                     }
-                    let done = if *got >= *need {
-                        Some((*op, *buf, *got))
-                    } else {
-                        None
-                    };
+                    let done = if *got >= *need { Some(*op) } else { None };
+                    self.wbuf[idx] = word;
                     self.busy_until_ns = now_ns.saturating_add(u64::from(self.cfg.busy_ns));
                     self.push_log(now_ns, LogEvent::WordWritten(word));
-                    if let Some((op, b, n)) = done {
+                    if let Some(op) = done {
                         self.xfer = Xfer::Idle;
-                        self.execute_write(op, &b, n, now_ns);
+                        self.execute_write(op, now_ns);
                     }
                 }
             },
