@@ -59,14 +59,17 @@ fn benches(c: &mut Criterion) {
     c.bench_function("fk_plus_jacobian", |b| {
         b.iter(|| robot.fk_and_jacobian(black_box(&Q)).unwrap())
     });
-    c.bench_function("velocity_step_lu", |b| {
+    // The comparison, in one group: target ≤ 150 ns median for `lu_doolittle` and
+    // ≥ 5× faster than `nalgebra_svd` on the same weighted problem.
+    let mut g = c.benchmark_group("velocity_step");
+    g.bench_function("lu_doolittle", |b| {
         b.iter(|| {
             robot
                 .resolve_velocity(black_box(&Q), black_box(&DU), &cfg)
                 .unwrap()
         })
     });
-    c.bench_function("velocity_step_nalgebra_svd", |b| {
+    g.bench_function("nalgebra_svd", |b| {
         b.iter(|| {
             svd_step(
                 &robot,
@@ -76,7 +79,7 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
-    c.bench_function("velocity_step_nalgebra_lu", |b| {
+    g.bench_function("nalgebra_lu", |b| {
         b.iter(|| {
             nalgebra_lu_step(
                 &robot,
@@ -86,6 +89,7 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
+    g.finish();
     c.bench_function("ik_all_branches", |b| {
         b.iter(|| robot.ik(black_box(&pose)).unwrap())
     });

@@ -171,7 +171,21 @@ impl Irb6 {
         cq23: f64,
         dq: &[f64; 5],
     ) -> Result<[f64; 5], KinematicsError> {
-        let g = &self.p.gears;
+        let gains = self.screw_rate_gains(q_rad, sq2, cq2, sq23, cq23)?;
+        self.apply_motor_rates(gains, dq)
+    }
+
+    /// `dl/dψ = 2a'd' sin ψ / (2 l)` (mm/rad) of both screws; independent of the joint rates, so
+    /// the velocity step computes it while the LU runs.
+    #[inline(always)]
+    pub(crate) fn screw_rate_gains(
+        &self,
+        q_rad: &[f64; 5],
+        sq2: f64,
+        cq2: f64,
+        sq23: f64,
+        cq23: f64,
+    ) -> Result<(f64, f64), KinematicsError> {
         let lk = &self.p.linkage;
         check_psi(2, q_rad[1] + lk.joint2.psi0_rad())?;
         check_psi(3, q_rad[1] + q_rad[2] + lk.joint3.psi0_rad())?;
@@ -183,9 +197,20 @@ impl Irb6 {
         let sin_psi3 = sq23 * j3.cos_psi0() + cq23 * j3.sin_psi0();
         let l2 = j2.length_mm_from_cos(cos_psi2);
         let l3 = j3.length_mm_from_cos(cos_psi3);
-        // dl/dψ = 2a'd' sin ψ / (2 l)  [mm/rad]
-        let dl2 = 0.5 * j2.two_ad_mm2() * sin_psi2 / l2;
-        let dl3 = 0.5 * j3.two_ad_mm2() * sin_psi3 / l3;
+        Ok((
+            0.5 * j2.two_ad_mm2() * sin_psi2 / l2,
+            0.5 * j3.two_ad_mm2() * sin_psi3 / l3,
+        ))
+    }
+
+    /// (2.72)–(2.76), unit-consistent, from the screw gains and the joint rates (rad/s).
+    #[inline(always)]
+    pub(crate) fn apply_motor_rates(
+        &self,
+        (dl2, dl3): (f64, f64),
+        dq: &[f64; 5],
+    ) -> Result<[f64; 5], KinematicsError> {
+        let g = &self.p.gears;
         let dq23 = dq[1] + dq[2];
         let dq234 = dq23 + dq[3];
         let r = [

@@ -499,9 +499,10 @@ impl Irb6 {
         check_finite("q_rad", q_rad)?;
         check_finite("du", du)?;
         let c = self.chain_for_jacobian(q_rad);
-        let j = self.solve_step(&c, du, config)?;
         let t = &c.t;
-        let motor = self.motor_rates_from_trig(q_rad, t.sq2, t.cq2, t.s23, t.c23, &j.dq_rad_s)?;
+        let gains = self.screw_rate_gains(q_rad, t.sq2, t.cq2, t.s23, t.c23)?;
+        let j = self.solve_step(&c, du, config)?;
+        let motor = self.apply_motor_rates(gains, &j.dq_rad_s)?;
         Ok(VelocityStep {
             dq_rad_s: j.dq_rad_s,
             motor_rates_deg_s: motor,
