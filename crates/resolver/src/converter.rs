@@ -1005,16 +1005,15 @@ fn tiny_rotation(eps_lsb: f64) -> (f64, f64) {
     )
 }
 
-/// `(sin x, cos x)` for `|x| ≤ 0.2` rad: Taylor to x⁹ / x¹⁰ (error < 3e-16), Estrin form.
+/// `(sin x, cos x)` for `|x| ≤ 0.2` rad (one step's rotation; ≤ 0.118 rad at the VCO limit and
+/// 20 kHz): Taylor to x⁷ / x⁸, truncation < 1.5e-12 at 0.2 rad and < 1.3e-14 at 0.118 rad
+/// (≤ 1e-9 LSB in the error), Estrin form.
 #[inline(always)]
 fn sincos_small(x: f64) -> (f64, f64) {
     let y = x * x;
     let y2 = y * y;
-    let s = x
-        * ((1.0 - y * (1.0 / 6.0))
-            + y2 * ((1.0 / 120.0 - y * (1.0 / 5040.0)) + y2 * (1.0 / 362_880.0)));
-    let c = (1.0 - y * 0.5)
-        + y2 * ((1.0 / 24.0 - y * (1.0 / 720.0)) + y2 * (1.0 / 40_320.0 - y * (1.0 / 3_628_800.0)));
+    let s = x * ((1.0 - y * (1.0 / 6.0)) + y2 * (1.0 / 120.0 - y * (1.0 / 5040.0)));
+    let c = (1.0 - y * 0.5) + y2 * ((1.0 / 24.0 - y * (1.0 / 720.0)) + y2 * (1.0 / 40_320.0));
     (s, c)
 }
 
