@@ -1111,6 +1111,85 @@ mod tests {
     }
 
     #[test]
+    fn discretisation_matches_scipy_expm() {
+        // scipy.linalg.expm of the augmented [v, z, φ, u, r] system, Rev D, dt = 50 µs
+        // (crates/resolver/tools/reference.py).
+        let reference: [[f64; 5]; 3] = [
+            [
+                9.962_794_962_438_12e-1,
+                -8.493_365_015_435_696,
+                -1.479_264_559_344_911_7e2,
+                1.479_264_559_344_911_5e2,
+                3.720_503_756_188_05e-3,
+            ],
+            [
+                -1.155_963_797_580_049_8e-5,
+                5.475_749_387_614_16e-1,
+                -4.203_133_467_969_992e-1,
+                4.203_133_467_969_991_6e-1,
+                1.155_963_797_580_049_8e-5,
+            ],
+            [
+                4.938_783_918_753_043e-5,
+                1.031_057_557_251_298_7e-1,
+                9.647_721_770_685_549e-1,
+                3.522_782_293_144_507e-2,
+                6.121_608_124_695_74e-7,
+            ],
+        ];
+        let d = discretise(LoopGain::DatasheetRevD.ka(), 1e-3, 90e-6, 50e-6);
+        for (i, row) in reference.iter().enumerate() {
+            let got = [d.phi[i][0], d.phi[i][1], d.phi[i][2], d.gam[i], d.lam[i]];
+            for (j, &r) in row.iter().enumerate() {
+                assert!(
+                    (got[j] - r).abs() <= 1e-11 * r.abs().max(1e-3),
+                    "({i},{j}): {} vs {r}",
+                    got[j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn small_angle_helpers_match_libm() {
+        let mut x = -0.2;
+        while x <= 0.2 {
+            let (s, c) = sincos_small(x);
+            assert!(
+                (s - libm::sin(x)).abs() < 2e-12 && (c - libm::cos(x)).abs() < 2e-12,
+                "{x}"
+            );
+            x += 0.001;
+        }
+        let mut e = -0.05;
+        while e <= 0.05 {
+            let (s, c) = tiny_rotation(e);
+            let r = e * RAD_PER_LSB;
+            assert!(
+                (s - libm::sin(r)).abs() < 1e-18 && (c - libm::cos(r)).abs() < 1e-16,
+                "{e}"
+            );
+            e += 0.001;
+        }
+    }
+
+    #[test]
+    fn sincos_cache_stays_exact_over_many_small_rotations() {
+        let mut cache = SinCosCache::new();
+        let mut phi = 123.456;
+        let mut worst: f64 = 0.0;
+        for k in 0..100_000u32 {
+            phi += 0.049 * if k % 3 == 0 { -1.0 } else { 1.0 };
+            let (s, c) = cache.get(phi);
+            let (s_ref, c_ref) = sincos_lsb(phi);
+            worst = worst.max((s - s_ref).abs()).max((c - c_ref).abs());
+        }
+        // ≤ 4096 rotations between re-synchronisations, each rounding ~1e-16: < 1e-12
+        // (8e-10 LSB of error at most).
+        assert!(worst < 1e-12, "drift {worst}");
+    }
+
+    #[test]
     fn discretisation_composes() {
         // Φ(2dt) = Φ(dt)², Γ/Λ follow the semigroup rule; checks the expm and the balancing.
         let (ka, t1, t2) = (LoopGain::DatasheetRevD.ka(), 1e-3, 90e-6);

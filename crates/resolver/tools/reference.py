@@ -26,3 +26,19 @@ for name, k1, k2 in [("Rev D", 4.875, 614400.0), ("thesis printed", 364.0, 20000
     for fr in (10, 100, 500, 1000, 2000):
         _, hh = signal.freqresp(sys, [2 * np.pi * fr])
         print(f"   {fr:5d} Hz: {20*np.log10(abs(hh[0])):7.3f} dB {np.degrees(np.angle(hh[0])):8.2f} deg")
+
+# Exact discretisation (first-order hold) of the small-signal loop for the unit test
+# converter::tests::discretisation_matches_scipy_expm: augmented state [v, z, phi, u, r].
+from scipy.linalg import expm
+ka, dt = 4.875 * 614400.0, 50e-6
+c = ka * (T1 - T2)
+m = np.zeros((5, 5))
+m[0, 2], m[0, 3] = -ka, ka
+m[1, 1], m[1, 2], m[1, 3] = -1 / T2, -1 / T2, 1 / T2
+m[2, 0], m[2, 1] = 1.0, c
+m[3, 4] = 1.0
+e = expm(m * dt)
+np.set_printoptions(precision=17)
+print("expm rows 0..3, dt = 50 us:")
+for i in range(3):
+    print("  [" + ", ".join(f"{x:.17e}" for x in e[i]) + "],")
