@@ -3,6 +3,7 @@
 #![no_main]
 
 use core::panic::PanicInfo;
+use kinematics as _;
 use mrac as _;
 
 /// Our own panic handler: a second one from `std` would be error E0152.
