@@ -275,3 +275,35 @@ fn envelope_fast_path_trig_cache_does_not_drift() {
     assert!(worst < 1e-6, "{worst}");
     assert_eq!(a.counter(), b.counter());
 }
+
+#[test]
+fn carrier_path_phase_shift_scales_loop_gain_and_keeps_accuracy() {
+    // On the carrier the phase-shifted (quadrature) part of the signal demodulates to pure
+    // 2ω ripple; the in-phase part cos α sets the gain: acceleration error a/(Ka cos α).
+    let alpha: f64 = 0.6;
+    let p = ResolverParams {
+        phase_shift_rad: alpha,
+        ..ResolverParams::default()
+    };
+    let dt = 1.0 / (3200.0 * 64.0);
+    let mut res = Resolver::new(p).unwrap();
+    let mut c = Ad2s90::locked_at(Ad2s90Params::ideal(), 0.0).unwrap();
+    let a = 500.0 * 4096.0; // LSB/s²
+    let n = (0.04 / dt) as usize;
+    let mut err_sum = 0.0;
+    let mut count = 0.0;
+    for k in 1..=n {
+        let t = k as f64 * dt;
+        let th = 0.5 * a * t * t / LSB_PER_RAD;
+        c.step_carrier(res.carrier(th, dt).unwrap(), dt).unwrap();
+        if t > 0.03 {
+            // Average over whole carrier periods removes the ripple.
+            err_sum += th * LSB_PER_RAD - c.phi_lsb();
+            count += 1.0;
+        }
+    }
+    let err = err_sum / count;
+    let expected = a / (LoopGain::DatasheetRevD.ka() * alpha.cos());
+    eprintln!("carrier, α = {alpha}: acceleration error {err:.4} LSB, expected {expected:.4}");
+    assert!((err / expected - 1.0).abs() < 0.05, "{err} vs {expected}");
+}
