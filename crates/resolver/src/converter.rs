@@ -508,15 +508,18 @@ impl Ad2s90 {
         }
     }
 
+    #[inline(always)]
     fn check_dt(&mut self, dt_s: f64) -> Result<(), ResolverError> {
+        if dt_s.to_bits() == self.disc.dt_s.to_bits() {
+            // Same (already validated) step as before: the common case.
+            return Ok(());
+        }
         if !(dt_s.is_finite() && (MIN_STEP_S..=MAX_STEP_S * (1.0 + 1e-9)).contains(&dt_s)) {
             return Err(ResolverError::InvalidStep { dt_s });
         }
-        if dt_s.to_bits() != self.disc.dt_s.to_bits() {
-            let (ka, t1, t2) = (self.ka, self.params.t1_s, self.params.t2_s);
-            self.disc = discretise(ka, t1, t2, dt_s);
-            self.disc_sub = discretise(ka, t1, t2, dt_s / SUBSTEPS as f64);
-        }
+        let (ka, t1, t2) = (self.ka, self.params.t1_s, self.params.t2_s);
+        self.disc = discretise(ka, t1, t2, dt_s);
+        self.disc_sub = discretise(ka, t1, t2, dt_s / SUBSTEPS as f64);
         Ok(())
     }
 
@@ -1067,32 +1070,35 @@ impl SinCosCache {
     }
 }
 
+#[inline(always)]
 fn check_angle(theta_rad: f64) -> Result<(), ResolverError> {
+    // One comparison in the common case (NaN fails it too).
+    if theta_rad.abs() <= MAX_ANGLE_RAD {
+        return Ok(());
+    }
     if !theta_rad.is_finite() {
         return Err(ResolverError::NonFiniteInput { name: "theta_rad" });
     }
-    if theta_rad.abs() > MAX_ANGLE_RAD {
-        return Err(ResolverError::InputOutOfRange {
-            name: "theta_rad",
-            value: theta_rad,
-            limit: MAX_ANGLE_RAD,
-        });
-    }
-    Ok(())
+    Err(ResolverError::InputOutOfRange {
+        name: "theta_rad",
+        value: theta_rad,
+        limit: MAX_ANGLE_RAD,
+    })
 }
 
+#[inline(always)]
 fn check_volts(name: &'static str, x: f64) -> Result<(), ResolverError> {
+    if x.abs() <= MAX_INPUT_V {
+        return Ok(());
+    }
     if !x.is_finite() {
         return Err(ResolverError::NonFiniteInput { name });
     }
-    if x.abs() > MAX_INPUT_V {
-        return Err(ResolverError::InputOutOfRange {
-            name,
-            value: x,
-            limit: MAX_INPUT_V,
-        });
-    }
-    Ok(())
+    Err(ResolverError::InputOutOfRange {
+        name,
+        value: x,
+        limit: MAX_INPUT_V,
+    })
 }
 
 #[cfg(test)]
