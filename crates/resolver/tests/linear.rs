@@ -53,6 +53,16 @@ fn frequency_response_equals_2_4_at_11_frequencies() {
         let (m_ref, p_ref) = h24(g.ka(), 1e-3, 90e-6, f);
         let dm = db(m) - db(m_ref);
         let dp = wrap_deg((p - p_ref).to_degrees());
+        eprintln!("{f} Hz: {dm:+.4} dB, {dp:+.3}° from (2.4)");
+        // Stronger: the only deviation is the first-order hold of the sampled input, whose
+        // fundamental is attenuated by sinc²(f·dt) with zero phase; the loop itself is exact.
+        let x = core::f64::consts::PI * f * DT20K;
+        let foh_db = db((x.sin() / x).powi(2));
+        assert!(
+            (dm - foh_db).abs() < 0.005,
+            "{f} Hz: {dm} dB vs FOH {foh_db} dB"
+        );
+        assert!(dp.abs() < 0.05, "{f} Hz: phase {dp}°");
         assert!(
             dm.abs() < 0.5,
             "{f} Hz: gain {:.3} dB vs (2.4) {:.3} dB",
