@@ -314,3 +314,52 @@ fn discretisation_matches_fine_continuous_reference() {
         assert!(worst < tol, "{deg}°: {worst} LSB");
     }
 }
+
+#[test]
+fn small_signal_result_is_independent_of_the_step_rate() {
+    // Exact discretisation: a 0.5-LSB step (linear regime, sin residual < 1e-7 LSB) sampled at
+    // 20 kHz, at 100 kHz and with irregular step lengths gives the same φ at common instants,
+    // to rounding. A 2° step (sin residual ~5e-3 LSB, interpolated per step) agrees to 1e-5.
+    for (s, tol) in [(0.5, 1e-9), (2.0 / 360.0 * LSB_PER_REV, 1e-5)] {
+        let a = step_response(Ad2s90Params::ideal(), s, DT20K, 0.01);
+        let b = step_response(Ad2s90Params::ideal(), s, 10e-6, 0.01);
+        for (k, &y) in a.iter().enumerate() {
+            let y_fine = b[5 * k + 4];
+            assert!(
+                (y - y_fine).abs() < tol * s,
+                "step {s}: t = {} ms",
+                (k + 1) as f64 * 0.05
+            );
+        }
+        let mut c = Ad2s90::locked_at(Ad2s90Params::ideal(), 0.0).unwrap();
+        for (k, &y) in a.iter().enumerate() {
+            let split: [f64; 2] = if k % 2 == 0 {
+                [20e-6, 30e-6]
+            } else {
+                [12.5e-6, 37.5e-6]
+            };
+            for dt in split {
+                c.step(s / LSB_PER_RAD, dt).unwrap();
+            }
+            assert!(
+                (c.phi_lsb() - y).abs() < tol * s,
+                "step {s}: irregular steps, k = {k}"
+            );
+        }
+    }
+}
+
+#[test]
+fn printed_gain_frequency_response_equals_2_4_too() {
+    // The discretisation is exact for any gain: the printed-gain loop at 200 kHz.
+    let g = LoopGain::ThesisPrinted;
+    let dt = 5e-6;
+    for &f in &[100.0, 1000.0, 3000.0, 5000.0, 6855.0, 10_000.0] {
+        let (m, p) = measured_response(g, f, dt, 2.0);
+        let (m_ref, p_ref) = h24(g.ka(), 1e-3, 90e-6, f);
+        let x = core::f64::consts::PI * f * dt;
+        let foh_db = db((x.sin() / x).powi(2));
+        assert!((db(m) - db(m_ref) - foh_db).abs() < 0.01, "{f} Hz");
+        assert!(wrap_deg((p - p_ref).to_degrees()).abs() < 0.1, "{f} Hz");
+    }
+}
