@@ -514,6 +514,13 @@ impl Ad2s90 {
             // Same (already validated) step as before: the common case.
             return Ok(());
         }
+        self.new_step_length(dt_s)
+    }
+
+    /// Validates a new step length and recomputes the discretisation (a few µs).
+    #[cold]
+    #[inline(never)]
+    fn new_step_length(&mut self, dt_s: f64) -> Result<(), ResolverError> {
         if !(dt_s.is_finite() && (MIN_STEP_S..=MAX_STEP_S * (1.0 + 1e-9)).contains(&dt_s)) {
             return Err(ResolverError::InvalidStep { dt_s });
         }
@@ -530,6 +537,7 @@ impl Ad2s90 {
     /// # Errors
     /// [`ResolverError::NonFiniteInput`], [`ResolverError::InputOutOfRange`] (|θ| > 1e12 rad),
     /// [`ResolverError::InvalidStep`]; the state is unchanged on error.
+    #[inline]
     pub fn step(&mut self, theta_rad: f64, dt_s: f64) -> Result<StepOutput, ResolverError> {
         check_angle(theta_rad)?;
         self.check_dt(dt_s)?;
@@ -543,8 +551,14 @@ impl Ad2s90 {
         if let Some(out) = self.step_small_signal(th0, th1) {
             return Ok(out);
         }
+        Ok(self.step_angle_general(th0, dth, dt_s))
+    }
+
+    /// The general (large-signal, saturating) case of [`Ad2s90::step`].
+    #[inline(never)]
+    fn step_angle_general(&mut self, th0: f64, dth: f64, dt_s: f64) -> StepOutput {
         // Ideal multipliers + demodulator: L·sin((θ − φ)/L), via the residual for accuracy.
-        Ok(self.integrate(AngleInput { th0, dth }, dt_s))
+        self.integrate(AngleInput { th0, dth }, dt_s)
     }
 
     /// The common case of [`Ad2s90::step`], the same algorithm as [`Ad2s90::integrate`]
@@ -619,6 +633,7 @@ impl Ad2s90 {
     /// # Errors
     /// [`ResolverError::NonFiniteInput`], [`ResolverError::InputOutOfRange`] (> 1000 V),
     /// [`ResolverError::InvalidStep`]; the state is unchanged on error.
+    #[inline]
     pub fn step_envelope(&mut self, env: Envelope, dt_s: f64) -> Result<StepOutput, ResolverError> {
         check_volts("sin_v", env.sin_v)?;
         check_volts("cos_v", env.cos_v)?;
@@ -633,15 +648,28 @@ impl Ad2s90 {
         if let Some(out) = self.step_envelope_fast(s0, c0, env.sin_v, env.cos_v, g) {
             return Ok(out);
         }
+        Ok(self.step_envelope_general(s0, c0, ds, dc, dt_s))
+    }
+
+    /// The general (large-signal, saturating) case of [`Ad2s90::step_envelope`].
+    #[inline(never)]
+    fn step_envelope_general(
+        &mut self,
+        s0: f64,
+        c0: f64,
+        ds: f64,
+        dc: f64,
+        dt_s: f64,
+    ) -> StepOutput {
         let input = EnvelopeInput {
             s0,
             c0,
             ds,
             dc,
-            g,
+            g: self.env_gain,
             cache: self.sincos_cache,
         };
-        Ok(self.integrate(input, dt_s))
+        self.integrate(input, dt_s)
     }
 
     /// The common case of [`Ad2s90::step_envelope`]: the same predictor as
