@@ -537,7 +537,7 @@ impl Ad2s90 {
     /// # Errors
     /// [`ResolverError::NonFiniteInput`], [`ResolverError::InputOutOfRange`] (|θ| > 1e12 rad),
     /// [`ResolverError::InvalidStep`]; the state is unchanged on error.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, theta_rad: f64, dt_s: f64) -> Result<StepOutput, ResolverError> {
         check_angle(theta_rad)?;
         self.check_dt(dt_s)?;
@@ -633,7 +633,7 @@ impl Ad2s90 {
     /// # Errors
     /// [`ResolverError::NonFiniteInput`], [`ResolverError::InputOutOfRange`] (> 1000 V),
     /// [`ResolverError::InvalidStep`]; the state is unchanged on error.
-    #[inline]
+    #[inline(always)]
     pub fn step_envelope(&mut self, env: Envelope, dt_s: f64) -> Result<StepOutput, ResolverError> {
         check_volts("sin_v", env.sin_v)?;
         check_volts("cos_v", env.cos_v)?;
