@@ -210,3 +210,45 @@ fn encoder_edges_for_a_lead_configuration_decode_upwards() {
     assert_eq!(pos, c.counter());
     assert!(pos > 4000);
 }
+
+#[test]
+fn edge_times_follow_the_vco_phase_within_the_step() {
+    // At constant speed the VCO phase is linear in time, so each edge lies where φ crosses
+    // the LSB boundary: t = (k − φ0)/φ'.
+    let mut c = Ad2s90::locked_at(Ad2s90Params::ideal(), 0.0).unwrap();
+    let rps = 37.0;
+    for k in 1..=4000u32 {
+        let phi0 = c.phi_lsb();
+        c.step(TAU * rps * f64::from(k) * DT, DT).unwrap();
+        if k > 2000 {
+            let v = rps * 4096.0;
+            let mut n = 0;
+            for e in c.last_edges() {
+                let t_expected = (e.count as f64 - phi0) / v;
+                assert!(
+                    (e.t_offset_s - t_expected).abs() < 1e-10,
+                    "edge at {}",
+                    e.count
+                );
+                n += 1;
+            }
+            assert!((7..=8).contains(&n), "{n} edges in 50 µs at 37 rev/s");
+        }
+    }
+}
+
+#[test]
+fn power_up_acquires_the_shaft_angle() {
+    // Started at φ = 0 (power-up), the loop slews to the shaft angle through the large-signal
+    // (sin nonlinearity, VCO limit) regime and then tracks it exactly.
+    for &theta in &[0.3, 2.0, -3.0, 100.0] {
+        let mut c = Ad2s90::new(Ad2s90Params::ideal()).unwrap();
+        for _ in 0..400 {
+            c.step(theta, DT).unwrap();
+        }
+        // Locked modulo one turn (the converter is absolute only within a revolution).
+        let d = (theta * LSB_PER_RAD - c.phi_lsb()).rem_euclid(4096.0);
+        let d = d.min(4096.0 - d);
+        assert!(d < 0.5, "θ = {theta}: residual {d} LSB after 20 ms");
+    }
+}
