@@ -144,3 +144,37 @@ fn extreme_but_valid_inputs_never_produce_nan() {
         assert!(out.phi_rad.is_finite() && out.vel_v.is_finite());
     }
 }
+
+use proptest::prelude::*;
+
+proptest! {
+    #[test]
+    fn any_input_sequence_keeps_outputs_finite_and_bounded(
+        ops in proptest::collection::vec(
+            (0u8..3, -1e4f64..1e4, -50.0f64..50.0, -50.0f64..50.0, 1e-9f64..50e-6),
+            1..200,
+        ),
+        gain in 0u8..2,
+    ) {
+        let p = Ad2s90Params {
+            loop_gain: if gain == 0 { LoopGain::DatasheetRevD } else { LoopGain::ThesisPrinted },
+            ..Ad2s90Params::default()
+        };
+        let mut c = Ad2s90::new(p).unwrap();
+        let mut sum = 0i64;
+        let start = c.counter();
+        for (kind, th, s, co, dt) in ops {
+            let out = match kind {
+                0 => c.step(th, dt),
+                1 => c.step_envelope(Envelope { sin_v: s, cos_v: co }, dt),
+                _ => c.step_carrier(CarrierSample { sin_v: s, cos_v: co, ref_v: th * 1e-2 }, dt),
+            }
+            .unwrap();
+            prop_assert!(out.phi_rad.is_finite() && out.vel_v.is_finite() && out.error_lsb.is_finite());
+            prop_assert!(out.velocity_rps.abs() <= 375.0);
+            sum += i64::from(out.counts_delta);
+            prop_assert_eq!(out.counter, start + sum);
+            prop_assert_eq!(c.last_edges().len() as i64, i64::from(out.counts_delta).abs());
+        }
+    }
+}
