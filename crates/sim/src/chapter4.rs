@@ -1,0 +1,165 @@
+//! The chapter-4 experiments (Figs. 4.4–4.10): the thesis simulated its controller in
+//! MATLAB/SIMULINK with an ideal joint (`Xm = Xc`) and with an identified joint model. Here
+//! `mrac::AxisController` runs at the controller period; its `Xc` goes through the corrected
+//! (4.1)+(4.2) (`kinematics::one_dof::OneDof`) to a motor-angle command; the joint (ideal, or
+//! the [`JointModel`]: position loop + velocity regulator + motor with the robot file's drive)
+//! moves; (4.3)+(4.4) give `Xm`; the surface (3.2)/(4.5) (contact at `Xm > Xe`, errata)
+//! produces the force the controller reads next cycle. The contact reaction loads the motor
+//! through the chain's `dX/dM`. No firmware and no emulated PC are involved: these are the
+//! thesis's pure simulations.
+
+use kinematics::one_dof::OneDof;
+use mrac::{AxisConfig, AxisController, Discretisation, ImpedanceParams, MracConfig};
+
+use crate::error::SimError;
+use crate::plant::{JointModel, MotorAxis};
+use crate::prng::Prng;
+use crate::robot::RobotFile;
+use crate::scenario::{Joint, Scenario, Variant};
+use crate::trace::Row;
+
+fn cfg_err(e: impl std::fmt::Display) -> SimError {
+    SimError::Config {
+        component: "mrac",
+        message: e.to_string(),
+    }
+}
+
+fn kin_err(t_s: f64, e: impl std::fmt::Display) -> SimError {
+    SimError::Diverged {
+        t_s,
+        message: format!("1-DOF chain: {e}"),
+    }
+}
+
+/// The controller configuration of a variant (§4 preset with the variant's impedance and
+/// reference model; exact ZOH for the impedance filter and the reference model because the
+/// thesis integrated the continuous system, RK3 in SIMULINK).
+///
+/// # Errors
+/// [`SimError::Config`] if `mrac` rejects the values (e.g. (3.31)).
+pub fn axis_config(sc: &Scenario, v: &Variant) -> Result<AxisConfig, SimError> {
+    let mut cfg = AxisConfig::thesis_sec4();
+    cfg.impedance =
+        ImpedanceParams::new(v.impedance[0], v.impedance[1], v.impedance[2]).map_err(cfg_err)?;
+    cfg.mrac = MracConfig::builder()
+        .reference_model(v.zeta, v.omega_rad_s)
+        .build()
+        .map_err(cfg_err)?;
+    cfg.impedance_method = Discretisation::ExactZoh;
+    cfg.reference_method = Discretisation::ExactZoh;
+    cfg.reference_force_n = sc.reference_force_n;
+    Ok(cfg)
+}
+
+/// Runs one variant; `progress` is called with the fraction done every ~1 % of the run.
+///
+/// # Errors
+/// [`SimError::Config`] for rejected parameters, [`SimError::Diverged`] if the tool leaves
+/// the 1-DOF stroke.
+pub fn run_variant(
+    sc: &Scenario,
+    v: &Variant,
+    robot: &RobotFile,
+    seed: u64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Vec<Row>, SimError> {
+    let chain = OneDof::default();
+    let dt = sc.controller_dt_s;
+    let n_cycles = (sc.duration_s / dt).round() as usize;
+    let sub = (dt / sc.plant_dt_s).round().max(1.0) as usize;
+    let h = dt / sub as f64;
+    let mut axis = AxisController::new(axis_config(sc, v)?, sc.start_mm).map_err(cfg_err)?;
+    let m0 = chain
+        .x_mm_to_motor_rad(sc.start_mm)
+        .map_err(|e| kin_err(0.0, e))?;
+    let jm = robot.joint_model;
+    let mut drive = robot.axes[jm.axis - 1];
+    // the §4 joint model is rigid and linear (see the robot file's [joint_model])
+    drive.stiffness_nm_per_rad = 0.0;
+    drive.coulomb_nm = 0.0;
+    let mut joint = JointModel {
+        axis: MotorAxis::new(drive, m0),
+        position_gain_per_s: jm.position_gain_per_s,
+    };
+    let mut rng = Prng::new(seed);
+    let (ke, de, xe) = (
+        sc.surface_stiffness_n_per_mm,
+        sc.surface_damping_n_s_per_mm,
+        sc.surface_mm,
+    );
+    let contact = |x: f64, v: f64| {
+        if x > xe {
+            (ke * (x - xe) + de * v).max(0.0)
+        } else {
+            0.0
+        }
+    };
+    let mut xm = sc.start_mm;
+    let mut vm = 0.0;
+    let mut rows = Vec::with_capacity(n_cycles);
+    let mut next_step = 0;
+    let report_every = (n_cycles / 100).max(1);
+    for n in 0..n_cycles {
+        let t = n as f64 * dt;
+        while next_step < sc.force_steps.len() && t >= sc.force_steps[next_step].0 {
+            axis.set_reference_force_n(sc.force_steps[next_step].1)
+                .map_err(cfg_err)?;
+            next_step += 1;
+        }
+        let f_meas = contact(xm, vm) + sc.force_noise_n_rms * rng.normal();
+        let x_desired = sc.start_mm + v.speed_mm_s * t;
+        let s = axis.step_tracking(f_meas, x_desired, dt);
+        let m_cmd = chain
+            .x_mm_to_motor_rad(s.xc_mm)
+            .map_err(|e| kin_err(t, e))?;
+        let x_prev = xm;
+        match v.joint {
+            Joint::Ideal => {
+                xm = chain.motor_rad_to_x_mm(m_cmd).map_err(|e| kin_err(t, e))?;
+                vm = (xm - x_prev) / dt;
+            }
+            Joint::Model => {
+                for _ in 0..sub {
+                    let m = joint.axis.state().motor_rad;
+                    let x = chain.motor_rad_to_x_mm(m).map_err(|e| kin_err(t, e))?;
+                    // dX/dM by central difference, mm per motor rad
+                    let d = 1e-4;
+                    let dxdm = (chain.motor_rad_to_x_mm(m + d).map_err(|e| kin_err(t, e))?
+                        - chain.motor_rad_to_x_mm(m - d).map_err(|e| kin_err(t, e))?)
+                        / (2.0 * d);
+                    let vx = dxdm * joint.axis.state().motor_rad_s;
+                    let f = contact(x, vx);
+                    joint.step(m_cmd, -f * dxdm * 1e-3, h);
+                }
+                let st = joint.axis.state();
+                xm = chain
+                    .motor_rad_to_x_mm(st.motor_rad)
+                    .map_err(|e| kin_err(t, e))?;
+                vm = (xm - x_prev) / dt;
+            }
+        }
+        rows.push(Row {
+            t_s: t,
+            fr_n: s.reference_force_n,
+            force_n: s.force_raw_n,
+            force_filtered_n: s.force_n,
+            fr_minus_em_n: s.reference_force_n - s.em_n,
+            e_n: s.e_n,
+            em_n: s.em_n,
+            e_dot_n_s: s.e_dot_n_s,
+            em_dot_n_s: s.em_dot_n_s,
+            f_mm: s.f_mm,
+            kp_mm_per_n: s.kp_mm_per_n,
+            kd_mm_s_per_n: s.kd_mm_s_per_n,
+            xr_mm: s.x_ref_mm,
+            xc_mm: s.xc_mm,
+            xm_mm: xm,
+            in_contact: s.in_contact,
+        });
+        if n % report_every == 0 {
+            progress(n as f64 / n_cycles as f64);
+        }
+    }
+    Ok(rows)
+}

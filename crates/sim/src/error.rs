@@ -1,0 +1,84 @@
+//! Error types of the simulator (host side: `thiserror`).
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in a simulator run.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A scenario file could not be read.
+    #[error("cannot read scenario {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A scenario is not valid TOML or does not match the schema.
+    #[error("{file}:{line}:{column}: {message}")]
+    Parse {
+        /// File (or scenario name for built-ins).
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the parser says (names the field).
+        message: String,
+    },
+    /// A field has an invalid value.
+    #[error("{file}:{line}: field `{field}` = {value} {unit}: {reason}")]
+    Invalid {
+        /// File (or scenario name).
+        file: String,
+        /// 1-based line of the value.
+        line: usize,
+        /// Dotted field path.
+        field: String,
+        /// The value as written.
+        value: String,
+        /// Its unit.
+        unit: &'static str,
+        /// Why it is rejected.
+        reason: &'static str,
+    },
+    /// No built-in scenario of that name and no such file.
+    #[error("unknown scenario `{name}` (not a file; built-ins: {available})")]
+    UnknownScenario {
+        /// What was asked for.
+        name: String,
+        /// Comma-separated built-in names.
+        available: String,
+    },
+    /// The robot file is invalid.
+    #[error("robot file {origin}: {reason}")]
+    Robot {
+        /// File name.
+        origin: String,
+        /// Why.
+        reason: String,
+    },
+    /// A core crate rejected a configuration (controller gains, kinematics, resolver, bus).
+    #[error("configuration rejected by {component}: {message}")]
+    Config {
+        /// Which crate or component.
+        component: &'static str,
+        /// Its error message.
+        message: String,
+    },
+    /// The simulation left the valid range (e.g. the tool left the 1-DOF stroke).
+    #[error("simulation failed at t = {t_s:.4} s: {message}")]
+    Diverged {
+        /// Simulated time, s.
+        t_s: f64,
+        /// What happened.
+        message: String,
+    },
+    /// Writing outputs failed.
+    #[error("cannot write {path}: {message}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+}

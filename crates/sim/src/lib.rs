@@ -1,0 +1,39 @@
+//! # sim — the host simulator of the IRb 6 digital twin
+//!
+//! The plant (power stage, DC motors, transmission elasticity, surfaces with friction, the JR3
+//! sensor), the multi-rate clock, scenarios (TOML), the chapter-4 experiments of the thesis,
+//! metrics, CSV traces and PNG plots, and the `sim` command-line program
+//! (`cargo run --release` runs the default scenario and prints its summary).
+//!
+//! Main types: [`robot::RobotFile`] (all plant parameters, `robots/irb6.toml`),
+//! [`plant::MotorAxis`] / [`plant::JointModel`], [`environment::Surface`], [`jr3::Jr3`],
+//! [`clock::Clock`], [`scenario::Scenario`], [`run::run`] → [`run::RunResult`]
+//! (`write`, `summary`, `metrics_json`), [`metrics::Metrics`].
+//!
+//! ```
+//! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();
+//! let res = sim::run::run(&sc, 1, &mut |_| {}).unwrap();
+//! let m = &res.variants[0].metrics;
+//! assert!(m.contact_time_s.is_some());
+//! assert!((m.final_f_mm - sc.expected_f_mm()).abs() < 0.05); // (3.7)
+//! ```
+//!
+//! This is a host crate: it always links `std` (the `std` feature exists only for the workspace
+//! convention and changes nothing).
+#![forbid(unsafe_code)]
+
+pub mod chapter4;
+pub mod clock;
+pub mod environment;
+pub mod error;
+pub mod jr3;
+pub mod metrics;
+pub mod plant;
+pub mod plot;
+pub mod prng;
+pub mod robot;
+pub mod run;
+pub mod scenario;
+pub mod trace;
+
+pub use error::SimError;

@@ -1,0 +1,202 @@
+//! Running a scenario and writing its outputs (metrics JSON, CSV traces, PNG plots).
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::chapter4;
+use crate::error::SimError;
+use crate::metrics::{self, Metrics};
+use crate::robot::RobotFile;
+use crate::scenario::{Kind, Scenario, Variant};
+use crate::trace::{self, Row};
+
+/// One finished variant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VariantResult {
+    /// The variant.
+    pub variant: Variant,
+    /// Its trace (one row per controller cycle).
+    pub rows: Vec<Row>,
+    /// Its metrics.
+    pub metrics: Metrics,
+}
+
+/// A finished scenario run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Seed used.
+    pub seed: u64,
+    /// Results per variant.
+    pub variants: Vec<VariantResult>,
+}
+
+#[derive(Serialize)]
+struct JsonVariant<'a> {
+    label: &'a str,
+    joint: String,
+    speed_mm_s: f64,
+    impedance: [f64; 3],
+    zeta: f64,
+    omega_rad_s: f64,
+    csv: String,
+    metrics: &'a Metrics,
+}
+
+#[derive(Serialize)]
+struct JsonRun<'a> {
+    scenario: &'a str,
+    title: &'a str,
+    seed: u64,
+    duration_s: f64,
+    controller_dt_s: f64,
+    plant_dt_s: f64,
+    expected_f_mm: f64,
+    variants: Vec<JsonVariant<'a>>,
+}
+
+/// Runs every variant of `sc` with `seed`; `progress(done_fraction)` for a progress bar.
+///
+/// # Errors
+/// Configuration or simulation errors of the variants.
+pub fn run(sc: &Scenario, seed: u64, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SimError> {
+    let robot = RobotFile::irb6()?;
+    let n = sc.variants.len() as f64;
+    let mut out = Vec::new();
+    for (i, v) in sc.variants.iter().enumerate() {
+        let mut p = |f: f64| progress((i as f64 + f) / n);
+        let rows = match sc.kind {
+            Kind::Chapter4 => {
+                chapter4::run_variant(sc, v, &robot, seed.wrapping_add(i as u64), &mut p)?
+            }
+        };
+        let metrics = metrics::compute(&rows);
+        out.push(VariantResult {
+            variant: v.clone(),
+            rows,
+            metrics,
+        });
+    }
+    progress(1.0);
+    Ok(RunResult {
+        scenario: sc.clone(),
+        seed,
+        variants: out,
+    })
+}
+
+fn slug(s: &str) -> String {
+    let mut o: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    while o.contains("__") {
+        o = o.replace("__", "_");
+    }
+    o.trim_matches('_').to_owned()
+}
+
+impl RunResult {
+    /// The metrics JSON text.
+    #[must_use]
+    pub fn metrics_json(&self) -> String {
+        let sc = &self.scenario;
+        let j = JsonRun {
+            scenario: &sc.name,
+            title: &sc.title,
+            seed: self.seed,
+            duration_s: sc.duration_s,
+            controller_dt_s: sc.controller_dt_s,
+            plant_dt_s: sc.plant_dt_s,
+            expected_f_mm: sc.expected_f_mm(),
+            variants: self
+                .variants
+                .iter()
+                .enumerate()
+                .map(|(i, v)| JsonVariant {
+                    label: &v.variant.label,
+                    joint: format!("{:?}", v.variant.joint).to_lowercase(),
+                    speed_mm_s: v.variant.speed_mm_s,
+                    impedance: v.variant.impedance,
+                    zeta: v.variant.zeta,
+                    omega_rad_s: v.variant.omega_rad_s,
+                    csv: Self::csv_name(i, &v.variant),
+                    metrics: &v.metrics,
+                })
+                .collect(),
+        };
+        serde_json::to_string_pretty(&j).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    fn csv_name(i: usize, v: &Variant) -> String {
+        format!("trace_{i}_{}.csv", slug(&v.label))
+    }
+
+    /// Writes `metrics.json`, one CSV per variant and the plots into `dir` (created).
+    ///
+    /// # Errors
+    /// [`SimError::Output`] on I/O or plotting failures.
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+        let werr = |p: &Path, e: &dyn std::fmt::Display| SimError::Output {
+            path: p.to_path_buf(),
+            message: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|e| werr(dir, &e))?;
+        let mut files = Vec::new();
+        let p = dir.join("metrics.json");
+        std::fs::write(&p, self.metrics_json()).map_err(|e| werr(&p, &e))?;
+        files.push(p);
+        for (i, v) in self.variants.iter().enumerate() {
+            let p = dir.join(Self::csv_name(i, &v.variant));
+            std::fs::write(&p, trace::to_csv(&v.rows)).map_err(|e| werr(&p, &e))?;
+            files.push(p);
+        }
+        files.extend(crate::plot::draw_all(self, dir)?);
+        Ok(files)
+    }
+
+    /// A short human-readable summary.
+    #[must_use]
+    pub fn summary(&self) -> String {
+        use std::fmt::Write as _;
+        let sc = &self.scenario;
+        let mut s = format!("{} — {}\n", sc.name, sc.title);
+        let _ = writeln!(
+            s,
+            "  surface {} mm, kE {} N/mm; expected f = xE + Fr/kE = {:.3} mm; seed {}",
+            sc.surface_mm,
+            sc.surface_stiffness_n_per_mm,
+            sc.expected_f_mm(),
+            self.seed
+        );
+        for v in &self.variants {
+            let m = &v.metrics;
+            let opt = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |t| format!("{t:.3} s"));
+            let _ = writeln!(
+                s,
+                "  [{}] contact {}, peak {:.2} N (impact +{:.2} N over Fr−em), overshoot {:.1} %, settling {}, e_ss {:+.3} N, rms(e−em) {:.3} N, f {:.3} mm, kp {:.2e}, kd {:.2e}{}",
+                v.variant.label,
+                opt(m.contact_time_s),
+                m.peak_force_n,
+                m.impact_peak_n.max(0.0),
+                m.overshoot_pct,
+                opt(m.settling_time_s),
+                m.steady_state_error_n,
+                m.rms_e_minus_em_n,
+                m.final_f_mm,
+                m.final_kp_mm_per_n,
+                m.final_kd_mm_s_per_n,
+                if m.contact_lost { ", CONTACT LOST" } else { "" }
+            );
+        }
+        s
+    }
+}

@@ -1,0 +1,494 @@
+//! Scenarios: TOML files in `crates/sim/scenarios/` (compiled in) or any path.
+//!
+//! Unknown fields are rejected, and every error names the file, the line, the field, the value
+//! and its unit ([`SimError::Parse`], [`SimError::Invalid`]).
+
+use std::ops::Range;
+use std::path::Path;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::SimError;
+
+/// The built-in scenarios (name, TOML text).
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("fig4_4", include_str!("../scenarios/fig4_4.toml")),
+    ("fig4_5", include_str!("../scenarios/fig4_5.toml")),
+    ("fig4_6", include_str!("../scenarios/fig4_6.toml")),
+    ("fig4_7", include_str!("../scenarios/fig4_7.toml")),
+    ("fig4_8", include_str!("../scenarios/fig4_8.toml")),
+    ("fig4_9", include_str!("../scenarios/fig4_9.toml")),
+    ("fig4_10", include_str!("../scenarios/fig4_10.toml")),
+];
+
+/// The scenario `sim` runs without arguments.
+pub const DEFAULT_SCENARIO: &str = "fig4_5";
+
+/// Which experiment family a scenario belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// Chapter 4: the controller (`mrac::AxisController`) through the corrected (4.1)–(4.4)
+    /// chain with an ideal joint or the joint model (no firmware, no emulated PC).
+    Chapter4,
+}
+
+/// Joint of the chapter-4 chain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Joint {
+    /// `Xm = Xc` (ideal position loop).
+    Ideal,
+    /// Position loop + velocity regulator + motor (robot file `[joint_model]`).
+    Model,
+}
+
+/// Which plots to draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Plot {
+    /// Force with `Fr − em`.
+    Force,
+    /// `Xr` and `Xm`.
+    Position,
+    /// `f`, `kp`, `kd`.
+    Adaptive,
+    /// `e`, `em`, `ė`, `ėm`.
+    Error,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    title: String,
+    kind: Kind,
+    duration_s: Spanned<f64>,
+    #[serde(default)]
+    seed: Option<u64>,
+    #[serde(default)]
+    plots: Option<Vec<Plot>>,
+    controller: RawController,
+    approach: RawApproach,
+    surface: RawSurface,
+    joint: RawJoint,
+    #[serde(default)]
+    variant: Vec<RawVariant>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    impedance: Spanned<[f64; 3]>,
+    zeta: Spanned<f64>,
+    omega_rad_s: Spanned<f64>,
+    reference_force_n: Spanned<f64>,
+    dt_s: Spanned<f64>,
+    #[serde(default)]
+    force_steps: Vec<Spanned<[f64; 2]>>,
+    #[serde(default)]
+    force_noise_n_rms: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawApproach {
+    start_mm: Spanned<f64>,
+    speed_mm_s: Spanned<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSurface {
+    position_mm: Spanned<f64>,
+    stiffness_n_per_mm: Spanned<f64>,
+    #[serde(default)]
+    damping_n_s_per_mm: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoint {
+    model: Joint,
+    plant_dt_s: Spanned<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawVariant {
+    label: String,
+    #[serde(default)]
+    joint: Option<Joint>,
+    #[serde(default)]
+    speed_mm_s: Option<Spanned<f64>>,
+    #[serde(default)]
+    impedance: Option<Spanned<[f64; 3]>>,
+    #[serde(default)]
+    zeta: Option<Spanned<f64>>,
+    #[serde(default)]
+    omega_rad_s: Option<Spanned<f64>>,
+}
+
+/// One run of a scenario (a curve in its figures).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variant {
+    /// Legend label.
+    pub label: String,
+    /// Joint.
+    pub joint: Joint,
+    /// Approach speed, mm/s.
+    pub speed_mm_s: f64,
+    /// Impedance `m` (N·s²/mm), `b` (N·s/mm), `k` (N/mm).
+    pub impedance: [f64; 3],
+    /// Reference-model damping ratio.
+    pub zeta: f64,
+    /// Reference-model natural frequency, rad/s.
+    pub omega_rad_s: f64,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name (built-in name or file stem).
+    pub name: String,
+    /// Title for plots and summaries.
+    pub title: String,
+    /// Experiment family.
+    pub kind: Kind,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Seed of the noise streams (CLI `--seed` overrides).
+    pub seed: u64,
+    /// Plots to draw.
+    pub plots: Vec<Plot>,
+    /// Initial reference force, N.
+    pub reference_force_n: f64,
+    /// Steps of the reference force `(t_s, fr_n)`.
+    pub force_steps: Vec<(f64, f64)>,
+    /// Controller period, s.
+    pub controller_dt_s: f64,
+    /// Plant integration step, s.
+    pub plant_dt_s: f64,
+    /// Measurement noise added to the force, N rms.
+    pub force_noise_n_rms: f64,
+    /// Start of the approach, mm.
+    pub start_mm: f64,
+    /// Surface position `xE`, mm.
+    pub surface_mm: f64,
+    /// Surface stiffness `kE`, N/mm.
+    pub surface_stiffness_n_per_mm: f64,
+    /// Surface damping, N·s/mm.
+    pub surface_damping_n_s_per_mm: f64,
+    /// The runs (at least one).
+    pub variants: Vec<Variant>,
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn line(&self, span: &Range<usize>) -> usize {
+        let end = span.start.min(self.text.len());
+        self.text.as_bytes()[..end]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1
+    }
+
+    fn check(
+        &self,
+        v: &Spanned<f64>,
+        field: &str,
+        unit: &'static str,
+        ok: impl Fn(f64) -> bool,
+        reason: &'static str,
+    ) -> Result<f64, SimError> {
+        let x = *v.get_ref();
+        if x.is_finite() && ok(x) {
+            Ok(x)
+        } else {
+            Err(SimError::Invalid {
+                file: self.file.to_owned(),
+                line: self.line(&v.span()),
+                field: field.to_owned(),
+                value: format!("{x}"),
+                unit,
+                reason,
+            })
+        }
+    }
+
+    fn check3(&self, v: &Spanned<[f64; 3]>, field: &str) -> Result<[f64; 3], SimError> {
+        let x = *v.get_ref();
+        if x.iter().all(|a| a.is_finite() && *a > 0.0) {
+            Ok(x)
+        } else {
+            Err(SimError::Invalid {
+                file: self.file.to_owned(),
+                line: self.line(&v.span()),
+                field: field.to_owned(),
+                value: format!("{x:?}"),
+                unit: "[N·s²/mm, N·s/mm, N/mm]",
+                reason: "impedance m, b, k must all be finite and > 0",
+            })
+        }
+    }
+}
+
+fn pos(x: f64) -> bool {
+    x > 0.0
+}
+
+impl Scenario {
+    /// Parses scenario text; `file` names it in errors, `name` is the scenario name.
+    ///
+    /// # Errors
+    /// [`SimError::Parse`] for TOML/schema errors, [`SimError::Invalid`] for bad values.
+    pub fn parse(text: &str, file: &str, name: &str) -> Result<Self, SimError> {
+        let cx = Ctx { file, text };
+        let raw: RawScenario = toml::from_str(text).map_err(|e| {
+            let (line, column) = e.span().map_or((1, 1), |s| {
+                let line = cx.line(&s);
+                let start = s.start.min(text.len());
+                let col = start - text[..start].rfind('\n').map_or(0, |p| p + 1) + 1;
+                (line, col)
+            });
+            SimError::Parse {
+                file: file.to_owned(),
+                line,
+                column,
+                message: e.message().to_owned(),
+            }
+        })?;
+        let duration_s = cx.check(
+            &raw.duration_s,
+            "duration_s",
+            "s",
+            |x| x > 0.0 && x <= 600.0,
+            "must be in (0, 600] s",
+        )?;
+        let c = &raw.controller;
+        let impedance = cx.check3(&c.impedance, "controller.impedance")?;
+        let zeta = cx.check(&c.zeta, "controller.zeta", "1", pos, "must be > 0")?;
+        let omega = cx.check(
+            &c.omega_rad_s,
+            "controller.omega_rad_s",
+            "rad/s",
+            pos,
+            "must be > 0",
+        )?;
+        let fr = cx.check(
+            &c.reference_force_n,
+            "controller.reference_force_n",
+            "N",
+            |x| x.abs() <= 220.0,
+            "must be within the JR3 range ±220 N",
+        )?;
+        let dt = cx.check(
+            &c.dt_s,
+            "controller.dt_s",
+            "s",
+            |x| (1e-5..=0.05).contains(&x),
+            "must be in [1e-5, 0.05] s",
+        )?;
+        let mut steps = Vec::new();
+        let mut last_t = 0.0;
+        for (i, s) in c.force_steps.iter().enumerate() {
+            let [t, f] = *s.get_ref();
+            let bad = |reason| SimError::Invalid {
+                file: file.to_owned(),
+                line: cx.line(&s.span()),
+                field: format!("controller.force_steps[{i}]"),
+                value: format!("[{t}, {f}]"),
+                unit: "[s, N]",
+                reason,
+            };
+            if !(t.is_finite() && f.is_finite()) || t <= last_t || t >= duration_s {
+                return Err(bad("times must be finite, increasing and inside the run"));
+            }
+            if f.abs() > 220.0 {
+                return Err(bad("force must be within the JR3 range ±220 N"));
+            }
+            last_t = t;
+            steps.push((t, f));
+        }
+        let noise = match &c.force_noise_n_rms {
+            Some(v) => cx.check(
+                v,
+                "controller.force_noise_n_rms",
+                "N",
+                |x| x >= 0.0,
+                "must be ≥ 0",
+            )?,
+            None => 0.0,
+        };
+        let start = cx.check(
+            &raw.approach.start_mm,
+            "approach.start_mm",
+            "mm",
+            |x| x.abs() < 600.0,
+            "must be inside the 1-DOF stroke (|x| < 600 mm)",
+        )?;
+        let speed = cx.check(
+            &raw.approach.speed_mm_s,
+            "approach.speed_mm_s",
+            "mm/s",
+            |x| x > 0.0 && x <= 500.0,
+            "must be in (0, 500] mm/s",
+        )?;
+        let xe = cx.check(
+            &raw.surface.position_mm,
+            "surface.position_mm",
+            "mm",
+            |x| x.abs() < 600.0,
+            "must be inside the 1-DOF stroke (|x| < 600 mm)",
+        )?;
+        if xe <= start {
+            return Err(SimError::Invalid {
+                file: file.to_owned(),
+                line: cx.line(&raw.surface.position_mm.span()),
+                field: "surface.position_mm".into(),
+                value: format!("{xe}"),
+                unit: "mm",
+                reason: "the surface must lie ahead of approach.start_mm (contact at X > XE)",
+            });
+        }
+        let ke = cx.check(
+            &raw.surface.stiffness_n_per_mm,
+            "surface.stiffness_n_per_mm",
+            "N/mm",
+            pos,
+            "must be > 0",
+        )?;
+        let de = match &raw.surface.damping_n_s_per_mm {
+            Some(v) => cx.check(
+                v,
+                "surface.damping_n_s_per_mm",
+                "N·s/mm",
+                |x| x >= 0.0,
+                "must be ≥ 0",
+            )?,
+            None => 0.0,
+        };
+        let plant_dt = cx.check(
+            &raw.joint.plant_dt_s,
+            "joint.plant_dt_s",
+            "s",
+            |x| x > 0.0 && x <= dt,
+            "must be in (0, controller.dt_s]",
+        )?;
+        let ratio = dt / plant_dt;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio {
+            return Err(SimError::Invalid {
+                file: file.to_owned(),
+                line: cx.line(&raw.joint.plant_dt_s.span()),
+                field: "joint.plant_dt_s".into(),
+                value: format!("{plant_dt}"),
+                unit: "s",
+                reason: "must divide controller.dt_s into an integer number of steps",
+            });
+        }
+        let base = Variant {
+            label: String::from("run"),
+            joint: raw.joint.model,
+            speed_mm_s: speed,
+            impedance,
+            zeta,
+            omega_rad_s: omega,
+        };
+        let mut variants = Vec::new();
+        for (i, v) in raw.variant.iter().enumerate() {
+            let p = |f: &str| format!("variant[{i}].{f}");
+            let mut x = base.clone();
+            x.label.clone_from(&v.label);
+            if let Some(j) = v.joint {
+                x.joint = j;
+            }
+            if let Some(s) = &v.speed_mm_s {
+                x.speed_mm_s = cx.check(
+                    s,
+                    &p("speed_mm_s"),
+                    "mm/s",
+                    |x| x > 0.0 && x <= 500.0,
+                    "must be in (0, 500] mm/s",
+                )?;
+            }
+            if let Some(s) = &v.impedance {
+                x.impedance = cx.check3(s, &p("impedance"))?;
+            }
+            if let Some(s) = &v.zeta {
+                x.zeta = cx.check(s, &p("zeta"), "1", pos, "must be > 0")?;
+            }
+            if let Some(s) = &v.omega_rad_s {
+                x.omega_rad_s = cx.check(s, &p("omega_rad_s"), "rad/s", pos, "must be > 0")?;
+            }
+            variants.push(x);
+        }
+        if variants.is_empty() {
+            variants.push(base);
+        }
+        Ok(Self {
+            name: name.to_owned(),
+            title: raw.title,
+            kind: raw.kind,
+            duration_s,
+            seed: raw.seed.unwrap_or(1),
+            plots: raw
+                .plots
+                .unwrap_or_else(|| vec![Plot::Force, Plot::Position, Plot::Adaptive, Plot::Error]),
+            reference_force_n: fr,
+            force_steps: steps,
+            controller_dt_s: dt,
+            plant_dt_s: plant_dt,
+            force_noise_n_rms: noise,
+            start_mm: start,
+            surface_mm: xe,
+            surface_stiffness_n_per_mm: ke,
+            surface_damping_n_s_per_mm: de,
+            variants,
+        })
+    }
+
+    /// A built-in scenario by name, or a file by path.
+    ///
+    /// # Errors
+    /// [`SimError::UnknownScenario`], [`SimError::Io`] or the parse/validation errors.
+    pub fn load(name_or_path: &str) -> Result<Self, SimError> {
+        if let Some((n, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::parse(text, &format!("scenarios/{n}.toml"), n);
+        }
+        let path = Path::new(name_or_path);
+        if path.exists() {
+            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            let name = path.file_stem().map_or_else(
+                || "scenario".to_owned(),
+                |s| s.to_string_lossy().into_owned(),
+            );
+            return Self::parse(&text, &path.display().to_string(), &name);
+        }
+        Err(SimError::UnknownScenario {
+            name: name_or_path.to_owned(),
+            available: BUILTIN
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
+    }
+
+    /// The expected adaptive position (3.7): `xE + fR/kE` for the final reference, mm.
+    #[must_use]
+    pub fn expected_f_mm(&self) -> f64 {
+        let fr = self
+            .force_steps
+            .last()
+            .map_or(self.reference_force_n, |s| s.1);
+        self.surface_mm + fr / self.surface_stiffness_n_per_mm
+    }
+}
