@@ -11,6 +11,7 @@
 //! | LM628 motion controller | [`lm628::driver::Lm628Driver`] | [`lm628::emu::Lm628Emu`] |
 //! | ISREG-2 board (2 × LM628 + 12-bit DAC) | [`isreg::channel_ports`] | [`isreg::Isreg2Board`] |
 //! | Burr-Brown A/D + JR3 scaling | [`adc::AdcDriver`], [`adc::read_jr3`] | [`adc::BurrBrownAdc`] |
+//! | Burr-Brown 32 digital lines (resolver loss-of-track inputs) | [`dio::DioDriver`] | [`dio::BurrBrownDio`] |
 //! | 8253 PIT | [`pit::PitDriver`] | [`pit::Pit8253`] |
 //! | unit conversions | [`units`] (4096 counts/rev, 16.16 per sample) | — |
 //!
@@ -50,6 +51,7 @@
 
 pub mod adc;
 pub mod bus;
+pub mod dio;
 pub mod isreg;
 pub mod lm628;
 #[cfg(feature = "emulator")]

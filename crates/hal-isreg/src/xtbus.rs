@@ -16,6 +16,7 @@ use core::fmt;
 
 use crate::adc::{ADC_PORTS, AdcConfig, BurrBrownAdc, DEFAULT_ADC_BASE};
 use crate::bus::{IoBus, PortDevice};
+use crate::dio::{BurrBrownDio, DEFAULT_DIO_BASE, DIO_PORTS};
 use crate::isreg::{
     BOARDS, CHANNELS, DEFAULT_BOARD_BASES, DEFAULT_DAC_SPAN_V, Isreg2Board, PORTS_PER_BOARD,
     chip_ports,
@@ -38,6 +39,8 @@ pub enum BusDevice {
     Pit,
     /// The (hypothetical) shared-CS command port that reaches every LM628.
     Broadcast,
+    /// The Burr-Brown card's 32 digital lines.
+    Dio,
 }
 
 impl fmt::Display for BusDevice {
@@ -47,6 +50,7 @@ impl fmt::Display for BusDevice {
             Self::Adc => write!(f, "A/D card"),
             Self::Pit => write!(f, "8253 PIT"),
             Self::Broadcast => write!(f, "LM628 broadcast command port"),
+            Self::Dio => write!(f, "DIO lines"),
         }
     }
 }
@@ -103,6 +107,9 @@ pub struct XtBusConfig {
     pub adc_base: Option<u16>,
     /// Base of the 8253 (0x40 on a PC).
     pub pit_base: Option<u16>,
+    /// Base of the Burr-Brown card's 32 digital lines (invented default 0x324, see
+    /// [`crate::dio`]).
+    pub dio_base: Option<u16>,
     /// Optional write-only port whose command byte reaches the command port of **every** fitted
     /// LM628 at once (the "shared CS" of HARDWARE.md §1.2, STT row). Whether ISREG-2 decoded such
     /// a port is unknown (§1.7), so the default is `None`.
@@ -128,6 +135,7 @@ impl Default for XtBusConfig {
             ],
             adc_base: Some(DEFAULT_ADC_BASE),
             pit_base: Some(DEFAULT_PIT_BASE),
+            dio_base: Some(DEFAULT_DIO_BASE),
             broadcast_command_port: None,
             lm628: Lm628Config::default(),
             dac_span_v: DEFAULT_DAC_SPAN_V,
@@ -148,6 +156,8 @@ pub struct XtBus {
     adc: BurrBrownAdc,
     pit_base: Option<u16>,
     pit: Pit8253,
+    dio_base: Option<u16>,
+    dio: BurrBrownDio,
     broadcast: Option<u16>,
     unmapped_reads: u64,
     unmapped_writes: u64,
@@ -162,7 +172,7 @@ impl XtBus {
         if !(cfg.dac_span_v.is_finite() && cfg.dac_span_v > 0.0) {
             return Err(BusConfigError::InvalidDacSpan);
         }
-        let mut blocks: [Option<(BusDevice, u16, u16)>; BOARDS + 3] = [None; BOARDS + 3];
+        let mut blocks: [Option<(BusDevice, u16, u16)>; BOARDS + 4] = [None; BOARDS + 4];
         for (i, b) in cfg.board_bases.iter().enumerate() {
             blocks[i] = b.map(|base| (BusDevice::Board(i as u8), base, PORTS_PER_BOARD));
         }
@@ -171,6 +181,7 @@ impl XtBus {
         blocks[BOARDS + 2] = cfg
             .broadcast_command_port
             .map(|b| (BusDevice::Broadcast, b, 1));
+        blocks[BOARDS + 3] = cfg.dio_base.map(|b| (BusDevice::Dio, b, DIO_PORTS));
         for &(dev, base, n) in blocks.iter().flatten() {
             if u32::from(base) + u32::from(n) > 0x1_0000 {
                 return Err(BusConfigError::OutOfSpace { device: dev, base });
@@ -205,6 +216,8 @@ impl XtBus {
             adc: BurrBrownAdc::new(cfg.adc),
             pit_base: cfg.pit_base,
             pit: Pit8253::new(cfg.pit),
+            dio_base: cfg.dio_base,
+            dio: BurrBrownDio::new(),
             broadcast: cfg.broadcast_command_port,
             unmapped_reads: 0,
             unmapped_writes: 0,
@@ -334,6 +347,23 @@ impl XtBus {
         &self.pit
     }
 
+    /// The DIO block (read the host's output latch here).
+    #[must_use]
+    pub const fn dio(&self) -> &BurrBrownDio {
+        &self.dio
+    }
+
+    /// The mutable DIO block (set the external input lines here, e.g. loss of track).
+    pub fn dio_mut(&mut self) -> &mut BurrBrownDio {
+        &mut self.dio
+    }
+
+    /// The DIO base, if fitted.
+    #[must_use]
+    pub const fn dio_base(&self) -> Option<u16> {
+        self.dio_base
+    }
+
     /// The broadcast command port, if configured.
     #[must_use]
     pub const fn broadcast_command_port(&self) -> Option<u16> {
@@ -388,6 +418,12 @@ impl IoBus for XtBus {
                 return self.pit.read_port(off, t);
             }
         }
+        if let Some(base) = self.dio_base {
+            let off = port.wrapping_sub(base);
+            if off < DIO_PORTS {
+                return self.dio.read_port(off, t);
+            }
+        }
         self.unmapped_reads = self.unmapped_reads.saturating_add(1);
         0xFF
     }
@@ -416,6 +452,13 @@ impl IoBus for XtBus {
             let off = port.wrapping_sub(base);
             if off < PIT_PORTS {
                 self.pit.write_port(off, value, t);
+                return;
+            }
+        }
+        if let Some(base) = self.dio_base {
+            let off = port.wrapping_sub(base);
+            if off < DIO_PORTS {
+                self.dio.write_port(off, value, t);
                 return;
             }
         }
@@ -481,6 +524,36 @@ mod tests {
         assert_eq!(bus.now_ns(), 2005, "never backwards");
         bus.advance_to_ns(1_000_000);
         assert_eq!(bus.now_ns(), 1_000_000);
+    }
+
+    #[test]
+    fn dio_lines_are_mapped_after_the_adc_and_checked_for_overlap() {
+        let mut bus = XtBus::with_defaults();
+        assert_eq!(bus.dio_base(), Some(DEFAULT_DIO_BASE));
+        bus.dio_mut().set_inputs(0x0000_0011);
+        let d = crate::dio::DioDriver::new(DEFAULT_DIO_BASE);
+        assert_eq!(d.read_inputs(&mut bus), 0x11);
+        d.write_outputs(&mut bus, 0x0100_0000);
+        assert_eq!(bus.dio().outputs(), 0x0100_0000);
+        assert_eq!(bus.unmapped_accesses(), (0, 0));
+        let cfg = XtBusConfig {
+            dio_base: Some(0x322),
+            ..XtBusConfig::default()
+        };
+        assert_eq!(
+            XtBus::new(cfg).err(),
+            Some(BusConfigError::Overlap {
+                first: BusDevice::Adc,
+                second: BusDevice::Dio,
+                port: 0x322
+            })
+        );
+        let cfg = XtBusConfig {
+            dio_base: None,
+            ..XtBusConfig::default()
+        };
+        let mut bus = XtBus::new(cfg).unwrap();
+        assert_eq!(bus.read_u8(DEFAULT_DIO_BASE), 0xFF, "not fitted: open bus");
     }
 
     #[test]

@@ -97,6 +97,7 @@ fn run(ops: &[Op], arith: Arithmetic) {
                 let v = bus.read_u8(p);
                 let mapped = (0x300..0x30C).contains(&p)
                     || (0x320..0x324).contains(&p)
+                    || (0x324..0x328).contains(&p) // DIO lines of the Burr-Brown card
                     || (0x40..0x44).contains(&p);
                 if !mapped {
                     assert_eq!(v, 0xFF, "open bus at {p:#x}");
