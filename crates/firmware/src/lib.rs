@@ -1,0 +1,89 @@
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
+// `!(x <= limit)` is deliberate: it is true for NaN, so a NaN never passes a limit check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// fixed 3- and 5-element axis/motor loops index several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
+//! # firmware — the control program of the 1995 IRb 6 PC controller
+//!
+//! The program that ran on the 486: start-up of the I/O boards, the modes (idle, joint and
+//! Cartesian point-to-point, Cartesian path, 1-DOF and 3-axis adaptive force control, the PID
+//! baseline), **one control cycle** exactly as ARCHITECTURE.md's data flow, and the safety
+//! supervisor. It composes [`kinematics`], [`mrac`] and the [`hal_isreg`] drivers and sees the
+//! world only through the bytes it reads and writes on an [`hal_isreg::IoBus`] — the emulated
+//! XT bus of `hal-isreg` or a real one. `no_std`, no allocation, no panic on input.
+//!
+//! ## Main types
+//! | item | what |
+//! |---|---|
+//! | [`FirmwareConfig`] ([`FirmwareConfig::thesis_5_1`], [`FirmwareConfig::thesis_5_2`]) | channel map, servo gains per mode (no `ki` in force modes), cycle period, sensor/tool, path, supervisor limits; validated |
+//! | [`Firmware`] | [`Firmware::startup`], [`Firmware::cycle`] → [`StateRecord`], commands |
+//! | [`Command`] ([`Path`], [`Force1Dof`], [`Force3Axis`], [`PidForce`]) | the motion/force tasks |
+//! | [`StateRecord`] | `#[repr(C)]`, `Copy`, fixed-size per-cycle record (units in field docs) |
+//! | [`FaultKind`], [`Reaction`], [`FaultLog`] | supervisor faults, their reactions, the ring log |
+//! | [`CycleClock`], [`PitClock`] | the cycle's compute time through the 8253, as the thesis did |
+//!
+//! ## Conventions
+//! Lengths mm, angles rad (joints) and motor degrees (motors), forces N. Forces are **the force
+//! the tool exerts on the environment, in base axes**: pressing down on a table reads `F_z < 0`
+//! and a 40 N press is `fR = (0, 0, −40)`. A plant feeding the JR3 A/D channels must produce that
+//! sign with the default [`SensorConfig`] (`sign = [1, 1, 1]`, [`SensorFrame::BaseAligned`]).
+//! The 1-DOF mode of §5.1 keeps the thesis's own axis: `X` downwards, force positive pressing.
+//!
+//! ## How a simulator drives it
+//! Once per LM628 sample the simulator calls `bus.sample()` and feeds the encoder counts; once
+//! per firmware period (`config.cycle_period_s`) it calls [`Firmware::cycle`]. Commands are
+//! given between cycles and take effect at the next cycle boundary.
+//!
+//! ```
+//! use firmware::{Command, Firmware, FirmwareConfig, Mode};
+//! use hal_isreg::XtBus;
+//!
+//! let mut bus = XtBus::with_defaults();
+//! let mut fw = Firmware::new(FirmwareConfig::thesis_5_2()).unwrap();
+//! fw.startup(&mut bus).unwrap();                    // reset, PORT12, filters, DFH, taring
+//! let q_target = [0.1, 0.0, 0.05, -0.05, 0.0];      // rad
+//! fw.command(Command::JointPtp { q_rad: q_target, speed_fraction: 0.5 }).unwrap();
+//! let period_ns = (fw.config().cycle_period_s * 1e9) as u64;
+//! let sample_ns = 1_562_500;                        // LM628 sample, 1/640 s
+//! let mut t_ns = bus.now_ns();
+//! for _ in 0..600 {
+//!     let rec = *fw.cycle(&mut bus);                // one control cycle
+//!     if rec.mode == Mode::Idle.code() { break; }
+//!     let end = t_ns + period_ns;
+//!     while t_ns < end {                            // the plant: an ideal motor per channel
+//!         bus.sample();
+//!         for ch in 0..5 {
+//!             let c = bus.chip_mut(ch).unwrap();
+//!             let d = c.desired_position() - c.actual_position();
+//!             c.add_counts(d);
+//!         }
+//!         t_ns += sample_ns;
+//!     }
+//!     bus.advance_to_ns(t_ns);
+//! }
+//! assert_eq!(fw.mode(), Mode::Idle);
+//! assert!((fw.record().q_rad[0] - 0.1).abs() < 1e-3);
+//! ```
+
+pub mod clock;
+pub mod command;
+pub mod config;
+pub mod error;
+pub mod fault;
+mod firmware;
+pub mod path;
+pub mod record;
+
+pub use clock::{CycleClock, PitClock};
+pub use command::{Axis, Command, Force1Dof, Force3Axis, PidForce};
+pub use config::{
+    FirmwareConfig, ForceFilterSpec, MOTORS, PERIOD_SEC5_1_S, PERIOD_SEC5_2_S, PathConfig, PortMap,
+    SensorConfig, SensorFrame, ServoConfig, SupervisorLimits,
+};
+pub use error::{CommandError, ConfigError, StartupError};
+pub use fault::{FAULT_KINDS, FAULT_LOG_CAPACITY, FaultEntry, FaultKind, FaultLog, Reaction};
+pub use firmware::Firmware;
+pub use hal_isreg::lm628::StopKind;
+pub use path::Path;
+pub use record::{Mode, StateRecord, flags};
