@@ -307,6 +307,41 @@ def test_large_batches_split_over_threads_equal_scalar_results(robot):
         assert np.array_equal(s.dq_rad_s[k], robot.resolve_velocity(q[k], [0, 0, 10.0, 0, 0, 0]).dq_rad_s)
 
 
+def test_out_arrays_are_written_in_place(robot, qs):
+    t, j = np.full((len(qs), 4, 4), np.nan), np.full((len(qs), 6, 5), np.nan)
+    rt, rj = robot.fk_jacobian(qs, out=(t, j))
+    assert rt is t and rj is j
+    ref_t, ref_j = robot.fk_jacobian(qs)
+    assert np.array_equal(t, ref_t) and np.array_equal(j, ref_j)
+    p = np.empty((len(qs), 6))
+    assert robot.fk(qs, out=p) is p and np.array_equal(p, robot.fk(qs))
+    one = np.empty((6, 5))
+    assert robot.jacobian(qs[0], out=one) is one and np.array_equal(one, ref_j[0])
+    m = np.empty((len(qs), 4, 4))
+    assert np.array_equal(robot.fk_matrix(qs, out=m), ref_t)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.empty((3, 6, 4)),  # wrong shape
+        np.empty((3, 6, 5), dtype=np.float32),  # wrong dtype
+        np.empty((3, 5, 6)).transpose(0, 2, 1),  # not C-contiguous
+        [[0.0] * 5] * 6,  # not an array
+    ],
+)
+def test_bad_out_arrays_are_input_errors(robot, qs, bad):
+    with pytest.raises(irb6.InputError, match="`out`"):
+        robot.jacobian(qs[:3], out=bad)
+
+
+def test_read_only_out_array_is_an_input_error(robot, qs):
+    o = np.empty((3, 6))
+    o.setflags(write=False)
+    with pytest.raises(irb6.InputError, match="writeable"):
+        robot.fk(qs[:3], out=o)
+
+
 def test_empty_batch(robot):
     assert robot.fk(np.zeros((0, 5))).shape == (0, 6)
     assert robot.jacobian(np.zeros((0, 5))).shape == (0, 6, 5)

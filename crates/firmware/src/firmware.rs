@@ -136,6 +136,8 @@ pub struct Firmware<K: CycleClock = PitClock> {
     rot: Rot,
     hold_rot: Rot,
     xc_prev: [f64; 3],
+    /// The `XC` of two cycles back: the target for the time the read-back `x` was taken.
+    xc_prev2: [f64; 3],
     last_raw: [f64; 4],
     stuck: u32,
     last_tick: Option<u16>,
@@ -221,6 +223,7 @@ impl<K: CycleClock> Firmware<K> {
             rot: IDENTITY,
             hold_rot: IDENTITY,
             xc_prev: [0.0; 3],
+            xc_prev2: [0.0; 3],
             last_raw: [f64::NAN; 4],
             stuck: 0,
             last_tick: None,
@@ -373,6 +376,7 @@ impl<K: CycleClock> Firmware<K> {
         self.tare_rot = self.rot;
         self.hold_rot = self.rot;
         self.xc_prev = self.x;
+        self.xc_prev2 = self.x;
         self.filters = [self.filter_proto; 3];
         self.motion = Motion::None;
         self.pending_cmd = None;
@@ -796,6 +800,7 @@ impl<K: CycleClock> Firmware<K> {
         self.motion_t_s = 0.0;
         self.hold_rot = self.rot;
         self.xc_prev = self.x;
+        self.xc_prev2 = self.x;
         let force_mode = matches!(
             cmd,
             Command::ForceZ1Dof(_) | Command::Force3Axis(_) | Command::PidForce(_)
@@ -1328,7 +1333,9 @@ impl<K: CycleClock> Firmware<K> {
         let kx = self.cfg.path.position_gain_per_s;
         let mut du = [0.0; 6];
         for k in 0..3 {
-            du[k] = (xc[k] - self.xc_prev[k]) / dt + kx * (self.xc_prev[k] - self.x[k]);
+            // the read-back `x` was taken one period before the start of this command's
+            // interval: compare it with the target for that instant (XC two cycles back)
+            du[k] = (xc[k] - self.xc_prev[k]) / dt + kx * (self.xc_prev2[k] - self.x[k]);
         }
         let w = orientation_error(&self.hold_rot, &self.rot);
         for k in 0..3 {
@@ -1402,6 +1409,7 @@ impl<K: CycleClock> Firmware<K> {
         }
         self.motors_on();
         self.accel_safe = false;
+        self.xc_prev2 = self.xc_prev;
         self.xc_prev = xc;
         Ok(())
     }

@@ -46,12 +46,12 @@
 //! fw.command(Command::JointPtp { q_rad: q_target, speed_fraction: 0.5 }).unwrap();
 //! let period_ns = (fw.config().cycle_period_s * 1e9) as u64;
 //! let sample_ns = 1_562_500;                        // LM628 sample, 1/640 s
-//! let mut t_ns = bus.now_ns();
+//! let (mut t_ns, mut until_ns) = (0, 0);
 //! for _ in 0..600 {
 //!     let rec = *fw.cycle(&mut bus);                // one control cycle
 //!     if rec.mode == Mode::Idle.code() { break; }
-//!     let end = t_ns + period_ns;
-//!     while t_ns < end {                            // the plant: an ideal motor per channel
+//!     until_ns += period_ns;
+//!     while t_ns < until_ns {                       // the plant: an ideal motor per channel
 //!         bus.sample();
 //!         for ch in 0..5 {
 //!             let c = bus.chip_mut(ch).unwrap();
@@ -60,7 +60,7 @@
 //!         }
 //!         t_ns += sample_ns;
 //!     }
-//!     bus.advance_to_ns(t_ns);
+//!     bus.advance_to_ns(bus.now_ns().max(t_ns));
 //! }
 //! assert_eq!(fw.mode(), Mode::Idle);
 //! assert!((fw.record().q_rad[0] - 0.1).abs() < 1e-3);

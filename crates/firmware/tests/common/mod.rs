@@ -20,6 +20,8 @@ pub struct Plant {
     /// Surface stiffness, N/mm.
     pub k_e_n_per_mm: f64,
     pub t_ns: u64,
+    /// Time up to which the plant has been asked to run, ns (`t_ns` is the last sample's).
+    pub until_ns: u64,
     /// Motor index whose module reports loss of track (DIO line), if any.
     pub channels: usize,
 }
@@ -32,6 +34,7 @@ impl Plant {
             surface_z_mm: None,
             k_e_n_per_mm: 2.0,
             t_ns: 0,
+            until_ns: 0,
             channels: 5,
         }
     }
@@ -64,7 +67,8 @@ impl Plant {
 
     /// Advances the plant by `dt_ns` in LM628 samples.
     pub fn advance(&mut self, dt_ns: u64) {
-        let end = self.t_ns + dt_ns;
+        self.until_ns += dt_ns;
+        let end = self.until_ns;
         while self.t_ns < end {
             self.bus.sample();
             for ch in 0..self.channels {
