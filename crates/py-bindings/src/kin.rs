@@ -5,7 +5,7 @@ use kinematics::{
     DhLengths, GearRatios, Irb6, JointLimits, KinematicsError, LinkageConstants, Pose, RobotParams,
     Solver, VelocityConfig as KVelocityConfig,
 };
-use numpy::PyUntypedArrayMethods;
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -388,84 +388,82 @@ impl Robot {
     /// Forward kinematics (2.28)-(2.30): joint angles ``q_rad`` ``(5,)``/``(N, 5)`` rad ->
     /// pose ``[x, y, z, psi_z, psi_y, psi_x]`` ``(6,)``/``(N, 6)``: tool point in mm, RPY in
     /// rad (``R = Rot(z, psi_z) Rot(y, psi_y) Rot(x, psi_x)``; at gimbal lock, e.g. the home
-    /// pose, ``psi_z = 0``).
-    fn fk(&self, py: Python<'_>, q_rad: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
-        let q = rows(q_rad, "q_rad", 5)?;
-        let r = self.inner;
-        let [o] = array::run(
-            py,
-            q.n,
-            [&q],
-            [6],
-            |[q], [o]| {
-                let p = r.fk(&arr(q))?;
-                o[..3].copy_from_slice(&p.position_mm);
-                o[3..].copy_from_slice(&p.rpy_rad);
-                Ok::<(), KinematicsError>(())
-            },
-            |e| kin_row_err(e, q.batched),
-        )?;
-        out(py, o, q.batched, q.n, &[6])
+    /// pose, ``psi_z = 0``). ``out``: an optional preallocated C-contiguous float64 array of
+    /// the result's shape, written in place and returned (saves the allocation in loops).
+    #[pyo3(signature = (q_rad, out=None))]
+    fn fk(
+        &self,
+        py: Python<'_>,
+        q_rad: &Bound<'_, PyAny>,
+        out: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Py<PyAny>> {
+        self.map_out(py, q_rad, out, &[6], |r, q, o| {
+            let p = r.fk(&arr(q))?;
+            o[..3].copy_from_slice(&p.position_mm);
+            o[3..].copy_from_slice(&p.rpy_rad);
+            Ok(())
+        })
     }
 
     /// Forward kinematics as homogeneous matrices ``T5`` (with the tool offset), mm:
-    /// ``(4, 4)``/``(N, 4, 4)``, columns ``n, o, a, p``.
-    fn fk_matrix(&self, py: Python<'_>, q_rad: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
-        let q = rows(q_rad, "q_rad", 5)?;
-        let r = self.inner;
-        let [o] = array::run(
-            py,
-            q.n,
-            [&q],
-            [16],
-            |[q], [o]| {
-                row_mat(&r.fk_matrix(&arr(q))?, o);
-                Ok::<(), KinematicsError>(())
-            },
-            |e| kin_row_err(e, q.batched),
-        )?;
-        out(py, o, q.batched, q.n, &[4, 4])
+    /// ``(4, 4)``/``(N, 4, 4)``, columns ``n, o, a, p``. ``out``: as in ``fk``.
+    #[pyo3(signature = (q_rad, out=None))]
+    fn fk_matrix(
+        &self,
+        py: Python<'_>,
+        q_rad: &Bound<'_, PyAny>,
+        out: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Py<PyAny>> {
+        self.map_out(py, q_rad, out, &[4, 4], |r, q, o| {
+            row_mat(&r.fk_matrix(&arr(q))?, o);
+            Ok(())
+        })
     }
 
     /// The 6x5 geometric Jacobian ``[v; w] = J(q) dq`` (v tool-point velocity mm/s, w angular
     /// velocity rad/s, base axes; dq rad/s): ``(6, 5)``/``(N, 6, 5)``, linear rows in mm/rad.
-    fn jacobian(&self, py: Python<'_>, q_rad: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
-        let q = rows(q_rad, "q_rad", 5)?;
-        let r = self.inner;
-        let [o] = array::run(
-            py,
-            q.n,
-            [&q],
-            [30],
-            |[q], [o]| {
-                row_mat(&r.jacobian(&arr(q))?, o);
-                Ok::<(), KinematicsError>(())
-            },
-            |e| kin_row_err(e, q.batched),
-        )?;
-        out(py, o, q.batched, q.n, &[6, 5])
+    /// ``out``: as in ``fk``.
+    #[pyo3(signature = (q_rad, out=None))]
+    fn jacobian(
+        &self,
+        py: Python<'_>,
+        q_rad: &Bound<'_, PyAny>,
+        out: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Py<PyAny>> {
+        self.map_out(py, q_rad, out, &[6, 5], |r, q, o| {
+            row_mat(&r.jacobian(&arr(q))?, o);
+            Ok(())
+        })
     }
 
     /// Forward kinematics and Jacobian in one pass (shared trigonometry):
     /// ``(T, J)`` with ``T`` ``(4, 4)``/``(N, 4, 4)`` (mm) and ``J`` ``(6, 5)``/``(N, 6, 5)``.
+    /// ``out``: an optional ``(T, J)`` pair of preallocated arrays, written in place.
+    #[pyo3(signature = (q_rad, out=None))]
     fn fk_jacobian(
         &self,
         py: Python<'_>,
         q_rad: &Bound<'_, PyAny>,
+        out: Option<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
     ) -> PyResult<(Py<PyAny>, Py<PyAny>)> {
         let q = rows(q_rad, "q_rad", 5)?;
         let r = self.inner;
-        let [t, j] = array::run(
-            py,
-            q.n,
-            [&q],
-            [16, 30],
-            |[q], [t, j]| fk_jacobian_row(&r, q, t, j),
-            |e| kin_row_err(e, q.batched),
-        )?;
+        let kernel = |[q]: [&[f64]; 1], [t, j]: [&mut [f64]; 2]| fk_jacobian_row(&r, q, t, j);
+        if let Some((ot, oj)) = out {
+            let mut wt = array::out_arg(&ot, "out[0]", &array::shape_of(q.batched, q.n, &[4, 4]))?;
+            let mut wj = array::out_arg(&oj, "out[1]", &array::shape_of(q.batched, q.n, &[6, 5]))?;
+            let (st, sj) = (array::out_slice(&mut wt)?, array::out_slice(&mut wj)?);
+            array::run_into(py, q.n, [&q], [(st, 16), (sj, 30)], kernel, |e| {
+                kin_row_err(e, q.batched)
+            })?;
+            return Ok((ot.unbind(), oj.unbind()));
+        }
+        let [t, j] = array::run(py, q.n, [&q], [16, 30], kernel, |e| {
+            kin_row_err(e, q.batched)
+        })?;
         Ok((
-            out(py, t, q.batched, q.n, &[4, 4])?,
-            out(py, j, q.batched, q.n, &[6, 5])?,
+            array::out(py, t, q.batched, q.n, &[4, 4])?,
+            array::out(py, j, q.batched, q.n, &[6, 5])?,
         ))
     }
 
@@ -663,6 +661,31 @@ impl Robot {
 }
 
 impl Robot {
+    /// One input of 5, one output of shape `tail`, optionally into `out`.
+    fn map_out(
+        &self,
+        py: Python<'_>,
+        q_rad: &Bound<'_, PyAny>,
+        out_arr: Option<&Bound<'_, PyAny>>,
+        tail: &[usize],
+        f: impl Fn(&Irb6, &[f64], &mut [f64]) -> Result<(), KinematicsError> + Sync + Send,
+    ) -> PyResult<Py<PyAny>> {
+        let q = rows(q_rad, "q_rad", 5)?;
+        let r = self.inner;
+        let w: usize = tail.iter().product();
+        let kernel = |[q]: [&[f64]; 1], [o]: [&mut [f64]; 1]| f(&r, q, o);
+        if let Some(o) = out_arr {
+            let mut rw = array::out_arg(o, "out", &array::shape_of(q.batched, q.n, tail))?;
+            let s = array::out_slice(&mut rw)?;
+            array::run_into(py, q.n, [&q], [(s, w)], kernel, |e| {
+                kin_row_err(e, q.batched)
+            })?;
+            return Ok(o.clone().unbind());
+        }
+        let [v] = array::run(py, q.n, [&q], [w], kernel, |e| kin_row_err(e, q.batched))?;
+        out(py, v, q.batched, q.n, tail)
+    }
+
     fn map5(
         &self,
         py: Python<'_>,
@@ -708,10 +731,14 @@ impl Robot {
             },
             |e| kin_row_err(e, batched),
         )?;
-        let damped: Vec<f64> = damp
-            .iter()
-            .map(|&x| if x > 0.0 { 1.0 } else { 0.0 })
-            .collect();
+        let damped = PyArray1::from_vec(
+            py,
+            damp.to_vec()
+                .map_err(|e| InputError::new_err(format!("internal: {e}")))?
+                .iter()
+                .map(|&x| if x > 0.0 { 1.0 } else { 0.0 })
+                .collect(),
+        );
         Ok(VelocityStep {
             dq_rad_s: out(py, dq, batched, n, &[5])?,
             motor_rates_deg_s: if motor {
@@ -742,7 +769,7 @@ pub fn rpy_to_rotation(py: Python<'_>, rpy_rad: [f64; 3]) -> PyResult<Py<PyAny>>
     let m = kinematics::rpy_to_rotation(&rpy_rad);
     let mut o = vec![0.0; 9];
     row_mat(&m, &mut o);
-    out(py, o, false, 1, &[3, 3])
+    out(py, PyArray1::from_vec(py, o), false, 1, &[3, 3])
 }
 
 /// Rotation matrix ``(3, 3)`` -> RPY ``[psi_z, psi_y, psi_x]`` (rad) by (2.30); at gimbal lock
