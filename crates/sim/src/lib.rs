@@ -21,9 +21,12 @@
 //! This is a host crate: it always links `std` (the `std` feature exists only for the workspace
 //! convention and changes nothing).
 #![forbid(unsafe_code)]
+// index loops mirror the matrix formulas (Jᵀ F, ∂p/∂M = J ∂q/∂M)
+#![allow(clippy::needless_range_loop)]
 
 pub mod chapter4;
 pub mod clock;
+pub mod drive;
 pub mod environment;
 pub mod error;
 pub mod jr3;
@@ -35,5 +38,6 @@ pub mod robot;
 pub mod run;
 pub mod scenario;
 pub mod trace;
+pub mod twin;
 
 pub use error::SimError;

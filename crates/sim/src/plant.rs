@@ -34,6 +34,8 @@ pub struct MotorAxis {
     enabled: bool,
     /// cached `1 − exp(−dt/τ)` for the current loop and the `dt` it belongs to
     cur_alpha: (f64, f64),
+    /// cached inverses of the rotor, load and total inertia, 1/(kg·m²)
+    inv_j: [f64; 3],
 }
 
 /// Coulomb friction with stiction (Karnopp): returns the new speed after `dt` given the net
@@ -70,6 +72,11 @@ impl MotorAxis {
             },
             enabled: true,
             cur_alpha: (f64::NAN, 0.0),
+            inv_j: [
+                1.0 / p.rotor_inertia_kg_m2,
+                1.0 / p.load_inertia_kg_m2,
+                1.0 / (p.rotor_inertia_kg_m2 + p.load_inertia_kg_m2),
+            ],
         }
     }
 
@@ -107,6 +114,7 @@ impl MotorAxis {
     }
 
     /// One step with the DAC voltage as the velocity command (the original power stage).
+    #[inline]
     pub fn step_dac(&mut self, dac_v: f64, load_torque_nm: f64, dt_s: f64) {
         let w_cmd = if dac_v.is_finite() {
             dac_v * self.p.velocity_per_volt_rad_s
@@ -118,6 +126,7 @@ impl MotorAxis {
 
     /// One step with a velocity command (rad/s) for the velocity regulator and a torque on the
     /// load side (N·m, motor side; e.g. contact and gravity).
+    #[inline]
     pub fn step_velocity(&mut self, w_cmd_rad_s: f64, load_torque_nm: f64, dt_s: f64) {
         let ev = w_cmd_rad_s - self.s.motor_rad_s;
         let lim = self.p.current_limit_a;
@@ -134,6 +143,7 @@ impl MotorAxis {
 
     /// One step with a current command (A) to the current regulator, bypassing the velocity
     /// regulator (tests, identification). Clamped to the current limit.
+    #[inline]
     pub fn step_current(&mut self, i_cmd_a: f64, load_torque_nm: f64, dt_s: f64) {
         let lim = self.p.current_limit_a;
         let i_cmd = if self.enabled && i_cmd_a.is_finite() {
@@ -171,20 +181,15 @@ impl MotorAxis {
                 };
             s.shaft_torque_nm = tau_s;
             let net_m = tau_m - self.p.viscous_nm_s_per_rad * s.motor_rad_s - tau_s;
-            s.motor_rad_s = coulomb_step(
-                s.motor_rad_s,
-                net_m,
-                self.p.coulomb_nm,
-                1.0 / self.p.rotor_inertia_kg_m2,
-                dt_s,
-            );
-            s.load_rad_s += (tau_s + tau_ext) / self.p.load_inertia_kg_m2 * dt_s;
+            s.motor_rad_s =
+                coulomb_step(s.motor_rad_s, net_m, self.p.coulomb_nm, self.inv_j[0], dt_s);
+            s.load_rad_s += (tau_s + tau_ext) * self.inv_j[1] * dt_s;
             s.motor_rad += s.motor_rad_s * dt_s;
             s.load_rad += s.load_rad_s * dt_s;
         } else {
-            let j = self.p.rotor_inertia_kg_m2 + self.p.load_inertia_kg_m2;
             let net = tau_m + tau_ext - self.p.viscous_nm_s_per_rad * s.motor_rad_s;
-            s.motor_rad_s = coulomb_step(s.motor_rad_s, net, self.p.coulomb_nm, 1.0 / j, dt_s);
+            s.motor_rad_s =
+                coulomb_step(s.motor_rad_s, net, self.p.coulomb_nm, self.inv_j[2], dt_s);
             s.motor_rad += s.motor_rad_s * dt_s;
             s.load_rad = s.motor_rad;
             s.load_rad_s = s.motor_rad_s;

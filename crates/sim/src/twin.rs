@@ -1,0 +1,469 @@
+//! The emulated PC and the full five-axis plant, on one deterministic multi-rate clock.
+//!
+//! * **Bus**: `hal_isreg::XtBus` with three ISREG-2 boards (six LM628s, 12-bit DACs), the
+//!   Burr-Brown A/D card (JR3), its digital inputs (loss-of-track lines) and the 8253 PIT.
+//! * **Plant tick** (default 50 µs = 20 kHz, the largest step the AD2S90 emulation accepts;
+//!   chosen by the convergence test `tests/convergence.rs`): per motor the DAC voltage of its LM628 drives the
+//!   [`MotorAxis`] power stage; the motor angle drives a resolver module (the ideal-signal path
+//!   of `resolver::ResolverModule`, composed here from `resolver::Ad2s90` and
+//!   `resolver::LossOfTrackComparator`: same behaviour, without a `libm::round` per step), whose
+//!   `counts_delta` is added to the LM628's position counter; its loss-of-track comparator
+//!   switches the servo amplifier off (latched) and raises the DIO line the firmware watches.
+//! * **Mechanics** (every `kin_every` ticks, default 16 = 2 kHz): load angles (motor radians) →
+//!   joint angles (`kinematics::Irb6::motor_deg_to_joint_rad`) → tool pose and 6×5 Jacobian →
+//!   `∂p/∂M` (3×5, mm per motor rad, through a central difference of the motor→joint map;
+//!   refreshed every `jacobian_every` = 4 updates, 500 Hz).
+//!   Between mechanics updates the tool point is extrapolated linearly with `∂p/∂M`, so the
+//!   contact force is evaluated every tick; the contact force and the tool/payload weight
+//!   load the transmissions through `(∂p/∂M)ᵀ F` (Jᵀ of the issue).
+//! * **JR3**: the contact force (+ tool weight, noise, saturation) in the flange frame → A/D
+//!   input volts, refreshed at the mechanics rate.
+//! * **LM628 sample** every 1/640 s (all chips in the same sample).
+//! * The **firmware** (any `FnMut(&mut XtBus)`) is called at its own period by
+//!   [`Twin::run`]; bus time is set to the cycle's time before the call.
+//!
+//! Nothing allocates in [`Twin::tick`] / [`Twin::advance_to_ns`].
+
+use hal_isreg::XtBus;
+use kinematics::Irb6;
+use resolver::{Ad2s90, LossOfTrackComparator, ModuleParams};
+
+use crate::clock::Clock;
+use crate::environment::{Contact, Surface};
+use crate::error::SimError;
+use crate::jr3::{G_M_S2, Jr3, Jr3Params};
+use crate::plant::MotorAxis;
+use crate::robot::RobotFile;
+
+const DEG_PER_RAD: f64 = 180.0 / core::f64::consts::PI;
+
+/// Configuration of the twin.
+#[derive(Debug, Clone)]
+pub struct TwinConfig {
+    /// Plant parameters.
+    pub robot: RobotFile,
+    /// Kinematic description.
+    pub kinematics: Irb6,
+    /// Initial motor angles, motor degrees (the LM628 counters start at 0 here).
+    pub motor0_deg: [f64; 5],
+    /// Surfaces.
+    pub surface: Option<Surface>,
+    /// Plant tick, ns (≤ 50 000, the AD2S90 emulation's largest step). LM628 samples fall on
+    /// their own exact times; a sample sees the counts of the last plant tick before it.
+    pub plant_tick_ns: u64,
+    /// LM628 sample period, ns.
+    pub lm628_period_ns: u64,
+    /// Mechanics update (pose, contact linearisation, JR3) every this many plant ticks.
+    pub kin_every: u32,
+    /// `∂p/∂M` refresh every this many mechanics updates (it varies slowly with the pose).
+    pub jacobian_every: u32,
+    /// Resolver modules.
+    pub resolver: ModuleParams,
+    /// JR3 sensor.
+    pub jr3: Jr3Params,
+    /// Weight carried at the tool point for the gravity load, kg (tool + payload; the arm's
+    /// own weight is assumed balanced).
+    pub tip_mass_kg: f64,
+    /// DIO line of each motor's loss-of-track signal (active high).
+    pub loss_of_track_lines: [u8; 5],
+    /// Noise seed.
+    pub seed: u64,
+}
+
+impl TwinConfig {
+    /// Defaults: the shipped robot file, home pose, no surface, 20 kHz plant, 640 Hz LM628,
+    /// 2 kHz mechanics, default resolver modules, JR3 with the robot file's tool.
+    ///
+    /// # Errors
+    /// If the robot file is invalid.
+    pub fn new() -> Result<Self, SimError> {
+        let robot = RobotFile::irb6()?;
+        let jr3 = Jr3Params {
+            tool_mass_kg: robot.tool.mass_kg,
+            tool_com_mm: robot.tool.com_mm,
+            ..Jr3Params::default()
+        };
+        Ok(Self {
+            tip_mass_kg: robot.tool.mass_kg,
+            robot,
+            kinematics: Irb6::DEFAULT,
+            motor0_deg: [0.0; 5],
+            surface: None,
+            plant_tick_ns: 50_000,
+            lm628_period_ns: 1_562_500,
+            kin_every: 16,
+            jacobian_every: 4,
+            resolver: ModuleParams::default(),
+            jr3,
+            loss_of_track_lines: [0, 1, 2, 3, 4],
+            seed: 1,
+        })
+    }
+}
+
+/// Observable plant state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantState {
+    /// Time, s.
+    pub t_s: f64,
+    /// Motor angles, motor degrees.
+    pub motor_deg: [f64; 5],
+    /// Load angles (after the elasticity), motor degrees.
+    pub load_deg: [f64; 5],
+    /// Joint angles, rad.
+    pub q_rad: [f64; 5],
+    /// Tool point, mm (base frame).
+    pub tool_mm: [f64; 3],
+    /// Contact.
+    pub contact: Contact,
+    /// Servo amplifiers on.
+    pub servo_on: [bool; 5],
+    /// DAC voltages, V.
+    pub dac_v: [f64; 5],
+}
+
+/// The emulated PC + plant.
+#[derive(Debug, Clone)]
+pub struct Twin {
+    cfg_kin: Irb6,
+    bus: XtBus,
+    axes: [MotorAxis; 5],
+    converters: [Ad2s90; 5],
+    comparators: [LossOfTrackComparator; 5],
+    jr3: Jr3,
+    surface: Option<Surface>,
+    clock: Clock,
+    plant_task: usize,
+    lm_task: usize,
+    plant_dt_s: f64,
+    kin_every: u32,
+    kin_count: u32,
+    jac_every: u32,
+    jac_count: u32,
+    tip_mass_kg: f64,
+    lines: [u8; 5],
+    // mechanics linearisation
+    load_at_kin_rad: [f64; 5],
+    p_at_kin_mm: [f64; 3],
+    rot: [[f64; 3]; 3],
+    dp_dm: [[f64; 5]; 3],
+    q: [f64; 5],
+    contact: Contact,
+    t_ns: u64,
+}
+
+fn kin_err(t_s: f64, e: impl std::fmt::Display) -> SimError {
+    SimError::Diverged {
+        t_s,
+        message: format!("kinematics: {e}"),
+    }
+}
+
+impl Twin {
+    /// Builds the twin at rest at `cfg.motor0_deg`.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] for invalid tick sizes or resolver parameters, kinematics errors
+    /// for an unreachable initial pose.
+    pub fn new(cfg: &TwinConfig) -> Result<Self, SimError> {
+        let bad = |m: &str| SimError::Config {
+            component: "twin",
+            message: m.to_owned(),
+        };
+        if cfg.plant_tick_ns == 0 || cfg.plant_tick_ns > 50_000 {
+            return Err(bad(
+                "plant_tick_ns must be in 1..=50000 ns (AD2S90 emulation step)",
+            ));
+        }
+        if cfg.lm628_period_ns == 0 {
+            return Err(bad("lm628_period_ns must be > 0"));
+        }
+        if cfg.kin_every == 0 || cfg.jacobian_every == 0 {
+            return Err(bad("kin_every and jacobian_every must be ≥ 1"));
+        }
+        let mut axes = [MotorAxis::new(cfg.robot.axes[0], 0.0); 5];
+        let rerr = |e: resolver::ResolverError| SimError::Config {
+            component: "resolver",
+            message: e.to_string(),
+        };
+        let comparator = LossOfTrackComparator::new(cfg.resolver.comparator).map_err(rerr)?;
+        let mut converters = [Ad2s90::locked_at(cfg.resolver.converter, 0.0).map_err(rerr)?; 5];
+        for i in 0..5 {
+            let m = cfg.motor0_deg[i] / DEG_PER_RAD;
+            axes[i] = MotorAxis::new(cfg.robot.axes[i], m);
+            converters[i] = Ad2s90::locked_at(cfg.resolver.converter, m).map_err(rerr)?;
+        }
+        let mut clock = Clock::new();
+        let plant_task = clock
+            .add(cfg.plant_tick_ns, cfg.plant_tick_ns)
+            .ok_or_else(|| bad("clock"))?;
+        let lm_task = clock
+            .add(cfg.lm628_period_ns, cfg.lm628_period_ns)
+            .ok_or_else(|| bad("clock"))?;
+        let mut t = Self {
+            cfg_kin: cfg.kinematics,
+            bus: XtBus::with_defaults(),
+            axes,
+            converters,
+            comparators: [comparator; 5],
+            jr3: Jr3::new(cfg.jr3, cfg.seed),
+            surface: cfg.surface,
+            clock,
+            plant_task,
+            lm_task,
+            plant_dt_s: cfg.plant_tick_ns as f64 * 1e-9,
+            kin_every: cfg.kin_every,
+            kin_count: 0,
+            jac_every: cfg.jacobian_every,
+            jac_count: 0,
+            tip_mass_kg: cfg.tip_mass_kg,
+            lines: cfg.loss_of_track_lines,
+            load_at_kin_rad: [0.0; 5],
+            p_at_kin_mm: [0.0; 3],
+            rot: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            dp_dm: [[0.0; 5]; 3],
+            q: [0.0; 5],
+            contact: Contact::default(),
+            t_ns: 0,
+        };
+        t.update_mechanics()?;
+        t.update_jr3();
+        Ok(t)
+    }
+
+    /// The bus (for the firmware).
+    pub fn bus_mut(&mut self) -> &mut XtBus {
+        &mut self.bus
+    }
+
+    /// The bus, read-only.
+    #[must_use]
+    pub const fn bus(&self) -> &XtBus {
+        &self.bus
+    }
+
+    /// Plant time, ns.
+    #[must_use]
+    pub const fn now_ns(&self) -> u64 {
+        self.t_ns
+    }
+
+    /// The motor axes.
+    #[must_use]
+    pub const fn axes(&self) -> &[MotorAxis; 5] {
+        &self.axes
+    }
+
+    fn load_rad(&self) -> [f64; 5] {
+        core::array::from_fn(|i| self.axes[i].state().load_rad)
+    }
+
+    fn update_mechanics(&mut self) -> Result<(), SimError> {
+        self.update_mechanics_with(true)
+    }
+
+    fn update_mechanics_with(&mut self, jacobian: bool) -> Result<(), SimError> {
+        let t_s = self.t_ns as f64 * 1e-9;
+        let lr = self.load_rad();
+        let m_deg: [f64; 5] = core::array::from_fn(|i| lr[i] * DEG_PER_RAD);
+        let q = self
+            .cfg_kin
+            .motor_deg_to_joint_rad(&m_deg)
+            .map_err(|e| kin_err(t_s, e))?;
+        let (frame, j) = self
+            .cfg_kin
+            .fk_and_jacobian(&q)
+            .map_err(|e| kin_err(t_s, e))?;
+        if !jacobian {
+            // pose only: re-anchor the extrapolation at the new pose, keep ∂p/∂M
+            for r in 0..3 {
+                self.p_at_kin_mm[r] = frame.position_mm[r];
+                for c in 0..3 {
+                    self.rot[r][c] = frame.rotation[(r, c)];
+                }
+            }
+            self.q = q;
+            self.load_at_kin_rad = lr;
+            return Ok(());
+        }
+        // dq/dM by central differences of the motor → joint map (rad per motor rad)
+        let h_deg = 1e-3;
+        let mut dq_dm = [[0.0; 5]; 5];
+        for k in 0..5 {
+            let mut a = m_deg;
+            let mut b = m_deg;
+            a[k] += h_deg;
+            b[k] -= h_deg;
+            let qa = self
+                .cfg_kin
+                .motor_deg_to_joint_rad(&a)
+                .map_err(|e| kin_err(t_s, e))?;
+            let qb = self
+                .cfg_kin
+                .motor_deg_to_joint_rad(&b)
+                .map_err(|e| kin_err(t_s, e))?;
+            for i in 0..5 {
+                dq_dm[i][k] = (qa[i] - qb[i]) / (2.0 * h_deg / DEG_PER_RAD);
+            }
+        }
+        for r in 0..3 {
+            for k in 0..5 {
+                self.dp_dm[r][k] = (0..5).map(|i| j[(r, i)] * dq_dm[i][k]).sum();
+            }
+            self.p_at_kin_mm[r] = frame.position_mm[r];
+            for c in 0..3 {
+                self.rot[r][c] = frame.rotation[(r, c)];
+            }
+        }
+        self.q = q;
+        self.load_at_kin_rad = lr;
+        Ok(())
+    }
+
+    fn update_jr3(&mut self) {
+        let phys = self.jr3.physical(&self.contact.force_on_tool_n, &self.rot);
+        let v = self.jr3.volts(&phys);
+        for (ch, &x) in v.iter().enumerate() {
+            let _ = self.bus.adc_mut().set_input_v(ch, x);
+        }
+    }
+
+    /// One plant tick of `plant_tick_ns`.
+    ///
+    /// # Errors
+    /// Kinematics errors (the arm left its joint ranges / linkage reach).
+    pub fn tick(&mut self) -> Result<(), SimError> {
+        let dt = self.plant_dt_s;
+        // tool point by linear extrapolation from the last mechanics update
+        let mut p = self.p_at_kin_mm;
+        let mut v = [0.0; 3];
+        for k in 0..5 {
+            let s = self.axes[k].state();
+            let dm = s.load_rad - self.load_at_kin_rad[k];
+            for r in 0..3 {
+                p[r] += self.dp_dm[r][k] * dm;
+                v[r] += self.dp_dm[r][k] * s.load_rad_s;
+            }
+        }
+        self.contact = self
+            .surface
+            .map_or_else(Contact::default, |s| s.contact(&p, &v));
+        let mut f = self.contact.force_on_tool_n;
+        f[2] -= self.tip_mass_kg * G_M_S2;
+        for k in 0..5 {
+            let tau = (self.dp_dm[0][k] * f[0] + self.dp_dm[1][k] * f[1] + self.dp_dm[2][k] * f[2])
+                * 1e-3;
+            let dac = self.bus.dac_output_v(k).unwrap_or(0.0);
+            self.axes[k].step_dac(dac, tau, dt);
+            let theta = self.axes[k].state().motor_rad;
+            match self.converters[k].step(theta, dt) {
+                Ok(out) => {
+                    if let Some(chip) = self.bus.chip_mut(k) {
+                        chip.add_counts(out.counts_delta);
+                    }
+                    // the comparator sees the tracking error modulo one turn (as
+                    // `resolver::ResolverModule`; the wrap is computed only when needed)
+                    let mut err = theta - out.phi_rad;
+                    if err.abs() > core::f64::consts::PI {
+                        err -= core::f64::consts::TAU * (err / core::f64::consts::TAU).round();
+                    }
+                    let on = self.comparators[k].update(out.velocity_rps, err);
+                    if !on && self.axes[k].enabled() {
+                        self.axes[k].set_enabled(false);
+                        self.bus.dio_mut().set_input_line(self.lines[k], true);
+                    }
+                }
+                Err(_) => {
+                    self.axes[k].set_enabled(false);
+                    self.bus.dio_mut().set_input_line(self.lines[k], true);
+                }
+            }
+        }
+        self.kin_count += 1;
+        if self.kin_count >= self.kin_every {
+            self.kin_count = 0;
+            self.jac_count += 1;
+            let jac = self.jac_count >= self.jac_every;
+            if jac {
+                self.jac_count = 0;
+            }
+            self.update_mechanics_with(jac)?;
+            self.update_jr3();
+        }
+        Ok(())
+    }
+
+    /// Runs plant ticks and LM628 samples up to time `t_ns` (inclusive of events at `t_ns`).
+    ///
+    /// # Errors
+    /// As [`Self::tick`].
+    pub fn advance_to_ns(&mut self, t_ns: u64) -> Result<(), SimError> {
+        loop {
+            let mut peek = self.clock;
+            let Some((_, t_next)) = peek.next_event() else {
+                return Ok(());
+            };
+            if t_next > t_ns {
+                self.t_ns = self.t_ns.max(t_ns);
+                return Ok(());
+            }
+            let (task, t) = self.clock.next_event().unwrap_or((usize::MAX, t_next));
+            self.t_ns = t;
+            self.bus.advance_to_ns(t);
+            if task == self.plant_task {
+                self.tick()?;
+            } else if task == self.lm_task {
+                self.bus.sample();
+            }
+        }
+    }
+
+    /// Runs for `duration_ns`, calling `cycle(bus, t_ns)` every `period_ns` starting now (the
+    /// firmware), and `observe(self)` after every cycle.
+    ///
+    /// # Errors
+    /// Plant errors, or the first error `cycle` returns.
+    pub fn run<E: std::fmt::Display>(
+        &mut self,
+        duration_ns: u64,
+        period_ns: u64,
+        mut cycle: impl FnMut(&mut XtBus, u64) -> Result<(), E>,
+        mut observe: impl FnMut(&Self),
+    ) -> Result<(), SimError> {
+        let t0 = self.t_ns;
+        let mut t = t0;
+        while t < t0 + duration_ns {
+            self.advance_to_ns(t)?;
+            self.bus.advance_to_ns(t);
+            cycle(&mut self.bus, t).map_err(|e| SimError::Diverged {
+                t_s: t as f64 * 1e-9,
+                message: format!("firmware: {e}"),
+            })?;
+            observe(self);
+            t += period_ns.max(1);
+        }
+        self.advance_to_ns(t0 + duration_ns)
+    }
+
+    /// Snapshot of the plant.
+    #[must_use]
+    pub fn state(&self) -> PlantState {
+        let mut p = self.p_at_kin_mm;
+        for k in 0..5 {
+            let dm = self.axes[k].state().load_rad - self.load_at_kin_rad[k];
+            for (r, pr) in p.iter_mut().enumerate() {
+                *pr += self.dp_dm[r][k] * dm;
+            }
+        }
+        PlantState {
+            t_s: self.t_ns as f64 * 1e-9,
+            motor_deg: core::array::from_fn(|i| self.axes[i].state().motor_rad * DEG_PER_RAD),
+            load_deg: core::array::from_fn(|i| self.axes[i].state().load_rad * DEG_PER_RAD),
+            q_rad: self.q,
+            tool_mm: p,
+            contact: self.contact,
+            servo_on: core::array::from_fn(|i| self.axes[i].enabled()),
+            dac_v: core::array::from_fn(|i| self.bus.dac_output_v(i).unwrap_or(0.0)),
+        }
+    }
+}
