@@ -471,3 +471,90 @@ impl FirmwareConfig {
             .unwrap_or(hal_isreg::units::SamplePeriod::DEFAULT)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_filter_is_the_printed_5_1_and_5_2_up_to_their_rounding() {
+        // (5.2) is butter(3, 5 Hz) at the 1/120 s cycle; (5.1) is butter(3, 5 Hz) at 204 Hz
+        // (docs/errata/mrac.md §5: at the nominal 4.9 ms, a2 = 2.43035 would print as 2.4303,
+        // not 2.4301). Printed to 4 decimals (except (5.2)'s a2 = 2.083, 3 decimals): each
+        // designed coefficient lies within half a unit of the printed last decimal.
+        let mut sec5_1 = FirmwareConfig::thesis_5_1();
+        sec5_1.cycle_period_s = 1.0 / 204.0;
+        for (cfg, printed) in [
+            (sec5_1, mrac::Iir::thesis_5_1()),
+            (FirmwareConfig::thesis_5_2(), mrac::Iir::thesis_5_2()),
+        ] {
+            let f = cfg.force_filter().unwrap();
+            for (a, b) in f
+                .b()
+                .iter()
+                .zip(printed.b())
+                .chain(f.a().iter().zip(printed.a()))
+            {
+                let half_unit = if *b == 2.083 { 0.5e-3 } else { 0.5e-4 };
+                assert!(
+                    (a - b).abs() <= half_unit + 1e-12,
+                    "designed {a} vs printed {b}"
+                );
+            }
+            assert!(
+                (f.dc_gain() - 1.0).abs() < 1e-12,
+                "designed, not rounded: DC gain 1"
+            );
+        }
+        // the nominal 4.9 ms design differs from the print by 2.5 units in a2
+        let nominal = FirmwareConfig::thesis_5_1().force_filter().unwrap();
+        assert!((nominal.a()[2] - 2.4301).abs() > 2e-4);
+    }
+
+    #[test]
+    fn an_integral_term_in_force_mode_is_rejected() {
+        let mut cfg = FirmwareConfig::thesis_5_2();
+        assert_eq!(cfg.validate(), Ok(()));
+        cfg.servo.force_gains[3].ki = 1;
+        assert_eq!(
+            cfg.validate(),
+            Err(ConfigError::IntegralInForceMode { motor: 3, ki: 1 })
+        );
+        // the position modes may integrate
+        let mut cfg = FirmwareConfig::thesis_5_2();
+        cfg.servo.position_gains[3].ki = 10;
+        assert_eq!(cfg.validate(), Ok(()));
+    }
+
+    #[test]
+    fn invalid_configurations_are_named() {
+        let base = FirmwareConfig::thesis_5_1;
+        type Case = (fn(&mut FirmwareConfig), &'static str);
+        let cases: [Case; 9] = [
+            (|c| c.cycle_period_s = 0.0, "cycle_period_s"),
+            (|c| c.cycle_period_s = f64::NAN, "cycle_period_s"),
+            (|c| c.channel_of_motor = [0, 1, 2, 3, 6], "channel"),
+            (|c| c.channel_of_motor = [0, 1, 2, 3, 3], "two motors"),
+            (|c| c.sensor.sign = [1.0, 0.5, 1.0], "sensor.sign"),
+            (|c| c.sensor.tare_samples = 0, "tare_samples"),
+            (|c| c.limits.workspace_min_mm[1] = 2000.0, "workspace"),
+            (
+                |c| {
+                    c.sensor.filter = ForceFilterSpec::Butterworth {
+                        order: 3,
+                        cutoff_hz: 150.0,
+                    }
+                },
+                "filter",
+            ),
+            (|c| c.servo.accel_deg_s2[0] = -1.0, "accel"),
+        ];
+        for (f, word) in cases {
+            let mut c = base();
+            f(&mut c);
+            let e = c.validate().expect_err(word);
+            let msg = std::format!("{e}");
+            assert!(msg.contains(word), "{msg:?} should name {word:?}");
+        }
+    }
+}

@@ -1360,9 +1360,10 @@ impl<K: CycleClock> Firmware<K> {
         if matches!(step.solver, Solver::DampedLeastSquares { .. }) {
             self.rec.flags |= flags::DAMPED;
         }
+        // the read-back q is one period old and this command acts for one more period
         let mut q_next = self.q;
         for (qn, dq) in q_next.iter_mut().zip(step.dq_rad_s.iter()) {
-            *qn += dq * dt;
+            *qn += 2.0 * dq * dt;
         }
         if !self.robot.within_limits(&q_next) {
             let j = first_violation(&self.robot, &q_next);
@@ -1622,7 +1623,14 @@ impl<K: CycleClock> Firmware<K> {
             let _ = m;
             let _ = d.ltrj(bus, &Trajectory::stop(mode, kind));
         }
-        let _ = self.start_all(bus);
+        // best effort: a hung chip must not keep the others from stopping
+        if let Some(port) = self.cfg.ports.broadcast_stt_port {
+            bus.write_u8(port, opcode::STT);
+        } else {
+            for d in &self.drivers {
+                let _ = d.stt(bus);
+            }
+        }
         self.rec.flags |= flags::STOP_ISSUED;
         self.accel_safe = false;
         if kind == StopKind::MotorOff {
@@ -1722,4 +1730,168 @@ fn orientation_error(rd: &Rot, r: &Rot) -> [f64; 3] {
         w[2] += a[0] * b[1] - a[1] * b[0];
     }
     [0.5 * w[0], 0.5 * w[1], 0.5 * w[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hal_isreg::XtBus;
+
+    fn started(cfg: FirmwareConfig) -> (Firmware, XtBus) {
+        let mut bus = XtBus::with_defaults();
+        let mut fw = Firmware::new(cfg).unwrap();
+        fw.startup(&mut bus).unwrap();
+        bus.sample();
+        (fw, bus)
+    }
+
+    #[test]
+    fn a_non_finite_force_is_caught_before_anything_is_commanded() {
+        // unreachable through a healthy A/D card (codes are finite): forced through the bias
+        let (mut fw, mut bus) = started(FirmwareConfig::thesis_5_2());
+        fw.cycle(&mut bus);
+        bus.sample();
+        fw.bias[1] = f64::NAN;
+        let rec = *fw.cycle(&mut bus);
+        assert!(rec.new_fault_bits & FaultKind::SensorNonFinite.bit() != 0);
+        assert_eq!(rec.mode, Mode::Fault.code());
+        assert!(rec.flags & flags::STOP_ISSUED != 0);
+        let e = fw.fault_log().last().unwrap();
+        assert_eq!(
+            (e.kind, e.value, e.reaction),
+            (FaultKind::SensorNonFinite, 1.0, Reaction::AbruptStop)
+        );
+        assert!(
+            rec.force_filtered_n.iter().all(|f| f.is_finite()),
+            "NaN never enters the filter"
+        );
+        assert!(rec.velocity_word.iter().all(|&w| w == 0));
+    }
+
+    #[test]
+    fn taring_removes_the_bias_and_signs_apply() {
+        let mut cfg = FirmwareConfig::thesis_5_2();
+        cfg.sensor.sign = [1.0, -1.0, 1.0];
+        let mut bus = XtBus::with_defaults();
+        bus.adc_mut().set_input_v(0, 0.5).unwrap(); // 5.5 N offset on Fx
+        bus.adc_mut().set_input_v(1, -0.25).unwrap();
+        let mut fw = Firmware::new(cfg).unwrap();
+        fw.startup(&mut bus).unwrap();
+        let lsb = hal_isreg::adc::ADC_LSB_V;
+        assert!((fw.sensor_bias()[0] - 11.0 * (0.5 / lsb).round() * lsb).abs() < 1e-9);
+        let f = fw.process_force([fw.bias[0], fw.bias[1] + 11.0, fw.bias[2], fw.bias[3]]);
+        assert_eq!(f, [0.0, -11.0, 0.0, 0.0]);
+    }
+
+    /// Rotation about the base y axis by `a` (row-major).
+    fn rot_y(a: f64) -> Rot {
+        let (s, c) = (libm::sin(a), libm::cos(a));
+        [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
+    }
+
+    #[test]
+    fn tool_gravity_is_compensated_when_the_wrist_turns() {
+        let mut cfg = FirmwareConfig::thesis_5_2();
+        cfg.sensor.frame = SensorFrame::Flange;
+        cfg.sensor.tool_mass_kg = 2.0;
+        cfg.sensor.tool_cog_mm = [0.0, 50.0, 80.0];
+        cfg.sensor.gravity_m_s2 = 10.0;
+        let mut fw = Firmware::new(cfg).unwrap();
+        // tared with the sensor axes = base axes: the weight (0, 0, −20 N) is in the bias
+        fw.tare_rot = IDENTITY;
+        fw.bias = [0.0, 0.0, -20.0, 0.0];
+        // the wrist turns 90° about y: sensor x = base −z … the weight now reads on sensor x
+        let r = rot_y(core::f64::consts::FRAC_PI_2);
+        fw.rot = r;
+        // independent reading of the weight in sensor axes: Rᵀ (0, 0, −20) = (20, 0, ~0)
+        let raw = [20.0, 0.0, 0.0, (0.0 * 0.0 - 50.0 * 20.0) * 1e-3];
+        let f = fw.process_force(raw);
+        assert!(f.iter().all(|v| v.abs() < 1e-9), "compensated: {f:?}");
+        // without compensation the same reading would be a 20 N phantom force
+        fw.cfg.sensor.tool_mass_kg = 0.0;
+        let g = fw.process_force(raw);
+        // raw − bias = (20, 0, 20) in sensor axes → (20, 0, −20) N in base axes: 28 N phantom
+        assert!(
+            (g[0] - 20.0).abs() < 1e-9 && (g[2] + 20.0).abs() < 1e-9,
+            "phantom force {g:?}"
+        );
+        // a real contact force on top is kept and rotated into base axes
+        fw.cfg.sensor.tool_mass_kg = 2.0;
+        let f = fw.process_force([raw[0], raw[1], raw[2] + 5.0, raw[3]]);
+        // sensor z = base +x after the turn
+        assert!(
+            (f[0] - 5.0).abs() < 1e-9 && f[1].abs() < 1e-9 && f[2].abs() < 1e-9,
+            "{f:?}"
+        );
+    }
+
+    #[test]
+    fn orientation_error_is_the_rotation_vector_for_small_angles() {
+        let a = 1e-3;
+        let w = orientation_error(&rot_y(a), &IDENTITY);
+        assert!(
+            (w[1] - a).abs() < 1e-9 && w[0].abs() < 1e-12 && w[2].abs() < 1e-12,
+            "{w:?}"
+        );
+        assert_eq!(orientation_error(&IDENTITY, &IDENTITY), [0.0; 3]);
+    }
+
+    #[test]
+    fn commands_are_validated_and_need_a_started_idle_firmware() {
+        let mut fw = Firmware::new(FirmwareConfig::thesis_5_2()).unwrap();
+        let ptp = Command::JointPtp {
+            q_rad: [0.0; 5],
+            speed_fraction: 0.5,
+        };
+        assert_eq!(fw.command(ptp), Err(CommandError::NotStarted));
+        let mut bus = XtBus::with_defaults();
+        fw.startup(&mut bus).unwrap();
+        let bad = Command::JointPtp {
+            q_rad: [0.0, 0.0, 3.0, 0.0, 0.0],
+            speed_fraction: 0.5,
+        };
+        assert!(matches!(fw.command(bad), Err(CommandError::Kinematics(_))));
+        let nan = Command::JointPtp {
+            q_rad: [f64::NAN, 0.0, 0.0, 0.0, 0.0],
+            speed_fraction: 0.5,
+        };
+        assert!(matches!(
+            fw.command(nan),
+            Err(CommandError::NonFinite { .. })
+        ));
+        let slow = Command::JointPtp {
+            q_rad: [0.0; 5],
+            speed_fraction: 0.0,
+        };
+        assert!(matches!(
+            fw.command(slow),
+            Err(CommandError::OutOfRange { .. })
+        ));
+        let far = Command::Path(Path::Line {
+            delta_mm: [0.0, 0.0, 5000.0],
+            speed_mm_s: 10.0,
+        });
+        assert!(matches!(
+            fw.command(far),
+            Err(CommandError::OutsideWorkspace { axis: 2, .. })
+        ));
+        assert_eq!(
+            fw.set_force_reference_n([0.0, 0.0, -10.0]),
+            Err(CommandError::WrongMode)
+        );
+        fw.command(ptp).unwrap();
+        assert_eq!(fw.command(ptp), Err(CommandError::Busy));
+        // the force reference is refused until a force mode is pending or running
+        let f = Command::Force3Axis(crate::Force3Axis::thesis_5_2([0.0, 0.0, f64::NAN]));
+        fw.request_stop(StopKind::Smooth);
+        fw.cycle(&mut bus);
+        assert_eq!(fw.mode(), Mode::Stopped);
+        assert!(matches!(fw.command(f), Err(CommandError::NonFinite { .. })));
+        // 1-DOF needs joint 2 at zero
+        fw.q[1] = 0.1;
+        assert!(matches!(
+            fw.command(Command::ForceZ1Dof(crate::Force1Dof::thesis_5_1())),
+            Err(CommandError::OneDofNeedsJoint2AtZero { .. })
+        ));
+    }
 }

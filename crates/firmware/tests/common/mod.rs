@@ -22,7 +22,8 @@ pub struct Plant {
     pub t_ns: u64,
     /// Time up to which the plant has been asked to run, ns (`t_ns` is the last sample's).
     pub until_ns: u64,
-    /// Motor index whose module reports loss of track (DIO line), if any.
+    /// An extra force on the environment along z, N (an external load), added to the surface's.
+    pub extra_fz_n: f64,
     pub channels: usize,
 }
 
@@ -35,18 +36,23 @@ impl Plant {
             k_e_n_per_mm: 2.0,
             t_ns: 0,
             until_ns: 0,
+            extra_fz_n: 0.0,
             channels: 5,
         }
     }
 
-    /// Tool position from the emulated counters (what the robot really does), mm.
-    pub fn tool_mm(&self) -> [f64; 3] {
+    /// Joint angles from the emulated counters (what the robot really does), rad.
+    pub fn q_rad(&self) -> [f64; 5] {
         let mut m = [0.0; 5];
         for (i, v) in m.iter_mut().enumerate() {
             *v = f64::from(self.bus.chip(i).unwrap().actual_position()) * 360.0 / 4096.0;
         }
-        let q = self.robot.motor_deg_to_joint_rad(&m).unwrap();
-        self.robot.fk(&q).unwrap().position_mm
+        self.robot.motor_deg_to_joint_rad(&m).unwrap()
+    }
+
+    /// Tool position, mm.
+    pub fn tool_mm(&self) -> [f64; 3] {
+        self.robot.fk(&self.q_rad()).unwrap().position_mm
     }
 
     /// The contact force on the environment along base z, N (negative = pressing down).
@@ -54,14 +60,18 @@ impl Plant {
         match self.surface_z_mm {
             Some(ze) => {
                 let z = self.tool_mm()[2];
-                if z < ze { self.k_e_n_per_mm * (z - ze) } else { 0.0 }
+                if z < ze {
+                    self.k_e_n_per_mm * (z - ze)
+                } else {
+                    0.0
+                }
             }
             None => 0.0,
         }
     }
 
     fn write_force(&mut self) {
-        let fz = self.force_z_n();
+        let fz = self.force_z_n() + self.extra_fz_n;
         self.bus.adc_mut().set_input_v(2, fz / 22.0).unwrap();
     }
 

@@ -1,0 +1,132 @@
+//! A counting global allocator proves that start-up, commands and the control cycle allocate
+//! nothing, in every mode (PTP, Cartesian path, 1-DOF and 3-axis force control, PID, faults).
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use common::Plant;
+use firmware::{Command, Firmware, FirmwareConfig, Force1Dof, Force3Axis, Path, StopKind};
+
+struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator unchanged; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn cycles(fw: &mut Firmware, plant: &mut Plant, n: usize) -> usize {
+    let mut allocs = 0;
+    for _ in 0..n {
+        let before = ALLOCS.load(Ordering::SeqCst);
+        let _ = fw.cycle(&mut plant.bus);
+        allocs += ALLOCS.load(Ordering::SeqCst) - before;
+        plant.advance((fw.config().cycle_period_s * 1e9) as u64);
+    }
+    allocs
+}
+
+fn counted<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let r = f();
+    (r, ALLOCS.load(Ordering::SeqCst) - before)
+}
+
+#[test]
+fn the_cycle_allocates_nothing_in_any_mode() {
+    let mut plant = Plant::new();
+    let (mut fw, a) = counted(|| Firmware::new(FirmwareConfig::thesis_5_2()).unwrap());
+    assert_eq!(a, 0, "new");
+    let (r, a) = counted(|| fw.startup(&mut plant.bus));
+    r.unwrap();
+    assert_eq!(a, 0, "startup");
+    plant.advance(common::SAMPLE_NS);
+
+    let tool_down = [0.0, 0.1, 0.1, std::f64::consts::FRAC_PI_2 - 0.2, 0.0];
+    let (r, a) = counted(|| {
+        fw.command(Command::JointPtp {
+            q_rad: tool_down,
+            speed_fraction: 1.0,
+        })
+    });
+    r.unwrap();
+    assert_eq!(a, 0, "command");
+    assert_eq!(cycles(&mut fw, &mut plant, 600), 0, "PTP");
+    assert_eq!(fw.mode(), firmware::Mode::Idle);
+
+    let circle = Path::Circle {
+        center_offset_mm: [0.0, 30.0],
+        sweep_rad: 3.0,
+        speed_mm_s: 50.0,
+    };
+    fw.command(Command::Path(circle)).unwrap();
+    assert_eq!(cycles(&mut fw, &mut plant, 200), 0, "path");
+    assert_eq!(
+        fw.mode(),
+        firmware::Mode::CartesianPath,
+        "{:?}",
+        fw.fault_log().last()
+    );
+    fw.request_stop(StopKind::Smooth);
+    assert_eq!(cycles(&mut fw, &mut plant, 2), 0, "stop");
+
+    plant.surface_z_mm = Some(plant.tool_mm()[2] - 5.0);
+    let mut f3 = Force3Axis::thesis_5_2([0.0, 0.0, -40.0]);
+    f3.path = Some(Path::Line {
+        delta_mm: [0.0, 20.0, 0.0],
+        speed_mm_s: 50.0,
+    });
+    f3.path_delay_s = 0.5;
+    fw.command(Command::Force3Axis(f3)).unwrap();
+    assert_eq!(cycles(&mut fw, &mut plant, 700), 0, "3-axis force");
+    assert_eq!(
+        fw.mode(),
+        firmware::Mode::Force3Axis,
+        "{:?}",
+        fw.fault_log().last()
+    );
+    assert!(fw.record().flags & firmware::flags::PATH_RUNNING != 0);
+    let (r, a) = counted(|| fw.set_force_reference_n([0.0, 0.0, -30.0]));
+    r.unwrap();
+    assert_eq!(a, 0);
+    assert_eq!(cycles(&mut fw, &mut plant, 10), 0, "reference change");
+
+    // a fault and its reaction
+    plant.bus.adc_mut().set_input_v(0, 12.0).unwrap();
+    assert_eq!(cycles(&mut fw, &mut plant, 3), 0, "fault");
+    assert_eq!(fw.mode(), firmware::Mode::Fault);
+
+    // §5.1 at 4.9 ms
+    let mut plant = Plant::new();
+    let mut fw = Firmware::new(FirmwareConfig::thesis_5_1()).unwrap();
+    fw.startup(&mut plant.bus).unwrap();
+    plant.surface_z_mm = Some(plant.tool_mm()[2] - 5.0);
+    fw.command(Command::ForceZ1Dof(Force1Dof::thesis_5_1()))
+        .unwrap();
+    assert_eq!(cycles(&mut fw, &mut plant, 1000), 0, "1-DOF force");
+    assert_eq!(
+        fw.mode(),
+        firmware::Mode::ForceZ1Dof,
+        "{:?}",
+        fw.fault_log().last()
+    );
+}
