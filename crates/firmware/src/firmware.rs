@@ -1132,19 +1132,19 @@ impl<K: CycleClock> Firmware<K> {
                 }
                 self.velocity_output(bus, xc)
             }
-            Motion::Force1 {
-                mut axis,
-                x0_mm,
-                speed_mm_s,
-            } => {
-                let xd = x0_mm + speed_mm_s * (t + dt);
+            // the force states are stepped in place (no copy of the ~4 KB controller state)
+            Motion::Force1 { .. } => {
                 let force = -self.rec.force_filtered_n[2];
-                let s = axis.step_tracking(force, xd, dt);
-                self.motion = Motion::Force1 {
+                let Motion::Force1 {
                     axis,
                     x0_mm,
                     speed_mm_s,
+                } = &mut self.motion
+                else {
+                    return Ok(());
                 };
+                let xd = *x0_mm + *speed_mm_s * (t + dt);
+                let s = axis.step_tracking(force, xd, dt);
                 self.record_axis(2, &s, xd);
                 if s.rejected {
                     self.fault(bus, FaultKind::Controller, f64::from(s.faults.0));
@@ -1155,41 +1155,46 @@ impl<K: CycleClock> Firmware<K> {
                 }
                 self.position_output_1dof(bus, s.xc_mm)
             }
-            Motion::Force3 {
-                mut axes,
-                ramp,
-                path,
-                path_delay_s,
-                mut lateral,
-                mut contact_since_s,
-                mut run,
-                mut hold_xy,
-            } => {
+            Motion::Force3 { .. } => {
                 let ff = self.rec.force_filtered_n;
+                let accel = self.cfg.path.accel_mm_s2;
+                let Motion::Force3 {
+                    axes,
+                    ramp,
+                    path,
+                    path_delay_s,
+                    lateral,
+                    contact_since_s,
+                    run,
+                    hold_xy,
+                } = &mut self.motion
+                else {
+                    return Ok(());
+                };
                 let mut xd = ramp.at(t + dt);
                 let sz = axes[2].step_tracking(ff[2], xd[2], dt);
                 let contact = sz.in_contact;
                 if contact && contact_since_s.is_none() {
-                    contact_since_s = Some(t);
+                    *contact_since_s = Some(t);
                 }
                 let mut xc = [0.0; 3];
                 let mut states = [sz; 3];
-                if let Some(p) = path {
+                let mut lateral_failed = false;
+                let mut path_running = false;
+                if let Some(p) = *path {
                     // lateral axes: XC = path point + XP (impedance (3.1) around the path point)
                     if contact && hold_xy.is_none() {
-                        hold_xy = Some([xd[0], xd[1]]);
+                        *hold_xy = Some([xd[0], xd[1]]);
                     }
-                    if let Some(h) = hold_xy {
-                        if run.is_none() && contact_since_s.is_some_and(|t0| t - t0 >= path_delay_s)
+                    if let Some(h) = *hold_xy {
+                        if run.is_none()
+                            && contact_since_s.is_some_and(|t0| t - t0 >= *path_delay_s)
                         {
-                            run = Some((
-                                PathRun::new(p, [h[0], h[1], xd[2]], self.cfg.path.accel_mm_s2),
-                                t,
-                            ));
+                            *run = Some((PathRun::new(p, [h[0], h[1], xd[2]], accel), t));
                         }
-                        let base = match run {
+                        let base = match *run {
                             Some((r, t0)) => {
-                                self.rec.flags |= flags::PATH_RUNNING;
+                                path_running = true;
                                 r.point_at(t - t0 + dt)
                             }
                             None => [h[0], h[1], 0.0],
@@ -1201,13 +1206,10 @@ impl<K: CycleClock> Firmware<K> {
                         let fr = axes[k].config().reference_force_n;
                         let e = fr - ff[k];
                         let xp = if contact {
-                            match lateral[k].step(e, 0.0, dt) {
-                                Ok(v) => v,
-                                Err(_) => {
-                                    self.fault(bus, FaultKind::Controller, 0.0);
-                                    return Err(Halt);
-                                }
-                            }
+                            lateral[k].step(e, 0.0, dt).unwrap_or_else(|_| {
+                                lateral_failed = true;
+                                0.0
+                            })
                         } else {
                             0.0
                         };
@@ -1228,21 +1230,14 @@ impl<K: CycleClock> Firmware<K> {
                     }
                 }
                 xc[2] = sz.xc_mm;
-                self.motion = Motion::Force3 {
-                    axes,
-                    ramp,
-                    path,
-                    path_delay_s,
-                    lateral,
-                    contact_since_s,
-                    run,
-                    hold_xy,
-                };
+                if path_running {
+                    self.rec.flags |= flags::PATH_RUNNING;
+                }
                 for k in 0..3 {
                     self.record_axis(k, &states[k], xd[k]);
                     self.rec.xc_mm[k] = xc[k];
                 }
-                if states.iter().any(|s| s.rejected) {
+                if lateral_failed || states.iter().any(|s| s.rejected) {
                     let bits = states.iter().fold(0u32, |a, s| a | u32::from(s.faults.0));
                     self.fault(bus, FaultKind::Controller, f64::from(bits));
                     return Err(Halt);
