@@ -43,20 +43,8 @@ impl IoBus for Instant {
             }
             0x320 => 0,
             // Fz channel: `fz_code` (low byte, then sign-extended high byte)
-            0x321 => {
-                if self.adc_ch == 2 {
-                    self.fz_code as u8
-                } else {
-                    0
-                }
-            }
-            0x322 => {
-                if self.adc_ch == 2 {
-                    (self.fz_code >> 8) as u8
-                } else {
-                    0
-                }
-            }
+            0x321 if self.adc_ch == 2 => self.fz_code as u8,
+            0x322 if self.adc_ch == 2 => (self.fz_code >> 8) as u8,
             0x40 => match self.pit_hi.take() {
                 Some(h) => h,
                 None => {
