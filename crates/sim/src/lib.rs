@@ -29,6 +29,7 @@ pub mod clock;
 pub mod drive;
 pub mod environment;
 pub mod error;
+pub mod fig5;
 pub mod jr3;
 pub mod metrics;
 pub mod plant;

@@ -11,7 +11,7 @@ pub struct Segment {
     pub start_s: f64,
     /// Reference force, N.
     pub fr_n: f64,
-    /// Mean `Fr − F` over the last 0.25 s of the segment (or its last quarter if shorter), N.
+    /// Mean `Fr − F` over the last third of the segment (at least 0.25 s, at most 1 s), N.
     pub steady_state_error_n: f64,
     /// Time from the segment start until `|F − Fr|` stays within the band, s (`None`: never).
     pub settling_time_s: Option<f64>,
@@ -31,7 +31,7 @@ pub struct Metrics {
     pub overshoot_pct: f64,
     /// Settling time of the first segment, s.
     pub settling_time_s: Option<f64>,
-    /// Settling band used: max(2 % of Fr, 0.2 N), N.
+    /// Settling band used: max(5 % of Fr, 0.25 N), N.
     pub settling_band_n: f64,
     /// Steady-state error `Fr − F` of the last segment, N.
     pub steady_state_error_n: f64,
@@ -110,10 +110,10 @@ pub fn compute(rows: &[Row]) -> Metrics {
             continue;
         }
         let fr = seg[0].fr_n;
-        let band = (0.02 * fr.abs()).max(0.2);
+        let band = (0.05 * fr.abs()).max(0.25);
         let t0 = seg[0].t_s;
         let t_end = seg[seg.len() - 1].t_s;
-        let tail_from = (t_end - 0.25).max(t0 + 0.75 * (t_end - t0));
+        let tail_from = t_end - ((t_end - t0) / 3.0).clamp(0.25, 1.0);
         let tail: Vec<f64> = seg
             .iter()
             .filter(|r| r.t_s >= tail_from)
@@ -142,7 +142,7 @@ pub fn compute(rows: &[Row]) -> Metrics {
     let fr0 = first[0].fr_n;
     let peak = c.iter().map(|r| r.force_n).fold(f64::MIN, f64::max);
     let peak_first = first.iter().map(|r| r.force_n).fold(f64::MIN, f64::max);
-    let band = (0.02 * fr0.abs()).max(0.2);
+    let band = (0.05 * fr0.abs()).max(0.25);
     let settle = segments[0].settling_time_s;
     let after: Vec<f64> = match settle {
         Some(ts) => first

@@ -66,6 +66,7 @@ fn panel<DB: DrawingBackend>(
     caption: &str,
     y_label: &str,
     series: &[(usize, Series)],
+    legend: SeriesLabelPosition,
 ) -> Result<(), String> {
     let t_max = run.scenario.duration_s;
     let gets: Vec<(usize, Getter)> = series.iter().map(|(v, s)| (*v, s.get)).collect();
@@ -104,7 +105,7 @@ fn panel<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend)
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(())
@@ -163,6 +164,7 @@ fn draw(run: &RunResult, plot: Plot, path: &Path) -> Result<(), String> {
                 &format!("{title} — contact force F and prescribed Fr − em"),
                 "force [N]",
                 &s,
+                SeriesLabelPosition::UpperRight,
             )?;
             root.present().map_err(|e| e.to_string())?;
         }
@@ -179,6 +181,7 @@ fn draw(run: &RunResult, plot: Plot, path: &Path) -> Result<(), String> {
                 &format!("{title} — reference Xr and position Xm"),
                 "position [mm]",
                 &s,
+                SeriesLabelPosition::LowerRight,
             )?;
             root.present().map_err(|e| e.to_string())?;
         }
@@ -215,7 +218,14 @@ fn draw(run: &RunResult, plot: Plot, path: &Path) -> Result<(), String> {
                         )
                     })
                     .collect();
-                panel(a, run, &format!("{title} — adaptive {name}"), unit, &s)?;
+                panel(
+                    a,
+                    run,
+                    &format!("{title} — adaptive {name}"),
+                    unit,
+                    &s,
+                    SeriesLabelPosition::UpperLeft,
+                )?;
             }
             root.present().map_err(|e| e.to_string())?;
         }
@@ -230,6 +240,7 @@ fn draw(run: &RunResult, plot: Plot, path: &Path) -> Result<(), String> {
                 &format!("{title} — force error e and its model em"),
                 "[N]",
                 &s,
+                SeriesLabelPosition::UpperRight,
             )?;
             let s = per_variant(
                 run,
@@ -238,7 +249,14 @@ fn draw(run: &RunResult, plot: Plot, path: &Path) -> Result<(), String> {
                     ("ėm", |r| r.em_dot_n_s, false),
                 ],
             );
-            panel(&areas[1], run, "derivatives ė and ėm", "[N/s]", &s)?;
+            panel(
+                &areas[1],
+                run,
+                "derivatives ė and ėm",
+                "[N/s]",
+                &s,
+                SeriesLabelPosition::UpperRight,
+            )?;
             root.present().map_err(|e| e.to_string())?;
         }
     }

@@ -71,6 +71,9 @@ pub fn run(sc: &Scenario, seed: u64, progress: &mut dyn FnMut(f64)) -> Result<Ru
             Kind::Chapter4 => {
                 chapter4::run_variant(sc, v, &robot, seed.wrapping_add(i as u64), &mut p)?
             }
+            Kind::Firmware1dof => {
+                crate::fig5::run_variant(sc, v, &robot, seed.wrapping_add(i as u64), &mut p)?
+            }
         };
         let metrics = metrics::compute(&rows);
         out.push(VariantResult {

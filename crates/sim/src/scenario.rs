@@ -20,6 +20,9 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("fig4_8", include_str!("../scenarios/fig4_8.toml")),
     ("fig4_9", include_str!("../scenarios/fig4_9.toml")),
     ("fig4_10", include_str!("../scenarios/fig4_10.toml")),
+    ("fig5_2", include_str!("../scenarios/fig5_2.toml")),
+    ("fig5_3", include_str!("../scenarios/fig5_3.toml")),
+    ("fig5_4", include_str!("../scenarios/fig5_4.toml")),
 ];
 
 /// The scenario `sim` runs without arguments.
@@ -32,6 +35,10 @@ pub enum Kind {
     /// Chapter 4: the controller (`mrac::AxisController`) through the corrected (4.1)–(4.4)
     /// chain with an ideal joint or the joint model (no firmware, no emulated PC).
     Chapter4,
+    /// §5.1: the real firmware (`firmware::Firmware`, mode `ForceZ1Dof`, 4.9 ms cycle, filter
+    /// (5.1)) against the emulated PC and the full five-axis plant ([`crate::twin::Twin`]).
+    #[serde(rename = "firmware_1dof")]
+    Firmware1dof,
 }
 
 /// Joint of the chapter-4 chain.
@@ -71,9 +78,45 @@ struct RawScenario {
     controller: RawController,
     approach: RawApproach,
     surface: RawSurface,
-    joint: RawJoint,
+    #[serde(default)]
+    joint: Option<RawJoint>,
+    #[serde(default)]
+    firmware: Option<RawFirmware>,
     #[serde(default)]
     variant: Vec<RawVariant>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFirmware {
+    plant_dt_s: Spanned<f64>,
+    lm628_kp: Spanned<f64>,
+    lm628_kd: Spanned<f64>,
+    #[serde(default)]
+    filter: Option<ForceFilter>,
+}
+
+/// The force filter of the firmware scenarios.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceFilter {
+    /// `butter(3, 5 Hz)` designed at the cycle rate (= (5.1) within its printed rounding).
+    Designed,
+    /// The printed (5.1) coefficients verbatim (DC gain 1.032, docs/errata/mrac.md §5).
+    Printed,
+}
+
+/// Firmware-scenario settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirmwareSettings {
+    /// Plant tick, s.
+    pub plant_dt_s: f64,
+    /// LM628 proportional gain in force mode (not printed).
+    pub lm628_kp: u16,
+    /// LM628 derivative gain in force mode (not printed).
+    pub lm628_kd: u16,
+    /// Force filter.
+    pub filter: ForceFilter,
 }
 
 #[derive(Debug, Deserialize)]
@@ -181,6 +224,8 @@ pub struct Scenario {
     pub surface_damping_n_s_per_mm: f64,
     /// The runs (at least one).
     pub variants: Vec<Variant>,
+    /// Firmware settings (kind `firmware_1dof`).
+    pub firmware: Option<FirmwareSettings>,
 }
 
 struct Ctx<'a> {
@@ -373,27 +418,76 @@ impl Scenario {
             )?,
             None => 0.0,
         };
-        let plant_dt = cx.check(
-            &raw.joint.plant_dt_s,
-            "joint.plant_dt_s",
-            "s",
-            |x| x > 0.0 && x <= dt,
-            "must be in (0, controller.dt_s]",
-        )?;
-        let ratio = dt / plant_dt;
-        if (ratio - ratio.round()).abs() > 1e-9 * ratio {
-            return Err(SimError::Invalid {
-                file: file.to_owned(),
-                line: cx.line(&raw.joint.plant_dt_s.span()),
-                field: "joint.plant_dt_s".into(),
-                value: format!("{plant_dt}"),
-                unit: "s",
-                reason: "must divide controller.dt_s into an integer number of steps",
-            });
-        }
+        let missing = |table: &str, why: &'static str| SimError::Invalid {
+            file: file.to_owned(),
+            line: 1,
+            field: table.to_owned(),
+            value: "(missing)".into(),
+            unit: "table",
+            reason: why,
+        };
+        let (joint, plant_dt, firmware) = match raw.kind {
+            Kind::Chapter4 => {
+                let j = raw
+                    .joint
+                    .as_ref()
+                    .ok_or_else(|| missing("joint", "chapter4 scenarios need a [joint] table"))?;
+                let plant_dt = cx.check(
+                    &j.plant_dt_s,
+                    "joint.plant_dt_s",
+                    "s",
+                    |x| x > 0.0 && x <= dt,
+                    "must be in (0, controller.dt_s]",
+                )?;
+                let ratio = dt / plant_dt;
+                if (ratio - ratio.round()).abs() > 1e-9 * ratio {
+                    return Err(SimError::Invalid {
+                        file: file.to_owned(),
+                        line: cx.line(&j.plant_dt_s.span()),
+                        field: "joint.plant_dt_s".into(),
+                        value: format!("{plant_dt}"),
+                        unit: "s",
+                        reason: "must divide controller.dt_s into an integer number of steps",
+                    });
+                }
+                (j.model, plant_dt, None)
+            }
+            Kind::Firmware1dof => {
+                let f = raw.firmware.as_ref().ok_or_else(|| {
+                    missing(
+                        "firmware",
+                        "firmware_1dof scenarios need a [firmware] table",
+                    )
+                })?;
+                let plant_dt = cx.check(
+                    &f.plant_dt_s,
+                    "firmware.plant_dt_s",
+                    "s",
+                    |x| (1e-6..=50e-6).contains(&x),
+                    "must be in [1, 50] µs (AD2S90 emulation step)",
+                )?;
+                let gain = |v: &Spanned<f64>, field: &str| {
+                    cx.check(
+                        v,
+                        field,
+                        "LM628 units",
+                        |x| (0.0..=65535.0).contains(&x) && x.fract() == 0.0,
+                        "must be an integer in 0..=65535",
+                    )
+                    .map(|x| x as u16)
+                };
+                let settings = FirmwareSettings {
+                    plant_dt_s: plant_dt,
+                    lm628_kp: gain(&f.lm628_kp, "firmware.lm628_kp")?,
+                    lm628_kd: gain(&f.lm628_kd, "firmware.lm628_kd")?,
+                    filter: f.filter.unwrap_or(ForceFilter::Designed),
+                };
+                (Joint::Model, plant_dt, Some(settings))
+            }
+        };
         let base = Variant {
             label: String::from("run"),
-            joint: raw.joint.model,
+            joint,
             speed_mm_s: speed,
             impedance,
             zeta,
@@ -449,6 +543,7 @@ impl Scenario {
             surface_stiffness_n_per_mm: ke,
             surface_damping_n_s_per_mm: de,
             variants,
+            firmware,
         })
     }
 

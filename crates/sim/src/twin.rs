@@ -9,7 +9,7 @@
 //!   `resolver::LossOfTrackComparator`: same behaviour, without a `libm::round` per step), whose
 //!   `counts_delta` is added to the LM628's position counter; its loss-of-track comparator
 //!   switches the servo amplifier off (latched) and raises the DIO line the firmware watches.
-//! * **Mechanics** (every `kin_every` ticks, default 16 = 2 kHz): load angles (motor radians) →
+//! * **Mechanics** (every `mechanics_period_ns`, default 500 µs = 2 kHz): load angles (motor radians) →
 //!   joint angles (`kinematics::Irb6::motor_deg_to_joint_rad`) → tool pose and 6×5 Jacobian →
 //!   `∂p/∂M` (3×5, mm per motor rad, through a central difference of the motor→joint map;
 //!   refreshed every `jacobian_every` = 4 updates, 500 Hz).
@@ -53,14 +53,18 @@ pub struct TwinConfig {
     pub plant_tick_ns: u64,
     /// LM628 sample period, ns.
     pub lm628_period_ns: u64,
-    /// Mechanics update (pose, contact linearisation, JR3) every this many plant ticks.
-    pub kin_every: u32,
+    /// Period of the mechanics update (pose, contact linearisation, JR3), ns; rounded to a
+    /// whole number of plant ticks (default 500 µs = 2 kHz).
+    pub mechanics_period_ns: u64,
     /// `∂p/∂M` refresh every this many mechanics updates (it varies slowly with the pose).
     pub jacobian_every: u32,
     /// Resolver modules.
     pub resolver: ModuleParams,
     /// JR3 sensor.
     pub jr3: Jr3Params,
+    /// `true`: the JR3 channels are expressed in base axes (the firmware's default
+    /// `SensorFrame::BaseAligned`, the thesis's constant tool orientation); `false`: flange axes.
+    pub jr3_base_aligned: bool,
     /// Weight carried at the tool point for the gravity load, kg (tool + payload; the arm's
     /// own weight is assumed balanced).
     pub tip_mass_kg: f64,
@@ -91,10 +95,11 @@ impl TwinConfig {
             surface: None,
             plant_tick_ns: 50_000,
             lm628_period_ns: 1_562_500,
-            kin_every: 16,
+            mechanics_period_ns: 500_000,
             jacobian_every: 4,
             resolver: ModuleParams::default(),
             jr3,
+            jr3_base_aligned: true,
             loss_of_track_lines: [0, 1, 2, 3, 4],
             seed: 1,
         })
@@ -131,6 +136,7 @@ pub struct Twin {
     converters: [Ad2s90; 5],
     comparators: [LossOfTrackComparator; 5],
     jr3: Jr3,
+    jr3_base_aligned: bool,
     surface: Option<Surface>,
     clock: Clock,
     plant_task: usize,
@@ -178,9 +184,11 @@ impl Twin {
         if cfg.lm628_period_ns == 0 {
             return Err(bad("lm628_period_ns must be > 0"));
         }
-        if cfg.kin_every == 0 || cfg.jacobian_every == 0 {
-            return Err(bad("kin_every and jacobian_every must be ≥ 1"));
+        if cfg.jacobian_every == 0 {
+            return Err(bad("jacobian_every must be ≥ 1"));
         }
+        let kin_every = u32::try_from((cfg.mechanics_period_ns / cfg.plant_tick_ns).max(1))
+            .map_err(|_| bad("mechanics_period_ns too long"))?;
         let mut axes = [MotorAxis::new(cfg.robot.axes[0], 0.0); 5];
         let rerr = |e: resolver::ResolverError| SimError::Config {
             component: "resolver",
@@ -207,12 +215,13 @@ impl Twin {
             converters,
             comparators: [comparator; 5],
             jr3: Jr3::new(cfg.jr3, cfg.seed),
+            jr3_base_aligned: cfg.jr3_base_aligned,
             surface: cfg.surface,
             clock,
             plant_task,
             lm_task,
             plant_dt_s: cfg.plant_tick_ns as f64 * 1e-9,
-            kin_every: cfg.kin_every,
+            kin_every,
             kin_count: 0,
             jac_every: cfg.jacobian_every,
             jac_count: 0,
@@ -321,7 +330,13 @@ impl Twin {
     }
 
     fn update_jr3(&mut self) {
-        let phys = self.jr3.physical(&self.contact.force_on_tool_n, &self.rot);
+        const I3: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let r = if self.jr3_base_aligned {
+            &I3
+        } else {
+            &self.rot
+        };
+        let phys = self.jr3.physical(&self.contact.force_on_tool_n, r);
         let v = self.jr3.volts(&phys);
         for (ch, &x) in v.iter().enumerate() {
             let _ = self.bus.adc_mut().set_input_v(ch, x);

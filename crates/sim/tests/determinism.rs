@@ -11,7 +11,10 @@ fn two_runs_are_bit_identical_and_the_seed_matters_with_noise() {
         .find(|(n, _)| *n == "fig4_5")
         .unwrap()
         .1
-        .replace("dt_s = 0.001\n", "dt_s = 0.001\nforce_noise_n_rms = 0.2\n");
+        .replace(
+            "dt_s = 0.000125\n",
+            "dt_s = 0.001\nforce_noise_n_rms = 0.2\n",
+        );
     let sc = Scenario::parse(&text, "noisy.toml", "noisy").unwrap();
     let a = run(&sc, 5, &mut |_| {}).unwrap();
     let b = run(&sc, 5, &mut |_| {}).unwrap();
@@ -20,10 +23,7 @@ fn two_runs_are_bit_identical_and_the_seed_matters_with_noise() {
         assert_eq!(sim::trace::to_csv(&x.rows), sim::trace::to_csv(&y.rows));
     }
     assert_eq!(a.metrics_json(), b.metrics_json());
-    assert_ne!(
-        sim::trace::to_csv(&a.variants[1].rows),
-        sim::trace::to_csv(&c.variants[1].rows)
-    );
+    assert!(sim::trace::to_csv(&a.variants[1].rows) != sim::trace::to_csv(&c.variants[1].rows));
 }
 
 #[test]
@@ -84,7 +84,7 @@ fn unknown_field_and_wrong_type_are_parse_errors_with_a_line() {
         }
         other => panic!("wrong error {other:?}"),
     }
-    let text = base().replace("dt_s = 0.001", "dt_s = \"fast\"");
+    let text = base().replace("dt_s = 0.000125", "dt_s = \"fast\"");
     match Scenario::parse(&text, "type.toml", "type").unwrap_err() {
         SimError::Parse { line, .. } => assert_eq!(line, line_of(&text, "dt_s = \"fast\"")),
         other => panic!("wrong error {other:?}"),
@@ -93,7 +93,7 @@ fn unknown_field_and_wrong_type_are_parse_errors_with_a_line() {
 
 #[test]
 fn cross_field_rules_are_checked() {
-    let text = base().replace("plant_dt_s = 0.0001", "plant_dt_s = 0.0003");
+    let text = base().replace("plant_dt_s = 0.000025", "plant_dt_s = 0.00003");
     assert!(
         matches!(Scenario::parse(&text, "f", "f"), Err(SimError::Invalid { ref field, .. }) if field == "joint.plant_dt_s")
     );
