@@ -273,3 +273,30 @@ fn pid_force_baseline_reaches_a_soft_surface_force() {
         plant.force_z_n()
     );
 }
+
+fn impact_peak_n(speed_mm_s: f64) -> f64 {
+    let (mut fw, mut plant) = Plant::started(FirmwareConfig::thesis_5_1());
+    let z0 = plant.tool_mm()[2];
+    plant.surface_z_mm = Some(z0 - 10.0);
+    plant.k_e_n_per_mm = K_E;
+    let mut cmd = Force1Dof::thesis_5_1();
+    cmd.approach_speed_mm_s = speed_mm_s;
+    fw.command(Command::ForceZ1Dof(cmd)).unwrap();
+    let mut peak: f64 = 0.0;
+    for _ in 0..(8.0 / 4.9e-3) as usize {
+        plant.step(&mut fw);
+        peak = peak.max(-plant.force_z_n());
+    }
+    assert!((plant.force_z_n() + 10.0).abs() < 0.5, "settles at 10 N");
+    peak
+}
+
+#[test]
+fn with_an_ideal_joint_contact_has_no_impact_impulse_at_either_speed() {
+    // Fig. 4.5: the ideal joint follows the prescribed course to Fr without the impact impulse
+    // that the joint model adds (and that grows with the approach speed, Fig. 5.4 — the full
+    // plant of crates/sim has the joint dynamics; this ideal plant must not show it)
+    let (p20, p40) = (impact_peak_n(20.0), impact_peak_n(40.0));
+    println!("impact peaks: 20 mm/s {p20:.2} N, 40 mm/s {p40:.2} N");
+    assert!(p20 < 10.3 && p40 < 10.3, "{p20} / {p40} N overshoot");
+}

@@ -108,7 +108,15 @@ fn cartesian_ptp_reaches_the_pose_through_ik() {
 const TOOL_DOWN: [f64; 5] = [0.0, 0.1, 0.1, std::f64::consts::FRAC_PI_2 - 0.2, 0.0];
 
 fn track(path: Path, max_err_mm: f64) -> f64 {
-    let (mut fw, mut plant) = Plant::started(FirmwareConfig::thesis_5_2());
+    let (worst, e_end) = track_with(FirmwareConfig::thesis_5_2(), path);
+    assert!(worst < max_err_mm, "geometric error {worst} mm");
+    assert!(e_end < 0.1, "end error {e_end} mm");
+    worst
+}
+
+/// Runs `path` from the tool-down pose: (worst geometric error, end-point error), mm.
+fn track_with(cfg: FirmwareConfig, path: Path) -> (f64, f64) {
+    let (mut fw, mut plant) = Plant::started(cfg);
     // leave the home pose (wrist pitch at the gimbal lock) for a well-conditioned start
     fw.command(Command::JointPtp {
         q_rad: TOOL_DOWN,
@@ -140,9 +148,7 @@ fn track(path: Path, max_err_mm: f64) -> f64 {
     let p = plant.tool_mm();
     let e_end = (0..3).map(|k| (p[k] - end[k]).powi(2)).sum::<f64>().sqrt();
     println!("path: {n} cycles, worst geometric error {worst:.4} mm, end error {e_end:.4} mm");
-    assert!(worst < max_err_mm, "geometric error {worst} mm");
-    assert!(e_end < 0.1, "end error {e_end} mm");
-    worst
+    (worst, e_end)
 }
 
 fn geometric_error(path: &Path, start: [f64; 3], p: [f64; 3]) -> f64 {
@@ -193,4 +199,27 @@ fn cartesian_circle_is_tracked() {
         },
         0.2, // stated error: 0.2 mm from the circle (measured ≈ 0.03 mm)
     );
+}
+
+#[test]
+fn pure_delta_xc_over_dt_drifts_and_the_position_feedback_removes_it() {
+    // the thesis's velocity control integrates ΔXC/Δt through the linearised (2.69) open loop;
+    // the firmware adds kx (XC − X) (PathConfig::position_gain_per_s, docs/errata/firmware.md)
+    let circle = Path::Circle {
+        center_offset_mm: [0.0, 150.0],
+        sweep_rad: 2.0 * std::f64::consts::PI,
+        speed_mm_s: 200.0,
+    };
+    let mut open = FirmwareConfig::thesis_5_2();
+    open.path.position_gain_per_s = 0.0;
+    let (e_open, end_open) = track_with(open, circle);
+    let (e_closed, end_closed) = track_with(FirmwareConfig::thesis_5_2(), circle);
+    println!(
+        "open loop {e_open:.3} mm (end {end_open:.3}), with feedback {e_closed:.3} mm (end {end_closed:.3})"
+    );
+    assert!(
+        e_open > 1.0 && e_open > 5.0 * e_closed,
+        "open {e_open} vs closed {e_closed}"
+    );
+    assert!(end_open > 1.0 && end_closed < 0.1);
 }
