@@ -44,6 +44,8 @@ struct Pending {
     gains: [Option<MracConfig>; 3],
     stop: Option<StopKind>,
     clear_faults: bool,
+    /// Something above is set (saves looking at every slot each cycle).
+    any: bool,
 }
 
 /// A linear approach ramp `x0 + v t`.
@@ -590,6 +592,7 @@ impl<K: CycleClock> Firmware<K> {
             finite("force_reference_n", f)?;
         }
         self.pending.force_ref = Some(fr_n);
+        self.pending.any = true;
         Ok(())
     }
 
@@ -605,6 +608,7 @@ impl<K: CycleClock> Firmware<K> {
     ) -> Result<(), CommandError> {
         self.check_force_mode()?;
         self.pending.impedance[axis as usize] = Some(params);
+        self.pending.any = true;
         Ok(())
     }
 
@@ -616,6 +620,7 @@ impl<K: CycleClock> Firmware<K> {
     pub fn set_gains(&mut self, axis: Axis, mrac: MracConfig) -> Result<(), CommandError> {
         self.check_force_mode()?;
         self.pending.gains[axis as usize] = Some(mrac);
+        self.pending.any = true;
         Ok(())
     }
 
@@ -625,6 +630,7 @@ impl<K: CycleClock> Firmware<K> {
     pub fn request_stop(&mut self, kind: StopKind) {
         if self.started {
             self.pending.stop = Some(kind);
+            self.pending.any = true;
             self.pending_cmd = None;
         }
     }
@@ -640,6 +646,7 @@ impl<K: CycleClock> Firmware<K> {
             return Err(CommandError::NotStarted);
         }
         self.pending.clear_faults = true;
+        self.pending.any = true;
         Ok(())
     }
 }
@@ -677,25 +684,20 @@ impl<K: CycleClock> Firmware<K> {
         self.last_tick = Some(t0);
         let dt = self.cfg.cycle_period_s;
         let time_s = self.cycle as f64 * dt;
-        let prev = self.rec;
-        self.rec = StateRecord {
-            time_s,
-            cycle: self.cycle,
-            period_measured_s: f64::from(period_ticks) / self.clock.tick_hz(),
-            // controller arrays keep their last values unless the mode overwrites them
-            x_desired_mm: prev.x_desired_mm,
-            xc_mm: prev.xc_mm,
-            x_ref_mm: prev.x_ref_mm,
-            force_ref_n: prev.force_ref_n,
-            e_n: prev.e_n,
-            em_n: prev.em_n,
-            f_mm: prev.f_mm,
-            kp_mm_per_n: prev.kp_mm_per_n,
-            kd_mm_s_per_n: prev.kd_mm_s_per_n,
-            motor_target_deg: prev.motor_target_deg,
-            manipulability: prev.manipulability,
-            ..StateRecord::default()
-        };
+        // per-cycle fields restart; the controller arrays keep their last values unless the
+        // mode overwrites them (updated in place: no copy of the whole record)
+        let r = &mut self.rec;
+        r.time_s = time_s;
+        r.cycle = self.cycle;
+        r.period_measured_s = f64::from(period_ticks) / self.clock.tick_hz();
+        r.force_raw_n = [0.0; 4];
+        r.force_n = [0.0; 4];
+        r.motor_rate_cmd_deg_s = [0.0; 5];
+        r.velocity_word = [0; 5];
+        r.lm628_status = [0; 5];
+        r.new_fault_bits = 0;
+        r.flags = 0;
+        r.dio_inputs = 0;
 
         self.apply_pending(bus);
         // 1–3: force sensor
@@ -730,6 +732,10 @@ impl<K: CycleClock> Firmware<K> {
     // ------------------------------------------------------------------ boundary
 
     fn apply_pending<B: IoBus + ?Sized>(&mut self, bus: &mut B) {
+        if !self.pending.any && self.pending_cmd.is_none() {
+            return;
+        }
+        self.pending.any = false;
         if core::mem::take(&mut self.pending.clear_faults)
             && (self.mode == Mode::Fault || self.fault_bits != 0)
         {

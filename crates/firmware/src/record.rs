@@ -113,7 +113,8 @@ pub struct StateRecord {
     pub manipulability: f64,
     /// Compute time of this cycle measured with the 8253 (latch at start and end), s.
     pub compute_time_s: f64,
-    /// Time since the previous cycle's start measured with the 8253, s (0 in the first cycle).
+    /// Time since the previous cycle's start measured with the 8253, s (0 in the first cycle;
+    /// modulo the counter period of 54.9 ms).
     pub period_measured_s: f64,
     /// Cycle number since start-up.
     pub cycle: u64,
