@@ -12,7 +12,8 @@ use sim::SimError;
 use sim::scenario::{BUILTIN, DEFAULT_SCENARIO, Scenario};
 
 /// The ASEA IRb 6 digital twin: runs the thesis's experiments and writes metrics, traces and
-/// plots. Without a command it runs the default scenario (`fig4_5`) into `out/fig4_5/`.
+/// plots. Without a command it runs the default scenario (`fig5_4`: the firmware against the
+/// emulated PC and the full plant) into `out/fig5_4/`.
 #[derive(Parser)]
 #[command(name = "sim", version, about, long_about = None)]
 struct Cli {

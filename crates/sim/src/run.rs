@@ -174,10 +174,16 @@ impl RunResult {
         let mut s = format!("{} — {}\n", sc.name, sc.title);
         let _ = writeln!(
             s,
-            "  surface {} mm, kE {} N/mm; expected f = xE + Fr/kE = {:.3} mm; seed {}",
+            "  surface {} mm, kE {} N/mm; xE + Fr/kE = {:.3} mm{}; seed {}",
             sc.surface_mm,
             sc.surface_stiffness_n_per_mm,
             sc.expected_f_mm(),
+            match sc.kind {
+                crate::scenario::Kind::Chapter4 => " (f converges here, (3.7))",
+                crate::scenario::Kind::Firmware1dof => {
+                    " (rigid-arm value; the arm's compliance and sag shift f)"
+                }
+            },
             self.seed
         );
         for v in &self.variants {

@@ -26,7 +26,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
 ];
 
 /// The scenario `sim` runs without arguments.
-pub const DEFAULT_SCENARIO: &str = "fig4_5";
+pub const DEFAULT_SCENARIO: &str = "fig5_4";
 
 /// Which experiment family a scenario belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -71,3 +71,65 @@ fn two_twin_runs_are_bit_identical() {
     };
     assert_eq!(run(), run());
 }
+
+/// dp/dM (mm per motor rad) of motor `k` at load angles `m_deg`, by central differences.
+fn dp_dm(m_deg: [f64; 5], k: usize) -> [f64; 3] {
+    let r = kinematics::Irb6::DEFAULT;
+    let h = 1e-3;
+    let (mut a, mut b) = (m_deg, m_deg);
+    a[k] += h;
+    b[k] -= h;
+    let pa = r
+        .fk(&r.motor_deg_to_joint_rad(&a).unwrap())
+        .unwrap()
+        .position_mm;
+    let pb = r
+        .fk(&r.motor_deg_to_joint_rad(&b).unwrap())
+        .unwrap()
+        .position_mm;
+    core::array::from_fn(|i| (pa[i] - pb[i]) / (2.0 * h.to_radians()))
+}
+
+/// The robot file's claim: M3's 0.36 N·m/rad is 25 N/mm at the tool along z at the 1-DOF pose.
+#[test]
+fn joint_3_compliance_is_25_n_per_mm_at_the_tool() {
+    let robot = sim::robot::RobotFile::irb6().unwrap();
+    let d = dp_dm([0.0; 5], 2);
+    let k_tip = robot.axes[2].stiffness_nm_per_rad * 1000.0 / (d[2] * d[2]);
+    assert!(
+        (k_tip - robot.compliance.tip_stiffness_n_per_mm).abs() < 0.5,
+        "{k_tip} N/mm"
+    );
+}
+
+/// A static contact force held by the LM628 position loops deflects every elastic transmission
+/// by (∂p/∂M)ᵀ F / ks (Jᵀ mapping through the mechanism, series compliance).
+#[test]
+fn static_contact_force_gives_the_predicted_joint_deflections() {
+    let mut cfg = TwinConfig::new().unwrap();
+    let home = cfg.kinematics.fk(&[0.0; 5]).unwrap().position_mm;
+    cfg.tip_mass_kg = 0.0;
+    // a ceiling 1 mm below the tool point: it pushes the tool down (−z)
+    let mut s =
+        sim::environment::Surface::new([home[0], home[1], home[2] - 1.0], [0.0, 0.0, -1.0], 20.0);
+    s.damping_n_s_per_mm = 0.5;
+    cfg.surface = Some(s);
+    let mut t = Twin::new(&cfg).unwrap();
+    init_channels(t.bus_mut(), 5, sim::drive::P_ONLY).unwrap();
+    let t0 = t.bus().now_ns();
+    t.advance_to_ns(t0 + 4_000_000_000).unwrap();
+    let st = t.state();
+    let f = st.contact.force_on_tool_n;
+    assert!(f[2] < -5.0, "contact force {f:?}");
+    let robot = sim::robot::RobotFile::irb6().unwrap();
+    for k in 0..5 {
+        let d = dp_dm(st.load_deg, k);
+        let tau = (d[0] * f[0] + d[1] * f[1] + d[2] * f[2]) * 1e-3;
+        let expect = -tau / robot.axes[k].stiffness_nm_per_rad;
+        let defl = (st.motor_deg[k] - st.load_deg[k]).to_radians();
+        assert!(
+            (defl - expect).abs() < 0.02 * expect.abs().max(1e-3),
+            "axis {k}: {defl} vs {expect}"
+        );
+    }
+}

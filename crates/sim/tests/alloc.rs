@@ -1,0 +1,76 @@
+//! The hot paths allocate nothing: plant steps, contact, JR3, the clock, and the whole
+//! emulated PC + plant tick loop (counting global allocator, per thread).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use sim::clock::Clock;
+use sim::drive::{P_ONLY, init_channels, move_to};
+use sim::environment::Surface;
+use sim::jr3::{Jr3, Jr3Params};
+use sim::plant::MotorAxis;
+use sim::robot::RobotFile;
+use sim::twin::{Twin, TwinConfig};
+
+thread_local! {
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+struct Counting;
+
+// Forwards to the system allocator and counts allocations made on this thread.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn allocations(f: impl FnOnce()) -> u64 {
+    let before = COUNT.with(Cell::get);
+    f();
+    COUNT.with(Cell::get) - before
+}
+
+#[test]
+fn plant_contact_jr3_and_clock_do_not_allocate() {
+    let robot = RobotFile::irb6().unwrap();
+    let mut axis = MotorAxis::new(robot.axes[2], 0.0);
+    let mut s = Surface::new([0.0; 3], [0.0, 0.0, 1.0], 64.0);
+    s.friction_coefficient = 0.3;
+    let mut jr3 = Jr3::new(Jr3Params::default(), 1);
+    let mut clock = Clock::new();
+    clock.add(50_000, 50_000).unwrap();
+    clock.add(1_562_500, 1_562_500).unwrap();
+    let n = allocations(|| {
+        for i in 0..10_000 {
+            axis.step_dac(1.0, 0.01, 5e-5);
+            let c = s.contact(&[0.0, 0.0, -0.1], &[0.0, f64::from(i), 0.0]);
+            let r = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+            let v = jr3.volts(&jr3.physical(&c.force_on_tool_n, &r));
+            assert!(v[2].is_finite());
+            clock.next_event();
+        }
+    });
+    assert_eq!(n, 0);
+}
+
+#[test]
+fn twin_tick_loop_does_not_allocate() {
+    let mut cfg = TwinConfig::new().unwrap();
+    cfg.motor0_deg = [0.0, 0.0, -300.0, 0.0, 0.0];
+    let mut t = Twin::new(&cfg).unwrap();
+    init_channels(t.bus_mut(), 5, P_ONLY).unwrap();
+    move_to(t.bus_mut(), 2, 2000, 3600.0, 36_000.0).unwrap();
+    let t0 = t.bus().now_ns();
+    let n = allocations(|| t.advance_to_ns(t0 + 200_000_000).unwrap());
+    assert_eq!(n, 0);
+}
