@@ -4,8 +4,9 @@
 //! the emulated XT bus (LM628 handshakes, A/D conversions, PIT). The thesis's budget: 8.33 ms.
 
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
-use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group, criterion_main};
 use firmware::{Command, Firmware, FirmwareConfig, Force3Axis, Mode, Path, flags};
 use hal_isreg::{IoBus, XtBus};
 
@@ -13,7 +14,7 @@ use hal_isreg::{IoBus, XtBus};
 /// 0x00), data 0;
 /// A/D never busy, Fz channel reads a constant; PIT counts down; DIO 0.
 #[derive(Clone, Default)]
-struct Instant {
+struct InstantBus {
     after_reset: [bool; 6],
     motor_on: [bool; 6],
     pit: u16,
@@ -23,7 +24,7 @@ struct Instant {
     fz_code: i16,
 }
 
-impl IoBus for Instant {
+impl IoBus for InstantBus {
     #[inline]
     fn read_u8(&mut self, port: u16) -> u8 {
         match port {
@@ -95,8 +96,8 @@ fn force3_command(approach_mm_s: f64) -> Command {
 }
 
 /// The firmware in contact with the circle running, on the instant bus.
-fn instant_setup() -> (Firmware, Instant) {
-    let mut bus = Instant::default();
+fn instant_setup() -> (Firmware, InstantBus) {
+    let mut bus = InstantBus::default();
     let mut fw = Firmware::new(FirmwareConfig::thesis_5_2()).unwrap();
     fw.startup(&mut bus).unwrap();
     fw.command(force3_command(0.0)).unwrap();
@@ -168,14 +169,31 @@ fn emulated_setup(busy_ns: Option<u32>) -> (Firmware, XtBus) {
     (fw, bus)
 }
 
+/// Cycles timed per fresh copy of the set-up state (the state evolves: 32 cycles = 0.27 s of
+/// the circle, far from any limit; the bus is not sampled, so nothing else changes).
+const CHUNK: u64 = 32;
+
+fn time_cycles<B: IoBus + Clone>(fw: &Firmware, bus: &B, iters: u64) -> Duration {
+    let mut total = Duration::ZERO;
+    let mut done = 0;
+    while done < iters {
+        let (mut f, mut b) = (fw.clone(), bus.clone());
+        let n = CHUNK.min(iters - done);
+        let t0 = Instant::now();
+        for _ in 0..n {
+            black_box(f.cycle(&mut b).compute_ticks);
+        }
+        total += t0.elapsed();
+        assert_eq!(f.mode(), Mode::Force3Axis);
+        done += n;
+    }
+    total
+}
+
 fn bench(c: &mut Criterion) {
     let (fw, bus) = instant_setup();
     c.bench_function("cycle_3axis_no_bus_io", |b| {
-        b.iter_batched_ref(
-            || (fw.clone(), bus.clone()),
-            |(f, bus)| black_box(f.cycle(bus).compute_ticks),
-            BatchSize::SmallInput,
-        );
+        b.iter_custom(|iters| time_cycles(&fw, &bus, iters));
     });
     for (name, busy) in [
         ("cycle_3axis_emulated_bus", None),
@@ -191,11 +209,7 @@ fn bench(c: &mut Criterion) {
             pit_s * 1e3
         );
         c.bench_function(name, |b| {
-            b.iter_batched_ref(
-                || (fw.clone(), bus.clone()),
-                |(f, bus)| black_box(f.cycle(bus).compute_ticks),
-                BatchSize::SmallInput,
-            );
+            b.iter_custom(|iters| time_cycles(&fw, &bus, iters));
         });
     }
 }
