@@ -65,6 +65,62 @@
 //! assert_eq!(fw.mode(), Mode::Idle);
 //! assert!((fw.record().q_rad[0] - 0.1).abs() < 1e-3);
 //! ```
+//!
+//! ## §5.2 force control: press 40 N, then slide along y
+//!
+//! The plant must write the JR3 channels (volts = N / scale) with the sign convention above;
+//! here a 2 N/mm spring table 5 mm below the tool, and ideal motors.
+//!
+//! ```
+//! use firmware::{Command, Firmware, FirmwareConfig, Force3Axis, Mode, Path, flags};
+//! use hal_isreg::XtBus;
+//! use kinematics::Irb6;
+//!
+//! let robot = Irb6::DEFAULT;
+//! let mut bus = XtBus::with_defaults();
+//! let mut fw = Firmware::new(FirmwareConfig::thesis_5_2()).unwrap();
+//! fw.startup(&mut bus).unwrap();
+//! let tool_z = |bus: &XtBus| {
+//!     let m: [f64; 5] = core::array::from_fn(|i| {
+//!         f64::from(bus.chip(i).unwrap().actual_position()) * 360.0 / 4096.0
+//!     });
+//!     robot.fk(&robot.motor_deg_to_joint_rad(&m).unwrap()).unwrap().position_mm[2]
+//! };
+//! let (mut t, mut until, mut table_z) = (0u64, 0u64, f64::NAN);
+//! let mut run = |fw: &mut Firmware, bus: &mut XtBus, cycles: usize, table_z: f64| {
+//!     for _ in 0..cycles {
+//!         fw.cycle(bus);
+//!         until += 8_333_333;                            // 1/120 s
+//!         while t < until {
+//!             bus.sample();
+//!             for ch in 0..5 {
+//!                 let c = bus.chip_mut(ch).unwrap();
+//!                 let d = c.desired_position() - c.actual_position();
+//!                 c.add_counts(d);
+//!             }
+//!             t += 1_562_500;
+//!         }
+//!         let z = tool_z(bus);
+//!         let fz = if z < table_z { 2.0 * (z - table_z) } else { 0.0 }; // on the table: < 0
+//!         bus.adc_mut().set_input_v(2, fz / 22.0).unwrap();           // JR3 Fz, 22 N/V
+//!         bus.advance_to_ns(bus.now_ns().max(t));
+//!     }
+//! };
+//! // tool pointing down (q2 + q3 + q4 = 90°), as in §5
+//! let down = [0.0, 0.1, 0.1, core::f64::consts::FRAC_PI_2 - 0.2, 0.0];
+//! fw.command(Command::JointPtp { q_rad: down, speed_fraction: 1.0 }).unwrap();
+//! run(&mut fw, &mut bus, 500, table_z);
+//! table_z = tool_z(&bus) - 5.0;
+//! let mut task = Force3Axis::thesis_5_2([0.0, 0.0, -40.0]);      // press 40 N down
+//! task.path = Some(Path::Line { delta_mm: [0.0, 50.0, 0.0], speed_mm_s: 100.0 });
+//! task.path_delay_s = 8.0;                                       // slide once settled
+//! fw.command(Command::Force3Axis(task)).unwrap();
+//! run(&mut fw, &mut bus, 120 * 10, table_z);
+//! let rec = fw.record();
+//! assert_eq!(rec.mode, Mode::Force3Axis.code());
+//! assert!(rec.flags & flags::PATH_RUNNING != 0);
+//! assert!((rec.force_filtered_n[2] + 40.0).abs() < 1.0);          // F_z → fR
+//! ```
 
 pub mod clock;
 pub mod command;

@@ -469,3 +469,45 @@ fn every_fault_kind_has_a_test_above() {
     // the list of kinds is closed: adding one must add a test (and this count)
     assert_eq!(FaultKind::ALL.len(), 16);
 }
+
+#[test]
+fn the_compute_time_is_measured_with_the_8253() {
+    // the emulated bus advances 1 µs per port access and the LM628 busy handshakes are polled:
+    // the PIT difference must equal the bus time the cycle took (to a few accesses and one tick)
+    let (mut fw, mut plant) = started(FirmwareConfig::thesis_5_2());
+    goto(&mut fw, &mut plant, TOOL_DOWN);
+    fw.command(Command::Path(Path::Line {
+        delta_mm: [0.0, 20.0, 0.0],
+        speed_mm_s: 50.0,
+    }))
+    .unwrap();
+    plant.step(&mut fw);
+    for i in 0..5 {
+        let t0 = plant.bus.now_ns();
+        let rec = *fw.cycle(&mut plant.bus);
+        let bus_s = (plant.bus.now_ns() - t0) as f64 * 1e-9;
+        assert_eq!(rec.mode, Mode::CartesianPath.code());
+        assert!(
+            rec.compute_time_s > 1e-4,
+            "velocity-mode cycle: > 100 accesses"
+        );
+        assert!(
+            (rec.compute_time_s - bus_s).abs() < 5e-6,
+            "PIT {} s vs bus {bus_s} s",
+            rec.compute_time_s
+        );
+        assert_eq!(
+            rec.compute_ticks,
+            (rec.compute_time_s * hal_isreg::pit::PIT_CLOCK_HZ).round() as u32
+        );
+        plant.advance(8_333_333);
+        // and the period between cycle starts (the plant runs in whole LM628 samples)
+        if i > 0 {
+            assert!(
+                (rec.period_measured_s - 8.333e-3).abs() < 1.6e-3,
+                "{}",
+                rec.period_measured_s
+            );
+        }
+    }
+}
