@@ -6,9 +6,9 @@ import json
 import os
 import pickle
 import shutil
+import sys
 import subprocess
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -128,31 +128,53 @@ def test_scenarios_pickle():
     assert back == sc and back.get("controller.zeta") == 1.2
 
 
+def count_while_running(work):
+    """Iterations of a pure-Python loop on this thread while `work` runs on another thread,
+    with the interpreter's forced switch interval raised to 0.5 s: if `work` holds the GIL,
+    this thread cannot run until it is finished (count ~0, checked with json.dumps below);
+    if it releases the GIL, this thread runs the whole time."""
+    started, done = threading.Event(), threading.Event()
+
+    def target():
+        started.set()
+        work()
+        done.set()
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(0.5)
+    try:
+        t = threading.Thread(target=target)
+        t.start()
+        started.wait()
+        count = 0
+        while not done.is_set():
+            count += 1
+        t.join()
+    finally:
+        sys.setswitchinterval(old)
+    return count
+
+
+def test_the_gil_probe_sees_a_gil_holding_call():
+    big = [{"a": i, "b": [1.5] * 10} for i in range(200_000)]
+    assert count_while_running(lambda: json.dumps(big)) < 1000
+
+
 def test_the_gil_is_released_during_a_run():
-    sc = short("fig4_5", 1.0)
-    done = threading.Event()
-    t = threading.Thread(target=lambda: (sc.run(), done.set()))
-    count = 0
-    t0 = time.perf_counter()
-    t.start()
-    while not done.is_set():
-        count += 1  # the main thread keeps running Python while the simulator runs
-    t.join()
-    assert time.perf_counter() - t0 > 0.05
-    assert count > 10_000
+    sc = sim.Scenario.load("fig4_5")
+    assert count_while_running(sc.run) > 100_000
 
 
 def test_the_gil_is_released_during_batched_kinematics():
-    q = np.zeros((2_000_000, 5))
+    q = np.zeros((3_000_000, 5))
     robot = irb6.Robot()
-    done = threading.Event()
-    t = threading.Thread(target=lambda: (robot.fk_jacobian(q), done.set()))
-    count = 0
-    t.start()
-    while not done.is_set():
-        count += 1
-    t.join()
-    assert count > 10_000
+    assert count_while_running(lambda: robot.fk_jacobian(q)) > 100_000
+
+
+def test_the_gil_is_released_during_controller_runs():
+    ctrl = irb6.AxisController(irb6.AxisConfig(), 0.0)
+    f = np.zeros(3_000_000)
+    assert count_while_running(lambda: ctrl.run(f, 1e-3)) > 100_000
 
 
 def test_dask_sweep_on_a_two_worker_local_cluster_equals_the_serial_sweep():

@@ -9,9 +9,11 @@
 //! │   ├── JointLimitError        joint angle outside its range
 //! │   ├── LinkageError           screw linkage out of reach or at its dead point
 //! │   └── SingularityError       zero LU pivot or numerical overflow
-//! └── ForceControlError          any refusal of the force-control crate
-//!     ├── ForceControlConfigError  invalid controller / filter configuration
-//!     └── ForceControlFault        a rejected set-point (non-finite)
+//! ├── ForceControlError          any refusal of the force-control crate
+//! │   ├── ForceControlConfigError  invalid controller / filter configuration
+//! │   └── ForceControlFault        a rejected set-point (non-finite)
+//! └── SimError                   any failure of the simulator crate
+//!     └── ScenarioError          unknown / unreadable / invalid scenario or field change
 //! ```
 
 use kinematics::{DescriptionError as KinDescError, KinematicsError as KinError};
@@ -88,6 +90,20 @@ pyo3::create_exception!(
      fault."
 );
 
+pyo3::create_exception!(
+    irb6,
+    SimError,
+    PyValueError,
+    "Base class of every simulator failure (the message is the Rust error's)."
+);
+pyo3::create_exception!(
+    irb6,
+    ScenarioError,
+    SimError,
+    "An unknown, unreadable or invalid scenario, or a rejected field change (the message names \
+     the file, line, field, value and unit)."
+);
+
 /// The Python exception of a kinematics error, with `prefix` (e.g. `"row 3: "`) before the
 /// Rust message.
 pub fn kin_err(e: KinError, prefix: &str) -> PyErr {
@@ -147,5 +163,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         py.get_type::<ForceControlConfigError>(),
     )?;
     m.add("ForceControlFault", py.get_type::<ForceControlFault>())?;
+    m.add("SimError", py.get_type::<SimError>())?;
+    m.add("ScenarioError", py.get_type::<ScenarioError>())?;
     Ok(())
 }

@@ -18,6 +18,9 @@
 //! - [`kin::VelocityConfig`], [`kin::VelocityStep`].
 //! - [`force::AxisConfig`], [`force::AxisController`], [`force::CartesianForceController`],
 //!   [`force::AxisState`], [`force::butterworth`].
+//! - [`simpy::Scenario`]: the simulator (`crates/sim`): load by name or path, change any
+//!   field (re-validated), `run()` with the GIL released → traces as numpy arrays, the CLI's
+//!   metrics JSON and the written MCAP-free outputs (CSV, PNG, `metrics.json`).
 //! - One exception class per error family ([`errors`]).
 //!
 //! The batch engine [`par::par_rows`] is plain Rust and is what the criterion bench measures:
@@ -41,6 +44,7 @@ pub mod errors;
 pub mod force;
 pub mod kin;
 pub mod par;
+pub mod simpy;
 
 use pyo3::prelude::*;
 
@@ -57,5 +61,6 @@ fn _irb6(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kin::rpy_to_rotation, m)?)?;
     m.add_function(wrap_pyfunction!(kin::rotation_to_rpy, m)?)?;
     force::register(m)?;
+    simpy::register(m)?;
     Ok(())
 }

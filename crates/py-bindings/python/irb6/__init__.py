@@ -17,11 +17,17 @@ Force control (``mrac`` crate, Kamnik 1995 §3–§5)
     :class:`AxisState`, :class:`CartesianState`, :func:`butterworth`, :func:`iir_filter`,
     ``STATE_FIELDS``, ``FAULT_BITS``, :func:`fault_names`.
 
+Simulator (``sim`` crate; see :mod:`irb6.sim`)
+    :class:`Scenario` (load by name or path, ``get``/``set``/``replace`` any field, ``run``),
+    :func:`irb6.sim.run` (traces as numpy arrays + the CLI's metrics), :func:`irb6.sim.sweep`
+    (serial or on a Dask client).
+
 Errors (all derive from ``ValueError``)
     :class:`InputError` (shape, dtype, NaN), :class:`KinematicsError` with
     :class:`DescriptionError`, :class:`UnreachableError`, :class:`JointLimitError`,
     :class:`LinkageError`, :class:`SingularityError`; :class:`ForceControlError` with
-    :class:`ForceControlConfigError`, :class:`ForceControlFault`.
+    :class:`ForceControlConfigError`, :class:`ForceControlFault`; :class:`SimError` with
+    :class:`ScenarioError`.
 
 Units are in the names: ``_mm``, ``_rad``, ``_deg``, ``_n`` (newton), ``_s``, ``_hz``.
 
@@ -48,6 +54,9 @@ from ._irb6 import (  # noqa: F401
     KinematicsError,
     LinkageError,
     Robot,
+    Scenario,
+    ScenarioError,
+    SimError,
     SingularityError,
     UnreachableError,
     VelocityConfig,
@@ -59,6 +68,8 @@ from ._irb6 import (  # noqa: F401
     rotation_to_rpy,
     rpy_to_rotation,
 )
+
+from . import sim  # noqa: E402,F401
 
 __all__ = [
     "FAULT_BITS",
@@ -78,6 +89,9 @@ __all__ = [
     "KinematicsError",
     "LinkageError",
     "Robot",
+    "Scenario",
+    "ScenarioError",
+    "SimError",
     "SingularityError",
     "UnreachableError",
     "VelocityConfig",
@@ -88,4 +102,5 @@ __all__ = [
     "iir_filter",
     "rotation_to_rpy",
     "rpy_to_rotation",
+    "sim",
 ]

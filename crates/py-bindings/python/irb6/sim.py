@@ -1,0 +1,59 @@
+"""The twin's simulator (``crates/sim``) from Python.
+
+>>> from irb6 import sim
+>>> sc = sim.Scenario.load("fig4_5")           # a built-in name, or a path to a TOML file
+>>> sc.set("surface.stiffness_n_per_mm", 32.0)  # any field, re-validated by the simulator
+>>> res = sim.run(sc)                           # GIL released during the run
+>>> res["variants"][0]["traces"]["force_n"]     # (N,) float64, one sample per controller cycle
+>>> res["metrics"]["variants"][0]["metrics"]["peak_force_n"]   # == the CLI's metrics.json
+
+``run(..., out_dir=...)`` also writes what ``sim run`` writes (``metrics.json``, CSV traces,
+PNG plots) and returns their paths in ``res["files"]``. ``sweep`` runs many variations of a
+scenario, serially or on a ``dask.distributed`` client (scenarios and results pickle).
+"""
+
+import json
+
+from ._irb6 import Scenario, ScenarioError, SimError
+
+__all__ = ["Scenario", "ScenarioError", "SimError", "run", "sweep", "builtins"]
+
+
+def builtins():
+    """Names of the built-in scenarios (``crates/sim/scenarios``)."""
+    return Scenario.builtins()
+
+
+def run(scenario, seed=None, out_dir=None):
+    """Runs ``scenario`` (a ``Scenario`` or a built-in name / TOML path).
+
+    Returns the dict of ``Scenario.run`` plus ``metrics``: the parsed ``metrics_json`` (the
+    same document the CLI writes to ``metrics.json``), and per variant its ``metrics`` dict.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = Scenario.load(str(scenario))
+    res = scenario.run(seed=seed, out_dir=None if out_dir is None else str(out_dir))
+    res["metrics"] = json.loads(res["metrics_json"])
+    for v, m in zip(res["variants"], res["metrics"]["variants"]):
+        v["metrics"] = m["metrics"]
+    return res
+
+
+def _run_changed(scenario, changes, seed):
+    return run(scenario.replace(changes), seed=seed)
+
+
+def sweep(scenario, changes, seed=None, client=None):
+    """Runs ``scenario.replace(c)`` for every dict ``c`` in ``changes`` (dotted field paths,
+    e.g. ``{"controller.omega_rad_s": 5.0}``) and returns the results in that order. With a
+    ``dask.distributed.Client`` the runs are distributed over its workers (which need the
+    ``irb6`` wheel installed); without, they run here one after the other."""
+    if not isinstance(scenario, Scenario):
+        scenario = Scenario.load(str(scenario))
+    changes = [dict(c) for c in changes]
+    for c in changes:
+        scenario.replace(c)  # validate every change before distributing anything
+    if client is None:
+        return [_run_changed(scenario, c, seed) for c in changes]
+    futures = client.map(_run_changed, [scenario] * len(changes), changes, seed=seed, pure=False)
+    return client.gather(futures)

@@ -1,0 +1,14 @@
+from typing import Any, Mapping, Optional, Sequence, Union
+
+from ._irb6 import Scenario as Scenario, ScenarioError as ScenarioError, SimError as SimError
+
+def builtins() -> list[str]: ...
+def run(
+    scenario: Union[Scenario, str], seed: Optional[int] = None, out_dir: Optional[str] = None
+) -> dict[str, Any]: ...
+def sweep(
+    scenario: Union[Scenario, str],
+    changes: Sequence[Mapping[str, Any]],
+    seed: Optional[int] = None,
+    client: Any = None,
+) -> list[dict[str, Any]]: ...
