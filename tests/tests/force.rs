@@ -300,3 +300,40 @@ fn with_an_ideal_joint_contact_has_no_impact_impulse_at_either_speed() {
     println!("impact peaks: 20 mm/s {p20:.2} N, 40 mm/s {p40:.2} N");
     assert!(p20 < 10.3 && p40 < 10.3, "{p20} / {p40} N overshoot");
 }
+
+/// Runs §5.1 against a surface of stiffness `k_e`: (final force, fault kind if any).
+fn run_1dof_on(k_e: f64, seconds: f64) -> (f64, Option<firmware::FaultKind>) {
+    let (mut fw, mut plant) = Plant::started(FirmwareConfig::thesis_5_1());
+    let z0 = plant.tool_mm()[2];
+    plant.surface_z_mm = Some(z0 - 10.0);
+    plant.k_e_n_per_mm = k_e;
+    fw.command(Command::ForceZ1Dof(Force1Dof::thesis_5_1()))
+        .unwrap();
+    for _ in 0..(seconds / 4.9e-3) as usize {
+        if plant.step(&mut fw).mode == Mode::Fault.code() {
+            return (plant.force_z_n(), fw.fault_log().last().map(|e| e.kind));
+        }
+    }
+    (plant.force_z_n(), None)
+}
+
+#[test]
+fn the_thesis_stiff_table_behind_an_ideal_loop_is_unstable_and_the_force_limit_stops_it() {
+    // SPEC "Contact stiffness": 64 N/mm behind an ideally stiff position loop with the 5 Hz
+    // filter at 204 Hz is not stable; a softer contact (series compliance) is
+    let (f8, fault8) = run_1dof_on(8.0, 20.0);
+    assert!(
+        fault8.is_none() && (f8 + 10.0).abs() < 0.2,
+        "8 N/mm: {f8} N {fault8:?}"
+    );
+    let (f64_, fault64) = run_1dof_on(64.0, 20.0);
+    assert_eq!(
+        fault64,
+        Some(firmware::FaultKind::ForceLimit),
+        "64 N/mm ends at {f64_} N"
+    );
+    assert!(
+        f64_ < -150.0,
+        "the growing oscillation was stopped above the 150 N limit"
+    );
+}
