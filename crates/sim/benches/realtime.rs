@@ -1,6 +1,9 @@
 //! Real-time factor benchmarks.
 //!
-//! * `chapter4_fig4_5_joint_model_2s`: the 1-DOF chapter-4 scenario (joint model, 2 s).
+//! * `chapter4_fig4_5_joint_model_2s`: the 1-DOF chapter-4 scenario (joint model, 2 s, at the
+//!   converged 0.125 ms controller / 25 µs joint-model steps).
+//! * `fig5_4_firmware_twin_20s`: the §5.1 1-DOF experiment, the real firmware (4.9 ms cycle)
+//!   against the emulated PC and the full five-axis plant, 20 s.
 //! * `twin_five_axes_10s`: the emulated PC + plant, all five axes moving (LM628 position
 //!   moves through the power stages, motors, elastic transmissions, resolver modules and
 //!   encoder counts; mechanics, contact and JR3 at 2 kHz), 10 s simulated.
@@ -42,5 +45,17 @@ fn five_axes(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, one_dof, five_axes);
+fn firmware_one_dof(c: &mut Criterion) {
+    let sc = Scenario::load("fig5_4").unwrap();
+    let robot = RobotFile::irb6().unwrap();
+    let v = sc.variants[1].clone(); // 40 mm/s, Fr steps, 20 s
+    let mut g = c.benchmark_group("firmware");
+    g.sample_size(10);
+    g.bench_function("fig5_4_firmware_twin_20s", |b| {
+        b.iter(|| sim::fig5::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap());
+    });
+    g.finish();
+}
+
+criterion_group!(benches, one_dof, five_axes, firmware_one_dof);
 criterion_main!(benches);

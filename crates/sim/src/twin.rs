@@ -155,8 +155,17 @@ pub struct Twin {
     dp_dm: [[f64; 5]; 3],
     q: [f64; 5],
     contact: Contact,
+    /// gravity torque on each transmission at the last mechanics update, N·m
+    tau_gravity: [f64; 5],
+    /// whether the tool is within `NEAR_MM` of the surface (contact evaluated every tick)
+    near_surface: bool,
     t_ns: u64,
 }
+
+/// Distance from the surface below which the contact is evaluated every plant tick, mm. Far
+/// from it (the tool cannot cover 5 mm in one 500 µs mechanics period below 10 m/s) only the
+/// gravity load is applied.
+const NEAR_MM: f64 = 5.0;
 
 fn kin_err(t_s: f64, e: impl std::fmt::Display) -> SimError {
     SimError::Diverged {
@@ -233,6 +242,8 @@ impl Twin {
             dp_dm: [[0.0; 5]; 3],
             q: [0.0; 5],
             contact: Contact::default(),
+            tau_gravity: [0.0; 5],
+            near_surface: true,
             t_ns: 0,
         };
         t.update_mechanics()?;
@@ -293,6 +304,7 @@ impl Twin {
             }
             self.q = q;
             self.load_at_kin_rad = lr;
+            self.refresh_loads();
             return Ok(());
         }
         // dq/dM by central differences of the motor → joint map (rad per motor rad)
@@ -326,7 +338,18 @@ impl Twin {
         }
         self.q = q;
         self.load_at_kin_rad = lr;
+        self.refresh_loads();
         Ok(())
+    }
+
+    fn refresh_loads(&mut self) {
+        let w = self.tip_mass_kg * G_M_S2;
+        for k in 0..5 {
+            self.tau_gravity[k] = -self.dp_dm[2][k] * w * 1e-3;
+        }
+        self.near_surface = self
+            .surface
+            .is_some_and(|s| s.contact(&self.p_at_kin_mm, &[0.0; 3]).depth_mm > -NEAR_MM);
     }
 
     fn update_jr3(&mut self) {

@@ -96,3 +96,26 @@ fn fig5_4_faster_approach_larger_impact_then_fr_steps_are_tracked() {
         );
     }
 }
+
+/// The printed (5.1) coefficients (DC gain 1.032) make the firmware regulate the filtered force
+/// to Fr, so the true contact force settles 3 % below the run with the designed filter
+/// (docs/errata/mrac.md §5).
+#[test]
+fn printed_5_1_filter_leaves_the_true_force_3_percent_low() {
+    let text = sim::scenario::BUILTIN
+        .iter()
+        .find(|(n, _)| *n == "fig5_2")
+        .unwrap()
+        .1;
+    let printed = text.replace("filter = \"designed\"", "filter = \"printed\"");
+    let sc = Scenario::parse(&printed, "printed", "printed").unwrap();
+    let r = run(&sc, 1, &mut |_| {}).unwrap();
+    let designed = go("fig5_2");
+    let (mp, _) = window(&r.variants[1], 11.0, 14.0);
+    let (md, _) = window(&designed.variants[1], 11.0, 14.0);
+    let ratio = md / mp;
+    assert!(
+        (ratio - 1.0323).abs() < 0.01,
+        "designed {md} N / printed {mp} N = {ratio}"
+    );
+}
