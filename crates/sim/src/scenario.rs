@@ -453,6 +453,16 @@ impl Scenario {
                 (j.model, plant_dt, None)
             }
             Kind::Firmware1dof => {
+                if start != 0.0 {
+                    return Err(SimError::Invalid {
+                        file: file.to_owned(),
+                        line: cx.line(&raw.approach.start_mm.span()),
+                        field: "approach.start_mm".into(),
+                        value: format!("{start}"),
+                        unit: "mm",
+                        reason: "the firmware starts at its home pose, X = 0 (thesis X downwards)",
+                    });
+                }
                 let f = raw.firmware.as_ref().ok_or_else(|| {
                     missing(
                         "firmware",

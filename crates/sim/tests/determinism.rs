@@ -113,3 +113,27 @@ fn cross_field_rules_are_checked() {
         Err(SimError::UnknownScenario { .. })
     ));
 }
+
+#[test]
+fn firmware_twin_runs_are_bit_identical_and_seeded() {
+    let sc = Scenario::load("fig5_2").unwrap();
+    let mut one = sc.clone();
+    one.variants.truncate(1);
+    one.duration_s = 10.0;
+    let a = run(&one, 4, &mut |_| {}).unwrap();
+    let b = run(&one, 4, &mut |_| {}).unwrap();
+    let c = run(&one, 5, &mut |_| {}).unwrap();
+    let csv = |r: &sim::run::RunResult| sim::trace::to_csv(&r.variants[0].rows);
+    assert!(csv(&a) == csv(&b));
+    // the JR3 noise stream depends on the seed
+    assert!(csv(&a) != csv(&c));
+    let text = BUILTIN
+        .iter()
+        .find(|(n, _)| *n == "fig5_2")
+        .unwrap()
+        .1
+        .replace("start_mm = 0.0", "start_mm = 5.0");
+    assert!(
+        matches!(Scenario::parse(&text, "f", "f"), Err(SimError::Invalid { ref field, .. }) if field == "approach.start_mm")
+    );
+}
