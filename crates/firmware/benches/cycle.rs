@@ -84,23 +84,36 @@ impl IoBus for InstantBus {
 const TOOL_DOWN: [f64; 5] = [0.0, 0.1, 0.1, std::f64::consts::FRAC_PI_2 - 0.2, 0.0];
 
 fn force3_command(approach_mm_s: f64) -> Command {
-    let mut c = Force3Axis::thesis_5_2([0.0, 0.0, -40.0]);
+    force3(approach_mm_s, true)
+}
+
+/// The §5.2 task: with `circle`, z adaptive + x, y impedance along a circle; without, three
+/// adaptive axes holding `Fr = (10, 10, −40)` (Fig. 5.6).
+fn force3(approach_mm_s: f64, circle: bool) -> Command {
+    let fr = if circle {
+        [0.0, 0.0, -40.0]
+    } else {
+        [10.0, 10.0, -40.0]
+    };
+    let mut c = Force3Axis::thesis_5_2(fr);
     c.approach_velocity_mm_s = [0.0, 0.0, approach_mm_s];
-    c.path = Some(Path::Circle {
-        center_offset_mm: [-30.0, 0.0],
-        sweep_rad: 1e3,
-        speed_mm_s: 50.0,
-    });
-    c.path_delay_s = 0.05;
+    if circle {
+        c.path = Some(Path::Circle {
+            center_offset_mm: [-30.0, 0.0],
+            sweep_rad: 1e3,
+            speed_mm_s: 50.0,
+        });
+        c.path_delay_s = 0.05;
+    }
     Command::Force3Axis(c)
 }
 
-/// The firmware in contact with the circle running, on the instant bus.
-fn instant_setup() -> (Firmware, InstantBus) {
+/// The firmware in contact (circle running, or three adaptive axes holding), instant bus.
+fn instant_setup(circle: bool) -> (Firmware, InstantBus) {
     let mut bus = InstantBus::default();
     let mut fw = Firmware::new(FirmwareConfig::thesis_5_2()).unwrap();
     fw.startup(&mut bus).unwrap();
-    fw.command(force3_command(0.0)).unwrap();
+    fw.command(force3(0.0, circle)).unwrap();
     // after the taring at 0 the sensor reads −40 N (code −372 = −1.816 V at 22 N/V): contact
     // at once, the path starts after 50 ms
     bus.fz_code = -372;
@@ -108,7 +121,7 @@ fn instant_setup() -> (Firmware, InstantBus) {
         fw.cycle(&mut bus);
     }
     assert_eq!(fw.mode(), Mode::Force3Axis, "{:?}", fw.fault_log().last());
-    assert!(fw.record().flags & flags::PATH_RUNNING != 0);
+    assert_eq!(fw.record().flags & flags::PATH_RUNNING != 0, circle);
     (fw, bus)
 }
 
@@ -191,8 +204,12 @@ fn time_cycles<B: IoBus + Clone>(fw: &Firmware, bus: &B, iters: u64) -> Duration
 }
 
 fn bench(c: &mut Criterion) {
-    let (fw, bus) = instant_setup();
+    let (fw, bus) = instant_setup(true);
     c.bench_function("cycle_3axis_no_bus_io", |b| {
+        b.iter_custom(|iters| time_cycles(&fw, &bus, iters));
+    });
+    let (fw, bus) = instant_setup(false);
+    c.bench_function("cycle_3axis_hold_3_adaptive_axes_no_bus_io", |b| {
         b.iter_custom(|iters| time_cycles(&fw, &bus, iters));
     });
     for (name, busy) in [

@@ -1220,12 +1220,21 @@ impl<K: CycleClock> Firmware<K> {
                             0.0
                         };
                         xc[k] = xd[k] + xp;
-                        let _ = axes[k].set_desired_position_mm(xd[k]);
-                        let mut s = axes[k].step_with_contact(ff[k], dt, false);
-                        s.xc_mm = xc[k];
-                        s.x_ref_mm = xd[k];
-                        s.e_n = e;
-                        states[k] = s;
+                        // the lateral axes are impedance-only here: no MRAC step needed
+                        states[k] = AxisState {
+                            xc_mm: xc[k],
+                            xc_velocity_mm_s: lateral[k].velocity_mm_s(),
+                            x_ref_mm: xd[k],
+                            x_desired_mm: xd[k],
+                            f0_mm: xd[k],
+                            force_raw_n: ff[k],
+                            force_n: ff[k],
+                            reference_force_n: fr,
+                            e_n: e,
+                            f_mm: xd[k],
+                            in_contact: contact,
+                            ..AxisState::default()
+                        };
                     }
                 } else {
                     for k in 0..2 {
