@@ -20,7 +20,7 @@
 //!   [`force::AxisState`], [`force::butterworth`].
 //! - [`simpy::Scenario`]: the simulator (`crates/sim`): load by name or path, change any
 //!   field (re-validated), `run()` with the GIL released → traces as numpy arrays, the CLI's
-//!   metrics JSON and the written MCAP-free outputs (CSV, PNG, `metrics.json`).
+//!   metrics JSON and the files the CLI writes (CSV traces, PNG plots, `metrics.json`).
 //! - One exception class per error family ([`errors`]).
 //!
 //! The batch engine [`par::par_rows`] is plain Rust and is what the criterion bench measures:
