@@ -98,7 +98,7 @@ pub fn run_variant(
     let mut next_step = 0;
     let report_every = (n_cycles / 100).max(1);
     let z_home = home[2];
-    let mut prev: Option<(f64, f64)> = None;
+    let mut prev: Option<(f64, f64, f64)> = None;
     for n in 0..n_cycles {
         let t_ns = t_start + n as u64 * period_ns;
         let t = n as f64 * sc.controller_dt_s;
@@ -118,9 +118,14 @@ pub fn run_variant(
         }
         let st = twin.state();
         let (e, em) = (rec.e_n[2], rec.em_n[2]);
+        let (ff, fr) = (rec.force_filtered_n[2], rec.force_ref_n[2]);
         let dt = sc.controller_dt_s;
-        let (e_dot, em_dot) = prev.map_or((0.0, 0.0), |(pe, pem)| ((e - pe) / dt, (em - pem) / dt));
-        prev = Some((e, em));
+        // the record holds no derivatives: ė = −Ḟ (as the controller forms it, no kick at an
+        // Fr step) and ėm with the model's shift at an Fr step removed, by backward differences
+        let (e_dot, em_dot) = prev.map_or((0.0, 0.0), |(pf, pem, pfr)| {
+            (-(ff - pf) / dt, (em - pem - (fr - pfr)) / dt)
+        });
+        prev = Some((ff, em, fr));
         rows.push(Row {
             t_s: t,
             fr_n: rec.force_ref_n[2],
