@@ -1623,14 +1623,13 @@ impl<K: CycleClock> Firmware<K> {
 
     /// LTRJ stop on every channel + STT; errors are ignored (best effort on a failing bus).
     fn issue_stop<B: IoBus + ?Sized>(&mut self, bus: &mut B, kind: StopKind) {
-        for (m, d) in self.drivers.iter().enumerate() {
-            let mode = match self.motion {
-                Motion::Path { .. } | Motion::Force3 { .. } | Motion::Pid { .. } => {
-                    TrajMode::Velocity { forward: true }
-                }
-                _ => TrajMode::Position,
-            };
-            let _ = m;
+        let mode = match self.motion {
+            Motion::Path { .. } | Motion::Force3 { .. } | Motion::Pid { .. } => {
+                TrajMode::Velocity { forward: true }
+            }
+            _ => TrajMode::Position,
+        };
+        for d in &self.drivers {
             let _ = d.ltrj(bus, &Trajectory::stop(mode, kind));
         }
         // best effort: a hung chip must not keep the others from stopping
