@@ -223,3 +223,57 @@ fn pure_delta_xc_over_dt_drifts_and_the_position_feedback_removes_it() {
     );
     assert!(end_open > 1.0 && end_closed < 0.1);
 }
+
+#[test]
+fn a_requested_stop_halts_a_path_and_new_commands_are_accepted() {
+    let (mut fw, mut plant) = Plant::started(FirmwareConfig::thesis_5_2());
+    fw.command(Command::JointPtp {
+        q_rad: TOOL_DOWN,
+        speed_fraction: 1.0,
+    })
+    .unwrap();
+    run_until_idle(&mut fw, &mut plant, 2000);
+    fw.command(Command::Path(Path::Line {
+        delta_mm: [0.0, 200.0, 0.0],
+        speed_mm_s: 100.0,
+    }))
+    .unwrap();
+    for _ in 0..60 {
+        plant.step(&mut fw);
+    }
+    fw.request_stop(firmware::StopKind::Smooth);
+    let rec = plant.step(&mut fw);
+    assert_eq!(rec.mode, Mode::Stopped.code());
+    assert!(
+        rec.flags & flags::STOP_ISSUED != 0,
+        "stop issued at the next cycle boundary"
+    );
+    // decelerates with the programmed acceleration, then stands still
+    for _ in 0..240 {
+        plant.step(&mut fw);
+    }
+    let p0 = plant.tool_mm();
+    for _ in 0..12 {
+        plant.step(&mut fw);
+    }
+    let p1 = plant.tool_mm();
+    let moved = (0..3).map(|k| (p1[k] - p0[k]).powi(2)).sum::<f64>().sqrt();
+    assert!(moved < 1e-6, "still moving: {moved} mm in 0.1 s");
+    assert!(
+        p1[1] > 10.0 && p1[1] < 200.0,
+        "stopped part-way, y = {}",
+        p1[1]
+    );
+    assert_eq!(fw.fault_log().total(), 0, "a requested stop is not a fault");
+    fw.command(Command::JointPtp {
+        q_rad: TOOL_DOWN,
+        speed_fraction: 1.0,
+    })
+    .unwrap();
+    run_until_idle(&mut fw, &mut plant, 2000);
+    let q = plant.q_rad();
+    assert!(
+        q.iter().zip(TOOL_DOWN).all(|(a, b)| (a - b).abs() < 2e-4),
+        "{q:?}"
+    );
+}
