@@ -3,6 +3,7 @@
 #![no_main]
 
 use core::panic::PanicInfo;
+use firmware as _;
 use hal_isreg as _;
 use kinematics as _;
 use mrac as _;
