@@ -12,6 +12,7 @@ use kinematics::one_dof::OneDof;
 use mrac::{AxisConfig, AxisController, Discretisation, ImpedanceParams, MracConfig};
 
 use crate::error::SimError;
+use crate::observe::CycleObserver;
 use crate::plant::{JointModel, MotorAxis};
 use crate::prng::Prng;
 use crate::robot::RobotFile;
@@ -63,6 +64,21 @@ pub fn run_variant(
     robot: &RobotFile,
     seed: u64,
     progress: &mut dyn FnMut(f64),
+) -> Result<Vec<Row>, SimError> {
+    run_variant_observed(sc, v, robot, seed, progress, &mut ())
+}
+
+/// [`run_variant`] with an observer that sees every cycle's state record.
+///
+/// # Errors
+/// As [`run_variant`].
+pub fn run_variant_observed(
+    sc: &Scenario,
+    v: &Variant,
+    robot: &RobotFile,
+    seed: u64,
+    progress: &mut dyn FnMut(f64),
+    obs: &mut dyn CycleObserver,
 ) -> Result<Vec<Row>, SimError> {
     let chain = OneDof::default();
     let dt = sc.controller_dt_s;
@@ -139,6 +155,10 @@ pub fn run_variant(
                 vm = (xm - x_prev) / dt;
             }
         }
+        obs.cycle(
+            &crate::observe::chapter4_record(n as u64, t, &s, xm, m_cmd),
+            contact(xm, vm),
+        );
         rows.push(Row {
             t_s: t,
             fr_n: s.reference_force_n,

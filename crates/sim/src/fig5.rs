@@ -13,6 +13,7 @@ use mrac::Iir;
 use crate::chapter4::axis_config;
 use crate::environment::Surface;
 use crate::error::SimError;
+use crate::observe::CycleObserver;
 use crate::robot::RobotFile;
 use crate::scenario::{ForceFilter, Scenario, Variant};
 use crate::trace::Row;
@@ -36,6 +37,21 @@ pub fn run_variant(
     robot: &RobotFile,
     seed: u64,
     progress: &mut dyn FnMut(f64),
+) -> Result<Vec<Row>, SimError> {
+    run_variant_observed(sc, v, robot, seed, progress, &mut ())
+}
+
+/// [`run_variant`] with an observer that sees every cycle's state record.
+///
+/// # Errors
+/// As [`run_variant`].
+pub fn run_variant_observed(
+    sc: &Scenario,
+    v: &Variant,
+    robot: &RobotFile,
+    seed: u64,
+    progress: &mut dyn FnMut(f64),
+    obs: &mut dyn CycleObserver,
 ) -> Result<Vec<Row>, SimError> {
     let fs = sc
         .firmware
@@ -110,6 +126,7 @@ pub fn run_variant(
         twin.advance_to_ns(t_ns)?;
         twin.bus_mut().advance_to_ns(t_ns);
         let rec = *fw.cycle(twin.bus_mut());
+        obs.cycle(&rec, twin.state().contact.normal_n);
         if rec.mode == Mode::Fault.code() {
             return Err(SimError::Diverged {
                 t_s: t,

@@ -20,7 +20,8 @@
 //!
 //! This is a host crate: it always links `std` (the `std` feature exists only for the workspace
 //! convention and changes nothing).
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
+// `live` allows the `ZeroCopySend` derive's `unsafe impl`, nothing else
 // index loops mirror the matrix formulas (Jᵀ F, ∂p/∂M = J ∂q/∂M)
 #![allow(clippy::needless_range_loop)]
 
@@ -31,10 +32,13 @@ pub mod environment;
 pub mod error;
 pub mod fig5;
 pub mod jr3;
+pub mod live;
 pub mod metrics;
+pub mod observe;
 pub mod plant;
 pub mod plot;
 pub mod prng;
+pub mod record;
 pub mod robot;
 pub mod run;
 pub mod scenario;

@@ -38,18 +38,127 @@ enum Command {
         /// Do not draw a progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Publish every cycle over iceoryx2 on SERVICE (default `irb6/<scenario>/<pid>`).
+        #[arg(long, value_name = "SERVICE", num_args = 0..=1, default_missing_value = "")]
+        live: Option<String>,
+        /// Pace the run to FACTOR × wall time (default 1 = real time; without the flag: as
+        /// fast as possible).
+        #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1")]
+        realtime: Option<f64>,
+    },
+    /// Print the live values of a running `sim run --live` (iceoryx2 subscriber).
+    Monitor {
+        /// The service name the run printed (`irb6/<scenario>/<pid>`).
+        service: String,
+        /// Stop after this many records (default: run until stopped or idle).
+        #[arg(long)]
+        count: Option<u64>,
+        /// Stop after this many seconds without a record.
+        #[arg(long, value_name = "SECONDS")]
+        idle_exit: Option<f64>,
+        /// Print every record instead of ~5 lines per second.
+        #[arg(long)]
+        all: bool,
     },
 }
 
-fn run(
-    name: &str,
+/// Options of `sim run` beyond the scenario.
+struct RunOpts {
     out: Option<PathBuf>,
     seed: Option<u64>,
     quiet: bool,
+    live: Option<String>,
+    realtime: Option<f64>,
+}
+
+fn monitor(
+    service: &str,
+    count: Option<u64>,
+    idle_exit: Option<f64>,
+    all: bool,
 ) -> Result<(), (SimError, u8)> {
+    let idle = match idle_exit {
+        Some(s) if s.is_finite() && s >= 0.0 => Some(std::time::Duration::from_secs_f64(s)),
+        Some(s) => {
+            return Err((
+                SimError::Config {
+                    component: "monitor",
+                    message: format!("--idle-exit {s} s must be finite and >= 0"),
+                },
+                2,
+            ));
+        }
+        None => None,
+    };
+    let sub = sim::live::LiveSubscriber::new(service).map_err(|e| (e, 1))?;
+    eprintln!("sim monitor: listening on `{service}`");
+    println!(
+        "{:>6} {:>9} {:>2} {:>4} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10} {:>10}",
+        "var", "t_s", "md", "cont", "Fz_n", "Fr_n", "e_n", "em_n", "f_mm", "kp_mm/N", "kd_mm_s/N"
+    );
+    let (mut n, mut gaps, mut last_seq, mut last_print) =
+        (0_u64, 0_u64, None::<u64>, None::<std::time::Instant>);
+    let mut each = |r: &sim::live::Irb6StateRecordV1| {
+        n += 1;
+        if last_seq.is_some_and(|s| r.run_seq != s + 1) {
+            gaps += 1;
+        }
+        last_seq = Some(r.run_seq);
+        let due = last_print.is_none_or(|t| t.elapsed().as_secs_f64() >= 0.2);
+        if all || due {
+            last_print = Some(std::time::Instant::now());
+            println!(
+                "{:>6} {:>9.4} {:>2} {:>4} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>10.3e} {:>10.3e}",
+                r.variant,
+                r.time_s,
+                r.mode,
+                u8::from(r.flags & firmware::flags::CONTACT_Z != 0),
+                r.force_filtered_n[2],
+                r.force_ref_n[2],
+                r.e_n[2],
+                r.em_n[2],
+                r.f_mm[2],
+                r.kp_mm_per_n[2],
+                r.kd_mm_s_per_n[2]
+            );
+        }
+        count.is_some_and(|c| n >= c)
+    };
+    sub.run(idle, std::time::Duration::from_millis(1), &mut each)
+        .map_err(|e| (e, 1))?;
+    println!("received {n} records ({gaps} sequence gaps)");
+    Ok(())
+}
+
+fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     let sc = Scenario::load(name).map_err(|e| (e, 2))?;
-    let seed = seed.unwrap_or(sc.seed);
-    let bar = if quiet {
+    let seed = o.seed.unwrap_or(sc.seed);
+    let dir = o.out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
+    let mut pacer = o
+        .realtime
+        .map(sim::observe::Pacer::new)
+        .transpose()
+        .map_err(|e| (e, 2))?;
+    let mut live = match &o.live {
+        Some(s) => {
+            let name = if s.is_empty() {
+                sim::live::default_service_name(&sc.name)
+            } else {
+                s.clone()
+            };
+            eprintln!("sim: publishing live on iceoryx2 service `{name}`");
+            Some(sim::live::LivePublisher::new(&name).map_err(|e| (e, 1))?)
+        }
+        None => None,
+    };
+    let mut recorder = sim::record::Recorder::start(
+        &dir.join("run.mcap"),
+        &sc,
+        seed,
+        sim::record::RecordConfig::default(),
+    )
+    .map_err(|e| (e, 1))?;
+    let bar = if o.quiet {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(1000)
@@ -61,13 +170,34 @@ fn run(
     );
     bar.set_message(sc.name.clone());
     let t0 = std::time::Instant::now();
-    let res = sim::run::run(&sc, seed, &mut |f| bar.set_position((f * 1000.0) as u64))
-        .map_err(|e| (e, 1))?;
+    let res = {
+        let mut obs = sim::observe::Tee(vec![&mut recorder]);
+        if let Some(l) = live.as_mut() {
+            obs.0.push(l);
+        }
+        if let Some(p) = pacer.as_mut() {
+            obs.0.push(p);
+        }
+        sim::run::run_observed(
+            &sc,
+            seed,
+            &mut |f| bar.set_position((f * 1000.0) as u64),
+            &mut obs,
+        )
+    };
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
-    let files = res.write(&dir).map_err(|e| (e, 1))?;
+    // the recording is closed (summary written) whether the run succeeded or not
+    let rec_stats = recorder.finish();
+    let res = res.map_err(|e| (e, 1))?;
+    let rec_stats = rec_stats.map_err(|e| (e, 1))?;
+    let mut files = res.write(&dir).map_err(|e| (e, 1))?;
+    files.push(rec_stats.path.clone());
     print!("{}", res.summary());
+    println!("  {rec_stats}");
+    if let Some(l) = &live {
+        println!("  {}", l.stats());
+    }
     let sim_s = sc.duration_s * sc.variants.len() as f64;
     println!(
         "  simulated {sim_s:.1} s in {wall:.3} s ({:.0}× real time); {} files in {}",
@@ -81,7 +211,16 @@ fn run(
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => run(DEFAULT_SCENARIO, None, None, false),
+        None => run(
+            DEFAULT_SCENARIO,
+            RunOpts {
+                out: None,
+                seed: None,
+                quiet: false,
+                live: None,
+                realtime: None,
+            },
+        ),
         Some(Command::List) => {
             for (name, text) in BUILTIN {
                 let title = Scenario::parse(text, name, name)
@@ -95,7 +234,24 @@ fn main() -> ExitCode {
             out,
             seed,
             quiet,
-        }) => run(&scenario, out, seed, quiet),
+            live,
+            realtime,
+        }) => run(
+            &scenario,
+            RunOpts {
+                out,
+                seed,
+                quiet,
+                live,
+                realtime,
+            },
+        ),
+        Some(Command::Monitor {
+            service,
+            count,
+            idle_exit,
+            all,
+        }) => monitor(&service, count, idle_exit, all),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,6 +7,7 @@ use serde::Serialize;
 use crate::chapter4;
 use crate::error::SimError;
 use crate::metrics::{self, Metrics};
+use crate::observe::CycleObserver;
 use crate::robot::RobotFile;
 use crate::scenario::{Kind, Scenario, Variant};
 use crate::trace::{self, Row};
@@ -62,19 +63,46 @@ struct JsonRun<'a> {
 /// # Errors
 /// Configuration or simulation errors of the variants.
 pub fn run(sc: &Scenario, seed: u64, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SimError> {
+    run_observed(sc, seed, progress, &mut ())
+}
+
+/// [`run`] with an observer that sees every controller cycle (recording, live publishing,
+/// pacing: [`crate::observe`]).
+///
+/// # Errors
+/// Configuration or simulation errors of the variants.
+pub fn run_observed(
+    sc: &Scenario,
+    seed: u64,
+    progress: &mut dyn FnMut(f64),
+    obs: &mut dyn CycleObserver,
+) -> Result<RunResult, SimError> {
     let robot = RobotFile::irb6()?;
     let n = sc.variants.len() as f64;
     let mut out = Vec::new();
     for (i, v) in sc.variants.iter().enumerate() {
         let mut p = |f: f64| progress((i as f64 + f) / n);
+        obs.begin_variant(i, v);
         let rows = match sc.kind {
-            Kind::Chapter4 => {
-                chapter4::run_variant(sc, v, &robot, seed.wrapping_add(i as u64), &mut p)?
-            }
-            Kind::Firmware1dof => {
-                crate::fig5::run_variant(sc, v, &robot, seed.wrapping_add(i as u64), &mut p)?
-            }
+            Kind::Chapter4 => chapter4::run_variant_observed(
+                sc,
+                v,
+                &robot,
+                seed.wrapping_add(i as u64),
+                &mut p,
+                obs,
+            ),
+            Kind::Firmware1dof => crate::fig5::run_variant_observed(
+                sc,
+                v,
+                &robot,
+                seed.wrapping_add(i as u64),
+                &mut p,
+                obs,
+            ),
         };
+        obs.end_variant(i, rows.as_ref().map(Vec::len));
+        let rows = rows?;
         let metrics = metrics::compute(&rows);
         out.push(VariantResult {
             variant: v.clone(),

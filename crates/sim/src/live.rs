@@ -1,0 +1,442 @@
+//! Live state over iceoryx2 (zero-copy shared memory): `sim run NAME --live [SERVICE]`
+//! publishes every controller cycle; `sim monitor SERVICE` (or any iceoryx2 subscriber, in
+//! any language) reads it.
+//!
+//! # Service
+//! Publish-subscribe, `ipc` service type, name [`default_service_name`] =
+//! `irb6/<scenario>/<pid>` unless given. QoS (the creator fixes it; every side must ask for
+//! the same values, [`open_service`] does):
+//!
+//! | setting | value |
+//! |---|---|
+//! | payload type name | `Irb6StateRecordV1` ([`Irb6StateRecordV1`]) |
+//! | safe overflow | on: a full subscriber buffer drops its **oldest** sample |
+//! | subscriber max buffer | [`SUBSCRIBER_MAX_BUFFER`] = 512 samples (≈ 2.5 s of 4.9 ms cycles) |
+//! | history | 0 (a late subscriber starts with the next cycle) |
+//! | max subscribers / publishers | [`MAX_SUBSCRIBERS`] = 8 / 1 |
+//! | backpressure | `DiscardData` (only matters without safe overflow) |
+//!
+//! The publisher therefore never blocks and never waits: with nobody listening a send is a
+//! copy into a loaned sample; a stalled subscriber loses its oldest samples, not the loop's
+//! time. Failed loans or sends are counted ([`LiveStats`]) and reported, never fatal.
+//!
+//! # Payload layout
+//! [`Irb6StateRecordV1`] is `#[repr(C)]`: the fields of `firmware::StateRecord` in the same
+//! order and types (f64 block, then u64, then u32), followed by `run_seq: u64` (cycle index
+//! over the whole run, from 0), `contact_normal_n: f64` (the plant's true contact normal
+//! force, N), `variant: u32` (index in the scenario) and `reserved: u32` (0). Size =
+//! `size_of::<StateRecord>() + 24` bytes, alignment 8, no padding (pinned by a test).
+//! A Python `ctypes.Structure` with the same fields reads it.
+
+use std::time::{Duration, Instant};
+
+use firmware::StateRecord;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+
+use crate::error::SimError;
+use crate::observe::CycleObserver;
+use crate::scenario::Variant;
+
+pub use payload::Irb6StateRecordV1;
+
+/// Subscriber buffer (samples) the service is created with.
+pub const SUBSCRIBER_MAX_BUFFER: usize = 512;
+/// Subscribers the service is created for.
+pub const MAX_SUBSCRIBERS: usize = 8;
+
+#[allow(unsafe_code)] // the `ZeroCopySend` derive emits an `unsafe impl` (plain-data check)
+mod payload {
+    use firmware::StateRecord;
+    use iceoryx2::prelude::ZeroCopySend;
+
+    /// The live payload: a field-by-field mirror of `firmware::StateRecord` plus the run's
+    /// sequence, the true contact force and the variant (module docs: layout).
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+    #[type_name("Irb6StateRecordV1")]
+    pub struct Irb6StateRecordV1 {
+        /// Firmware time at the start of this cycle, s.
+        pub time_s: f64,
+        /// Joint angles `q`, rad.
+        pub q_rad: [f64; 5],
+        /// Motor angles read back, motor degrees.
+        pub motor_deg: [f64; 5],
+        /// Tool-point position `X`, mm, base axes.
+        pub x_mm: [f64; 3],
+        /// Tool roll–pitch–yaw (2.30), rad.
+        pub rpy_rad: [f64; 3],
+        /// Desired trajectory, mm.
+        pub x_desired_mm: [f64; 3],
+        /// Control trajectory `XC`, mm.
+        pub xc_mm: [f64; 3],
+        /// Adaptive reference `xR` (3.8), mm.
+        pub x_ref_mm: [f64; 3],
+        /// JR3 Fx, Fy, Fz (N), Mz (N·m), untared.
+        pub force_raw_n: [f64; 4],
+        /// Tared, gravity-compensated Fx, Fy, Fz (N), Mz (N·m).
+        pub force_n: [f64; 4],
+        /// Filtered force `F`, N.
+        pub force_filtered_n: [f64; 3],
+        /// Reference force `fR`, N.
+        pub force_ref_n: [f64; 3],
+        /// Force error `e` (3.3), N.
+        pub e_n: [f64; 3],
+        /// Reference-model output `em` (3.10), N.
+        pub em_n: [f64; 3],
+        /// Adaptive `f` (3.38), mm.
+        pub f_mm: [f64; 3],
+        /// Adaptive `kp`, mm/N.
+        pub kp_mm_per_n: [f64; 3],
+        /// Adaptive `kd`, mm·s/N.
+        pub kd_mm_s_per_n: [f64; 3],
+        /// Commanded motor rates, motor deg/s.
+        pub motor_rate_cmd_deg_s: [f64; 5],
+        /// Commanded motor positions, motor degrees.
+        pub motor_target_deg: [f64; 5],
+        /// Normalised manipulability (0…1).
+        pub manipulability: f64,
+        /// Cycle compute time (8253), s.
+        pub compute_time_s: f64,
+        /// Measured cycle period (8253), s.
+        pub period_measured_s: f64,
+        /// Firmware cycle number.
+        pub cycle: u64,
+        /// Faults logged since start-up.
+        pub faults_total: u64,
+        /// `firmware::Mode` code.
+        pub mode: u32,
+        /// Latched fault bits.
+        pub fault_bits: u32,
+        /// Faults new in this cycle.
+        pub new_fault_bits: u32,
+        /// `firmware::flags` bits.
+        pub flags: u32,
+        /// LM628 velocity words (16.16 counts/sample).
+        pub velocity_word: [u32; 5],
+        /// LM628 status bytes.
+        pub lm628_status: [u32; 5],
+        /// DIO input lines.
+        pub dio_inputs: u32,
+        /// Compute time, 8253 ticks.
+        pub compute_ticks: u32,
+        /// Cycle index over the whole run (all variants), from 0.
+        pub run_seq: u64,
+        /// The plant's true contact normal force, N.
+        pub contact_normal_n: f64,
+        /// Variant index in the scenario.
+        pub variant: u32,
+        /// Always 0.
+        pub reserved: u32,
+    }
+
+    impl Irb6StateRecordV1 {
+        /// Copies `r` and appends the live fields.
+        #[must_use]
+        pub fn new(r: &StateRecord, run_seq: u64, contact_normal_n: f64, variant: u32) -> Self {
+            Self {
+                time_s: r.time_s,
+                q_rad: r.q_rad,
+                motor_deg: r.motor_deg,
+                x_mm: r.x_mm,
+                rpy_rad: r.rpy_rad,
+                x_desired_mm: r.x_desired_mm,
+                xc_mm: r.xc_mm,
+                x_ref_mm: r.x_ref_mm,
+                force_raw_n: r.force_raw_n,
+                force_n: r.force_n,
+                force_filtered_n: r.force_filtered_n,
+                force_ref_n: r.force_ref_n,
+                e_n: r.e_n,
+                em_n: r.em_n,
+                f_mm: r.f_mm,
+                kp_mm_per_n: r.kp_mm_per_n,
+                kd_mm_s_per_n: r.kd_mm_s_per_n,
+                motor_rate_cmd_deg_s: r.motor_rate_cmd_deg_s,
+                motor_target_deg: r.motor_target_deg,
+                manipulability: r.manipulability,
+                compute_time_s: r.compute_time_s,
+                period_measured_s: r.period_measured_s,
+                cycle: r.cycle,
+                faults_total: r.faults_total,
+                mode: r.mode,
+                fault_bits: r.fault_bits,
+                new_fault_bits: r.new_fault_bits,
+                flags: r.flags,
+                velocity_word: r.velocity_word,
+                lm628_status: r.lm628_status,
+                dio_inputs: r.dio_inputs,
+                compute_ticks: r.compute_ticks,
+                run_seq,
+                contact_normal_n,
+                variant,
+                reserved: 0,
+            }
+        }
+    }
+}
+
+/// The service of this crate's payload.
+pub type LiveService = PortFactory<ipc::Service, Irb6StateRecordV1, ()>;
+
+fn live_err(e: impl std::fmt::Display) -> SimError {
+    SimError::Config {
+        component: "iceoryx2",
+        message: e.to_string(),
+    }
+}
+
+/// `irb6/<scenario>/<pid>`: unique per running process.
+#[must_use]
+pub fn default_service_name(scenario: &str) -> String {
+    format!("irb6/{scenario}/{}", std::process::id())
+}
+
+/// A node (quiet iceoryx2 logging: errors only).
+///
+/// # Errors
+/// [`SimError::Config`] (component `iceoryx2`) if the node cannot be created.
+pub fn node() -> Result<Node<ipc::Service>, SimError> {
+    set_log_level(LogLevel::Error);
+    NodeBuilder::new()
+        .create::<ipc::Service>()
+        .map_err(live_err)
+}
+
+/// Opens or creates the service `name` with the documented QoS (module docs).
+///
+/// # Errors
+/// [`SimError::Config`] for an invalid name or an existing service with another type or QoS.
+pub fn open_service(node: &Node<ipc::Service>, name: &str) -> Result<LiveService, SimError> {
+    let sn: ServiceName = name
+        .try_into()
+        .map_err(|e| live_err(format!("service name `{name}`: {e:?}")))?;
+    node.service_builder(&sn)
+        .publish_subscribe::<Irb6StateRecordV1>()
+        .enable_safe_overflow(true)
+        .subscriber_max_buffer_size(SUBSCRIBER_MAX_BUFFER)
+        .history_size(0)
+        .max_subscribers(MAX_SUBSCRIBERS)
+        .max_publishers(1)
+        .open_or_create()
+        .map_err(|e| live_err(format!("service `{name}`: {e:?}")))
+}
+
+/// What the publisher did.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct LiveStats {
+    /// The service name.
+    pub service: String,
+    /// Samples sent.
+    pub published: u64,
+    /// Cycles whose sample could not be loaned or sent (counted, never blocking).
+    pub failed: u64,
+}
+
+impl std::fmt::Display for LiveStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "published {} records on iceoryx2 service `{}` ({} failed)",
+            self.published, self.service, self.failed
+        )
+    }
+}
+
+/// Publishes every cycle (a [`CycleObserver`]); never blocks.
+#[derive(Debug)]
+pub struct LivePublisher {
+    publisher: Publisher<ipc::Service, Irb6StateRecordV1, ()>,
+    _service: LiveService,
+    _node: Node<ipc::Service>,
+    run_seq: u64,
+    variant: u32,
+    stats: LiveStats,
+}
+
+impl LivePublisher {
+    /// Opens (or creates) the service `name` and a publisher on it.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] (component `iceoryx2`) if the node, service or publisher fails.
+    pub fn new(name: &str) -> Result<Self, SimError> {
+        let node = node()?;
+        let service = open_service(&node, name)?;
+        let publisher = service
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .max_loaned_samples(2)
+            .create()
+            .map_err(|e| live_err(format!("publisher on `{name}`: {e:?}")))?;
+        Ok(Self {
+            publisher,
+            _service: service,
+            _node: node,
+            run_seq: 0,
+            variant: 0,
+            stats: LiveStats {
+                service: name.to_owned(),
+                ..LiveStats::default()
+            },
+        })
+    }
+
+    /// Counts so far.
+    #[must_use]
+    pub fn stats(&self) -> &LiveStats {
+        &self.stats
+    }
+}
+
+impl CycleObserver for LivePublisher {
+    fn begin_variant(&mut self, index: usize, _variant: &Variant) {
+        self.variant = u32::try_from(index).unwrap_or(u32::MAX);
+    }
+    fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
+        let p = Irb6StateRecordV1::new(rec, self.run_seq, contact_normal_n, self.variant);
+        self.run_seq += 1;
+        let ok = match self.publisher.loan_uninit() {
+            Ok(s) => s.write_payload(p).send().is_ok(),
+            Err(_) => false,
+        };
+        if ok {
+            self.stats.published += 1;
+        } else {
+            self.stats.failed += 1;
+        }
+    }
+}
+
+/// A subscriber of a live run (`sim monitor`, tests).
+#[derive(Debug)]
+pub struct LiveSubscriber {
+    subscriber: Subscriber<ipc::Service, Irb6StateRecordV1, ()>,
+    _service: LiveService,
+    _node: Node<ipc::Service>,
+}
+
+impl LiveSubscriber {
+    /// Opens (or creates, so it may start before the publisher) the service `name` and
+    /// subscribes with the full buffer.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] (component `iceoryx2`) if the node, service or subscriber fails.
+    pub fn new(name: &str) -> Result<Self, SimError> {
+        let node = node()?;
+        let service = open_service(&node, name)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(SUBSCRIBER_MAX_BUFFER)
+            .create()
+            .map_err(|e| live_err(format!("subscriber on `{name}`: {e:?}")))?;
+        Ok(Self {
+            subscriber,
+            _service: service,
+            _node: node,
+        })
+    }
+
+    /// The next record, if one is waiting (copied out of shared memory).
+    ///
+    /// # Errors
+    /// [`SimError::Config`] (component `iceoryx2`) on a receive error.
+    pub fn try_recv(&self) -> Result<Option<Irb6StateRecordV1>, SimError> {
+        self.subscriber
+            .receive()
+            .map(|s| s.map(|s| *s.payload()))
+            .map_err(live_err)
+    }
+
+    /// Receives until `stop(&record)` returns `true` or nothing arrived for `idle`, polling
+    /// every `poll`; calls `each` for every record.
+    ///
+    /// # Errors
+    /// As [`LiveSubscriber::try_recv`].
+    pub fn run(
+        &self,
+        idle: Option<Duration>,
+        poll: Duration,
+        each: &mut dyn FnMut(&Irb6StateRecordV1) -> bool,
+    ) -> Result<(), SimError> {
+        let mut last = Instant::now();
+        loop {
+            let mut got = false;
+            while let Some(r) = self.try_recv()? {
+                got = true;
+                if each(&r) {
+                    return Ok(());
+                }
+            }
+            if got {
+                last = Instant::now();
+            } else if idle.is_some_and(|d| last.elapsed() >= d) {
+                return Ok(());
+            }
+            std::thread::sleep(poll);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::mem::{align_of, offset_of, size_of};
+
+    #[test]
+    fn layout_is_the_record_plus_24_bytes() {
+        let n = size_of::<StateRecord>();
+        assert_eq!(size_of::<Irb6StateRecordV1>(), n + 24);
+        assert_eq!(align_of::<Irb6StateRecordV1>(), 8);
+        assert_eq!(offset_of!(Irb6StateRecordV1, run_seq), n);
+        assert_eq!(offset_of!(Irb6StateRecordV1, contact_normal_n), n + 8);
+        assert_eq!(offset_of!(Irb6StateRecordV1, variant), n + 16);
+        // same offsets as the firmware record for the mirrored fields
+        assert_eq!(
+            offset_of!(Irb6StateRecordV1, f_mm),
+            offset_of!(StateRecord, f_mm)
+        );
+        assert_eq!(
+            offset_of!(Irb6StateRecordV1, compute_ticks),
+            offset_of!(StateRecord, compute_ticks)
+        );
+        assert_eq!(
+            offset_of!(Irb6StateRecordV1, mode),
+            offset_of!(StateRecord, mode)
+        );
+    }
+
+    #[test]
+    fn mirror_copies_every_field() {
+        let mut r = StateRecord {
+            time_s: 1.25,
+            cycle: 9,
+            mode: 5,
+            dio_inputs: 0xdead,
+            ..StateRecord::default()
+        };
+        r.f_mm[2] = 30.1;
+        r.lm628_status[4] = 7;
+        r.motor_target_deg[1] = -3.0;
+        let m = Irb6StateRecordV1::new(&r, 42, 10.5, 1);
+        assert_eq!(
+            (m.time_s, m.cycle, m.mode, m.dio_inputs),
+            (1.25, 9, 5, 0xdead)
+        );
+        assert_eq!(
+            (m.f_mm[2], m.lm628_status[4], m.motor_target_deg[1]),
+            (30.1, 7, -3.0)
+        );
+        assert_eq!(
+            (m.run_seq, m.contact_normal_n, m.variant, m.reserved),
+            (42, 10.5, 1, 0)
+        );
+    }
+
+    #[test]
+    fn default_name_is_scenario_and_pid() {
+        let n = default_service_name("fig5_4");
+        assert_eq!(n, format!("irb6/fig5_4/{}", std::process::id()));
+    }
+}

@@ -1,0 +1,260 @@
+//! MCAP recording and iceoryx2 publishing: counts, order, events, a subscriber in another
+//! process, and a SIGKILLed run's file. Service names are unique per test and process.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use sim::scenario::Scenario;
+
+fn tmp(name: &str) -> PathBuf {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let d = std::env::temp_dir().join(format!("sim-live-{name}-{}-{nanos}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// (topic, sequence, log_time, JSON) of every message a streaming reader yields, and the
+/// error it stopped with (None = clean end).
+type Msgs = Vec<(String, u32, u64, Value)>;
+
+/// serde_json's default float parser may be 1 ulp off (the writer's text is exact).
+fn close(v: &Value, x: f64) -> bool {
+    let y = v.as_f64().unwrap();
+    (y - x).abs() <= 4.0 * f64::EPSILON * x.abs().max(1e-300)
+}
+fn read_stream(path: &Path) -> (Msgs, Option<String>) {
+    let buf = std::fs::read(path).unwrap();
+    let mut out = Vec::new();
+    let stream = match mcap::MessageStream::new(&buf) {
+        Ok(s) => s,
+        Err(e) => return (out, Some(e.to_string())),
+    };
+    for m in stream {
+        match m {
+            Ok(m) => out.push((
+                m.channel.topic.clone(),
+                m.sequence,
+                m.log_time,
+                serde_json::from_slice(&m.data).expect("every message is JSON"),
+            )),
+            Err(e) => return (out, Some(e.to_string())),
+        }
+    }
+    (out, None)
+}
+
+#[test]
+fn recording_has_one_state_message_per_cycle_events_and_metadata() {
+    let sc = Scenario::load("fig4_4").unwrap();
+    let dir = tmp("rec");
+    let path = dir.join("run.mcap");
+    let mut rec = sim::record::Recorder::start(&path, &sc, 3, Default::default()).unwrap();
+    let res = sim::run::run_observed(&sc, 3, &mut |_| {}, &mut rec).unwrap();
+    let stats = rec.finish().unwrap();
+    let rows = &res.variants[0].rows;
+    assert_eq!(stats.state_messages, rows.len() as u64);
+    // (waits depend on the machine: counted and reported, never a loss)
+
+    let (msgs, err) = read_stream(&path);
+    assert!(err.is_none(), "{err:?}");
+    let state: Vec<_> = msgs.iter().filter(|m| m.0 == "/irb6/v0/state").collect();
+    assert_eq!(state.len(), rows.len());
+    for (i, (m, row)) in state.iter().zip(rows).enumerate() {
+        assert_eq!(m.1 as usize, i, "sequence");
+        assert_eq!(m.3["run_seq"], i);
+        // the recorded values are the run's (index 2 = the 1-DOF axis)
+        assert!(close(&m.3["f_mm"][2], row.f_mm));
+        assert!(close(&m.3["e_n"][2], row.e_n));
+        assert_eq!(m.3["contact_z"] == 1, row.in_contact);
+    }
+    assert!(
+        state.windows(2).all(|w| w[1].2 > w[0].2),
+        "log times increase"
+    );
+    let logs: Vec<&str> = msgs
+        .iter()
+        .filter(|m| m.0 == "/irb6/v0/log")
+        .map(|m| m.3["message"].as_str().unwrap())
+        .collect();
+    assert!(
+        logs.iter().any(|l| l.starts_with("contact z made")),
+        "{logs:?}"
+    );
+    assert!(logs.last().unwrap().contains("finished"), "{logs:?}");
+    assert_eq!(logs.len() as u64, stats.log_messages);
+
+    // summary, chunk compression and metadata
+    let buf = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&buf).unwrap().expect("summary section");
+    let st = summary.stats.expect("statistics");
+    assert_eq!(st.message_count, stats.state_messages + stats.log_messages);
+    assert!(!summary.chunk_indexes.is_empty());
+    assert!(
+        summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression == "zstd")
+    );
+    let mut metas = Vec::new();
+    for r in mcap::read::LinearReader::new(&buf).unwrap() {
+        if let mcap::records::Record::Metadata(m) = r.unwrap() {
+            metas.push(m);
+        }
+    }
+    let run = metas.iter().find(|m| m.name == "irb6_run").unwrap();
+    assert_eq!(run.metadata["scenario"], "fig4_4");
+    assert_eq!(run.metadata["seed"], "3");
+    assert_eq!(run.metadata["sim_version"], env!("CARGO_PKG_VERSION"));
+    let fin = metas.iter().find(|m| m.name == "irb6_recording").unwrap();
+    assert_eq!(fin.metadata["state_messages"], rows.len().to_string());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_full_queue_makes_the_loop_wait_and_count_never_drop() {
+    // a 1-entry queue cannot keep up with the loop: waits are counted, no message is lost
+    let sc = Scenario::load("fig4_4").unwrap();
+    let dir = tmp("queue");
+    let path = dir.join("run.mcap");
+    let cfg = sim::record::RecordConfig {
+        queue_capacity: 1,
+        ..Default::default()
+    };
+    let mut rec = sim::record::Recorder::start(&path, &sc, 1, cfg).unwrap();
+    let res = sim::run::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
+    let stats = rec.finish().unwrap();
+    assert!(stats.queue_full_waits > 0, "{stats:?}");
+    assert!(stats.to_string().contains("WRITER FELL BEHIND"));
+    let (msgs, err) = read_stream(&path);
+    assert!(err.is_none());
+    let n = msgs.iter().filter(|m| m.0 == "/irb6/v0/state").count();
+    assert_eq!(n, res.variants[0].rows.len());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_subscriber_in_another_process_receives_every_cycle_in_order() {
+    let service = format!(
+        "irb6/test/{}/{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos())
+    );
+    // subscribe first (history 0: a later subscriber would miss the first cycles)
+    let sub = sim::live::LiveSubscriber::new(&service).unwrap();
+    let dir = tmp("live");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args([
+            "run",
+            "fig5_2",
+            "--quiet",
+            "--realtime",
+            "20",
+            "--live",
+            &service,
+        ])
+        .arg("--out")
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut got = Vec::new();
+    let t0 = Instant::now();
+    loop {
+        while let Some(r) = sub.try_recv().unwrap() {
+            got.push(r);
+        }
+        if child.try_wait().unwrap().is_some() {
+            while let Some(r) = sub.try_recv().unwrap() {
+                got.push(r);
+            }
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "run did not end");
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let sc = Scenario::load("fig5_2").unwrap();
+    let per_variant = (sc.duration_s / sc.controller_dt_s).round() as usize;
+    let expected = per_variant * sc.variants.len();
+    assert!(
+        stdout.contains(&format!("published {expected} records")),
+        "{stdout}"
+    );
+    assert_eq!(got.len(), expected, "every cycle received");
+    for (i, r) in got.iter().enumerate() {
+        assert_eq!(r.run_seq, i as u64, "in order");
+        assert_eq!(r.variant as usize, i / per_variant);
+    }
+    assert!(
+        got.windows(2)
+            .filter(|w| w[0].variant == w[1].variant)
+            .all(|w| w[1].time_s > w[0].time_s && w[1].cycle == w[0].cycle + 1)
+    );
+    // the same values as the recording of the same run
+    let (msgs, err) = read_stream(&dir.join("run.mcap"));
+    assert!(err.is_none());
+    let state: Vec<_> = msgs.iter().filter(|m| m.0.ends_with("/state")).collect();
+    assert_eq!(state.len(), expected);
+    for m in state.iter().step_by(97) {
+        let r = &got[m.3["run_seq"].as_u64().unwrap() as usize];
+        assert!(close(&m.3["f_mm"][2], r.f_mm[2]));
+        assert!(close(&m.3["force_filtered_n"][2], r.force_filtered_n[2]));
+        assert!(close(&m.3["contact_normal_n"], r.contact_normal_n));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_sigkilled_run_leaves_a_file_readable_up_to_its_last_finished_chunk() {
+    let dir = tmp("kill");
+    let path = dir.join("run.mcap");
+    // 20 s simulated at 4× real time: ≈ 5 s, killed after ≥ 4 chunks reached the file
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(["run", "fig5_4", "--quiet", "--realtime", "4"])
+        .arg("--out")
+        .arg(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 4 * 16 * 1024 {
+        assert!(t0.elapsed() < Duration::from_secs(60), "no data written");
+        assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+    let (msgs, err) = read_stream(&path);
+    assert!(
+        err.is_some(),
+        "a killed file has no end: the reader must say so"
+    );
+    let state: Vec<_> = msgs.iter().filter(|m| m.0 == "/irb6/v0/state").collect();
+    // everything before the open chunk is there, complete and in order
+    assert!(state.len() >= 100, "{} messages, {err:?}", state.len());
+    let sc = Scenario::load("fig5_4").unwrap();
+    assert!(state.len() < (sc.duration_s / sc.controller_dt_s) as usize);
+    for (i, m) in state.iter().enumerate() {
+        assert_eq!(m.1 as usize, i);
+        assert_eq!(m.3["run_seq"], i);
+        assert!(m.3["time_s"].is_number());
+    }
+    let logs = msgs.iter().filter(|m| m.0 == "/irb6/v0/log").count();
+    assert!(logs >= 1, "the start log is in the first chunk");
+    std::fs::remove_dir_all(&dir).ok();
+}
