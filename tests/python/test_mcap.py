@@ -1,0 +1,110 @@
+"""run.mcap read by the PyPI `mcap` reader (an implementation independent of the Rust writer):
+every channel's message count equals the run's cycles (the CSV traces), every JSON message
+validates against its channel's JSON schema (`jsonschema`), log times increase strictly per
+channel, chunks are zstd, the summary and the metadata records are there.
+
+Needs the `sim` binary: $SIM_BIN, else `cargo build --release -p sim` (honours CARGO_TARGET_DIR).
+"""
+
+import csv
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import jsonschema
+import pytest
+from mcap.reader import make_reader
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def sim_bin():
+    if os.environ.get("SIM_BIN"):
+        return os.environ["SIM_BIN"]
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "sim"], cwd=ROOT, check=True)
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    return str(target / "release" / "sim")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    exe = sim_bin()
+    out = {}
+    for name in ("fig4_4", "fig5_2"):
+        d = tmp_path_factory.mktemp(name)
+        subprocess.run([exe, "run", name, "--quiet", "--seed", "5", "--out", str(d)], check=True)
+        out[name] = d
+    return out
+
+
+def csv_rows(d):
+    rows = {}
+    for p in sorted(d.glob("trace_*.csv")):
+        i = int(p.name.split("_")[1])
+        with p.open() as f:
+            rows[i] = list(csv.DictReader(f))
+    return rows
+
+
+@pytest.mark.parametrize("name", ["fig4_4", "fig5_2"])
+def test_every_channel_counts_validates_and_is_monotonic(runs, name):
+    d = runs[name]
+    rows = csv_rows(d)
+    assert rows, "the run wrote its CSV traces"
+    with (d / "run.mcap").open("rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.chunk_indexes and all(c.compression == "zstd" for c in summary.chunk_indexes)
+        topics = {c.topic for c in summary.channels.values()}
+        assert topics == {f"/irb6/v{i}/{k}" for i in rows for k in ("state", "log")}
+        validators = {}
+        for sid, s in summary.schemas.items():
+            assert s.encoding == "jsonschema"
+            schema = json.loads(s.data)
+            jsonschema.Draft202012Validator.check_schema(schema)
+            validators[sid] = jsonschema.Draft202012Validator(schema)
+        counts, last_time, last_seq, msgs = {}, {}, {}, {}
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            assert channel.message_encoding == "json"
+            doc = json.loads(message.data)
+            v = validators[channel.schema_id]
+            if not v.is_valid(doc):
+                pytest.fail(f"{channel.topic}: {next(v.iter_errors(doc)).message}")
+            t = channel.topic
+            assert message.log_time > last_time.get(t, -1), t
+            assert message.sequence == last_seq.get(t, -1) + 1, t
+            last_time[t], last_seq[t] = message.log_time, message.sequence
+            counts[t] = counts.get(t, 0) + 1
+            msgs.setdefault(t, []).append(doc)
+        assert sum(counts.values()) == summary.statistics.message_count
+        # the schemas do reject wrong messages
+        state_sid = next(c.schema_id for c in summary.channels.values() if c.topic.endswith("/state"))
+        bad = dict(msgs["/irb6/v0/state"][0])
+        del bad["f_mm"]
+        assert not validators[state_sid].is_valid(bad)
+        bad = dict(msgs["/irb6/v0/state"][0], q_rad=[0.0] * 4)
+        assert not validators[state_sid].is_valid(bad)
+        log_sid = next(c.schema_id for c in summary.channels.values() if c.topic.endswith("/log"))
+        assert not validators[log_sid].is_valid(dict(msgs["/irb6/v0/log"][0], level=7))
+        for i, r in rows.items():
+            state = msgs[f"/irb6/v{i}/state"]
+            assert counts[f"/irb6/v{i}/state"] == len(r), "one state message per cycle"
+            # the recorded values are the run's: f and e of the 1-DOF axis (index 2), the flag
+            for k in range(0, len(r), max(1, len(r) // 50)):
+                assert state[k]["f_mm"][2] == pytest.approx(float(r[k]["f_mm"]), rel=1e-12, abs=1e-12)
+                assert state[k]["e_n"][2] == pytest.approx(float(r[k]["e_n"]), rel=1e-12, abs=1e-12)
+                assert state[k]["contact_z"] == int(r[k]["in_contact"])
+                assert state[k]["variant"] == i
+            assert all(s["f_mm"][2] is not None for s in state), "no non-finite values"
+            logs = [m["message"] for m in msgs[f"/irb6/v{i}/log"]]
+            assert logs[0].startswith(f"variant {i} starts in mode ForceZ1Dof")
+            assert any(m.startswith("contact z made") for m in logs), logs
+            assert logs[-1] == f"variant {i} finished"
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+        assert meta["irb6_run"]["scenario"] == name
+        assert meta["irb6_run"]["seed"] == "5"
+        assert json.loads(meta["irb6_run"]["variants"]) and len(json.loads(meta["irb6_run"]["variants"])) == len(rows)
+        assert int(meta["irb6_recording"]["state_messages"]) == sum(len(r) for r in rows.values())
+        assert "queue_full_waits" in meta["irb6_recording"]
