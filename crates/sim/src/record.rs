@@ -25,7 +25,7 @@
 //! allocation) into a bounded [`std::sync::mpsc::sync_channel`] of
 //! [`RecordConfig::queue_capacity`] entries; a writer thread turns records into JSON,
 //! detects events and writes the MCAP file. If the queue is full the loop **waits** (no
-//! message is ever dropped) and counts the wait: [`RecordStats::queue_full_waits`], shown
+//! message is ever dropped) and counts the waits: [`RecordStats::queue_full_waits`], shown
 //! in the run summary and in the `irb6_recording` metadata.
 //!
 //! # A killed run
@@ -107,7 +107,8 @@ pub const LOG_SCHEMA: &str = r#"{
 pub struct RecordConfig {
     /// Target uncompressed chunk size, bytes (≥ 1024).
     pub chunk_size_bytes: u64,
-    /// Capacity of the loop → writer queue, records (≥ 1).
+    /// Capacity of the loop → writer queue, records (≥ 1; rounded up to whole batches of
+    /// [`BATCH`]).
     pub queue_capacity: usize,
 }
 
@@ -129,8 +130,8 @@ pub struct RecordStats {
     pub state_messages: u64,
     /// `foxglove.Log` messages.
     pub log_messages: u64,
-    /// Cycles at which the loop found the queue full and waited for the writer (0 = the
-    /// writer always kept up).
+    /// Times the loop found the queue full and waited for the writer (one per batch of
+    /// [`BATCH`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
 }
 
@@ -148,7 +149,7 @@ impl std::fmt::Display for RecordStats {
         } else {
             write!(
                 f,
-                "WRITER FELL BEHIND: the loop waited for it at {} cycles (nothing dropped)",
+                "WRITER FELL BEHIND: the loop waited for it {} times (nothing dropped)",
                 self.queue_full_waits
             )
         }
@@ -158,11 +159,26 @@ impl std::fmt::Display for RecordStats {
 // records travel by value through the queue: no allocation per cycle (no Box)
 #[allow(clippy::large_enum_variant)]
 enum Msg {
-    Begin { index: usize, label: String },
-    Cycle { rec: StateRecord, contact_n: f64 },
-    End { error: Option<String> },
-    Finish { queue_full_waits: u64 },
+    Begin {
+        index: usize,
+        label: String,
+    },
+    /// `n` cycles (record, contact force) of a batch
+    Cycles {
+        batch: Batch,
+        n: usize,
+    },
+    End {
+        error: Option<String>,
+    },
+    Finish {
+        queue_full_waits: u64,
+    },
 }
+
+/// Records per queue entry: batching spares the writer a wake-up per cycle.
+pub const BATCH: usize = 32;
+type Batch = [(StateRecord, f64); BATCH];
 
 /// Records a run into an MCAP file through a writer thread (module docs).
 #[derive(Debug)]
@@ -172,6 +188,8 @@ pub struct Recorder {
     path: PathBuf,
     queue_full_waits: u64,
     writer_gone: bool,
+    batch: Batch,
+    n: usize,
 }
 
 fn out_err(path: &Path, e: impl std::fmt::Display) -> SimError {
@@ -209,6 +227,8 @@ impl Recorder {
         let mut w = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(cfg.chunk_size_bytes))
+            // zstd level 1: the fastest (the writer shares the machine with the loop)
+            .compression_level(1)
             .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(64 * 1024, file))
             .map_err(|e| out_err(path, e))?;
@@ -244,7 +264,7 @@ impl Recorder {
             metadata: meta,
         })
         .map_err(|e| out_err(path, e))?;
-        let (tx, rx) = sync_channel(cfg.queue_capacity);
+        let (tx, rx) = sync_channel(cfg.queue_capacity.div_ceil(BATCH));
         let p = path.to_path_buf();
         let handle = std::thread::Builder::new()
             .name("mcap-writer".to_owned())
@@ -274,6 +294,8 @@ impl Recorder {
             path: path.to_path_buf(),
             queue_full_waits: 0,
             writer_gone: false,
+            batch: [(StateRecord::default(), 0.0); BATCH],
+            n: 0,
         })
     }
 
@@ -281,6 +303,14 @@ impl Recorder {
     #[must_use]
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    fn flush_batch(&mut self) {
+        if self.n > 0 {
+            let (batch, n) = (self.batch, self.n);
+            self.n = 0;
+            self.send(Msg::Cycles { batch, n });
+        }
     }
 
     fn send(&mut self, m: Msg) {
@@ -306,6 +336,7 @@ impl Recorder {
     /// # Errors
     /// [`SimError::Output`] for any write error of the writer thread.
     pub fn finish(mut self) -> Result<RecordStats, SimError> {
+        self.flush_batch();
         let waits = self.queue_full_waits;
         self.send(Msg::Finish {
             queue_full_waits: waits,
@@ -324,6 +355,7 @@ impl Drop for Recorder {
     fn drop(&mut self) {
         // not finished: let the writer close the file properly (summary included)
         if self.tx.is_some() {
+            self.flush_batch();
             let waits = self.queue_full_waits;
             self.send(Msg::Finish {
                 queue_full_waits: waits,
@@ -344,12 +376,14 @@ impl CycleObserver for Recorder {
         });
     }
     fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
-        self.send(Msg::Cycle {
-            rec: *rec,
-            contact_n: contact_normal_n,
-        });
+        self.batch[self.n] = (*rec, contact_normal_n);
+        self.n += 1;
+        if self.n == BATCH {
+            self.flush_batch();
+        }
     }
     fn end_variant(&mut self, _index: usize, outcome: Result<usize, &SimError>) {
+        self.flush_batch();
         self.send(Msg::End {
             error: outcome.err().map(ToString::to_string),
         });
@@ -587,7 +621,11 @@ fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordStats, SimEr
     loop {
         match rx.recv() {
             Ok(Msg::Begin { index, label }) => w.begin(index, &label)?,
-            Ok(Msg::Cycle { rec, contact_n }) => w.cycle(&rec, contact_n)?,
+            Ok(Msg::Cycles { batch, n }) => {
+                for (rec, contact_n) in &batch[..n] {
+                    w.cycle(rec, *contact_n)?;
+                }
+            }
             Ok(Msg::End { error }) => w.end(error.as_deref())?,
             Ok(Msg::Finish { queue_full_waits }) => return w.finish(queue_full_waits),
             // cannot happen (`finish` and `Drop` send `Finish` first); close the file anyway
@@ -740,14 +778,10 @@ fn fields<'a>(
 }
 
 fn push_f64(buf: &mut Vec<u8>, x: f64) {
-    use std::io::Write as _;
-    // non-finite values become null (JSON has no NaN); the schema allows null for floats.
-    // `{:?}` is the shortest text that reads back to the same f64 ("1e-7", "0.5", "3.0").
-    if x.is_finite() {
-        let _ = write!(buf, "{x:?}");
-    } else {
-        buf.extend_from_slice(b"null");
-    }
+    // serde_json writes the shortest text that reads back to the same f64 (ryu: "1e-7",
+    // "0.5", "3.0") and `null` for a non-finite value (JSON has no NaN; the schema allows
+    // null for floats)
+    let _ = serde_json::to_writer(&mut *buf, &x);
 }
 
 /// Writes the JSON message of one cycle (see [`state_schema`]) into `buf` (cleared first);

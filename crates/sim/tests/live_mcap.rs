@@ -258,3 +258,50 @@ fn a_sigkilled_run_leaves_a_file_readable_up_to_its_last_finished_chunk() {
     assert!(logs >= 1, "the start log is in the first chunk");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn sim_monitor_prints_the_live_values_of_a_run() {
+    use std::io::{BufRead, BufReader};
+    let service = format!("irb6/test-monitor/{}", std::process::id());
+    let sc = Scenario::load("fig5_2").unwrap();
+    let expected = (sc.duration_s / sc.controller_dt_s).round() as usize * sc.variants.len();
+    let mut mon = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(["monitor", &service, "--idle-exit", "5", "--count"])
+        .arg(expected.to_string())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait until it listens (history 0)
+    let mut err = BufReader::new(mon.stderr.take().unwrap());
+    let mut line = String::new();
+    err.read_line(&mut line).unwrap();
+    assert!(line.contains("listening"), "{line}");
+    let dir = tmp("monitor");
+    let run = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args([
+            "run",
+            "fig5_2",
+            "--quiet",
+            "--realtime",
+            "20",
+            "--live",
+            &service,
+        ])
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let out = mon.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains(&format!("received {expected} records (0 sequence gaps)")),
+        "{text}"
+    );
+    // a header and value lines
+    assert!(text.lines().next().unwrap().contains("Fz_n"));
+    assert!(text.lines().count() > 5, "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,86 @@
+//! The recorder's per-cycle path allocates nothing on the loop's thread (counting global
+//! allocator, per thread; the MCAP writer thread is not counted); the live publisher's
+//! allocates only what iceoryx2 0.10 allocates per loan (one small block), and neither blocks
+//! with a subscriber that never reads.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use firmware::StateRecord;
+use sim::observe::CycleObserver;
+use sim::scenario::Scenario;
+
+thread_local! {
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+struct Counting;
+
+// Forwards to the system allocator and counts allocations made on this thread.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn allocations(f: impl FnOnce()) -> u64 {
+    let before = COUNT.with(Cell::get);
+    f();
+    COUNT.with(Cell::get) - before
+}
+
+#[test]
+fn recorder_cycles_do_not_allocate_publisher_only_iceoryx2s_loan() {
+    let sc = Scenario::load("fig5_2").unwrap();
+    let dir = std::env::temp_dir().join(format!("sim-alloc-live-{}", std::process::id()));
+    let mut rec =
+        sim::record::Recorder::start(&dir.join("run.mcap"), &sc, 1, Default::default()).unwrap();
+    let service = format!("irb6/test-alloc/{}", std::process::id());
+    let mut live = sim::live::LivePublisher::new(&service).unwrap();
+    // a subscriber that never reads (stalled): the publisher must still not allocate or block
+    let _stalled = sim::live::LiveSubscriber::new(&service).unwrap();
+    rec.begin_variant(0, &sc.variants[0]);
+    live.begin_variant(0, &sc.variants[0]);
+    let mut r = StateRecord::default();
+    // warm-up: first loans and the first queue entries
+    for n in 0..64 {
+        r.time_s = f64::from(n) * 0.0049;
+        rec.cycle(&r, 0.0);
+        live.cycle(&r, 0.0);
+    }
+    let n_rec = allocations(|| {
+        for n in 64..1064 {
+            r.time_s = f64::from(n) * 0.0049;
+            r.cycle = n as u64;
+            rec.cycle(&r, 1.0);
+        }
+    });
+    let n_live = allocations(|| {
+        for n in 1064..2064 {
+            r.time_s = f64::from(n) * 0.0049;
+            r.cycle = n as u64;
+            live.cycle(&r, 1.0);
+        }
+    });
+    assert_eq!(n_rec, 0, "recorder allocations in 1000 cycles");
+    // iceoryx2 0.10's `Publisher::loan_uninit` itself allocates one small shared state per
+    // sample (upstream; `send_copy` goes through it too): pinned so a change shows up
+    assert!(
+        n_live <= 1000,
+        "publisher allocations in 1000 cycles: {n_live}"
+    );
+    assert_eq!(live.stats().published, 1064, "{}", live.stats());
+    rec.end_variant(0, Ok(1064));
+    let stats = rec.finish().unwrap();
+    assert_eq!(stats.state_messages, 1064);
+    std::fs::remove_dir_all(&dir).ok();
+}
