@@ -8,7 +8,9 @@
 //! Main types: [`robot::RobotFile`] (all plant parameters, `robots/irb6.toml`),
 //! [`plant::MotorAxis`] / [`plant::JointModel`], [`environment::Surface`], [`jr3::Jr3`],
 //! [`clock::Clock`], [`scenario::Scenario`], [`run::run`] → [`run::RunResult`]
-//! (`write`, `summary`, `metrics_json`), [`metrics::Metrics`].
+//! (`write`, `summary`, `metrics_json`), [`metrics::Metrics`]; [`run::run_observed`] with a
+//! [`observe::CycleObserver`]: [`record::Recorder`] (`run.mcap`), [`live::LivePublisher`]
+//! (iceoryx2), [`observe::Pacer`] (`--realtime`).
 //!
 //! ```
 //! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();

@@ -179,6 +179,9 @@ fn a_subscriber_in_another_process_receives_every_cycle_in_order() {
         assert!(t0.elapsed() < Duration::from_secs(120), "run did not end");
         std::thread::sleep(Duration::from_micros(500));
     }
+    let wall_s = t0.elapsed().as_secs_f64();
+    // --realtime 20: 2 × 14 s simulated take at least 1.4 s
+    assert!(wall_s >= 1.35, "paced run took {wall_s} s");
     let out = child.wait_with_output().unwrap();
     assert!(
         out.status.success(),
