@@ -446,6 +446,9 @@ def test_robot_params_round_trip_and_pickle():
     assert r2 == r and r2.dh_mm["a2_mm"] == 460.0 and r2.gears["k5b"] == 1.7
     assert r2 != irb6.Robot()
     assert abs(irb6.Robot().reach_mm - (450 + 670 + 95)) < 1e-12
+    cfg = irb6.VelocityConfig(rotation_length_mm=250.0, max_damping_mm=20.0)
+    back = pickle.loads(pickle.dumps(cfg))
+    assert back == cfg and back.rotation_length_mm == 250.0 and back != irb6.VelocityConfig()
 
 
 def test_help_is_useful():

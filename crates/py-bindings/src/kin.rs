@@ -65,6 +65,26 @@ impl VelocityConfig {
         self.inner.max_damping_mm()
     }
 
+    /// Pickle support.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let cls = py.get_type::<Self>();
+        let c = &self.inner;
+        (
+            cls,
+            (
+                c.rotation_length_mm(),
+                c.manipulability_threshold(),
+                c.max_damping_mm(),
+            ),
+        )
+            .into_pyobject(py)
+            .map(Bound::into_any)
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "VelocityConfig(rotation_length_mm={}, manipulability_threshold={}, max_damping_mm={})",
