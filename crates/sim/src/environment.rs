@@ -15,8 +15,17 @@ pub struct Surface {
     pub friction_coefficient: f64,
     /// Viscous tangential friction, N·s/mm.
     pub viscous_n_s_per_mm: f64,
-    /// Speed below which Coulomb friction is regularised (linear), mm/s.
+    /// Speed below which Coulomb friction is regularised (linear), mm/s. Used only without a
+    /// stick stiffness.
     pub stick_speed_mm_s: f64,
+    /// Tangential stiffness of the sticking contact, N/mm (0: regularised Coulomb only). With
+    /// it, [`Surface::contact_with_stick`] runs an elasto-plastic (reset-spring) friction law:
+    /// the tangential force is `−k_t δ` (δ the tangential displacement from the stick anchor)
+    /// while `k_t |δ| ≤ μ F_n`; beyond, the anchor is dragged along and the force is Coulomb
+    /// `μ F_n`. Viscous friction acts on top.
+    pub stick_stiffness_n_per_mm: f64,
+    /// Stick anchor (state of [`Surface::contact_with_stick`]), mm; `None` out of contact.
+    pub anchor_mm: Option<[f64; 3]>,
 }
 
 /// Contact result.
@@ -53,7 +62,49 @@ impl Surface {
             friction_coefficient: 0.0,
             viscous_n_s_per_mm: 0.0,
             stick_speed_mm_s: 1.0,
+            stick_stiffness_n_per_mm: 0.0,
+            anchor_mm: None,
         }
+    }
+
+    /// As [`Surface::contact`], with the elasto-plastic stick law when
+    /// `stick_stiffness_n_per_mm > 0` (updates the anchor; drops it when contact is lost).
+    pub fn contact_with_stick(&mut self, p_mm: &[f64; 3], v_mm_s: &[f64; 3]) -> Contact {
+        let kt = self.stick_stiffness_n_per_mm;
+        if !(kt > 0.0 && kt.is_finite()) {
+            return self.contact(p_mm, v_mm_s);
+        }
+        let mut frictionless = *self;
+        frictionless.friction_coefficient = 0.0;
+        let mut c = frictionless.contact(p_mm, v_mm_s);
+        if c.normal_n <= 0.0 || !c.depth_mm.is_finite() {
+            self.anchor_mm = None;
+            return c;
+        }
+        let n = self.normal;
+        let a = *self.anchor_mm.get_or_insert(*p_mm);
+        let d = [p_mm[0] - a[0], p_mm[1] - a[1], p_mm[2] - a[2]];
+        let dn = dot(&d, &n);
+        let dt = [d[0] - dn * n[0], d[1] - dn * n[1], d[2] - dn * n[2]];
+        let len = dot(&dt, &dt).sqrt();
+        let limit = self.friction_coefficient * c.normal_n;
+        let mut ft = kt * len;
+        if ft > limit && len > 0.0 {
+            // slip: drag the anchor so that the spring carries exactly μ F_n
+            let keep = limit / kt / len;
+            self.anchor_mm = Some([
+                p_mm[0] - dt[0] * keep,
+                p_mm[1] - dt[1] * keep,
+                p_mm[2] - dt[2] * keep,
+            ]);
+            ft = limit;
+        }
+        if len > 0.0 {
+            for k in 0..3 {
+                c.force_on_tool_n[k] -= ft * dt[k] / len;
+            }
+        }
+        c
     }
 
     /// Tilts the normal by `angle_rad` about the base x axis (the §5.2 tilted table).
@@ -134,6 +185,41 @@ mod tests {
         assert!((c.normal_n - 40.0).abs() < 1e-12);
         assert!((c.force_on_tool_n[1] + (12.0 + 1.0)).abs() < 1e-12);
         let t = Surface::new([0.0; 3], [0.0, 0.0, 1.0], 10.0).tilted_about_x(3f64.to_radians());
+        // plane z = tan(3°)·y: the tilted table rises towards +y
+        let y = 100.0;
+        assert!(
+            t.contact(&[0.0, y, y * 3f64.to_radians().tan() - 1e-6], &[0.0; 3])
+                .depth_mm
+                > 0.0
+        );
+        assert!(
+            t.contact(&[0.0, y, y * 3f64.to_radians().tan() + 1e-6], &[0.0; 3])
+                .depth_mm
+                < 0.0
+        );
         assert!((t.normal[2] - 3f64.to_radians().cos()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn stick_is_a_spring_until_mu_fn_then_coulomb() {
+        let mut s = Surface::new([0.0; 3], [0.0, 0.0, 1.0], 10.0);
+        s.friction_coefficient = 0.5;
+        s.stick_stiffness_n_per_mm = 25.0;
+        // 40 N normal; first contact sets the anchor
+        let c = s.contact_with_stick(&[0.0, 0.0, -4.0], &[0.0; 3]);
+        assert_eq!(c.force_on_tool_n[1], 0.0);
+        // 0.4 mm along y: spring force 10 N < μ Fn = 20 N, opposing the displacement
+        let c = s.contact_with_stick(&[0.0, 0.4, -4.0], &[0.0; 3]);
+        assert!((c.force_on_tool_n[1] + 10.0).abs() < 1e-12);
+        // 2 mm: slips, the force is limited to 20 N and the anchor follows
+        let c = s.contact_with_stick(&[0.0, 2.0, -4.0], &[0.0; 3]);
+        assert!((c.force_on_tool_n[1] + 20.0).abs() < 1e-12);
+        assert!((s.anchor_mm.unwrap()[1] - 1.2).abs() < 1e-12);
+        // back by 0.8 mm: the spring is relaxed exactly (no hysteresis jump)
+        let c = s.contact_with_stick(&[0.0, 1.2, -4.0], &[0.0; 3]);
+        assert!(c.force_on_tool_n[1].abs() < 1e-12);
+        // lifting off drops the anchor
+        let _ = s.contact_with_stick(&[0.0, 1.2, 1.0], &[0.0; 3]);
+        assert_eq!(s.anchor_mm, None);
     }
 }

@@ -30,6 +30,7 @@ pub mod drive;
 pub mod environment;
 pub mod error;
 pub mod fig5;
+pub mod fig52;
 pub mod jr3;
 pub mod metrics;
 pub mod plant;

@@ -9,7 +9,7 @@ use crate::error::SimError;
 use crate::metrics::{self, Metrics};
 use crate::robot::RobotFile;
 use crate::scenario::{Kind, Scenario, Variant};
-use crate::trace::{self, Row};
+use crate::trace::{self, Row, Row3};
 
 /// One finished variant.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,6 +18,8 @@ pub struct VariantResult {
     pub variant: Variant,
     /// Its trace (one row per controller cycle).
     pub rows: Vec<Row>,
+    /// Its three-axis trace (`firmware_3axis` scenarios; empty otherwise).
+    pub axes: Vec<Row3>,
     /// Its metrics.
     pub metrics: Metrics,
 }
@@ -67,18 +69,23 @@ pub fn run(sc: &Scenario, seed: u64, progress: &mut dyn FnMut(f64)) -> Result<Ru
     let mut out = Vec::new();
     for (i, v) in sc.variants.iter().enumerate() {
         let mut p = |f: f64| progress((i as f64 + f) / n);
-        let rows = match sc.kind {
-            Kind::Chapter4 => {
-                chapter4::run_variant(sc, v, &robot, seed.wrapping_add(i as u64), &mut p)?
-            }
-            Kind::Firmware1dof => {
-                crate::fig5::run_variant(sc, v, &robot, seed.wrapping_add(i as u64), &mut p)?
-            }
+        let s = seed.wrapping_add(i as u64);
+        let (rows, axes) = match sc.kind {
+            Kind::Chapter4 => (chapter4::run_variant(sc, v, &robot, s, &mut p)?, Vec::new()),
+            Kind::Firmware1dof => (
+                crate::fig5::run_variant(sc, v, &robot, s, &mut p)?,
+                Vec::new(),
+            ),
+            Kind::Firmware3axis => crate::fig52::run_variant(sc, v, &robot, s, &mut p)?,
         };
-        let metrics = metrics::compute(&rows);
+        let mut metrics = metrics::compute(&rows);
+        if sc.kind == Kind::Firmware3axis {
+            metrics.three_axis = Some(metrics::compute3(&axes, sc));
+        }
         out.push(VariantResult {
             variant: v.clone(),
             rows,
+            axes,
             metrics,
         });
     }
@@ -143,6 +150,10 @@ impl RunResult {
         format!("trace_{i}_{}.csv", slug(&v.label))
     }
 
+    fn csv3_name(i: usize, v: &Variant) -> String {
+        format!("axes_{i}_{}.csv", slug(&v.label))
+    }
+
     /// Writes `metrics.json`, one CSV per variant and the plots into `dir` (created).
     ///
     /// # Errors
@@ -161,6 +172,11 @@ impl RunResult {
             let p = dir.join(Self::csv_name(i, &v.variant));
             std::fs::write(&p, trace::to_csv(&v.rows)).map_err(|e| werr(&p, &e))?;
             files.push(p);
+            if !v.axes.is_empty() {
+                let p = dir.join(Self::csv3_name(i, &v.variant));
+                std::fs::write(&p, trace::to_csv3(&v.axes)).map_err(|e| werr(&p, &e))?;
+                files.push(p);
+            }
         }
         files.extend(crate::plot::draw_all(self, dir)?);
         Ok(files)
@@ -180,7 +196,7 @@ impl RunResult {
             sc.expected_f_mm(),
             match sc.kind {
                 crate::scenario::Kind::Chapter4 => " (f converges here, (3.7))",
-                crate::scenario::Kind::Firmware1dof => {
+                crate::scenario::Kind::Firmware1dof | crate::scenario::Kind::Firmware3axis => {
                     " (rigid-arm value; the arm's compliance and sag shift f)"
                 }
             },
@@ -205,6 +221,9 @@ impl RunResult {
                 m.final_kd_mm_s_per_n,
                 if m.contact_lost { ", CONTACT LOST" } else { "" }
             );
+            if let Some(a) = &m.three_axis {
+                let _ = writeln!(s, "      {}", a.summary());
+            }
         }
         s
     }

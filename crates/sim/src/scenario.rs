@@ -23,6 +23,11 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("fig5_2", include_str!("../scenarios/fig5_2.toml")),
     ("fig5_3", include_str!("../scenarios/fig5_3.toml")),
     ("fig5_4", include_str!("../scenarios/fig5_4.toml")),
+    ("fig5_5", include_str!("../scenarios/fig5_5.toml")),
+    ("fig5_6", include_str!("../scenarios/fig5_6.toml")),
+    ("fig5_7", include_str!("../scenarios/fig5_7.toml")),
+    ("fig5_8", include_str!("../scenarios/fig5_8.toml")),
+    ("fig5_10", include_str!("../scenarios/fig5_10.toml")),
 ];
 
 /// The scenario `sim` runs without arguments.
@@ -39,6 +44,40 @@ pub enum Kind {
     /// (5.1)) against the emulated PC and the full five-axis plant ([`crate::twin::Twin`]).
     #[serde(rename = "firmware_1dof")]
     Firmware1dof,
+    /// §5.2: the real firmware in mode `Force3Axis` (or the `PidForce` baseline), 120 Hz,
+    /// filter (5.2), velocity control through the pseudo-inverse, LM628 velocity mode, against
+    /// the twin with a (tilted, frictional) table.
+    #[serde(rename = "firmware_3axis")]
+    Firmware3axis,
+}
+
+/// The force law of a `firmware_3axis` run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceLaw {
+    /// Three adaptive impedance axes (`firmware::Command::Force3Axis`).
+    Adaptive,
+    /// The plain PID force baseline along z (`firmware::Command::PidForce`, Fig. 5.10).
+    Pid,
+}
+
+/// The §5.2 task of a `firmware_3axis` scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Task3 {
+    /// Reference force in base axes (force the tool exerts; pressing down is `F_z < 0`), N.
+    pub reference_n: [f64; 3],
+    /// Path of x, y once in contact (`None`: hold).
+    pub path: Option<firmware::Path>,
+    /// Time in contact before the path starts, s.
+    pub path_delay_s: f64,
+    /// MRAC gains `a1, a2, b1, b2, c1, c2, wp, wd` (default: the §5.2 preset).
+    pub gains: mrac::MracGains,
+    /// Impedance of the lateral axes along a path, `m, b, k`.
+    pub lateral_impedance: [f64; 3],
+    /// PID baseline gains `kp mm/N, ki mm/(N·s), kd mm·s/N, output limit mm, derivative τ s`.
+    pub pid: [f64; 5],
+    /// `|F_z|` above which the PID baseline stops its approach ramp, N.
+    pub pid_contact_threshold_n: f64,
 }
 
 /// Joint of the chapter-4 chain.
@@ -63,6 +102,12 @@ pub enum Plot {
     Adaptive,
     /// `e`, `em`, `ė`, `ėm`.
     Error,
+    /// Three-axis runs: `Fx`, `Fy`, `Fz` with their references.
+    Force3,
+    /// Three-axis runs: `x`, `y`, `z` with the commanded point and `XC`.
+    Position3,
+    /// Three-axis runs: the xy path against the commanded one (equal axis scaling).
+    PathXy,
 }
 
 #[derive(Debug, Deserialize)]
@@ -83,7 +128,33 @@ struct RawScenario {
     #[serde(default)]
     firmware: Option<RawFirmware>,
     #[serde(default)]
+    task: Option<RawTask>,
+    #[serde(default)]
     variant: Vec<RawVariant>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTask {
+    reference_n: Spanned<[f64; 3]>,
+    #[serde(default)]
+    line_mm: Option<Spanned<[f64; 3]>>,
+    #[serde(default)]
+    circle_center_offset_mm: Option<Spanned<[f64; 2]>>,
+    #[serde(default)]
+    circle_sweep_deg: Option<Spanned<f64>>,
+    #[serde(default)]
+    path_speed_mm_s: Option<Spanned<f64>>,
+    #[serde(default)]
+    path_delay_s: Option<Spanned<f64>>,
+    #[serde(default)]
+    gains: Option<Spanned<[f64; 8]>>,
+    #[serde(default)]
+    lateral_impedance: Option<Spanned<[f64; 3]>>,
+    #[serde(default)]
+    pid: Option<Spanned<[f64; 5]>>,
+    #[serde(default)]
+    pid_contact_threshold_n: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -147,6 +218,16 @@ struct RawSurface {
     stiffness_n_per_mm: Spanned<f64>,
     #[serde(default)]
     damping_n_s_per_mm: Option<Spanned<f64>>,
+    #[serde(default)]
+    tilt_deg: Option<Spanned<f64>>,
+    #[serde(default)]
+    friction_coefficient: Option<Spanned<f64>>,
+    #[serde(default)]
+    viscous_n_s_per_mm: Option<Spanned<f64>>,
+    #[serde(default)]
+    stick_speed_mm_s: Option<Spanned<f64>>,
+    #[serde(default)]
+    stick_stiffness_n_per_mm: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -170,6 +251,8 @@ struct RawVariant {
     zeta: Option<Spanned<f64>>,
     #[serde(default)]
     omega_rad_s: Option<Spanned<f64>>,
+    #[serde(default)]
+    law: Option<ForceLaw>,
 }
 
 /// One run of a scenario (a curve in its figures).
@@ -187,6 +270,8 @@ pub struct Variant {
     pub zeta: f64,
     /// Reference-model natural frequency, rad/s.
     pub omega_rad_s: f64,
+    /// Force law (`firmware_3axis` only; others: adaptive).
+    pub law: ForceLaw,
 }
 
 /// A validated scenario.
@@ -222,10 +307,22 @@ pub struct Scenario {
     pub surface_stiffness_n_per_mm: f64,
     /// Surface damping, N·s/mm.
     pub surface_damping_n_s_per_mm: f64,
+    /// Table tilt about the base x axis, degrees (§5.2: 3°).
+    pub surface_tilt_deg: f64,
+    /// Coulomb friction coefficient of the surface, 1.
+    pub friction_coefficient: f64,
+    /// Viscous tangential friction, N·s/mm.
+    pub viscous_n_s_per_mm: f64,
+    /// Speed below which Coulomb friction is regularised (linear), mm/s.
+    pub stick_speed_mm_s: f64,
+    /// Tangential stiffness of the sticking contact, N/mm (0: regularised Coulomb only).
+    pub stick_stiffness_n_per_mm: f64,
     /// The runs (at least one).
     pub variants: Vec<Variant>,
-    /// Firmware settings (kind `firmware_1dof`).
+    /// Firmware settings (kinds `firmware_1dof`, `firmware_3axis`).
     pub firmware: Option<FirmwareSettings>,
+    /// The §5.2 task (kind `firmware_3axis`).
+    pub task: Option<Task3>,
 }
 
 struct Ctx<'a> {
@@ -285,6 +382,154 @@ impl Ctx<'_> {
 
 fn pos(x: f64) -> bool {
     x > 0.0
+}
+
+fn parse_task(cx: &Ctx<'_>, t: &RawTask) -> Result<Task3, SimError> {
+    let bad = |span: Range<usize>, field: &str, value: String, unit, reason| SimError::Invalid {
+        file: cx.file.to_owned(),
+        line: cx.line(&span),
+        field: format!("task.{field}"),
+        value,
+        unit,
+        reason,
+    };
+    let r = *t.reference_n.get_ref();
+    if !r.iter().all(|x| x.is_finite() && x.abs() <= 220.0) {
+        return Err(bad(
+            t.reference_n.span(),
+            "reference_n",
+            format!("{r:?}"),
+            "N",
+            "components must be finite and within the JR3 range ±220 N",
+        ));
+    }
+    let speed = match &t.path_speed_mm_s {
+        Some(v) => Some(cx.check(
+            v,
+            "task.path_speed_mm_s",
+            "mm/s",
+            |x| x > 0.0 && x <= 500.0,
+            "must be in (0, 500] mm/s",
+        )?),
+        None => None,
+    };
+    let path = match (&t.line_mm, &t.circle_center_offset_mm) {
+        (Some(_), Some(c)) => {
+            return Err(bad(
+                c.span(),
+                "circle_center_offset_mm",
+                format!("{:?}", c.get_ref()),
+                "mm",
+                "give either line_mm or a circle, not both",
+            ));
+        }
+        (Some(l), None) => {
+            let d = *l.get_ref();
+            if !d.iter().all(|x| x.is_finite() && x.abs() <= 500.0) {
+                return Err(bad(
+                    l.span(),
+                    "line_mm",
+                    format!("{d:?}"),
+                    "mm",
+                    "components must be finite and within ±500 mm",
+                ));
+            }
+            Some(firmware::Path::Line {
+                delta_mm: d,
+                speed_mm_s: speed.unwrap_or(100.0),
+            })
+        }
+        (None, Some(c)) => {
+            let o = *c.get_ref();
+            if !o.iter().all(|x| x.is_finite() && x.abs() <= 300.0) || o[0].hypot(o[1]) < 1.0 {
+                return Err(bad(
+                    c.span(),
+                    "circle_center_offset_mm",
+                    format!("{o:?}"),
+                    "mm",
+                    "must be finite, within ±300 mm, radius ≥ 1 mm",
+                ));
+            }
+            let sweep = match &t.circle_sweep_deg {
+                Some(v) => cx.check(
+                    v,
+                    "task.circle_sweep_deg",
+                    "deg",
+                    |x| x != 0.0 && x.abs() <= 3600.0,
+                    "must be non-zero and within ±3600°",
+                )?,
+                None => 360.0,
+            };
+            Some(firmware::Path::Circle {
+                center_offset_mm: o,
+                sweep_rad: sweep.to_radians(),
+                speed_mm_s: speed.unwrap_or(30.0),
+            })
+        }
+        (None, None) => None,
+    };
+    let delay = match &t.path_delay_s {
+        Some(v) => cx.check(v, "task.path_delay_s", "s", |x| x >= 0.0, "must be ≥ 0")?,
+        None => 1.0,
+    };
+    let gains = match &t.gains {
+        Some(g) => {
+            let a = *g.get_ref();
+            if !a.iter().all(|x| x.is_finite() && *x > 0.0) {
+                return Err(bad(
+                    g.span(),
+                    "gains",
+                    format!("{a:?}"),
+                    "[a1, a2, b1, b2, c1, c2, wp, wd]",
+                    "all gains must be finite and > 0",
+                ));
+            }
+            mrac::MracGains {
+                a1: a[0],
+                a2: a[1],
+                b1: a[2],
+                b2: a[3],
+                c1: a[4],
+                c2: a[5],
+                wp: a[6],
+                wd: a[7],
+            }
+        }
+        None => mrac::MracGains::THESIS_SEC5_2,
+    };
+    let lateral = match &t.lateral_impedance {
+        Some(v) => cx.check3(v, "task.lateral_impedance")?,
+        None => [1.0, 6.32, 10.0],
+    };
+    let pid = match &t.pid {
+        Some(v) => {
+            let a = *v.get_ref();
+            if !a.iter().all(|x| x.is_finite() && *x >= 0.0) || a[3] <= 0.0 {
+                return Err(bad(
+                    v.span(),
+                    "pid",
+                    format!("{a:?}"),
+                    "[mm/N, mm/(N·s), mm·s/N, mm, s]",
+                    "gains must be finite and ≥ 0, the output limit > 0",
+                ));
+            }
+            a
+        }
+        None => [0.05, 0.5, 0.0, 50.0, 0.0],
+    };
+    let thr = match &t.pid_contact_threshold_n {
+        Some(v) => cx.check(v, "task.pid_contact_threshold_n", "N", pos, "must be > 0")?,
+        None => 1.0,
+    };
+    Ok(Task3 {
+        reference_n: r,
+        path,
+        path_delay_s: delay,
+        gains,
+        lateral_impedance: lateral,
+        pid,
+        pid_contact_threshold_n: thr,
+    })
 }
 
 impl Scenario {
@@ -452,7 +697,7 @@ impl Scenario {
                 }
                 (j.model, plant_dt, None)
             }
-            Kind::Firmware1dof => {
+            Kind::Firmware1dof | Kind::Firmware3axis => {
                 if start != 0.0 {
                     return Err(SimError::Invalid {
                         file: file.to_owned(),
@@ -464,10 +709,7 @@ impl Scenario {
                     });
                 }
                 let f = raw.firmware.as_ref().ok_or_else(|| {
-                    missing(
-                        "firmware",
-                        "firmware_1dof scenarios need a [firmware] table",
-                    )
+                    missing("firmware", "firmware scenarios need a [firmware] table")
                 })?;
                 let plant_dt = cx.check(
                     &f.plant_dt_s,
@@ -502,6 +744,7 @@ impl Scenario {
             impedance,
             zeta,
             omega_rad_s: omega,
+            law: ForceLaw::Adaptive,
         };
         let mut variants = Vec::new();
         for (i, v) in raw.variant.iter().enumerate() {
@@ -529,11 +772,84 @@ impl Scenario {
             if let Some(s) = &v.omega_rad_s {
                 x.omega_rad_s = cx.check(s, &p("omega_rad_s"), "rad/s", pos, "must be > 0")?;
             }
+            if let Some(l) = v.law {
+                x.law = l;
+            }
             variants.push(x);
         }
         if variants.is_empty() {
             variants.push(base);
         }
+        let opt = |v: &Option<Spanned<f64>>,
+                   field: &str,
+                   unit: &'static str,
+                   ok: fn(f64) -> bool,
+                   reason: &'static str,
+                   default: f64| match v {
+            Some(v) => cx.check(v, field, unit, ok, reason),
+            None => Ok(default),
+        };
+        let sf = &raw.surface;
+        let tilt = opt(
+            &sf.tilt_deg,
+            "surface.tilt_deg",
+            "deg",
+            |x| x.abs() <= 30.0,
+            "must be within ±30°",
+            0.0,
+        )?;
+        let mu = opt(
+            &sf.friction_coefficient,
+            "surface.friction_coefficient",
+            "1",
+            |x| (0.0..=2.0).contains(&x),
+            "must be in [0, 2]",
+            0.0,
+        )?;
+        let visc = opt(
+            &sf.viscous_n_s_per_mm,
+            "surface.viscous_n_s_per_mm",
+            "N·s/mm",
+            |x| x >= 0.0,
+            "must be ≥ 0",
+            0.0,
+        )?;
+        let stick = opt(
+            &sf.stick_speed_mm_s,
+            "surface.stick_speed_mm_s",
+            "mm/s",
+            pos,
+            "must be > 0",
+            1.0,
+        )?;
+        let kt = opt(
+            &sf.stick_stiffness_n_per_mm,
+            "surface.stick_stiffness_n_per_mm",
+            "N/mm",
+            |x| (0.0..=1000.0).contains(&x),
+            "must be in [0, 1000] N/mm",
+            0.0,
+        )?;
+        let task = match (raw.kind, &raw.task) {
+            (Kind::Firmware3axis, Some(t)) => Some(parse_task(&cx, t)?),
+            (Kind::Firmware3axis, None) => {
+                return Err(missing(
+                    "task",
+                    "firmware_3axis scenarios need a [task] table",
+                ));
+            }
+            (_, Some(t)) => {
+                return Err(SimError::Invalid {
+                    file: file.to_owned(),
+                    line: cx.line(&t.reference_n.span()),
+                    field: "task".into(),
+                    value: "(table)".into(),
+                    unit: "table",
+                    reason: "[task] belongs to firmware_3axis scenarios only",
+                });
+            }
+            (_, None) => None,
+        };
         Ok(Self {
             name: name.to_owned(),
             title: raw.title,
@@ -552,8 +868,14 @@ impl Scenario {
             surface_mm: xe,
             surface_stiffness_n_per_mm: ke,
             surface_damping_n_s_per_mm: de,
+            surface_tilt_deg: tilt,
+            friction_coefficient: mu,
+            viscous_n_s_per_mm: visc,
+            stick_speed_mm_s: stick,
+            stick_stiffness_n_per_mm: kt,
             variants,
             firmware,
+            task,
         })
     }
 

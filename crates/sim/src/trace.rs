@@ -72,3 +72,75 @@ pub fn to_csv(rows: &[Row]) -> String {
     }
     s
 }
+
+/// One controller cycle of a §5.2 three-axis run (firmware convention: forces the tool exerts
+/// on the environment in base axes, pressing down is `F_z < 0`; positions in base axes).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Row3 {
+    /// Time, s.
+    pub t_s: f64,
+    /// Contact force of the plant (noise-free), N.
+    pub force_n: [f64; 3],
+    /// Filtered force the firmware used, N.
+    pub force_filtered_n: [f64; 3],
+    /// Reference force, N.
+    pub fr_n: [f64; 3],
+    /// Tool point of the plant, mm.
+    pub x_mm: [f64; 3],
+    /// Desired (commanded) point: approach ramp, then the path, mm.
+    pub x_desired_mm: [f64; 3],
+    /// Control trajectory `XC` sent to the pseudo-inverse, mm.
+    pub xc_mm: [f64; 3],
+    /// Whether the firmware's path was running.
+    pub path_running: bool,
+    /// Contact flag of the firmware.
+    pub in_contact: bool,
+}
+
+/// CSV header matching [`to_csv3`].
+pub const CSV3_HEADER: &str = "t_s,fx_n,fy_n,fz_n,fx_filtered_n,fy_filtered_n,fz_filtered_n,frx_n,fry_n,frz_n,x_mm,y_mm,z_mm,xd_mm,yd_mm,zd_mm,xc_mm,yc_mm,zc_mm,path_running,in_contact";
+
+/// A three-axis trace as CSV text (full `f64` precision).
+#[must_use]
+pub fn to_csv3(rows: &[Row3]) -> String {
+    let mut s = String::with_capacity(rows.len() * 300 + 300);
+    s.push_str(CSV3_HEADER);
+    s.push('\n');
+    for r in rows {
+        let mut first = true;
+        for v in [
+            r.t_s,
+            r.force_n[0],
+            r.force_n[1],
+            r.force_n[2],
+            r.force_filtered_n[0],
+            r.force_filtered_n[1],
+            r.force_filtered_n[2],
+            r.fr_n[0],
+            r.fr_n[1],
+            r.fr_n[2],
+            r.x_mm[0],
+            r.x_mm[1],
+            r.x_mm[2],
+            r.x_desired_mm[0],
+            r.x_desired_mm[1],
+            r.x_desired_mm[2],
+            r.xc_mm[0],
+            r.xc_mm[1],
+            r.xc_mm[2],
+        ] {
+            if !first {
+                s.push(',');
+            }
+            first = false;
+            let _ = write!(s, "{v}");
+        }
+        let _ = writeln!(
+            s,
+            ",{},{}",
+            u8::from(r.path_running),
+            u8::from(r.in_contact)
+        );
+    }
+    s
+}

@@ -385,7 +385,8 @@ impl Twin {
         }
         self.contact = self
             .surface
-            .map_or_else(Contact::default, |s| s.contact(&p, &v));
+            .as_mut()
+            .map_or_else(Contact::default, |s| s.contact_with_stick(&p, &v));
         let mut f = self.contact.force_on_tool_n;
         f[2] -= self.tip_mass_kg * G_M_S2;
         for k in 0..5 {

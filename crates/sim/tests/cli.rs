@@ -11,7 +11,9 @@ fn list_help_and_exit_codes() {
     let out = sim().arg("list").output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for n in ["fig4_4", "fig4_10", "fig5_2", "fig5_4"] {
+    for n in [
+        "fig4_4", "fig4_10", "fig5_2", "fig5_4", "fig5_5", "fig5_6", "fig5_7", "fig5_8", "fig5_10",
+    ] {
         assert!(text.contains(n), "{text}");
     }
     for args in [
