@@ -7,8 +7,9 @@
 //!
 //! Main types: [`robot::RobotFile`] (all plant parameters, `robots/irb6.toml`),
 //! [`plant::MotorAxis`] / [`plant::JointModel`], [`environment::Surface`], [`jr3::Jr3`],
-//! [`clock::Clock`], [`scenario::Scenario`], [`run::run`] → [`run::RunResult`]
-//! (`write`, `summary`, `metrics_json`), [`metrics::Metrics`].
+//! [`clock::Clock`], [`scenario::Scenario`], [`fig5`] (§5.1) and [`fig52`] (§5.2: the real
+//! firmware's 3-axis force control and the PID baseline), [`run::run`] → [`run::RunResult`]
+//! (`write`, `summary`, `metrics_json`), [`metrics::Metrics`] / [`metrics::Metrics3`].
 //!
 //! ```
 //! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();

@@ -46,6 +46,8 @@ fn plant_contact_jr3_and_clock_do_not_allocate() {
     let mut axis = MotorAxis::new(robot.axes[2], 0.0);
     let mut s = Surface::new([0.0; 3], [0.0, 0.0, 1.0], 64.0);
     s.friction_coefficient = 0.3;
+    let mut stick = s;
+    stick.stick_stiffness_n_per_mm = 25.0;
     let mut jr3 = Jr3::new(Jr3Params::default(), 1);
     let mut clock = Clock::new();
     clock.add(50_000, 50_000).unwrap();
@@ -54,6 +56,7 @@ fn plant_contact_jr3_and_clock_do_not_allocate() {
         for i in 0..10_000 {
             axis.step_dac(1.0, 0.01, 5e-5);
             let c = s.contact(&[0.0, 0.0, -0.1], &[0.0, f64::from(i), 0.0]);
+            let _ = stick.contact_with_stick(&[0.0, 1e-3 * f64::from(i), -0.1], &[0.0; 3]);
             let r = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
             let v = jr3.volts(&jr3.physical(&c.force_on_tool_n, &r));
             assert!(v[2].is_finite());
