@@ -43,6 +43,7 @@ struct JsonVariant<'a> {
     impedance: [f64; 3],
     zeta: f64,
     omega_rad_s: f64,
+    law: String,
     csv: String,
     metrics: &'a Metrics,
 }
@@ -138,6 +139,7 @@ impl RunResult {
                     impedance: v.variant.impedance,
                     zeta: v.variant.zeta,
                     omega_rad_s: v.variant.omega_rad_s,
+                    law: format!("{:?}", v.variant.law).to_lowercase(),
                     csv: Self::csv_name(i, &v.variant),
                     metrics: &v.metrics,
                 })

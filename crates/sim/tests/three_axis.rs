@@ -192,6 +192,7 @@ fn three_axis_outputs_are_written() {
     }
     let json = std::fs::read_to_string(dir.join("metrics.json")).unwrap();
     assert!(json.contains("\"three_axis\"") && json.contains("slip_mm"));
+    assert!(json.contains("\"law\": \"adaptive\""), "{json}");
     let csv = std::fs::read_to_string(dir.join("axes_0_run.csv")).unwrap();
     assert!(csv.starts_with(sim::trace::CSV3_HEADER));
     let _ = std::fs::remove_dir_all(&dir);
