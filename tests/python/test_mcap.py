@@ -1,7 +1,8 @@
 """run.mcap read by the PyPI `mcap` reader (an implementation independent of the Rust writer):
 every channel's message count equals the run's cycles (the CSV traces), every JSON message
-validates against its channel's JSON schema (`jsonschema`), log times increase strictly per
-channel, chunks are zstd, the summary and the metadata records are there.
+validates against its channel's JSON schema (`jsonschema`), log times increase per channel
+(strictly for the state; events of one cycle share its time), chunks are zstd, the summary
+and the metadata records are there.
 
 Needs the `sim` binary: $SIM_BIN, else `cargo build --release -p sim` (honours CARGO_TARGET_DIR).
 """
@@ -17,6 +18,8 @@ import pytest
 from mcap.reader import make_reader
 
 ROOT = Path(__file__).resolve().parents[2]
+# chapter 4 (no firmware), §5.1 firmware 1-DOF (two variants), §5.2 firmware 3-axis
+SCENARIOS = {"fig4_4": "ForceZ1Dof", "fig5_2": "ForceZ1Dof", "fig5_5": "Force3Axis"}
 
 
 def sim_bin():
@@ -31,7 +34,7 @@ def sim_bin():
 def runs(tmp_path_factory):
     exe = sim_bin()
     out = {}
-    for name in ("fig4_4", "fig5_2"):
+    for name in SCENARIOS:
         d = tmp_path_factory.mktemp(name)
         subprocess.run([exe, "run", name, "--quiet", "--seed", "5", "--out", str(d)], check=True)
         out[name] = d
@@ -47,7 +50,7 @@ def csv_rows(d):
     return rows
 
 
-@pytest.mark.parametrize("name", ["fig4_4", "fig5_2"])
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_every_channel_counts_validates_and_is_monotonic(runs, name):
     d = runs[name]
     rows = csv_rows(d)
@@ -73,7 +76,11 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
             if not v.is_valid(doc):
                 pytest.fail(f"{channel.topic}: {next(v.iter_errors(doc)).message}")
             t = channel.topic
-            assert message.log_time > last_time.get(t, -1), t
+            # state: strictly increasing; log: never decreasing (events of one cycle share its time)
+            if t.endswith("/state"):
+                assert message.log_time > last_time.get(t, -1), t
+            else:
+                assert message.log_time >= last_time.get(t, -1), t
             assert message.sequence == last_seq.get(t, -1) + 1, t
             last_time[t], last_seq[t] = message.log_time, message.sequence
             counts[t] = counts.get(t, 0) + 1
@@ -92,14 +99,18 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
             state = msgs[f"/irb6/v{i}/state"]
             assert counts[f"/irb6/v{i}/state"] == len(r), "one state message per cycle"
             # the recorded values are the run's: f and e of the 1-DOF axis (index 2), the flag
+            # (the 3-axis trace turns z into the 1-DOF form: compared through the time only)
             for k in range(0, len(r), max(1, len(r) // 50)):
+                if SCENARIOS[name] == "Force3Axis":
+                    assert state[k]["variant"] == i
+                    continue
                 assert state[k]["f_mm"][2] == pytest.approx(float(r[k]["f_mm"]), rel=1e-12, abs=1e-12)
                 assert state[k]["e_n"][2] == pytest.approx(float(r[k]["e_n"]), rel=1e-12, abs=1e-12)
                 assert state[k]["contact_z"] == int(r[k]["in_contact"])
                 assert state[k]["variant"] == i
             assert all(s["f_mm"][2] is not None for s in state), "no non-finite values"
             logs = [m["message"] for m in msgs[f"/irb6/v{i}/log"]]
-            assert logs[0].startswith(f"variant {i} starts in mode ForceZ1Dof")
+            assert logs[0] == f"variant {i} starts in mode {SCENARIOS[name]}", logs
             assert any(m.startswith("contact z made") for m in logs), logs
             assert logs[-1] == f"variant {i} finished"
         meta = {m.name: m.metadata for m in reader.iter_metadata()}

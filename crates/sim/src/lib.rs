@@ -7,8 +7,9 @@
 //!
 //! Main types: [`robot::RobotFile`] (all plant parameters, `robots/irb6.toml`),
 //! [`plant::MotorAxis`] / [`plant::JointModel`], [`environment::Surface`], [`jr3::Jr3`],
-//! [`clock::Clock`], [`scenario::Scenario`], [`run::run`] → [`run::RunResult`]
-//! (`write`, `summary`, `metrics_json`), [`metrics::Metrics`]; [`run::run_observed`] with a
+//! [`clock::Clock`], [`scenario::Scenario`], [`fig5`] (§5.1) and [`fig52`] (§5.2: the real
+//! firmware's 3-axis force control and the PID baseline), [`run::run`] → [`run::RunResult`]
+//! (`write`, `summary`, `metrics_json`), [`metrics::Metrics`] / [`metrics::Metrics3`]; [`run::run_observed`] with a
 //! [`observe::CycleObserver`]: [`record::Recorder`] (`run.mcap`), [`live::LivePublisher`]
 //! (iceoryx2), [`observe::Pacer`] (`--realtime`).
 //!
@@ -33,6 +34,7 @@ pub mod drive;
 pub mod environment;
 pub mod error;
 pub mod fig5;
+pub mod fig52;
 pub mod jr3;
 pub mod live;
 pub mod metrics;

@@ -18,7 +18,8 @@
 //!   controller period, variant labels, chunk size, queue capacity) and `irb6_recording` at
 //!   the end (messages per channel kind, the times the loop had to wait for the writer).
 //! - Log time = publish time = the record's `time_s` in ns (each variant's clock starts near
-//!   0, so variants overlay in Foxglove; per channel the times increase strictly).
+//!   0, so variants overlay in Foxglove; state times increase strictly; log times never
+//!   decrease, events of one cycle share its time).
 //!
 //! # Off the hot path
 //! [`Recorder`] is a [`CycleObserver`]: each cycle copies the [`StateRecord`] (no

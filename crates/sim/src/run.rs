@@ -10,7 +10,7 @@ use crate::metrics::{self, Metrics};
 use crate::observe::CycleObserver;
 use crate::robot::RobotFile;
 use crate::scenario::{Kind, Scenario, Variant};
-use crate::trace::{self, Row};
+use crate::trace::{self, Row, Row3};
 
 /// One finished variant.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +19,8 @@ pub struct VariantResult {
     pub variant: Variant,
     /// Its trace (one row per controller cycle).
     pub rows: Vec<Row>,
+    /// Its three-axis trace (`firmware_3axis` scenarios; empty otherwise).
+    pub axes: Vec<Row3>,
     /// Its metrics.
     pub metrics: Metrics,
 }
@@ -42,6 +44,7 @@ struct JsonVariant<'a> {
     impedance: [f64; 3],
     zeta: f64,
     omega_rad_s: f64,
+    law: String,
     csv: String,
     metrics: &'a Metrics,
 }
@@ -82,31 +85,27 @@ pub fn run_observed(
     let mut out = Vec::new();
     for (i, v) in sc.variants.iter().enumerate() {
         let mut p = |f: f64| progress((i as f64 + f) / n);
+        let s = seed.wrapping_add(i as u64);
         obs.begin_variant(i, v);
-        let rows = match sc.kind {
-            Kind::Chapter4 => chapter4::run_variant_observed(
-                sc,
-                v,
-                &robot,
-                seed.wrapping_add(i as u64),
-                &mut p,
-                obs,
-            ),
-            Kind::Firmware1dof => crate::fig5::run_variant_observed(
-                sc,
-                v,
-                &robot,
-                seed.wrapping_add(i as u64),
-                &mut p,
-                obs,
-            ),
+        let res = match sc.kind {
+            Kind::Chapter4 => chapter4::run_variant_observed(sc, v, &robot, s, &mut p, obs)
+                .map(|r| (r, Vec::new())),
+            Kind::Firmware1dof => crate::fig5::run_variant_observed(sc, v, &robot, s, &mut p, obs)
+                .map(|r| (r, Vec::new())),
+            Kind::Firmware3axis => {
+                crate::fig52::run_variant_observed(sc, v, &robot, s, &mut p, obs)
+            }
         };
-        obs.end_variant(i, rows.as_ref().map(Vec::len));
-        let rows = rows?;
-        let metrics = metrics::compute(&rows);
+        obs.end_variant(i, res.as_ref().map(|(r, _)| r.len()));
+        let (rows, axes) = res?;
+        let mut metrics = metrics::compute(&rows);
+        if sc.kind == Kind::Firmware3axis {
+            metrics.three_axis = Some(metrics::compute3(&axes, sc));
+        }
         out.push(VariantResult {
             variant: v.clone(),
             rows,
+            axes,
             metrics,
         });
     }
@@ -159,6 +158,7 @@ impl RunResult {
                     impedance: v.variant.impedance,
                     zeta: v.variant.zeta,
                     omega_rad_s: v.variant.omega_rad_s,
+                    law: format!("{:?}", v.variant.law).to_lowercase(),
                     csv: Self::csv_name(i, &v.variant),
                     metrics: &v.metrics,
                 })
@@ -169,6 +169,10 @@ impl RunResult {
 
     fn csv_name(i: usize, v: &Variant) -> String {
         format!("trace_{i}_{}.csv", slug(&v.label))
+    }
+
+    fn csv3_name(i: usize, v: &Variant) -> String {
+        format!("axes_{i}_{}.csv", slug(&v.label))
     }
 
     /// Writes `metrics.json`, one CSV per variant and the plots into `dir` (created).
@@ -189,6 +193,11 @@ impl RunResult {
             let p = dir.join(Self::csv_name(i, &v.variant));
             std::fs::write(&p, trace::to_csv(&v.rows)).map_err(|e| werr(&p, &e))?;
             files.push(p);
+            if !v.axes.is_empty() {
+                let p = dir.join(Self::csv3_name(i, &v.variant));
+                std::fs::write(&p, trace::to_csv3(&v.axes)).map_err(|e| werr(&p, &e))?;
+                files.push(p);
+            }
         }
         files.extend(crate::plot::draw_all(self, dir)?);
         Ok(files)
@@ -208,7 +217,7 @@ impl RunResult {
             sc.expected_f_mm(),
             match sc.kind {
                 crate::scenario::Kind::Chapter4 => " (f converges here, (3.7))",
-                crate::scenario::Kind::Firmware1dof => {
+                crate::scenario::Kind::Firmware1dof | crate::scenario::Kind::Firmware3axis => {
                     " (rigid-arm value; the arm's compliance and sag shift f)"
                 }
             },
@@ -233,6 +242,9 @@ impl RunResult {
                 m.final_kd_mm_s_per_n,
                 if m.contact_lost { ", CONTACT LOST" } else { "" }
             );
+            if let Some(a) = &m.three_axis {
+                let _ = writeln!(s, "      {}", a.summary());
+            }
         }
         s
     }
