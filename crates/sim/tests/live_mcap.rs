@@ -308,3 +308,83 @@ fn sim_monitor_prints_the_live_values_of_a_run() {
     assert!(text.lines().count() > 5, "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn mode_changes_contacts_faults_and_errors_are_logged_with_levels() {
+    use firmware::{Mode, StateRecord, flags};
+    use sim::observe::CycleObserver;
+    let sc = Scenario::load("fig5_2").unwrap();
+    let dir = tmp("events");
+    let path = dir.join("run.mcap");
+    let mut rec = sim::record::Recorder::start(&path, &sc, 1, Default::default()).unwrap();
+    rec.begin_variant(0, &sc.variants[0]);
+    let mut r = StateRecord {
+        mode: Mode::Idle.code(),
+        ..StateRecord::default()
+    };
+    let script: [(u32, u32, u32); 6] = [
+        (Mode::Idle.code(), 0, 0),
+        (Mode::ForceZ1Dof.code(), 0, 0),
+        (
+            Mode::ForceZ1Dof.code(),
+            flags::CONTACT_Z | flags::CONTACT_X,
+            0,
+        ),
+        (Mode::ForceZ1Dof.code(), flags::CONTACT_X, 0),
+        (Mode::Fault.code(), flags::CONTACT_X, 1 << 3),
+        (Mode::Fault.code(), flags::CONTACT_X, 0),
+    ];
+    for (n, (mode, fl, new_faults)) in script.into_iter().enumerate() {
+        r.time_s = n as f64 * 0.0049;
+        r.mode = mode;
+        r.flags = fl;
+        r.new_fault_bits = new_faults;
+        r.fault_bits |= new_faults;
+        rec.cycle(&r, 1.0);
+    }
+    let err = sim::SimError::Diverged {
+        t_s: 0.0245,
+        message: "firmware fault: test".to_owned(),
+    };
+    rec.end_variant(0, Err(&err));
+    let stats = rec.finish().unwrap();
+    assert_eq!(stats.state_messages, 6);
+    let (msgs, e) = read_stream(&path);
+    assert!(e.is_none());
+    let logs: Vec<(u64, String)> = msgs
+        .iter()
+        .filter(|m| m.0 == "/irb6/v0/log")
+        .map(|m| {
+            (
+                m.3["level"].as_u64().unwrap(),
+                m.3["message"].as_str().unwrap().to_owned(),
+            )
+        })
+        .collect();
+    let expect: [(u64, &str); 8] = [
+        (2, "variant 0 starts in mode Idle"),
+        (2, "mode Idle -> ForceZ1Dof"),
+        (2, "contact x made"),
+        (2, "contact z made"),
+        (3, "contact z lost"),
+        (4, "mode ForceZ1Dof -> Fault"),
+        (4, "fault bits 0x00000008"),
+        (
+            4,
+            "variant 0 stopped: simulation failed at t = 0.0245 s: firmware fault: test",
+        ),
+    ];
+    assert_eq!(logs.len(), expect.len(), "{logs:?}");
+    for ((lvl, msg), (el, em)) in logs.iter().zip(expect) {
+        assert_eq!(*lvl, el, "{msg}");
+        assert!(msg.starts_with(em), "{msg} vs {em}");
+    }
+    // a log's foxglove timestamp equals its log time
+    let first = msgs.iter().find(|m| m.0 == "/irb6/v0/log").unwrap();
+    let ts = &first.3["timestamp"];
+    assert_eq!(
+        ts["sec"].as_u64().unwrap() * 1_000_000_000 + ts["nsec"].as_u64().unwrap(),
+        first.2
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
