@@ -249,6 +249,25 @@ struct Discretisation {
     gam_minus_lam_dt: [f64; 3],
     /// Row giving the velocity-extrapolated end angle `φ̂ = φ + dt (v + c z)`.
     phi_hat_row: [f64; 3],
+    /// `phi_hat_row[..2] / L`: the predicted rotation `φ̂ − φ` in radians directly from `v, z`.
+    rot_row_rad: [f64; 2],
+    /// Columns `v`, `z` of `Φ + (Λ/dt)·phi_hat_row` (the envelope fast path's increment form).
+    inc_vz: [[f64; 2]; 3],
+    /// `Γ · integrator_offset_lsb` (set by [`Discretisation::with_offset`]; 0 from
+    /// [`discretise`]).
+    gam_off: [f64; 3],
+}
+
+impl Discretisation {
+    /// The same discretisation with the integrator offset's constant response `Γ·offset`.
+    fn with_offset(mut self, offset_lsb: f64) -> Self {
+        self.gam_off = [
+            self.gam[0] * offset_lsb,
+            self.gam[1] * offset_lsb,
+            self.gam[2] * offset_lsb,
+        ];
+        self
+    }
 }
 
 /// Exact discretisation of the small-signal closed loop with first-order-hold input.
@@ -295,6 +314,14 @@ fn discretise(ka: f64, t1: f64, t2: f64, dt: f64) -> Discretisation {
             e(2, 3) - e(2, 4) / dt,
         ],
         phi_hat_row: [dt, dt * c, 1.0],
+        rot_row_rad: [dt * RAD_PER_LSB, dt * c * RAD_PER_LSB],
+        inc_vz: core::array::from_fn(|i| {
+            [
+                e(i, 0) + e(i, 4) / dt * dt,
+                e(i, 1) + e(i, 4) / dt * (dt * c),
+            ]
+        }),
+        gam_off: [0.0; 3],
     }
 }
 
@@ -393,7 +420,8 @@ impl Ad2s90 {
                 / (params.nominal_signal_peak_v * params.reference_peak_v),
             c: ka * (params.t1_s - params.t2_s),
             vmax_lsb_s: params.max_tracking_rps * LSB_PER_REV,
-            disc: discretise(ka, params.t1_s, params.t2_s, dt),
+            disc: discretise(ka, params.t1_s, params.t2_s, dt)
+                .with_offset(params.integrator_offset_lsb),
             disc_sub: discretise(ka, params.t1_s, params.t2_s, dt / SUBSTEPS as f64),
             sincos_cache: SinCosCache::new(),
             v: 0.0,
@@ -525,7 +553,7 @@ impl Ad2s90 {
             return Err(ResolverError::InvalidStep { dt_s });
         }
         let (ka, t1, t2) = (self.ka, self.params.t1_s, self.params.t2_s);
-        self.disc = discretise(ka, t1, t2, dt_s);
+        self.disc = discretise(ka, t1, t2, dt_s).with_offset(self.params.integrator_offset_lsb);
         self.disc_sub = discretise(ka, t1, t2, dt_s / SUBSTEPS as f64);
         Ok(())
     }
@@ -693,29 +721,39 @@ impl Ad2s90 {
         let x0 = [self.v, self.z, self.phi];
         let w = d.phi_hat_row;
         let dhat = w[0] * x0[0] + w[1] * x0[1];
-        let rot = dhat * RAD_PER_LSB;
+        // The same rotation in radians, straight from the state (one multiplication shorter
+        // on the loop-carried chain than `dhat · 2π/4096`; equal to within an ulp).
+        let rot = d.rot_row_rad[0] * x0[0] + d.rot_row_rad[1] * x0[1];
         if rot.abs() > 0.2 {
             return None;
         }
         let (sp, cp) = self.sincos_cache.get(x0[2]);
         let (sd, cd) = sincos_small(rot);
-        let e0 = g * (s0 * cp - c0 * sp);
+        // The gain applied to the inputs (off the loop-carried chain) rather than to the
+        // multipliers' outputs.
+        let (gs0, gc0, gs1, gc1) = (g * s0, g * c0, g * s1, g * c1);
+        let e0 = gs0 * cp - gc0 * sp;
         // Multipliers with the end-of-step inputs at φ̂ = φ0 + dhat.
-        let a = g * (s1 * cp - c1 * sp);
-        let b = g * (s1 * sp + c1 * cp);
+        let a = gs1 * cp - gc1 * sp;
+        let b = gs1 * sp + gc1 * cp;
         let e1 = a * cd - b * sd;
         let kappa1 = 1.0 - (b * cd + a * sd) * RAD_PER_LSB;
-        // u0 = φ0 + e0 + offset; ramp r = (e1 − e0 + dhat)/dt.
-        let u0 = x0[2] + e0 + self.params.integrator_offset_lsb;
-        let early = dhat - e0;
-        let mut x1 = [0.0; 3];
-        for (i, xi) in x1.iter_mut().enumerate() {
-            let base = (d.phi[i][0] * x0[0] + d.phi[i][1] * x0[1])
-                + (d.phi[i][2] * x0[2] + (d.gam[i] * u0 + d.lam_dt[i] * early));
-            *xi = base + d.lam_dt[i] * e1;
+        // u0 = φ0 + e0 + offset; ramp r = (e1 − e0 + dhat)/dt, so
+        // x1 = Φ x0 + Γ (φ0 + offset) + (Λ/dt) dhat + (Γ − Λ/dt) e0 + (Λ/dt) e1.
+        // The loop is of type 1 (a constant input u = φ is an equilibrium), so the φ column
+        // of Φ plus Γ is exactly (0, 0, 1): φ enters only once, as φ1 = φ0 + Δφ, and the
+        // increments are formed from the small quantities alone (with dhat = w·(v, z)
+        // folded into the v, z columns). Equal to the full product up to its rounding, which
+        // for a large multi-turn φ is smaller this way; the state-dependent errors e0, e1
+        // enter last (short dependency chain).
+        let mut inc = [0.0; 3];
+        for (i, xi) in inc.iter_mut().enumerate() {
+            let base = (d.inc_vz[i][0] * x0[0] + d.inc_vz[i][1] * x0[1]) + d.gam_off[i];
+            *xi = (base + d.gam_minus_lam_dt[i] * e0) + d.lam_dt[i] * e1;
         }
+        let x1 = [inc[0], inc[1], x0[2] + inc[2]];
         let vel1 = x1[0] + self.c * x1[1];
-        let eps = x1[2] - (x0[2] + dhat);
+        let eps = inc[2] - dhat;
         if vel1.abs() > self.vmax_lsb_s
             || x1[0].abs() > self.vmax_lsb_s
             || (kappa1 * eps).abs() > CORRECTOR_TOL_LSB
@@ -726,13 +764,11 @@ impl Ad2s90 {
         let fresh = self.sincos_cache.fresh;
         if eps.abs() <= 0.05 && fresh < 4096 {
             let (sh, ch) = (sp * cd + cp * sd, cp * cd - sp * sd);
-            let (se, ce) = tiny_rotation(eps);
             self.sincos_cache = SinCosCache {
                 phi: x1[2],
-                s: sh * ce + ch * se,
-                c: ch * ce - sh * se,
-                fresh: fresh + 1,
+                ..tiny_rotate(sh, ch, eps)
             };
+            self.sincos_cache.fresh = fresh + 1;
         }
         let dt = d.dt_s;
         Some(self.commit(x1, false, e0, dt))
@@ -1036,6 +1072,27 @@ fn tiny_rotation(eps_lsb: f64) -> (f64, f64) {
     )
 }
 
+/// `(sin, cos)` of `φ + ε` from `(s, c) = (sin φ, cos φ)` for `|ε| ≤ 0.05 LSB` (7.7e-5 rad):
+/// the rotation by `sin ε = e − e³/6`, `cos ε = 1 − e²/2` (`e = ε·2π/4096`), as
+/// `(s + c e) − e² (s/2 + c e/6)` and `(c − s e) − e² (c/2 − s e/6)`, with the powers of
+/// `2π/4096` folded into the coefficients (which do not depend on `ε`), so that only three
+/// operations follow `ε`. The dropped `e⁴/24` term of `cos ε` is < 1.5e-18 (under 1/70 ulp
+/// of a unit-vector component), the `sin ε` truncation < 1e-22. Returns the rotated pair
+/// with `phi` unset (0) and `fresh` 0.
+#[inline(always)]
+fn tiny_rotate(s: f64, c: f64, eps_lsb: f64) -> SinCosCache {
+    const R: f64 = RAD_PER_LSB;
+    const R2_HALF: f64 = 0.5 * RAD_PER_LSB * RAD_PER_LSB;
+    const R3_SIXTH: f64 = RAD_PER_LSB * RAD_PER_LSB * RAD_PER_LSB / 6.0;
+    let eps2 = eps_lsb * eps_lsb;
+    SinCosCache {
+        phi: 0.0,
+        s: (s + (c * R) * eps_lsb) - eps2 * (s * R2_HALF + (c * R3_SIXTH) * eps_lsb),
+        c: (c - (s * R) * eps_lsb) - eps2 * (c * R2_HALF - (s * R3_SIXTH) * eps_lsb),
+        fresh: 0,
+    }
+}
+
 /// `(sin x, cos x)` for `|x| ≤ 0.2` rad (one step's rotation; ≤ 0.118 rad at the VCO limit and
 /// 20 kHz): Taylor to x⁷ / x⁸, truncation < 1.5e-12 at 0.2 rad and < 1.3e-14 at 0.118 rad
 /// (≤ 1e-9 LSB in the error), Estrin form.
@@ -1221,6 +1278,41 @@ mod tests {
         // ≤ 4096 rotations between re-synchronisations, each rounding ~1e-16: < 1e-12
         // (8e-10 LSB of error at most).
         assert!(worst < 1e-12, "drift {worst}");
+    }
+
+    #[test]
+    fn tiny_rotate_matches_libm() {
+        // The envelope fast path's cache update: (sin, cos)(φ + ε) for |ε| ≤ 0.05 LSB.
+        for &phi in &[0.0, 0.3, 1.0, 2.5, -2.0, 3.1] {
+            let (s, c) = (libm::sin(phi), libm::cos(phi));
+            let mut e = -0.05;
+            while e <= 0.05 {
+                let r = tiny_rotate(s, c, e);
+                let x = phi + e * RAD_PER_LSB;
+                assert!(
+                    (r.s - libm::sin(x)).abs() < 4e-16 && (r.c - libm::cos(x)).abs() < 4e-16,
+                    "{phi} {e}"
+                );
+                e += 0.0025;
+            }
+        }
+    }
+
+    #[test]
+    fn phi_column_plus_gamma_is_the_identity_column() {
+        // Type-1 loop: u = φ = const is an equilibrium, so Φ[·][2] + Γ = (0, 0, 1) (what the
+        // envelope fast path's increment form relies on).
+        for &dt in &[1e-6, 20e-6, 50e-6] {
+            let d = discretise(LoopGain::DatasheetRevD.ka(), 1e-3, 90e-6, dt);
+            for i in 0..3 {
+                let want = if i == 2 { 1.0 } else { 0.0 };
+                let scale = d.phi[i][2].abs().max(1.0);
+                assert!(
+                    (d.phi[i][2] + d.gam[i] - want).abs() < 1e-12 * scale,
+                    "{dt} {i}"
+                );
+            }
+        }
     }
 
     #[test]
