@@ -82,8 +82,18 @@ def test_run_writes_the_cli_outputs(tmp_path):
     files = [Path(f) for f in res["files"]]
     assert all(f.exists() and f.parent == tmp_path for f in files)
     suffixes = {f.suffix for f in files}
-    assert {".json", ".csv", ".png"} <= suffixes
+    assert {".json", ".csv", ".png", ".mcap"} <= suffixes
     assert (tmp_path / "metrics.json").read_text() == res["metrics_json"]
+    # the recording is the same one `sim run` writes: one state message per controller cycle
+    from mcap.reader import make_reader
+
+    n_cycles = sum(len(v["traces"]["t_s"]) for v in res["variants"])
+    with open(tmp_path / "run.mcap", "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    topics = {ch.id: ch.topic for ch in summary.channels.values()}
+    counts = summary.statistics.channel_message_counts
+    n_state = sum(c for ch, c in counts.items() if topics[ch].endswith("/state"))
+    assert n_state == n_cycles
 
 
 def test_changed_fields_change_the_run():

@@ -301,7 +301,7 @@ impl Scenario {
 
     /// Runs every variant (GIL released) with ``seed`` (default: the scenario's). With
     /// ``out_dir`` it also writes what the CLI writes (``metrics.json``, one CSV per variant,
-    /// the PNG plots) there. Returns a dict: ``name``, ``seed``, ``metrics_json`` (the text of
+    /// the PNG plots, and the ``run.mcap`` recording that Foxglove opens) there. Returns a dict: ``name``, ``seed``, ``metrics_json`` (the text of
     /// the CLI's ``metrics.json``), ``summary``, ``files`` (paths written), and ``variants``:
     /// a list of ``{"label", "traces"}`` with ``traces`` a dict of ``(N,)`` arrays, one per
     /// controller cycle: ``t_s, fr_n, force_n, force_filtered_n, fr_minus_em_n, e_n, em_n,
@@ -318,12 +318,13 @@ impl Scenario {
         let seed = seed.unwrap_or(sc.seed);
         let (res, files) = py
             .detach(move || -> Result<_, sim::SimError> {
-                let res = sim::run::run(&sc, seed, &mut |_| {})?;
-                let files = match &out_dir {
-                    Some(d) => res.write(d)?,
-                    None => Vec::new(),
-                };
-                Ok((res, files))
+                match &out_dir {
+                    Some(d) => {
+                        let r = sim::run::run_to_dir(&sc, seed, d, &mut |_| {}, &mut ())?;
+                        Ok((r.result, r.files))
+                    }
+                    None => Ok((sim::run::run(&sc, seed, &mut |_| {})?, Vec::new())),
+                }
             })
             .map_err(|e| sim_err(&e))?;
         let d = PyDict::new(py);

@@ -151,13 +151,6 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         }
         None => None,
     };
-    let mut recorder = sim::record::Recorder::start(
-        &dir.join("run.mcap"),
-        &sc,
-        seed,
-        sim::record::RecordConfig::default(),
-    )
-    .map_err(|e| (e, 1))?;
     let bar = if o.quiet {
         ProgressBar::hidden()
     } else {
@@ -170,29 +163,27 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     );
     bar.set_message(sc.name.clone());
     let t0 = std::time::Instant::now();
-    let res = {
-        let mut obs = sim::observe::Tee(vec![&mut recorder]);
-        if let Some(l) = live.as_mut() {
-            obs.0.push(l);
-        }
-        if let Some(p) = pacer.as_mut() {
-            obs.0.push(p);
-        }
-        sim::run::run_observed(
-            &sc,
-            seed,
-            &mut |f| bar.set_position((f * 1000.0) as u64),
-            &mut obs,
-        )
-    };
+    let mut extra = sim::observe::Tee(Vec::new());
+    if let Some(l) = live.as_mut() {
+        extra.0.push(l);
+    }
+    if let Some(p) = pacer.as_mut() {
+        extra.0.push(p);
+    }
+    let recorded = sim::run::run_to_dir(
+        &sc,
+        seed,
+        &dir,
+        &mut |f| bar.set_position((f * 1000.0) as u64),
+        &mut extra,
+    );
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    // the recording is closed (summary written) whether the run succeeded or not
-    let rec_stats = recorder.finish();
-    let res = res.map_err(|e| (e, 1))?;
-    let rec_stats = rec_stats.map_err(|e| (e, 1))?;
-    let mut files = res.write(&dir).map_err(|e| (e, 1))?;
-    files.push(rec_stats.path.clone());
+    let sim::run::RecordedRun {
+        result: res,
+        files,
+        recording: rec_stats,
+    } = recorded.map_err(|e| (e, 1))?;
     print!("{}", res.summary());
     println!("  {rec_stats}");
     if let Some(l) = &live {

@@ -69,6 +69,56 @@ pub fn run(sc: &Scenario, seed: u64, progress: &mut dyn FnMut(f64)) -> Result<Ru
     run_observed(sc, seed, progress, &mut ())
 }
 
+/// What [`run_to_dir`] produced: the run, every file it wrote, and the recording's statistics.
+#[derive(Debug)]
+pub struct RecordedRun {
+    /// The simulated run (traces, metrics).
+    pub result: RunResult,
+    /// Every file written into the output folder, `run.mcap` last.
+    pub files: Vec<PathBuf>,
+    /// The MCAP recording's message counts and writer back-pressure.
+    pub recording: crate::record::RecordStats,
+}
+
+/// Runs `sc` and writes everything a run produces into `dir`, as `sim run` does: `run.mcap`
+/// (recorded off the hot path while the run goes), `metrics.json`, CSV traces and PNG plots.
+/// `extra` (live publishing, pacing: an [`crate::observe::Tee`] of several, or `&mut ()`) sees
+/// every cycle after the recorder.
+///
+/// The recording is closed (its summary written) whether the run succeeded or not, so a failed
+/// run still leaves a readable `run.mcap` up to its last cycle.
+///
+/// # Errors
+/// Configuration or simulation errors of the variants, or an I/O error writing the outputs.
+pub fn run_to_dir(
+    sc: &Scenario,
+    seed: u64,
+    dir: &Path,
+    progress: &mut dyn FnMut(f64),
+    extra: &mut dyn CycleObserver,
+) -> Result<RecordedRun, SimError> {
+    let mut recorder = crate::record::Recorder::start(
+        &dir.join("run.mcap"),
+        sc,
+        seed,
+        crate::record::RecordConfig::default(),
+    )?;
+    let res = {
+        let mut obs = crate::observe::Tee(vec![&mut recorder, extra]);
+        run_observed(sc, seed, progress, &mut obs)
+    };
+    let recording = recorder.finish();
+    let result = res?;
+    let recording = recording?;
+    let mut files = result.write(dir)?;
+    files.push(recording.path.clone());
+    Ok(RecordedRun {
+        result,
+        files,
+        recording,
+    })
+}
+
 /// [`run`] with an observer that sees every controller cycle (recording, live publishing,
 /// pacing: [`crate::observe`]).
 ///

@@ -8,7 +8,7 @@
 >>> res["metrics"]["variants"][0]["metrics"]["peak_force_n"]   # == the CLI's metrics.json
 
 ``run(..., out_dir=...)`` also writes what ``sim run`` writes (``metrics.json``, CSV traces,
-PNG plots) and returns their paths in ``res["files"]``. ``sweep`` runs many variations of a
+PNG plots, the ``run.mcap`` recording) and returns their paths in ``res["files"]``. ``sweep`` runs many variations of a
 scenario, serially or on a ``dask.distributed`` client (scenarios and results pickle).
 """
 
