@@ -19,11 +19,55 @@ use crate::scenario::{ForceFilter, Scenario, Variant};
 use crate::trace::Row;
 use crate::twin::{Twin, TwinConfig};
 
-fn fw_err(e: impl std::fmt::Display) -> SimError {
+pub(crate) fn fw_err(e: impl std::fmt::Display) -> SimError {
     SimError::Config {
         component: "firmware",
         message: e.to_string(),
     }
+}
+
+/// The twin configuration every firmware scenario starts from: the robot file, the seed and
+/// the scenario's plant tick (shared by the §5.1 and §5.2 runners).
+pub(crate) fn firmware_twin_config(
+    fs: &crate::scenario::FirmwareSettings,
+    robot: &RobotFile,
+    seed: u64,
+) -> Result<TwinConfig, SimError> {
+    let mut tc = TwinConfig::new()?;
+    tc.robot = robot.clone();
+    tc.seed = seed;
+    tc.plant_tick_ns = (fs.plant_dt_s * 1e9).round() as u64;
+    Ok(tc)
+}
+
+/// `base` (a thesis preset) with the scenario's cycle period, its LM628 servo gains (no
+/// integral term: the thesis's conclusion for force control) in every mode, and its force
+/// filter: designed `butter(3, 5 Hz)` at the cycle rate, or the thesis's `printed`
+/// coefficients verbatim.
+pub(crate) fn firmware_config(
+    mut base: FirmwareConfig,
+    sc: &Scenario,
+    fs: &crate::scenario::FirmwareSettings,
+    printed: Iir,
+) -> FirmwareConfig {
+    base.cycle_period_s = sc.controller_dt_s;
+    let gains = FilterParams {
+        kp: fs.lm628_kp,
+        ki: 0,
+        kd: fs.lm628_kd,
+        il: 0,
+        ds: 0,
+    };
+    base.servo.force_gains = [gains; 5];
+    base.servo.position_gains = [gains; 5];
+    base.sensor.filter = match fs.filter {
+        ForceFilter::Designed => ForceFilterSpec::Butterworth {
+            order: 3,
+            cutoff_hz: 5.0,
+        },
+        ForceFilter::Printed => ForceFilterSpec::Coefficients(printed),
+    };
+    base
 }
 
 /// Runs one variant of a `firmware_1dof` scenario.
@@ -57,10 +101,7 @@ pub fn run_variant_observed(
         .firmware
         .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
     // --- the twin: home pose, table below the tool at Xe (thesis X is downwards)
-    let mut tc = TwinConfig::new()?;
-    tc.robot = robot.clone();
-    tc.seed = seed;
-    tc.plant_tick_ns = (fs.plant_dt_s * 1e9).round() as u64;
+    let mut tc = firmware_twin_config(&fs, robot, seed)?;
     let home = tc
         .kinematics
         .fk(&[0.0; 5])
@@ -75,27 +116,7 @@ pub fn run_variant_observed(
     tc.surface = Some(surface);
     let mut twin = Twin::new(&tc)?;
     // --- the firmware: §5.1 preset with the scenario's servo gains and filter
-    let mut cfg = FirmwareConfig::thesis_5_1();
-    cfg.cycle_period_s = sc.controller_dt_s;
-    let force_gains = FilterParams {
-        kp: fs.lm628_kp,
-        ki: 0,
-        kd: fs.lm628_kd,
-        il: 0,
-        ds: 0,
-    };
-    cfg.servo.force_gains = [force_gains; 5];
-    cfg.servo.position_gains = [FilterParams {
-        ki: 0,
-        ..force_gains
-    }; 5];
-    cfg.sensor.filter = match fs.filter {
-        ForceFilter::Designed => ForceFilterSpec::Butterworth {
-            order: 3,
-            cutoff_hz: 5.0,
-        },
-        ForceFilter::Printed => ForceFilterSpec::Coefficients(Iir::thesis_5_1()),
-    };
+    let cfg = firmware_config(FirmwareConfig::thesis_5_1(), sc, &fs, Iir::thesis_5_1());
     let mut fw = firmware::Firmware::new(cfg).map_err(fw_err)?;
     fw.startup(twin.bus_mut()).map_err(fw_err)?;
     let mut axis = axis_config(sc, v)?;

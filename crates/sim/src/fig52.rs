@@ -6,17 +6,17 @@
 //! only starts the firmware, gives it the experiment's command (approach, reference force,
 //! path) and records; all force control is the firmware's.
 
-use firmware::{Command, FirmwareConfig, Force3Axis, ForceFilterSpec, Mode, PidForce, flags};
-use hal_isreg::lm628::FilterParams;
+use firmware::{Command, FirmwareConfig, Force3Axis, Mode, PidForce, flags};
 use mrac::{AxisConfig, Discretisation, Iir, ImpedanceParams, MracConfig, PidGains};
 
 use crate::environment::Surface;
 use crate::error::SimError;
+use crate::fig5::{firmware_config, firmware_twin_config, fw_err};
 use crate::observe::CycleObserver;
 use crate::robot::RobotFile;
-use crate::scenario::{ForceFilter, ForceLaw, Scenario, Variant};
+use crate::scenario::{ForceLaw, Scenario, Variant};
 use crate::trace::{Row, Row3};
-use crate::twin::{Twin, TwinConfig};
+use crate::twin::Twin;
 
 /// The start pose of the §5.2 runs: tool pointing down (`q2 + q3 + q4 = 90°`), so that the
 /// wrist roll can hold the tool's yaw while joint 1 moves it along y (at the home pose, tool
@@ -27,13 +27,6 @@ pub const TOOL_DOWN_RAD: [f64; 5] = [0.0, 0.1, 0.1, core::f64::consts::FRAC_PI_2
 const SETUP_MAX_S: f64 = 30.0;
 /// Rest at the start pose before the experiment's command, s.
 const SETUP_REST_S: f64 = 0.2;
-
-fn fw_err(e: impl std::fmt::Display) -> SimError {
-    SimError::Config {
-        component: "firmware",
-        message: e.to_string(),
-    }
-}
 
 /// The firmware command of a variant of a `firmware_3axis` scenario.
 ///
@@ -129,10 +122,7 @@ pub fn run_variant_observed(
     let fs = sc
         .firmware
         .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
-    let mut tc = TwinConfig::new()?;
-    tc.robot = robot.clone();
-    tc.seed = seed;
-    tc.plant_tick_ns = (fs.plant_dt_s * 1e9).round() as u64;
+    let mut tc = firmware_twin_config(&fs, robot, seed)?;
     let home = tc
         .kinematics
         .fk(&TOOL_DOWN_RAD)
@@ -141,24 +131,7 @@ pub fn run_variant_observed(
     tc.surface = Some(table(sc, home));
     let mut twin = Twin::new(&tc)?;
     // --- the firmware: §5.2 preset (120 Hz, velocity mode) with the scenario's servo gains
-    let mut cfg = FirmwareConfig::thesis_5_2();
-    cfg.cycle_period_s = sc.controller_dt_s;
-    let force_gains = FilterParams {
-        kp: fs.lm628_kp,
-        ki: 0,
-        kd: fs.lm628_kd,
-        il: 0,
-        ds: 0,
-    };
-    cfg.servo.force_gains = [force_gains; 5];
-    cfg.servo.position_gains = [force_gains; 5];
-    cfg.sensor.filter = match fs.filter {
-        ForceFilter::Designed => ForceFilterSpec::Butterworth {
-            order: 3,
-            cutoff_hz: 5.0,
-        },
-        ForceFilter::Printed => ForceFilterSpec::Coefficients(Iir::thesis_5_2()),
-    };
+    let cfg = firmware_config(FirmwareConfig::thesis_5_2(), sc, &fs, Iir::thesis_5_2());
     let mut fw = firmware::Firmware::new(cfg).map_err(fw_err)?;
     fw.startup(twin.bus_mut()).map_err(fw_err)?;
     let period_ns = (sc.controller_dt_s * 1e9).round() as u64;
