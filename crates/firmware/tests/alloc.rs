@@ -1,22 +1,31 @@
-//! A counting global allocator proves that start-up, commands and the control cycle allocate
+//! A counting (per-thread) global allocator proves that start-up, commands and the control cycle allocate
 //! nothing, in every mode (PTP, Cartesian path, 1-DOF and 3-axis force control, PID, faults).
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use common::Plant;
 use firmware::{Command, Firmware, FirmwareConfig, Force1Dof, Force3Axis, Path, StopKind};
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread: the test harness's own threads (bookkeeping while the test body runs) must
+    // not be counted; on a loaded CI machine they were.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Allocations made so far by the calling thread.
+fn allocs_here() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator unchanged; only counts calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|a| a.set(a.get() + 1));
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -25,7 +34,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|a| a.set(a.get() + 1));
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -37,18 +46,18 @@ static GLOBAL: Counting = Counting;
 fn cycles(fw: &mut Firmware, plant: &mut Plant, n: usize) -> usize {
     let mut allocs = 0;
     for _ in 0..n {
-        let before = ALLOCS.load(Ordering::SeqCst);
+        let before = allocs_here();
         let _ = fw.cycle(&mut plant.bus);
-        allocs += ALLOCS.load(Ordering::SeqCst) - before;
+        allocs += allocs_here() - before;
         plant.advance((fw.config().cycle_period_s * 1e9) as u64);
     }
     allocs
 }
 
 fn counted<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs_here();
     let r = f();
-    (r, ALLOCS.load(Ordering::SeqCst) - before)
+    (r, allocs_here() - before)
 }
 
 #[test]

@@ -1,8 +1,8 @@
-//! A counting global allocator proves the hot paths allocate nothing: the LM628 sample, driver
+//! A counting (per-thread) global allocator proves the hot paths allocate nothing: the LM628 sample, driver
 //! word transfers and reads, trajectory load + STT, the JR3 read and the PIT read.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use hal_isreg::XtBus;
 use hal_isreg::adc::{AdcDriver, DEFAULT_ADC_BASE, Jr3Scaling, read_jr3};
@@ -12,12 +12,21 @@ use hal_isreg::pit::{DEFAULT_PIT_BASE, PitDriver};
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread: the test harness's own threads (bookkeeping while the test body runs) must
+    // not be counted; on a loaded CI machine they were.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Allocations made so far by the calling thread.
+fn allocs_here() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator unchanged; only counts calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|a| a.set(a.get() + 1));
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -26,7 +35,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|a| a.set(a.get() + 1));
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -57,7 +66,7 @@ fn hot_paths_do_not_allocate() {
         error_threshold: Some((2000, true)),
     };
 
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs_here();
     for d in &drivers {
         d.init(&mut bus, &init).unwrap();
     }
@@ -82,7 +91,7 @@ fn hot_paths_do_not_allocate() {
             let _ = bus.dac_output_v(0);
         }
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs_here();
     assert_eq!(after - before, 0, "allocations in the hot path");
     assert_eq!(bus.chip(0).unwrap().desired_position(), 4000);
 }
