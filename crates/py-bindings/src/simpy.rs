@@ -15,7 +15,8 @@ fn sim_err(e: &sim::SimError) -> PyErr {
         sim::SimError::Io { .. }
         | sim::SimError::Parse { .. }
         | sim::SimError::Invalid { .. }
-        | sim::SimError::UnknownScenario { .. } => ScenarioError::new_err(e.to_string()),
+        | sim::SimError::UnknownScenario { .. }
+        | sim::SimError::Change { .. } => ScenarioError::new_err(e.to_string()),
         _ => PySimError::new_err(e.to_string()),
     }
 }
@@ -84,38 +85,6 @@ fn from_py(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     )))
 }
 
-/// Walks a dotted path (`controller.zeta`, `variant.1.speed_mm_s`) to the parent table/array
-/// and returns it with the last key.
-fn slot<'a>(root: &'a mut toml::Value, path: &str) -> PyResult<(&'a mut toml::Value, String)> {
-    let parts: Vec<&str> = path.split('.').collect();
-    let Some((last, head)) = parts.split_last() else {
-        return Err(ScenarioError::new_err("empty field path"));
-    };
-    let mut cur = root;
-    for p in head {
-        cur = match cur {
-            toml::Value::Table(t) => t
-                .get_mut(*p)
-                .ok_or_else(|| ScenarioError::new_err(format!("no section `{p}` in `{path}`")))?,
-            toml::Value::Array(a) => {
-                let i: usize = p.parse().map_err(|_| {
-                    ScenarioError::new_err(format!("`{p}` in `{path}` must be an index"))
-                })?;
-                let n = a.len();
-                a.get_mut(i).ok_or_else(|| {
-                    ScenarioError::new_err(format!("index {i} in `{path}` out of range (len {n})"))
-                })?
-            }
-            _ => {
-                return Err(ScenarioError::new_err(format!(
-                    "`{p}` in `{path}` is not a section"
-                )));
-            }
-        };
-    }
-    Ok((cur, (*last).to_owned()))
-}
-
 /// A simulator scenario (``crates/sim/scenarios/*.toml``, or any TOML file): immutable-style
 /// value object holding the validated TOML text.
 ///
@@ -150,31 +119,10 @@ impl Scenario {
             .map_err(|e| ScenarioError::new_err(e.to_string()))
     }
 
+    /// Dotted-path changes through the simulator's `sim::edit` (the same code `sim sweep` uses).
     fn with_changes(&self, changes: &[(String, toml::Value)]) -> PyResult<Self> {
-        let mut root = self.table()?;
-        for (path, value) in changes {
-            let (parent, key) = slot(&mut root, path)?;
-            match parent {
-                toml::Value::Table(t) => {
-                    t.insert(key, value.clone());
-                }
-                toml::Value::Array(a) => {
-                    let i: usize = key.parse().map_err(|_| {
-                        ScenarioError::new_err(format!("`{key}` in `{path}` must be an index"))
-                    })?;
-                    let n = a.len();
-                    *a.get_mut(i).ok_or_else(|| {
-                        ScenarioError::new_err(format!(
-                            "index {i} in `{path}` out of range (len {n})"
-                        ))
-                    })? = value.clone();
-                }
-                _ => {
-                    return Err(ScenarioError::new_err(format!("`{path}` is not a field")));
-                }
-            }
-        }
-        let text = toml::to_string(&root).map_err(|e| ScenarioError::new_err(e.to_string()))?;
+        let text =
+            sim::edit::apply_changes(&self.text, &self.name, changes).map_err(|e| sim_err(&e))?;
         Self::parse(text, &format!("{} (modified)", self.name), &self.name)
     }
 }
@@ -268,13 +216,12 @@ impl Scenario {
 
     /// The value at a dotted field path, e.g. ``"controller.zeta"``.
     fn get<'py>(&self, py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyAny>> {
-        let mut root = self.table()?;
-        let (parent, key) = slot(&mut root, path)?;
-        let v = match parent {
-            toml::Value::Table(t) => t.get(&key).cloned(),
-            toml::Value::Array(a) => key.parse::<usize>().ok().and_then(|i| a.get(i).cloned()),
-            _ => None,
+        let src = sim::edit::ScenarioSource {
+            text: self.text.clone(),
+            file: self.name.clone(),
+            name: self.name.clone(),
         };
+        let v = src.get(path).map_err(|e| sim_err(&e))?;
         v.map_or_else(
             || Err(ScenarioError::new_err(format!("no field `{path}`"))),
             |v| to_py(py, &v),

@@ -73,6 +73,27 @@ pub enum SimError {
         /// What happened.
         message: String,
     },
+    /// A dotted-path change of a scenario (`sim sweep`, Python `Scenario.set`) names no field
+    /// of the scenario's TOML, or the value cannot be stored there.
+    #[error("{file}: cannot change `{path}`: {reason}")]
+    Change {
+        /// The scenario being changed (file or built-in name).
+        file: String,
+        /// The dotted path (`controller.zeta`, `variant.1.speed_mm_s`).
+        path: String,
+        /// What is wrong with the path or value.
+        reason: String,
+    },
+    /// A sweep specification is invalid.
+    #[error("{file}: sweep spec `{field}`: {reason}")]
+    Sweep {
+        /// The spec file (or `command line`).
+        file: String,
+        /// The field or flag.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// Writing outputs failed.
     #[error("cannot write {path}: {message}")]
     Output {

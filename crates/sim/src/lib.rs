@@ -31,6 +31,7 @@
 pub mod chapter4;
 pub mod clock;
 pub mod drive;
+pub mod edit;
 pub mod environment;
 pub mod error;
 pub mod fig5;
@@ -46,6 +47,8 @@ pub mod record;
 pub mod robot;
 pub mod run;
 pub mod scenario;
+pub mod sweep;
+pub mod sweep_plot;
 pub mod trace;
 pub mod twin;
 

@@ -11,6 +11,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sim::SimError;
 use sim::scenario::{BUILTIN, DEFAULT_SCENARIO, Scenario};
 
+mod sweep_cli;
+
 /// The ASEA IRb 6 digital twin: runs the thesis's experiments and writes metrics, traces and
 /// plots. Without a command it runs the default scenario (`fig5_4`: the firmware against the
 /// emulated PC and the full plant) into `out/fig5_4/`.
@@ -46,6 +48,9 @@ enum Command {
         #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1")]
         realtime: Option<f64>,
     },
+    /// Sweep scenario fields over a grid or a random sample, in parallel; writes `sweep.csv`,
+    /// `sweep.json`, `best.txt` and summary plots (see `sim::sweep`).
+    Sweep(sweep_cli::SweepArgs),
     /// Print the live values of a running `sim run --live` (iceoryx2 subscriber).
     Monitor {
         /// The service name the run printed (`irb6/<scenario>/<pid>`).
@@ -237,6 +242,7 @@ fn main() -> ExitCode {
                 realtime,
             },
         ),
+        Some(Command::Sweep(a)) => sweep_cli::sweep(a),
         Some(Command::Monitor {
             service,
             count,
