@@ -44,6 +44,7 @@ pub mod plant;
 pub mod plot;
 pub mod prng;
 pub mod record;
+pub mod report;
 pub mod robot;
 pub mod run;
 pub mod scenario;

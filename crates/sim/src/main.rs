@@ -51,6 +51,16 @@ enum Command {
     /// Sweep scenario fields over a grid or a random sample, in parallel; writes `sweep.csv`,
     /// `sweep.json`, `best.txt` and summary plots (see `sim::sweep`).
     Sweep(sweep_cli::SweepArgs),
+    /// Run every thesis-figure scenario and write `REPRODUCTION.md` + `docs/figures/*.png`
+    /// (verdicts computed by `sim::report`); `--check` only compares the Markdown.
+    Report {
+        /// Repository root to write into.
+        #[arg(long, default_value = ".")]
+        root: PathBuf,
+        /// Do not write; exit 1 if `ROOT/REPRODUCTION.md` differs from a fresh report.
+        #[arg(long)]
+        check: bool,
+    },
     /// Print the live values of a running `sim run --live` (iceoryx2 subscriber).
     Monitor {
         /// The service name the run printed (`irb6/<scenario>/<pid>`).
@@ -243,6 +253,7 @@ fn main() -> ExitCode {
             },
         ),
         Some(Command::Sweep(a)) => sweep_cli::sweep(a),
+        Some(Command::Report { root, check }) => sweep_cli::report(&root, check),
         Some(Command::Monitor {
             service,
             count,
