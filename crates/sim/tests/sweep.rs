@@ -203,3 +203,15 @@ fn cli_writes_table_json_best_and_plots() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--param controller.zeta"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn shipped_example_spec_parses_into_a_3_by_4_grid() {
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/sweeps/fig5_2_k_stiffness.toml"
+    );
+    let s = SweepSpec::load(std::path::Path::new(p)).unwrap();
+    assert_eq!(s.scenario, "fig5_2");
+    assert_eq!(s.variant, Some(0));
+    assert_eq!(s.points().unwrap().len(), 12);
+}
