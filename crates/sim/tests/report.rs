@@ -53,3 +53,28 @@ fn committed_reproduction_md_is_up_to_date_and_verdicts_are_computed() {
     let f54 = FIGURES.iter().find(|f| f.figure == "5.4").unwrap();
     assert_eq!((f54.check)(&r).status, Status::NotReproduced);
 }
+
+#[test]
+fn cli_report_check_passes_on_the_repo_and_fails_on_a_stale_copy() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let ok = std::process::Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(["report", "--check", "--root", root])
+        .output()
+        .unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let dir = std::env::temp_dir().join(format!("sim-report-stale-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("REPRODUCTION.md"), "# old\n").unwrap();
+    let stale = std::process::Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(["report", "--check", "--root"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(stale.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&stale.stderr).contains("stale"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
