@@ -35,6 +35,7 @@ pub mod environment;
 pub mod error;
 pub mod fig5;
 pub mod fig52;
+pub mod identify;
 pub mod jr3;
 pub mod live;
 pub mod metrics;

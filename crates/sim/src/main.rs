@@ -60,6 +60,10 @@ enum Command {
         #[arg(long)]
         all: bool,
     },
+    /// ARX identification (least squares) of a joint's position/velocity loop from a twin
+    /// step/chirp experiment or a CSV log (`time_s,input,output`); writes identify.json,
+    /// identify.png and data.csv.
+    Identify(sim::identify::cli::IdentifyArgs),
 }
 
 /// Options of `sim run` beyond the scenario.
@@ -243,6 +247,7 @@ fn main() -> ExitCode {
             idle_exit,
             all,
         }) => monitor(&service, count, idle_exit, all),
+        Some(Command::Identify(args)) => sim::identify::cli::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
