@@ -5,6 +5,7 @@ use crate::adaptive::{AdaptiveIntegrals, AdaptiveLaw, AdaptiveOutput, MracConfig
 use crate::contact::{ContactConfig, ContactDetector, ContactEvent};
 use crate::error::{ConfigError, Fault, FaultFlags, Param, finite};
 use crate::iir::{Iir, MAX_ORDER};
+use crate::impact::{ImpactCompensation, ImpactCompensator};
 use crate::impedance::{Discretisation, ImpedanceFilter, ImpedanceParams, check_dt};
 use crate::reference::ReferenceModel;
 
@@ -65,6 +66,8 @@ pub struct AxisConfig {
     pub reference_change: ReferenceChange,
     /// Reference force `fR`, N.
     pub reference_force_n: f64,
+    /// Impact compensation ([`ImpactCompensation::Off`] in every thesis preset).
+    pub impact: ImpactCompensation,
 }
 
 impl AxisConfig {
@@ -83,6 +86,7 @@ impl AxisConfig {
             free_motion: FreeMotion::TrackReference,
             reference_change: ReferenceChange::Shift,
             reference_force_n: 10.0,
+            impact: ImpactCompensation::Off,
         }
     }
 
@@ -125,7 +129,8 @@ pub struct AxisState {
     pub f0_mm: f64,
     /// Measured force before the filter, N.
     pub force_raw_n: f64,
-    /// Filtered force `F`, N.
+    /// Filtered force `F`, N (with impact compensation on: minus the predicted impact
+    /// transient, i.e. the force the laws see).
     pub force_n: f64,
     /// Reference force `fR`, N.
     pub reference_force_n: f64,
@@ -203,6 +208,9 @@ pub struct AxisController {
     inv_dt_cache: (f64, f64),
     faults: FaultFlags,
     last: AxisState,
+    impact: Option<ImpactCompensator>,
+    /// Rate of `XC` in the last free-motion sample (the approach speed at contact), mm/s.
+    xc_rate_mm_s: f64,
 }
 
 impl AxisController {
@@ -248,6 +256,11 @@ impl AxisController {
             inv_dt_cache: (1.0, 1.0),
             faults: FaultFlags::NONE,
             last,
+            impact: match config.impact {
+                ImpactCompensation::Off => None,
+                ImpactCompensation::On(c) => Some(ImpactCompensator::new(c)),
+            },
+            xc_rate_mm_s: 0.0,
         })
     }
 
@@ -279,6 +292,15 @@ impl AxisController {
     #[must_use]
     pub const fn in_contact(&self) -> bool {
         self.detector.in_contact()
+    }
+
+    /// The impact transient subtracted in the last step, N (0 when off or idle).
+    #[must_use]
+    pub fn impact_prediction_n(&self) -> f64 {
+        self.impact
+            .as_ref()
+            .filter(|c| c.is_active())
+            .map_or(0.0, ImpactCompensator::last_prediction_n)
     }
 
     /// The adaptive integrals.
@@ -408,9 +430,21 @@ impl AxisController {
         let saved_reference = self.reference.raw_state();
         let saved_integrals = self.law.integrals();
         let saved_contact = self.detector.in_contact();
+        let saved_impact = self.impact;
 
         let fr = self.config.reference_force_n;
-        let force = self.force_filter.step(force_raw_n);
+        let force_measured = self.force_filter.step(force_raw_n);
+        // impact compensation: the laws see the measured force minus the predicted transient;
+        // contact is still decided on the measured force
+        let mut force = force_measured;
+        if let Some(c) = self.impact.as_mut() {
+            match c.next(dt_s) {
+                Ok(p) => force = force_measured - p,
+                Err(f) => {
+                    self.faults.set(f);
+                }
+            }
+        }
         let e = fr - force;
         if dt_s.to_bits() != self.inv_dt_cache.0.to_bits() {
             self.inv_dt_cache = (dt_s, 1.0 / dt_s);
@@ -421,7 +455,7 @@ impl AxisController {
             0.0
         };
         let event = match contact {
-            None => self.detector.update(force),
+            None => self.detector.update(force_measured),
             Some(c) => self.detector.set_in_contact(c),
         };
         let prev_xc = self.last.xc_mm;
@@ -432,9 +466,17 @@ impl AxisController {
                 self.reference.start_contact(fr);
                 self.law.reset();
                 e_dot = 0.0;
+                if let Some(c) = self.impact.as_mut() {
+                    if let Err(f) = c.trigger(self.xc_rate_mm_s) {
+                        self.faults.set(f);
+                    }
+                }
             }
             ContactEvent::Lost => {
                 self.law.reset();
+                if let Some(c) = self.impact.as_mut() {
+                    c.reset();
+                }
             }
             ContactEvent::None => {}
         }
@@ -492,12 +534,16 @@ impl AxisController {
             self.law.set_integrals(saved_integrals);
             self.detector.set_in_contact(saved_contact);
             self.f0_mm = self.last.f0_mm;
+            self.impact = saved_impact;
             self.fault(Fault::NonFiniteState);
             self.reject();
             return;
         }
         self.prev_force_n = force;
         self.primed = true;
+        if self.impact.is_some() && !in_contact {
+            self.xc_rate_mm_s = (xc - prev_xc) * self.inv_dt_cache.1;
+        }
         self.last = AxisState {
             xc_mm: xc,
             xc_velocity_mm_s: self.impedance.velocity_mm_s(),

@@ -66,6 +66,14 @@ pub enum Param {
     PidOutputLimit,
     /// Time constant of a derivative low-pass, s.
     DerivativeTimeConstant,
+    /// Impact-compensation model coefficients (N per mm/s).
+    ImpactModel,
+    /// Impact-compensation window after contact, s.
+    ImpactWindow,
+    /// Impact-compensation fade-out length, s.
+    ImpactFade,
+    /// Impact-compensation gain on the model, -.
+    ImpactGain,
 }
 
 impl Param {
@@ -103,6 +111,10 @@ impl Param {
             Self::PidKd => "PID gain Kd [mm·s/N]",
             Self::PidOutputLimit => "PID output limit [mm]",
             Self::DerivativeTimeConstant => "derivative filter time constant [s]",
+            Self::ImpactModel => "impact model coefficients [N/(mm/s)]",
+            Self::ImpactWindow => "impact compensation window [s]",
+            Self::ImpactFade => "impact compensation fade [s]",
+            Self::ImpactGain => "impact compensation gain [-]",
         }
     }
 }
@@ -181,6 +193,24 @@ pub enum ConfigError {
         /// Length of `a`.
         a_len: usize,
     },
+    /// The parameter lies outside `[min, max]`.
+    OutOfRange {
+        /// Which parameter.
+        param: Param,
+        /// Its value.
+        value: f64,
+        /// Lowest allowed value.
+        min: f64,
+        /// Highest allowed value.
+        max: f64,
+    },
+    /// The impact model `1 + a1 z⁻¹ + a2 z⁻²` has a pole on or outside the unit circle.
+    UnstableModel {
+        /// `a1`.
+        a1: f64,
+        /// `a2`.
+        a2: f64,
+    },
 }
 
 impl fmt::Display for ConfigError {
@@ -218,6 +248,16 @@ impl fmt::Display for ConfigError {
             Self::FilterCoefficients { b_len, a_len } => write!(
                 f,
                 "IIR coefficients need 1..=MAX_ORDER+1 entries each, equal lengths and a[0] != 0 (got b: {b_len}, a: {a_len})"
+            ),
+            Self::OutOfRange {
+                param,
+                value,
+                min,
+                max,
+            } => write!(f, "{param} must be in [{min}, {max}], got {value}"),
+            Self::UnstableModel { a1, a2 } => write!(
+                f,
+                "impact model 1 + {a1} z^-1 + {a2} z^-2 has a pole on or outside the unit circle (need |a2| < 1, |a1| < 1 + a2)"
             ),
         }
     }

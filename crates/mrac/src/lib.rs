@@ -21,6 +21,8 @@
 //! - [`Butterworth::lowpass`] → [`Iir`] (DF-II transposed), and the printed (5.1)/(5.2) filters
 //!   [`Iir::thesis_5_1`], [`Iir::thesis_5_2`].
 //! - [`PidForceController`]: the Fig. 5.10 PID external force control baseline.
+//! - [`ImpactCompensation`] (beyond the thesis, off by default): subtract an identified impact
+//!   transient ([`ImpactModel`], [`ImpactCompensator`]) from the force the laws see after contact.
 //! - [`AxisController`] (one axis, snapshot [`AxisState`]) and [`CartesianForceController`]
 //!   (three independent axes, §5.2).
 //!
@@ -70,6 +72,7 @@ pub mod cartesian;
 pub mod contact;
 pub mod error;
 pub mod iir;
+pub mod impact;
 pub mod impedance;
 mod math;
 pub mod pid;
@@ -86,6 +89,7 @@ pub use cartesian::{Axis, CartesianContact, CartesianForceController, CartesianS
 pub use contact::{ContactConfig, ContactDetector, ContactEvent, ContactLatch, ContactPolarity};
 pub use error::{ConfigError, Fault, FaultFlags, Param};
 pub use iir::{Butterworth, Iir, MAX_ORDER};
+pub use impact::{ImpactCompensation, ImpactCompensator, ImpactConfig, ImpactModel};
 pub use impedance::{Discretisation, ImpedanceFilter, ImpedanceParams};
 pub use pid::{PidForceController, PidGains};
 pub use reference::ReferenceModel;

@@ -88,3 +88,29 @@ fn control_cycle_allocates_nothing() {
         assert_eq!(n, 0, "{method:?}: {n} allocations in the cycle");
     }
 }
+
+#[test]
+fn impact_compensated_cycle_allocates_nothing() {
+    let model = mrac::ImpactModel {
+        b: [0.05, 0.02, 0.0],
+        a: [-1.6, 0.7],
+    };
+    let mut cfg = AxisConfig::thesis_sec5_1();
+    cfg.impact =
+        mrac::ImpactCompensation::On(mrac::ImpactConfig::new(model, 0.3, 0.1, 1.0).unwrap());
+    let mut axis = AxisController::new(cfg, 185.0).unwrap();
+    let ((), n) = count(|| {
+        let dt = 1.0 / 204.0;
+        let mut x = 185.0;
+        for k in 0..2000u32 {
+            let f = if x > 187.0 { 64.0 * (x - 187.0) } else { 0.0 };
+            x = axis
+                .step_tracking(f, 185.0 + 20.0 * f64::from(k) * dt, dt)
+                .xc_mm;
+            std::hint::black_box(axis.impact_prediction_n());
+        }
+        std::hint::black_box(axis.step(f64::NAN, dt));
+    });
+    assert!(axis.in_contact());
+    assert_eq!(n, 0, "{n} allocations in the impact-compensated cycle");
+}
