@@ -122,6 +122,9 @@ pub fn run_variant_observed(
     let mut axis = axis_config(sc, v)?;
     axis.impedance_method = mrac::Discretisation::Euler; // §5: Euler integration
     axis.reference_method = mrac::Discretisation::Euler;
+    if let Some(ic) = sc.impact {
+        axis.impact = mrac::ImpactCompensation::On(ic); // beyond the thesis (crate::impact)
+    }
     fw.command(Command::ForceZ1Dof(Force1Dof {
         axis,
         approach_speed_mm_s: v.speed_mm_s,

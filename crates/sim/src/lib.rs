@@ -36,6 +36,7 @@ pub mod error;
 pub mod fig5;
 pub mod fig52;
 pub mod identify;
+pub mod impact;
 pub mod jr3;
 pub mod live;
 pub mod metrics;

@@ -130,7 +130,26 @@ struct RawScenario {
     #[serde(default)]
     task: Option<RawTask>,
     #[serde(default)]
+    impact: Option<Spanned<RawImpact>>,
+    #[serde(default)]
     variant: Vec<RawVariant>,
+}
+
+/// `[impact]`: impact compensation (beyond the thesis; `crate::impact`, `mrac::impact`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawImpact {
+    b: [f64; 3],
+    a: [f64; 2],
+    window_s: f64,
+    #[serde(default)]
+    fade_s: f64,
+    #[serde(default = "one")]
+    gain: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 #[derive(Debug, Deserialize)]
@@ -321,6 +340,9 @@ pub struct Scenario {
     pub variants: Vec<Variant>,
     /// Firmware settings (kinds `firmware_1dof`, `firmware_3axis`).
     pub firmware: Option<FirmwareSettings>,
+    /// Impact compensation of the z axis (`[impact]`, `firmware_1dof` only; `None` = off, the
+    /// thesis's scheme).
+    pub impact: Option<mrac::ImpactConfig>,
     /// The §5.2 task (kind `firmware_3axis`).
     pub task: Option<Task3>,
 }
@@ -850,6 +872,39 @@ impl Scenario {
             }
             (_, None) => None,
         };
+        let impact = match &raw.impact {
+            None => None,
+            Some(sp) => {
+                let line = cx.line(&sp.span());
+                let r = sp.get_ref();
+                if raw.kind != Kind::Firmware1dof {
+                    return Err(SimError::Invalid {
+                        file: file.to_owned(),
+                        line,
+                        field: "impact".into(),
+                        value: "(table)".into(),
+                        unit: "table",
+                        reason: "[impact] belongs to firmware_1dof scenarios only",
+                    });
+                }
+                let model = mrac::ImpactModel { b: r.b, a: r.a };
+                Some(
+                    mrac::ImpactConfig::new(model, r.window_s, r.fade_s, r.gain).map_err(|e| {
+                        SimError::Invalid {
+                            file: file.to_owned(),
+                            line,
+                            field: "impact".into(),
+                            value: format!(
+                                "b = {:?}, a = {:?}, window_s = {}, fade_s = {}, gain = {}",
+                                r.b, r.a, r.window_s, r.fade_s, r.gain
+                            ),
+                            unit: "N/(mm/s), s",
+                            reason: impact_reason(&e),
+                        }
+                    })?,
+                )
+            }
+        };
         Ok(Self {
             name: name.to_owned(),
             title: raw.title,
@@ -876,6 +931,7 @@ impl Scenario {
             variants,
             firmware,
             task,
+            impact,
         })
     }
 
@@ -917,5 +973,20 @@ impl Scenario {
             .last()
             .map_or(self.reference_force_n, |s| s.1);
         self.surface_mm + fr / self.surface_stiffness_n_per_mm
+    }
+}
+
+fn impact_reason(e: &mrac::ConfigError) -> &'static str {
+    use mrac::{ConfigError as E, Param as P};
+    match e {
+        E::UnstableModel { .. } => "impact model has a pole on or outside the unit circle",
+        E::NonFinite { .. } => "all values must be finite",
+        E::NotPositive { .. } => "window_s must be > 0",
+        E::OutOfRange {
+            param: P::ImpactFade,
+            ..
+        } => "fade_s must be in [0, window_s]",
+        E::OutOfRange { .. } => "gain must be in [0, 2]",
+        _ => "rejected by mrac::ImpactConfig",
     }
 }
