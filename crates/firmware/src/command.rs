@@ -45,7 +45,9 @@ pub enum Command {
 pub struct Force1Dof {
     /// The axis controller (impedance, MRAC gains, reference model, contact detector, `fR` =
     /// `reference_force_n` as the pressing force, N). Its `force_filter` is ignored: the
-    /// firmware filters the force itself (configured Butterworth).
+    /// firmware filters the force itself (configured Butterworth). Its `impact` setting
+    /// (`mrac::ImpactCompensation`, off in every preset) subtracts a predicted impact transient
+    /// from the filtered force after contact (beyond the thesis).
     pub axis: AxisConfig,
     /// Approach speed along `X` (downwards) before contact, mm/s (thesis: 20, Fig. 5.4: 40).
     pub approach_speed_mm_s: f64,

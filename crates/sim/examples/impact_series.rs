@@ -3,8 +3,8 @@
 //! firmware 1-DOF scheme) plain and compensated at each speed; prints the table and writes
 //! `out/impact/impact_series.png`, `impact_series.json` and `impact_model.json`.
 //!
-//! `cargo run --release -p sim --example impact_series -- [WINDOW_S] [SURFACE_MM]`
-//! (defaults 0.5 s and the scenario's 187 mm).
+//! `cargo run --release -p sim --example impact_series -- [WINDOW_S] [SURFACE_MM] [GAIN]`
+//! (defaults 0.5 s, the scenario's 187 mm, gain 1).
 
 use std::path::Path;
 
@@ -15,13 +15,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(s) = args.next() {
         sc.surface_mm = s.parse()?;
     }
+    let gain: f64 = args.next().map_or(Ok(1.0), |s| s.parse())?;
     let robot = sim::robot::RobotFile::irb6()?;
     let cal = sim::impact::calibrate(&sc, 10.0, 20.0, 0.5, &robot, 1)?;
     println!(
         "impact model (N per mm/s): b = {:?}, a = {:?}",
         cal.model.b, cal.model.a
     );
-    let cfg = mrac::ImpactConfig::new(cal.model, window_s, 0.4 * window_s, 1.0)?;
+    let cfg = mrac::ImpactConfig::new(cal.model, window_s, 0.4 * window_s, gain)?;
     let speeds = [15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0];
     let series = sim::impact::speed_series(&sc, &speeds, cfg, &robot, 1)?;
     println!(
@@ -51,7 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         dir.join("impact_model.json"),
         serde_json::to_string_pretty(&serde_json::json!({
             "b": cal.model.b, "a": cal.model.a, "window_s": window_s,
-            "fade_s": 0.4 * window_s, "calibration_speeds_mm_s": cal.speeds_mm_s,
+            "fade_s": 0.4 * window_s, "gain": gain, "calibration_speeds_mm_s": cal.speeds_mm_s,
             "measured_per_mm_s": cal.measured_per_mm_s, "model_per_mm_s": cal.model_per_mm_s,
         }))?,
     )?;
