@@ -98,6 +98,14 @@ fn calibrated_compensation_result_at_the_bounce_speed() {
     for r in &rc {
         assert!(r.xc_mm.is_finite() && r.force_n.is_finite());
     }
+    // the series plot
+    let (p25, _) = run_at_speed(&sc, 25.0, None, &robot, 1).unwrap();
+    let (c25, _) = run_at_speed(&sc, 25.0, Some(cfg), &robot, 1).unwrap();
+    let png = std::env::temp_dir().join(format!("irb6-impact-{}.png", std::process::id()));
+    sim::impact::plot_series(&[(p25, c25), (plain, comp)], &png).unwrap();
+    let len = std::fs::metadata(&png).unwrap().len();
+    assert!(len > 10_000, "{len} bytes");
+    let _ = std::fs::remove_file(&png);
 }
 
 #[test]
