@@ -156,6 +156,45 @@ fn agrees_with_a_normal_equation_solve() {
     }
 }
 
+/// Independent reference: `numpy.linalg.lstsq` on the same regressor (fixture written by
+/// `tools/arx_lstsq_reference.py`; output noise makes it a biased estimate, which both must
+/// reproduce).
+#[test]
+fn agrees_with_numpy_lstsq() {
+    let text = include_str!("data/arx_lstsq_reference.txt");
+    let mut lines = text.lines();
+    let head: Vec<usize> = lines
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let theta: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let (mut u, mut y) = (Vec::new(), Vec::new());
+    for l in lines {
+        let v: Vec<f64> = l.split_whitespace().map(|v| v.parse().unwrap()).collect();
+        u.push(v[0]);
+        y.push(v[1]);
+    }
+    assert_eq!(u.len(), head[3]);
+    let o = ArxOrders {
+        na: head[0],
+        nb: head[1],
+        nk: head[2],
+    };
+    let e = estimate(&u, &y, 0.01, o).unwrap();
+    let got: Vec<f64> = e.model.a.iter().chain(&e.model.b).copied().collect();
+    assert_eq!(got.len(), theta.len());
+    for (g, w) in got.iter().zip(&theta) {
+        assert!((g - w).abs() < 1e-10 * (1.0 + w.abs()), "{g} vs numpy {w}");
+    }
+}
+
 /// Integrates `ẋ = A x + B u` with RK4 (200 substeps per sample, ZOH input) and returns C x.
 fn continuous(a: [[f64; 2]; 2], b: [f64; 2], c: [f64; 2], u: &[f64], ts: f64) -> Vec<f64> {
     let f = |x: [f64; 2], u: f64| {
