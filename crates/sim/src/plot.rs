@@ -20,7 +20,7 @@ pub(crate) fn register_font() {
     });
 }
 
-const W: u32 = 1100;
+pub(crate) const W: u32 = 1100;
 
 pub(crate) fn color(i: usize) -> RGBColor {
     const C: [RGBColor; 5] = [
