@@ -290,6 +290,19 @@ impl<K: CycleClock> Firmware<K> {
         self.started
     }
 
+    /// The running force controller's configuration of `axis` (impedance, MRAC gains,
+    /// reference model), including changes applied by [`Self::set_impedance`] /
+    /// [`Self::set_gains`]: in [`Mode::ForceZ1Dof`] only [`Axis::Z`], in
+    /// [`Mode::Force3Axis`] every axis; `None` in any other mode.
+    #[must_use]
+    pub fn axis_config(&self, axis: Axis) -> Option<&mrac::AxisConfig> {
+        match &self.motion {
+            Motion::Force1 { axis: a, .. } if axis == Axis::Z => Some(a.config()),
+            Motion::Force3 { axes, .. } => Some(axes[axis as usize].config()),
+            _ => None,
+        }
+    }
+
     // ------------------------------------------------------------------ start-up
 
     /// Start-up, exactly the bytes a real program sends through the drivers:

@@ -183,6 +183,7 @@ pub fn run_variant_observed(
         twin.bus_mut().advance_to_ns(t_ns);
         let rec = *fw.cycle(twin.bus_mut());
         obs.cycle(&rec, twin.state().contact.normal_n);
+        crate::observe::between_cycles(obs, &mut fw, &rec);
         if rec.mode == Mode::Fault.code() {
             return Err(SimError::Diverged {
                 t_s: t,

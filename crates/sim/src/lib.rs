@@ -43,6 +43,7 @@ pub mod plant;
 pub mod plot;
 pub mod prng;
 pub mod record;
+pub mod remote;
 pub mod robot;
 pub mod run;
 pub mod scenario;

@@ -60,6 +60,71 @@ enum Command {
         #[arg(long)]
         all: bool,
     },
+    /// Send a command to a running `sim run --live` (iceoryx2 request-response on
+    /// `<SERVICE>/cmd`): `set-force F_N`, `set-force-axes FX FY FZ`, `set-impedance AXIS M B K`,
+    /// `set-gains AXIS a1 a2 b1 b2 c1 c2 wp wd zeta omega`, `stop [smooth|abrupt|motor-off]`.
+    /// Exit code 0 accepted, 3 rejected (the reason is printed), 1 no run / no reply.
+    #[command(name = "command")]
+    Cmd {
+        /// The live service name the run printed (`irb6/<scenario>/<pid>`).
+        service: String,
+        /// Seconds to wait for the reply.
+        #[arg(long, default_value_t = 10.0)]
+        timeout: f64,
+        /// The request's sequence number (echoed in the reply).
+        #[arg(long, default_value_t = 1)]
+        seq: u64,
+        /// The command and its values.
+        #[arg(required = true, num_args = 1.., allow_hyphen_values = true, trailing_var_arg = true)]
+        words: Vec<String>,
+    },
+}
+
+fn send_command(
+    service: &str,
+    timeout: f64,
+    seq: u64,
+    words: &[String],
+) -> Result<(), (SimError, u8)> {
+    let cmd = sim::remote::parse_command(words, seq).map_err(|e| (e, 2))?;
+    if !(timeout.is_finite() && timeout > 0.0) {
+        let message = format!("--timeout {timeout} s must be finite and > 0");
+        return Err((
+            SimError::Config {
+                component: "command",
+                message,
+            },
+            2,
+        ));
+    }
+    let name = sim::remote::command_service_name(service);
+    let client = sim::remote::CommandClient::new(&name).map_err(|e| (e, 1))?;
+    let r = client
+        .send(cmd, std::time::Duration::from_secs_f64(timeout))
+        .map_err(|e| (e, 1))?;
+    println!("{}", r.message_str());
+    println!(
+        "status={} reason={} seq={} variant={} received_run_seq={} effective_run_seq={} effective_index={} value={} min={} max={}",
+        if r.status == 0 {
+            "accepted"
+        } else {
+            "rejected"
+        },
+        r.reason,
+        r.seq,
+        r.variant,
+        r.received_run_seq,
+        r.effective_run_seq,
+        r.effective_index,
+        r.value,
+        r.min,
+        r.max
+    );
+    if r.status == 0 {
+        Ok(())
+    } else {
+        std::process::exit(3);
+    }
 }
 
 /// Options of `sim run` beyond the scenario.
@@ -139,6 +204,7 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         .map(sim::observe::Pacer::new)
         .transpose()
         .map_err(|e| (e, 2))?;
+    let mut commands = None;
     let mut live = match &o.live {
         Some(s) => {
             let name = if s.is_empty() {
@@ -146,7 +212,9 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
             } else {
                 s.clone()
             };
-            eprintln!("sim: publishing live on iceoryx2 service `{name}`");
+            let cmd = sim::remote::command_service_name(&name);
+            commands = Some(sim::remote::CommandServer::new(&cmd).map_err(|e| (e, 1))?);
+            eprintln!("sim: publishing live on iceoryx2 service `{name}`, commands on `{cmd}`");
             Some(sim::live::LivePublisher::new(&name).map_err(|e| (e, 1))?)
         }
         None => None,
@@ -170,6 +238,9 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     if let Some(p) = pacer.as_mut() {
         extra.0.push(p);
     }
+    if let Some(c) = commands.as_mut() {
+        extra.0.push(c);
+    }
     let recorded = sim::run::run_to_dir(
         &sc,
         seed,
@@ -188,6 +259,9 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     println!("  {rec_stats}");
     if let Some(l) = &live {
         println!("  {}", l.stats());
+    }
+    if let Some(c) = &commands {
+        println!("  {}", c.stats());
     }
     let sim_s = sc.duration_s * sc.variants.len() as f64;
     println!(
@@ -243,6 +317,12 @@ fn main() -> ExitCode {
             idle_exit,
             all,
         }) => monitor(&service, count, idle_exit, all),
+        Some(Command::Cmd {
+            service,
+            timeout,
+            seq,
+            words,
+        }) => send_command(&service, timeout, seq, &words),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -42,6 +42,31 @@ pub trait CycleObserver {
     fn end_variant(&mut self, index: usize, outcome: Result<usize, &SimError>) {
         let _ = (index, outcome);
     }
+    /// Between two firmware cycles (after [`Self::cycle`] saw `rec`): a command source
+    /// ([`crate::remote::CommandServer`]) may change the firmware here and reports what it
+    /// handled into `out`. Must not block. Firmware scenarios only.
+    fn between_cycles(
+        &mut self,
+        fw: &mut firmware::Firmware,
+        rec: &StateRecord,
+        out: &mut crate::remote::CommandEvents,
+    ) {
+        let _ = (fw, rec, out);
+    }
+    /// A command was handled between cycles (recording).
+    fn command(&mut self, event: &crate::remote::CommandEvent) {
+        let _ = event;
+    }
+}
+
+/// The run loops' cycle-boundary hook: lets `obs` change the firmware between cycles, then
+/// shows every handled command to every observer (the recorder records it).
+pub fn between_cycles(obs: &mut dyn CycleObserver, fw: &mut firmware::Firmware, rec: &StateRecord) {
+    let mut events = crate::remote::CommandEvents::default();
+    obs.between_cycles(fw, rec, &mut events);
+    for ev in events.iter() {
+        obs.command(ev);
+    }
 }
 
 /// The no-op observer (plain [`crate::run::run`]).
@@ -66,6 +91,21 @@ impl CycleObserver for Tee<'_> {
     fn end_variant(&mut self, index: usize, outcome: Result<usize, &SimError>) {
         for o in &mut self.0 {
             o.end_variant(index, outcome);
+        }
+    }
+    fn between_cycles(
+        &mut self,
+        fw: &mut firmware::Firmware,
+        rec: &StateRecord,
+        out: &mut crate::remote::CommandEvents,
+    ) {
+        for o in &mut self.0 {
+            o.between_cycles(fw, rec, out);
+        }
+    }
+    fn command(&mut self, event: &crate::remote::CommandEvent) {
+        for o in &mut self.0 {
+            o.command(event);
         }
     }
 }

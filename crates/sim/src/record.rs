@@ -131,6 +131,8 @@ pub struct RecordStats {
     pub state_messages: u64,
     /// `foxglove.Log` messages.
     pub log_messages: u64,
+    /// `/irb6/v<i>/commands` messages (remote commands, accepted or rejected).
+    pub command_messages: u64,
     /// Times the loop found the queue full and waited for the writer (one per batch of
     /// [`BATCH`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
@@ -172,6 +174,7 @@ enum Msg {
     End {
         error: Option<String>,
     },
+    Command(crate::remote::CommandEvent),
     Finish {
         queue_full_waits: u64,
     },
@@ -278,6 +281,7 @@ impl Recorder {
                         state_schema,
                         log_schema,
                         channels: None,
+                        commands: None,
                         seq: [0; 2],
                         prev: None,
                         last_time_ns: 0,
@@ -383,6 +387,11 @@ impl CycleObserver for Recorder {
             self.flush_batch();
         }
     }
+    fn command(&mut self, event: &crate::remote::CommandEvent) {
+        // after the cycles before it, so the log stays in time order
+        self.flush_batch();
+        self.send(Msg::Command(*event));
+    }
     fn end_variant(&mut self, _index: usize, outcome: Result<usize, &SimError>) {
         self.flush_batch();
         self.send(Msg::End {
@@ -398,6 +407,9 @@ struct Writer {
     log_schema: u16,
     /// (state, log) channel ids of the current variant
     channels: Option<(u16, u16)>,
+    /// `/irb6/v<i>/commands` of the current variant (created at its first command), its
+    /// sequence and last time
+    commands: Option<(u16, u32, u64)>,
     /// per-channel sequence numbers (state, log) of the current variant
     seq: [u32; 2],
     prev: Option<StateRecord>,
@@ -466,6 +478,7 @@ impl Writer {
             .add_channel(self.log_schema, &format!("/irb6/v{index}/log"), "json", &md)
             .map_err(|e| self.err(e))?;
         self.channels = Some((s, l));
+        self.commands = None;
         self.seq = [0; 2];
         self.prev = None;
         self.last_time_ns = 0;
@@ -574,6 +587,68 @@ impl Writer {
         Ok(())
     }
 
+    fn command(&mut self, ev: &crate::remote::CommandEvent) -> Result<(), SimError> {
+        if self.channels.is_none() {
+            return Err(self.err("a command arrived before its variant began"));
+        }
+        // the cycle the command followed (log times never decrease)
+        let t = time_ns(ev.time_s).max(self.last_time_ns);
+        let (ch, seq, last) = match self.commands {
+            Some(c) => c,
+            None => {
+                let schema = self
+                    .w
+                    .add_schema(
+                        COMMAND_SCHEMA_NAME,
+                        "jsonschema",
+                        command_schema().as_bytes(),
+                    )
+                    .map_err(|e| self.err(e))?;
+                let ch = self
+                    .w
+                    .add_channel(
+                        schema,
+                        &format!("/irb6/v{}/commands", self.variant),
+                        "json",
+                        &BTreeMap::new(),
+                    )
+                    .map_err(|e| self.err(e))?;
+                (ch, 0, 0)
+            }
+        };
+        let t = t.max(last);
+        let data = serde_json::to_vec(&command_json(ev)).map_err(|e| self.err(e))?;
+        self.w
+            .write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: seq,
+                    log_time: t,
+                    publish_time: t,
+                },
+                &data,
+            )
+            .map_err(|e| self.err(e))?;
+        self.commands = Some((ch, seq.wrapping_add(1), t));
+        self.stats.command_messages += 1;
+        let (lvl, m) = match &ev.outcome {
+            Ok(c) => (
+                Level::Info,
+                format!(
+                    "command #{} accepted: {} (effective from run_seq {})",
+                    ev.request.seq,
+                    crate::remote::Describe(c),
+                    ev.received_run_seq + 1
+                ),
+            ),
+            Err(r) => (
+                Level::Warning,
+                format!("command #{} rejected: {r}", ev.request.seq),
+            ),
+        };
+        self.log(t, lvl, &m)
+    }
+
     fn end(&mut self, error: Option<&str>) -> Result<(), SimError> {
         if self.channels.is_none() {
             return Ok(());
@@ -607,6 +682,10 @@ impl Writer {
             self.stats.log_messages.to_string(),
         );
         meta.insert("queue_full_waits".to_owned(), queue_full_waits.to_string());
+        meta.insert(
+            "command_messages".to_owned(),
+            self.stats.command_messages.to_string(),
+        );
         self.w
             .write_metadata(&mcap::records::Metadata {
                 name: "irb6_recording".to_owned(),
@@ -628,11 +707,76 @@ fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordStats, SimEr
                 }
             }
             Ok(Msg::End { error }) => w.end(error.as_deref())?,
+            Ok(Msg::Command(ev)) => w.command(&ev)?,
             Ok(Msg::Finish { queue_full_waits }) => return w.finish(queue_full_waits),
             // cannot happen (`finish` and `Drop` send `Finish` first); close the file anyway
             Err(_) => return w.finish(0),
         }
     }
+}
+
+/// Name of the command schema.
+pub const COMMAND_SCHEMA_NAME: &str = "irb6.Command";
+
+/// The JSON message of one handled command (see [`command_schema`]).
+#[must_use]
+pub fn command_json(ev: &crate::remote::CommandEvent) -> Value {
+    let r = &ev.request;
+    let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
+    let (accepted, reason, reason_code, describe) = match &ev.outcome {
+        Ok(c) => (
+            true,
+            String::new(),
+            0,
+            crate::remote::Describe(c).to_string(),
+        ),
+        Err(e) => (false, e.to_string(), e.code(), String::new()),
+    };
+    json!({
+        "seq": r.seq,
+        "kind": r.kind,
+        "arg": r.arg,
+        "values": r.values.iter().map(|&x| num(x)).collect::<Vec<_>>(),
+        "received_run_seq": ev.received_run_seq,
+        "effective_run_seq": ev.received_run_seq + 1,
+        "time_s": num(ev.time_s),
+        "accepted": accepted,
+        "reason_code": reason_code,
+        "reason": reason,
+        "command": describe,
+    })
+}
+
+/// The JSON schema of the `/irb6/v<i>/commands` messages.
+#[must_use]
+pub fn command_schema() -> String {
+    let int = json!({"type": "integer", "minimum": 0});
+    let s = json!({
+        "title": COMMAND_SCHEMA_NAME,
+        "description": "A remote command handled between two firmware cycles (sim::remote)",
+        "type": "object",
+        "properties": {
+            "seq": {"type": "integer", "minimum": 0, "description": "sender's sequence number"},
+            "kind": {"type": "integer", "minimum": 0, "description": "sim::remote::kind code"},
+            "arg": int,
+            "values": {"type": "array", "items": {"type": ["number", "null"]},
+                       "minItems": 10, "maxItems": 10,
+                       "description": "raw parameters (null = non-finite)"},
+            "received_run_seq": {"type": "integer", "minimum": 0,
+                                 "description": "run_seq of the last cycle before the command was read"},
+            "effective_run_seq": {"type": "integer", "minimum": 0,
+                                  "description": "run_seq of the first cycle that shows it (accepted)"},
+            "time_s": {"type": ["number", "null"], "description": "time of the received_run_seq cycle, s"},
+            "accepted": {"type": "boolean"},
+            "reason_code": {"type": "integer", "minimum": 0, "description": "sim::remote::reason code"},
+            "reason": {"type": "string", "description": "why it was rejected (empty if accepted)"},
+            "command": {"type": "string", "description": "the validated command (empty if rejected)"},
+        },
+        "required": ["seq", "kind", "arg", "values", "received_run_seq", "effective_run_seq",
+                     "time_s", "accepted", "reason_code", "reason", "command"],
+        "additionalProperties": false,
+    });
+    serde_json::to_string_pretty(&s).unwrap_or_default()
 }
 
 /// A numeric field of the state message.
