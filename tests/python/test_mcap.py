@@ -1,5 +1,6 @@
 """run.mcap read by the PyPI `mcap` reader (an implementation independent of the Rust writer):
-every channel's message count equals the run's cycles (the CSV traces), every JSON message
+every channel's message count equals the run's cycles (the CSV traces; the 3-D channels of the
+firmware scenarios at their documented decimated rates), every JSON message
 validates against its channel's JSON schema (`jsonschema`), log times increase per channel
 (strictly for the state; events of one cycle share its time), chunks are zstd, the summary
 and the metadata records are there.
@@ -9,6 +10,7 @@ Needs the `sim` binary: $SIM_BIN, else `cargo build --release -p sim` (honours C
 
 import csv
 import json
+import math
 import os
 import subprocess
 from pathlib import Path
@@ -61,7 +63,11 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
         assert summary is not None and summary.statistics is not None
         assert summary.chunk_indexes and all(c.compression == "zstd" for c in summary.chunk_indexes)
         topics = {c.topic for c in summary.channels.values()}
-        assert topics == {f"/irb6/v{i}/{k}" for i in rows for k in ("state", "log")}
+        kinds = ("state", "log") if name == "fig4_4" else ("state", "log", "tf", "scene")
+        assert topics == {f"/irb6/v{i}/{k}" for i in rows for k in kinds}
+        schema_names = {s.name for s in summary.schemas.values()}
+        if name != "fig4_4":
+            assert {"foxglove.FrameTransforms", "foxglove.SceneUpdate"} <= schema_names
         validators = {}
         for sid, s in summary.schemas.items():
             assert s.encoding == "jsonschema"
@@ -113,9 +119,70 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
             assert logs[0] == f"variant {i} starts in mode {SCENARIOS[name]}", logs
             assert any(m.startswith("contact z made") for m in logs), logs
             assert logs[-1] == f"variant {i} finished"
+        if name != "fig4_4":
+            check_3d(msgs, rows, name)
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
         assert meta["irb6_run"]["scenario"] == name
         assert meta["irb6_run"]["seed"] == "5"
         assert json.loads(meta["irb6_run"]["variants"]) and len(json.loads(meta["irb6_run"]["variants"])) == len(rows)
         assert int(meta["irb6_recording"]["state_messages"]) == sum(len(r) for r in rows.values())
         assert "queue_full_waits" in meta["irb6_recording"]
+
+
+def quat_rot(q):
+    x, y, z, w = q["x"], q["y"], q["z"], q["w"]
+    return [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+
+
+def compose(tfs):
+    """world -> tool: p = R_acc t + p_acc, R_acc = R_acc R (plain Python, no Rust code)."""
+    r = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    p = [0.0, 0.0, 0.0]
+    for t in tfs:
+        tr = [t["translation"][k] for k in "xyz"]
+        p = [p[i] + sum(r[i][k] * tr[k] for k in range(3)) for i in range(3)]
+        rq = quat_rot(t["rotation"])
+        r = [[sum(r[i][k] * rq[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    return p
+
+
+def check_3d(msgs, rows, name):
+    """FrameTransforms every n-th cycle (n = round(1 / (30 Hz dt))), a scene about once a
+    second, the frame chain world -> base_link -> link1..link5 -> tool, and the composed tool
+    frame on the recorded tool position x_mm of the same cycle."""
+    for i, r in rows.items():
+        state = msgs[f"/irb6/v{i}/state"]
+        dt = state[1]["time_s"] - state[0]["time_s"]
+        n = max(1, round(1 / (30 * dt)))
+        tf = msgs[f"/irb6/v{i}/tf"]
+        assert len(tf) == math.ceil(len(r) / n), (len(tf), len(r), n)
+        scene_every = math.ceil(round(1 / dt) / n) * n
+        scene = msgs[f"/irb6/v{i}/scene"]
+        assert len(scene) == math.ceil(len(r) / scene_every)
+        names = ["base_link", "link1", "link2", "link3", "link4", "link5", "tool"]
+        chain = [("world", f"v{i}/base_link")] + [
+            (f"v{i}/{a}", f"v{i}/{b}") for a, b in zip(names, names[1:])
+        ]
+        worst = 0.0
+        for k, m in enumerate(tf):
+            ts = m["transforms"]
+            assert [(t["parent_frame_id"], t["child_frame_id"]) for t in ts] == chain
+            for t in ts:
+                q = t["rotation"]
+                assert abs(q["x"] ** 2 + q["y"] ** 2 + q["z"] ** 2 + q["w"] ** 2 - 1) < 1e-12
+            st = state[k * n]
+            stamp = ts[0]["timestamp"]
+            assert stamp["sec"] * 10**9 + stamp["nsec"] == round(st["time_s"] * 1e9)
+            p = compose(ts)
+            for a in range(3):
+                worst = max(worst, abs(p[a] * 1000 - st["x_mm"][a]))
+        assert worst < 1e-6, f"composed tool frame vs recorded x_mm: {worst} mm"
+        ids = [e["id"] for e in scene[0]["entities"]]
+        assert ids == ["link1", "link2", "link3", "link4", "link5", "tool", "surface"], ids
+        surf = scene[0]["entities"][-1]
+        assert surf["frame_id"] == "world" and not surf["frame_locked"]
+        assert all(e["frame_locked"] for e in scene[0]["entities"][:-1])

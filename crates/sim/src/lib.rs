@@ -47,7 +47,9 @@ pub mod remote;
 pub mod robot;
 pub mod run;
 pub mod scenario;
+pub mod scene3d;
 pub mod trace;
 pub mod twin;
+pub mod urdf;
 
 pub use error::SimError;

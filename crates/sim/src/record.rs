@@ -13,7 +13,11 @@
 //!   `variant`, `run_seq` (cycle index over the whole run) and `contact_normal_n` (the
 //!   plant's true contact normal force, N); `/irb6/v<i>/log` — `foxglove.Log` for the start
 //!   and end of the variant, mode changes, contact made/lost (per axis), new fault bits and
-//!   the error that stopped a run.
+//!   the error that stopped a run, and one line per remote command;
+//!   `/irb6/v<i>/commands` (`irb6.Command`, [`command_schema`], created at the variant's
+//!   first remote command: [`crate::remote`]) — every command handled, accepted or rejected
+//!   with its reason; firmware scenarios also `/irb6/v<i>/tf` (`foxglove.FrameTransforms`,
+//!   ≈ 30 Hz) and `/irb6/v<i>/scene` (`foxglove.SceneUpdate`, ≈ 1 Hz): [`crate::scene3d`].
 //! - Metadata records: `irb6_run` at the start (scenario, title, kind, seed, crate version,
 //!   controller period, variant labels, chunk size, queue capacity) and `irb6_recording` at
 //!   the end (messages per channel kind, the times the loop had to wait for the writer).
@@ -133,6 +137,10 @@ pub struct RecordStats {
     pub log_messages: u64,
     /// `/irb6/v<i>/commands` messages (remote commands, accepted or rejected).
     pub command_messages: u64,
+    /// `foxglove.FrameTransforms` messages (`/irb6/v<i>/tf`).
+    pub transform_messages: u64,
+    /// `foxglove.SceneUpdate` messages (`/irb6/v<i>/scene`).
+    pub scene_messages: u64,
     /// Times the loop found the queue full and waited for the writer (one per batch of
     /// [`BATCH`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
@@ -242,6 +250,36 @@ impl Recorder {
         let log_schema = w
             .add_schema("foxglove.Log", "jsonschema", LOG_SCHEMA.as_bytes())
             .map_err(|e| out_err(path, e))?;
+        let three_d = if sc.kind == crate::scenario::Kind::Chapter4 {
+            None
+        } else {
+            let tf = w
+                .add_schema(
+                    "foxglove.FrameTransforms",
+                    "jsonschema",
+                    crate::scene3d::frame_transforms_schema().as_bytes(),
+                )
+                .map_err(|e| out_err(path, e))?;
+            let scene = w
+                .add_schema(
+                    "foxglove.SceneUpdate",
+                    "jsonschema",
+                    crate::scene3d::scene_update_schema().as_bytes(),
+                )
+                .map_err(|e| out_err(path, e))?;
+            let robot = crate::scene3d::firmware_robot();
+            Some(ThreeD {
+                tf_schema: tf,
+                scene_schema: scene,
+                channels: None,
+                seq: [0; 2],
+                robot,
+                surface: crate::scene3d::surface_of(sc, &robot),
+                tf_every: crate::scene3d::decimation(sc.controller_dt_s),
+                scene_every: crate::scene3d::scene_every(sc.controller_dt_s),
+                index: 0,
+            })
+        };
         let mut meta = BTreeMap::new();
         meta.insert("scenario".to_owned(), sc.name.clone());
         meta.insert("title".to_owned(), sc.title.clone());
@@ -282,6 +320,7 @@ impl Recorder {
                         log_schema,
                         channels: None,
                         commands: None,
+                        three_d,
                         seq: [0; 2],
                         prev: None,
                         last_time_ns: 0,
@@ -410,6 +449,8 @@ struct Writer {
     /// `/irb6/v<i>/commands` of the current variant (created at its first command), its
     /// sequence and last time
     commands: Option<(u16, u32, u64)>,
+    /// The 3-D channels (firmware scenarios)
+    three_d: Option<ThreeD>,
     /// per-channel sequence numbers (state, log) of the current variant
     seq: [u32; 2],
     prev: Option<StateRecord>,
@@ -419,6 +460,22 @@ struct Writer {
     stats: RecordStats,
     /// reused JSON buffer
     buf: Vec<u8>,
+}
+
+/// State of the `foxglove.FrameTransforms` / `foxglove.SceneUpdate` channels
+/// ([`crate::scene3d`]).
+struct ThreeD {
+    tf_schema: u16,
+    scene_schema: u16,
+    /// (tf, scene) channel ids of the current variant
+    channels: Option<(u16, u16)>,
+    seq: [u32; 2],
+    robot: kinematics::Irb6,
+    surface: Option<([f64; 3], [f64; 3])>,
+    tf_every: u64,
+    scene_every: u64,
+    /// cycle index in the variant
+    index: u64,
 }
 
 /// Log levels of `foxglove.Log`.
@@ -479,6 +536,25 @@ impl Writer {
             .map_err(|e| self.err(e))?;
         self.channels = Some((s, l));
         self.commands = None;
+        if let Some(td) = &mut self.three_d {
+            let md = BTreeMap::new();
+            let tf = self
+                .w
+                .add_channel(td.tf_schema, &format!("/irb6/v{index}/tf"), "json", &md)
+                .map_err(|e| out_err(&self.path, e))?;
+            let sc = self
+                .w
+                .add_channel(
+                    td.scene_schema,
+                    &format!("/irb6/v{index}/scene"),
+                    "json",
+                    &md,
+                )
+                .map_err(|e| out_err(&self.path, e))?;
+            td.channels = Some((tf, sc));
+            td.seq = [0; 2];
+            td.index = 0;
+        }
         self.seq = [0; 2];
         self.prev = None;
         self.last_time_ns = 0;
@@ -538,6 +614,7 @@ impl Writer {
         self.buf = buf;
         r?;
         self.run_seq += 1;
+        self.three_d(t, rec)?;
         match self.prev {
             None => {
                 let m = format!(
@@ -649,6 +726,49 @@ impl Writer {
         self.log(t, lvl, &m)
     }
 
+    /// The decimated transforms and the ~1 Hz scene of this cycle (module docs of
+    /// [`crate::scene3d`]).
+    fn three_d(&mut self, t: u64, rec: &StateRecord) -> Result<(), SimError> {
+        let Some(td) = &mut self.three_d else {
+            return Ok(());
+        };
+        let Some((tf_ch, scene_ch)) = td.channels else {
+            return Ok(());
+        };
+        let i = td.index;
+        td.index += 1;
+        let mut out: [Option<(u16, usize, Vec<u8>)>; 2] = [None, None];
+        if i % td.tf_every == 0 {
+            let v = crate::scene3d::frame_transforms_json(t, self.variant, &td.robot, &rec.q_rad);
+            out[0] = Some((tf_ch, 0, serde_json::to_vec(&v).unwrap_or_default()));
+        }
+        if i % td.scene_every == 0 {
+            let v = crate::scene3d::scene_update_json(t, self.variant, &td.robot, td.surface);
+            out[1] = Some((scene_ch, 1, serde_json::to_vec(&v).unwrap_or_default()));
+        }
+        for (ch, k, data) in out.into_iter().flatten() {
+            let seq = td.seq[k];
+            td.seq[k] = seq.wrapping_add(1);
+            self.w
+                .write_to_known_channel(
+                    &mcap::records::MessageHeader {
+                        channel_id: ch,
+                        sequence: seq,
+                        log_time: t,
+                        publish_time: t,
+                    },
+                    &data,
+                )
+                .map_err(|e| out_err(&self.path, e))?;
+            if k == 0 {
+                self.stats.transform_messages += 1;
+            } else {
+                self.stats.scene_messages += 1;
+            }
+        }
+        Ok(())
+    }
+
     fn end(&mut self, error: Option<&str>) -> Result<(), SimError> {
         if self.channels.is_none() {
             return Ok(());
@@ -685,6 +805,14 @@ impl Writer {
         meta.insert(
             "command_messages".to_owned(),
             self.stats.command_messages.to_string(),
+        );
+        meta.insert(
+            "transform_messages".to_owned(),
+            self.stats.transform_messages.to_string(),
+        );
+        meta.insert(
+            "scene_messages".to_owned(),
+            self.stats.scene_messages.to_string(),
         );
         self.w
             .write_metadata(&mcap::records::Metadata {
