@@ -78,6 +78,9 @@ enum Command {
         #[arg(required = true, num_args = 1.., allow_hyphen_values = true, trailing_var_arg = true)]
         words: Vec<String>,
     },
+    /// Print the URDF of the IRb 6 (the firmware's robot description; `sim urdf >
+    /// assets/irb6.urdf`).
+    Urdf,
 }
 
 fn send_command(
@@ -323,6 +326,10 @@ fn main() -> ExitCode {
             seq,
             words,
         }) => send_command(&service, timeout, seq, &words),
+        Some(Command::Urdf) => {
+            print!("{}", sim::urdf::urdf(&sim::scene3d::firmware_robot()));
+            Ok(())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -223,8 +223,9 @@ pub fn link_segments_mm(robot: &Irb6) -> [[f64; 3]; 5] {
 pub const LINK_RADIUS_MM: f64 = 60.0;
 
 fn f(x: f64) -> String {
-    // shortest round-trip text; -0 → 0
-    let x = if x == 0.0 { 0.0 } else { x };
+    // shortest round-trip text; rounding residue of cos(±π/2) (|x| < 1e-12 m or rad) and
+    // -0 → 0
+    let x = if x.abs() < 1e-12 { 0.0 } else { x };
     format!("{x}")
 }
 
