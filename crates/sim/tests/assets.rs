@@ -32,3 +32,83 @@ fn the_committed_urdf_is_the_generated_one() {
     );
     assert!(generated.contains("<joint name=\"joint5\" type=\"revolute\">"));
 }
+
+/// Panel ids of a mosaic layout tree (leaves).
+fn leaves(v: &serde_json::Value, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::String(s) => out.push(s.clone()),
+        serde_json::Value::Object(m) => {
+            assert!(
+                m.contains_key("first") && m.contains_key("second"),
+                "a split has first and second: {v}"
+            );
+            let d = m["direction"].as_str().unwrap();
+            assert!(d == "row" || d == "column", "{d}");
+            leaves(&m["first"], out);
+            leaves(&m["second"], out);
+        }
+        _ => panic!("not a layout node: {v}"),
+    }
+}
+
+#[test]
+fn the_foxglove_layout_shows_channels_and_fields_the_recording_has() {
+    let text = std::fs::read_to_string(repo().join("foxglove/irb6-layout.json")).unwrap();
+    let l: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let configs = l["configById"].as_object().unwrap();
+    let mut panels = Vec::new();
+    leaves(&l["layout"], &mut panels);
+    assert_eq!(
+        panels.len(),
+        configs.len(),
+        "every configured panel is laid out"
+    );
+    let kinds: Vec<&str> = panels
+        .iter()
+        .map(|p| p.split('!').next().unwrap())
+        .collect();
+    for k in ["3D", "Plot", "RosOut"] {
+        assert!(kinds.contains(&k), "a {k} panel");
+    }
+    let schema: serde_json::Value = serde_json::from_str(&sim::record::state_schema()).unwrap();
+    let props = schema["properties"].as_object().unwrap();
+    let topics = ["tf", "scene", "log", "state"].map(|k| format!("/irb6/v0/{k}"));
+    let mut n_paths = 0;
+    for p in &panels {
+        let c = &configs[p.as_str()];
+        match p.split('!').next().unwrap() {
+            "Plot" => {
+                for path in c["paths"].as_array().unwrap() {
+                    // "/irb6/v0/state.force_ref_n[2]": a state field, in range if indexed
+                    let v = path["value"].as_str().unwrap();
+                    let (topic, field) = v.split_once('.').unwrap();
+                    assert_eq!(topic, "/irb6/v0/state", "{v}");
+                    let (name, idx) = match field.split_once('[') {
+                        Some((n, i)) => (n, Some(i.trim_end_matches(']').parse::<u64>().unwrap())),
+                        None => (field, None),
+                    };
+                    let f = props
+                        .get(name)
+                        .unwrap_or_else(|| panic!("{v}: no field {name}"));
+                    if let Some(i) = idx {
+                        assert!(i < f["maxItems"].as_u64().unwrap(), "{v}");
+                    } else {
+                        assert_ne!(f["type"], "array", "{v}");
+                    }
+                    n_paths += 1;
+                }
+            }
+            "3D" => {
+                assert_eq!(c["followTf"], "world");
+                for (t, on) in c["topics"].as_object().unwrap() {
+                    if on["visible"] == true {
+                        assert!(topics.contains(t), "{t}");
+                    }
+                }
+            }
+            "RosOut" => assert_eq!(c["topicToRender"], "/irb6/v0/log"),
+            other => panic!("unexpected panel {other}"),
+        }
+    }
+    assert!(n_paths >= 6, "plots of forces, references and positions");
+}
