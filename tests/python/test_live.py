@@ -1,0 +1,112 @@
+"""A Python subscriber (PyPI `iceoryx2`, the ctypes mirror of examples/python/live_plot.py)
+receives every record of a `sim run --live` in another process, in order, with the run's
+values; the example script runs headless and reports what it received.
+
+Needs the `sim` binary: $SIM_BIN, else `cargo build --release -p sim` (honours CARGO_TARGET_DIR).
+Skipped only if the `iceoryx2` package cannot be imported."""
+
+import csv
+import ctypes
+import os
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+
+iox2 = pytest.importorskip("iceoryx2")
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples" / "python"
+sys.path.insert(0, str(EXAMPLES))
+
+import live_plot  # noqa: E402
+
+
+def sim_bin():
+    if os.environ.get("SIM_BIN"):
+        return os.environ["SIM_BIN"]
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "sim"], cwd=ROOT, check=True)
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    return str(target / "release" / "sim")
+
+
+def unique_service(tag):
+    return f"irb6/pytest-{tag}/{os.getpid()}/{uuid.uuid4().hex[:12]}"
+
+
+def test_the_ctypes_mirror_has_the_documented_layout():
+    t = live_plot.Irb6StateRecordV1
+    assert ctypes.sizeof(t) == 648 and ctypes.alignment(t) == 8
+    assert t.run_seq.offset == 624 and t.contact_normal_n.offset == 632
+    assert t.variant.offset == 640 and t.type_name() == "Irb6StateRecordV1"
+
+
+def test_a_python_subscriber_receives_every_record_in_order(tmp_path):
+    service = unique_service("all")
+    # subscribe first (history 0)
+    _node, _svc, sub = live_plot.subscribe(service)
+    run = subprocess.Popen(
+        [sim_bin(), "run", "fig5_2", "--quiet", "--realtime", "20", "--live", service, "--out", str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    recs = []
+    t0 = time.monotonic()
+    while run.poll() is None:
+        live_plot.drain(sub, recs)
+        assert time.monotonic() - t0 < 300, "the run did not end"
+        time.sleep(0.001)
+    live_plot.drain(sub, recs)
+    out, err = run.communicate()
+    assert run.returncode == 0, err
+    rows = {}
+    for p in sorted(tmp_path.glob("trace_*.csv")):
+        with p.open() as f:
+            rows[int(p.name.split("_")[1])] = list(csv.DictReader(f))
+    total = sum(len(r) for r in rows.values())
+    assert f"published {total} records" in out, out
+    assert len(recs) == total, "every cycle received"
+    assert [r["run_seq"] for r in recs] == list(range(total)), "in order"
+    # the values are the run's (the trace's f of the 1-DOF axis, the true contact force)
+    k = 0
+    for i in sorted(rows):
+        for row in rows[i]:
+            r = recs[k]
+            assert r["variant"] == i
+            assert r["f_z_mm"] == float(row["f_mm"])
+            assert r["contact_normal_n"] == float(row["force_n"])
+            k += 1
+
+
+def test_the_live_plot_example_runs_headless(tmp_path):
+    service = unique_service("example")
+    env = dict(os.environ, MPLBACKEND="Agg")
+    png = tmp_path / "live.png"
+    ex = subprocess.Popen(
+        [sys.executable, str(EXAMPLES / "live_plot.py"), service, "--headless", "--count", "200",
+         "--timeout", "120", "--out", str(png)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # wait until the example listens (it creates the service), then run
+    t0 = time.monotonic()
+    while "listening" not in (line := ex.stderr.readline()):
+        assert line or ex.poll() is None, "the example exited early"
+        assert time.monotonic() - t0 < 120
+    run = subprocess.run(
+        [sim_bin(), "run", "fig5_5", "--quiet", "--realtime", "20", "--live", service, "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    out, err = ex.communicate(timeout=120)
+    assert ex.returncode == 0, err
+    assert "received 200 records, run_seq 0..199, 0 gaps" in out, out
+    assert png.read_bytes()[:4] == b"\x89PNG"
