@@ -274,6 +274,9 @@ impl Recorder {
                 channels: None,
                 seq: [0; 2],
                 robot,
+                origins: crate::urdf::joint_origins(&robot),
+                frames: crate::scene3d::frame_ids(0),
+                buf: Vec::with_capacity(2048),
                 surface: crate::scene3d::surface_of(sc, &robot),
                 tf_every: crate::scene3d::decimation(sc.controller_dt_s),
                 scene_every: crate::scene3d::scene_every(sc.controller_dt_s),
@@ -471,6 +474,12 @@ struct ThreeD {
     channels: Option<(u16, u16)>,
     seq: [u32; 2],
     robot: kinematics::Irb6,
+    /// the chain's fixed joint origins
+    origins: [crate::urdf::Iso; 6],
+    /// frame ids of the current variant
+    frames: [String; 7],
+    /// reused JSON buffer of the transforms
+    buf: Vec<u8>,
     surface: Option<([f64; 3], [f64; 3])>,
     tf_every: u64,
     scene_every: u64,
@@ -552,6 +561,7 @@ impl Writer {
                 )
                 .map_err(|e| out_err(&self.path, e))?;
             td.channels = Some((tf, sc));
+            td.frames = crate::scene3d::frame_ids(index);
             td.seq = [0; 2];
             td.index = 0;
         }
@@ -737,15 +747,25 @@ impl Writer {
         };
         let i = td.index;
         td.index += 1;
-        let mut out: [Option<(u16, usize, Vec<u8>)>; 2] = [None, None];
-        if i % td.tf_every == 0 {
-            let v = crate::scene3d::frame_transforms_json(t, self.variant, &td.robot, &rec.q_rad);
-            out[0] = Some((tf_ch, 0, serde_json::to_vec(&v).unwrap_or_default()));
+        let mut scene = None;
+        let tf = i % td.tf_every == 0;
+        if tf {
+            crate::scene3d::write_frame_transforms(
+                &mut td.buf,
+                t,
+                &td.frames,
+                &td.origins,
+                &rec.q_rad,
+            );
         }
         if i % td.scene_every == 0 {
             let v = crate::scene3d::scene_update_json(t, self.variant, &td.robot, td.surface);
-            out[1] = Some((scene_ch, 1, serde_json::to_vec(&v).unwrap_or_default()));
+            scene = Some(serde_json::to_vec(&v).unwrap_or_default());
         }
+        let out = [
+            tf.then_some((tf_ch, 0, td.buf.as_slice())),
+            scene.as_deref().map(|d| (scene_ch, 1, d)),
+        ];
         for (ch, k, data) in out.into_iter().flatten() {
             let seq = td.seq[k];
             td.seq[k] = seq.wrapping_add(1);
@@ -757,7 +777,7 @@ impl Writer {
                         log_time: t,
                         publish_time: t,
                     },
-                    &data,
+                    data,
                 )
                 .map_err(|e| out_err(&self.path, e))?;
             if k == 0 {

@@ -127,6 +127,76 @@ pub fn frame_transforms_json(t_ns: u64, variant: usize, robot: &Irb6, q_rad: &[f
     json!({ "transforms": tfs })
 }
 
+/// [`frame_transforms_json`] written straight into `buf` (cleared first; the same JSON
+/// text as serialising the value, up to float formatting): the recorder's per-message path,
+/// no intermediate `Value`. `frames` are the 7 frame ids of the variant ([`frame_ids`]).
+pub fn write_frame_transforms(
+    buf: &mut Vec<u8>,
+    t_ns: u64,
+    frames: &[String; 7],
+    origins: &[Iso; 6],
+    q_rad: &[f64; 5],
+) {
+    use std::io::Write as _;
+    let q = if q_rad.iter().all(|x| x.is_finite()) {
+        *q_rad
+    } else {
+        [0.0; 5]
+    };
+    let (sec, nsec) = (t_ns / 1_000_000_000, t_ns % 1_000_000_000);
+    let num = |buf: &mut Vec<u8>, x: f64| {
+        let _ = serde_json::to_writer(&mut *buf, &x);
+    };
+    buf.clear();
+    buf.extend_from_slice(b"{\"transforms\":[");
+    for k in 0..7 {
+        let (parent, child, t) = if k == 0 {
+            ("world", frames[0].as_str(), Iso::IDENTITY)
+        } else {
+            let t = if k <= 5 {
+                origins[k - 1].mul(&Iso::rz(q[k - 1]))
+            } else {
+                origins[5]
+            };
+            (frames[k - 1].as_str(), frames[k].as_str(), t)
+        };
+        if k > 0 {
+            buf.push(b',');
+        }
+        let _ = write!(
+            buf,
+            "{{\"timestamp\":{{\"sec\":{sec},\"nsec\":{nsec}}},\"parent_frame_id\":\"{parent}\",\"child_frame_id\":\"{child}\",\"translation\":{{"
+        );
+        for (i, (key, v)) in ["x", "y", "z"].iter().zip(t.t_mm).enumerate() {
+            if i > 0 {
+                buf.push(b',');
+            }
+            let _ = write!(buf, "\"{key}\":");
+            num(buf, v / 1e3);
+        }
+        buf.extend_from_slice(b"},\"rotation\":{");
+        for (i, (key, v)) in ["x", "y", "z", "w"]
+            .iter()
+            .zip(t.quaternion_xyzw())
+            .enumerate()
+        {
+            if i > 0 {
+                buf.push(b',');
+            }
+            let _ = write!(buf, "\"{key}\":");
+            num(buf, v);
+        }
+        buf.extend_from_slice(b"}}");
+    }
+    buf.extend_from_slice(b"]}");
+}
+
+/// The 7 frame ids of variant `variant` (`v<i>/base_link` … `v<i>/tool`).
+#[must_use]
+pub fn frame_ids(variant: usize) -> [String; 7] {
+    LINKS.map(|n| frame_id(variant, n))
+}
+
 /// Rotation taking +z to the unit vector `d`.
 fn z_to(d: [f64; 3]) -> Iso {
     let pitch = d[2].clamp(-1.0, 1.0).acos();
@@ -398,6 +468,26 @@ mod tests {
             }
         }
         assert_eq!(tfs[1]["child_frame_id"], "v0/link1");
+        // the recorder's writer gives the same message
+        let mut buf = Vec::new();
+        let o = urdf::joint_origins(&robot);
+        write_frame_transforms(&mut buf, 5, &frame_ids(0), &o, &q);
+        let w: Value = serde_json::from_slice(&buf).unwrap();
+        assert_eq!(w["transforms"].as_array().unwrap().len(), 7);
+        for (a, b) in w["transforms"].as_array().unwrap().iter().zip(tfs) {
+            assert_eq!(a["parent_frame_id"], b["parent_frame_id"]);
+            assert_eq!(a["child_frame_id"], b["child_frame_id"]);
+            assert_eq!(a["timestamp"], b["timestamp"]);
+            for k in ["x", "y", "z"] {
+                let d =
+                    a["translation"][k].as_f64().unwrap() - b["translation"][k].as_f64().unwrap();
+                assert!(d.abs() < 1e-15);
+            }
+            for k in ["x", "y", "z", "w"] {
+                let d = a["rotation"][k].as_f64().unwrap() - b["rotation"][k].as_f64().unwrap();
+                assert!(d.abs() < 1e-15);
+            }
+        }
     }
 
     #[test]
