@@ -84,3 +84,21 @@ fn recorder_cycles_do_not_allocate_publisher_only_iceoryx2s_loan() {
     assert_eq!(stats.state_messages, 1064);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn polling_the_command_server_without_requests_does_not_allocate() {
+    let service = format!("irb6/test-alloc-cmd/{}/cmd", std::process::id());
+    let mut server = sim::remote::CommandServer::new(&service).unwrap();
+    let mut fw = firmware::Firmware::new(firmware::FirmwareConfig::thesis_5_1()).unwrap();
+    let r = StateRecord::default();
+    let mut ev = sim::remote::CommandEvents::default();
+    server.between_cycles(&mut fw, &r, &mut ev); // warm-up (limits cached)
+    let n = allocations(|| {
+        for _ in 0..1000 {
+            server.cycle(&r, 0.0);
+            server.between_cycles(&mut fw, &r, &mut ev);
+        }
+    });
+    assert!(ev.is_empty());
+    assert_eq!(n, 0, "command-server allocations in 1000 idle polls");
+}

@@ -275,3 +275,43 @@ fn rejected_commands_leave_the_run_bit_identical_valid_ones_change_it() {
     assert_ne!(rows[150], base[150], "the change shows in the next cycle");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn three_axis_force_references_and_a_stop_apply_at_the_next_cycle() {
+    let sc = Scenario::load("fig5_5").unwrap();
+    let mut sc = sc;
+    sc.duration_s = 1.5;
+    sc.variants.truncate(1);
+    let mut o = Inject {
+        at: vec![
+            (60, req(kind::SET_FORCE_AXES, 0, &[5.0, -5.0, -30.0])),
+            (90, req(kind::SET_FORCE, 0, &[20.0])), // z only: x, y kept
+            (120, req(kind::STOP, 1, &[])),
+        ],
+        n: 0,
+        results: Vec::new(),
+    };
+    struct Modes(Vec<u32>);
+    impl CycleObserver for Modes {
+        fn cycle(&mut self, rec: &StateRecord, _c: f64) {
+            self.0.push(rec.mode);
+        }
+    }
+    let mut modes = Modes(Vec::new());
+    let r = sim::run::run_observed(
+        &sc,
+        1,
+        &mut |_| {},
+        &mut sim::observe::Tee(vec![&mut o, &mut modes]),
+    )
+    .unwrap();
+    assert!(o.results.iter().all(Result::is_ok), "{:?}", o.results);
+    let a = &r.variants[0].axes;
+    assert_eq!(a[59].fr_n, sc.task.unwrap().reference_n);
+    assert_eq!(a[60].fr_n, [5.0, -5.0, -30.0]);
+    assert_eq!(a[89].fr_n, [5.0, -5.0, -30.0]);
+    assert_eq!(a[90].fr_n, [5.0, -5.0, -20.0]);
+    let force3 = firmware::Mode::Force3Axis.code();
+    assert_eq!(modes.0[119], force3);
+    assert_eq!(modes.0[120], firmware::Mode::Stopped.code());
+}
