@@ -1,7 +1,8 @@
 //! `sim`: the IRb 6 twin's simulator CLI.
 //!
 //! Exit codes: 0 success, 1 the run failed (simulation or output error), 2 bad usage or an
-//! invalid scenario (clap uses 2 for usage errors too).
+//! invalid scenario (clap uses 2 for usage errors too), 3 `sim command`: the run rejected the
+//! command (the reason is printed).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -123,10 +124,18 @@ fn send_command(
         r.min,
         r.max
     );
+    drop(client);
     if r.status == 0 {
         Ok(())
     } else {
-        std::process::exit(3);
+        let message = format!("rejected (reason {}): {}", r.reason, r.message_str());
+        Err((
+            SimError::Config {
+                component: "command",
+                message,
+            },
+            3,
+        ))
     }
 }
 
