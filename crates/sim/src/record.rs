@@ -241,6 +241,9 @@ impl Recorder {
             .chunk_size(Some(cfg.chunk_size_bytes))
             // zstd level 1: the fastest (the writer shares the machine with the loop)
             .compression_level(1)
+            // compress in the writer thread itself: zstd's worker threads (the crate's default,
+            // one per core) cost ≈ 15 % more CPU on fig5_4 and compete with the loop
+            .compression_threads(0)
             .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(64 * 1024, file))
             .map_err(|e| out_err(path, e))?;
