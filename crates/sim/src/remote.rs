@@ -568,6 +568,23 @@ pub fn apply(fw: &mut Firmware, rec: &StateRecord, cmd: &RemoteCommand) -> Resul
     }
 }
 
+/// What the server does with one request, for any command source (the command service,
+/// fault injection of a bad setpoint): [`validate`], then [`apply`] between cycles. On `Err`
+/// nothing was changed.
+///
+/// # Errors
+/// The [`Rejection`] of [`validate`] or [`apply`].
+pub fn handle(
+    fw: &mut Firmware,
+    rec: &StateRecord,
+    limits: &CommandLimits,
+    request: &Irb6CommandV1,
+) -> Result<RemoteCommand, Rejection> {
+    let c = validate(request, limits)?;
+    apply(fw, rec, &c)?;
+    Ok(c)
+}
+
 /// One command the server handled (recorded in `run.mcap`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommandEvent {
@@ -795,7 +812,7 @@ impl CycleObserver for CommandServer {
                 return;
             };
             let request = *active.payload();
-            let outcome = validate(&request, &limits).and_then(|c| apply(fw, rec, &c).map(|()| c));
+            let outcome = handle(fw, rec, &limits, &request);
             let mut reply = Irb6CommandReplyV1 {
                 seq: request.seq,
                 received_run_seq: self.run_seq.saturating_sub(1),

@@ -210,7 +210,7 @@ impl CycleObserver for Inject {
             if *at == self.n {
                 let l = remote::CommandLimits::from_firmware(fw.config());
                 self.results
-                    .push(remote::validate(c, &l).and_then(|v| remote::apply(fw, rec, &v)));
+                    .push(remote::handle(fw, rec, &l, c).map(|_| ()));
             }
         }
     }
