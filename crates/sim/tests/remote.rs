@@ -254,9 +254,16 @@ fn rejected_commands_leave_the_run_bit_identical_valid_ones_change_it() {
         ),
         (200, req(kind::SET_IMPEDANCE, 0, &[1.0, 6.32, 10.0])), // x in 1-DOF: wrong mode
         (200, req(kind::STOP, 7, &[])),
+        (200, req(kind::SET_GAINS, 0, &g)), // x gains in 1-DOF: no such axis running
     ];
     let (rows, res) = run(bad);
-    assert_eq!(res.len(), 6);
+    assert_eq!(res.len(), 7);
+    assert_eq!(
+        res[6],
+        Err(remote::Rejection::Firmware(
+            firmware::CommandError::WrongMode
+        ))
+    );
     assert!(res.iter().all(Result::is_err), "{res:?}");
     assert_eq!(rows, base, "rejected commands changed the run");
     // valid gains (the §4 set with a slower reference model) and impedance do change it
