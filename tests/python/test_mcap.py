@@ -181,6 +181,16 @@ def check_3d(msgs, rows, name):
             for a in range(3):
                 worst = max(worst, abs(p[a] * 1000 - st["x_mm"][a]))
         assert worst < 1e-6, f"composed tool frame vs recorded x_mm: {worst} mm"
+        # the table: its top face (cube centre + half thickness along its z axis) touches the
+        # composed tool point while the run is in contact
+        cube = scene[-1]["entities"][-1]["cubes"][0]
+        rz = quat_rot(cube["pose"]["orientation"])
+        normal = [rz[i][2] for i in range(3)]
+        top = [cube["pose"]["position"][k] + normal[i] * cube["size"]["z"] / 2 for i, k in enumerate("xyz")]
+        last = max(k for k in range(len(tf)) if state[k * n]["contact_z"] == 1)
+        p = compose(tf[last]["transforms"])
+        gap_mm = 1000 * sum(normal[a] * (p[a] - top[a]) for a in range(3))
+        assert abs(gap_mm) < 3.0, f"tool {gap_mm} mm from the table in contact"
         ids = [e["id"] for e in scene[0]["entities"]]
         assert ids == ["link1", "link2", "link3", "link4", "link5", "tool", "surface"], ids
         surf = scene[0]["entities"][-1]
