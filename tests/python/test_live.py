@@ -1,6 +1,9 @@
 """A Python subscriber (PyPI `iceoryx2`, the ctypes mirror of examples/python/live_plot.py)
 receives every record of a `sim run --live` in another process, in order, with the run's
-values; the example script runs headless and reports what it received.
+values; the example script runs headless and reports what it received; a Python client
+(examples/python/send_command.py, request-response) changes the force reference, which the
+live records show from the reply's `effective_run_seq` on, and an invalid command is
+rejected with its reason and changes nothing.
 
 Needs the `sim` binary: $SIM_BIN, else `cargo build --release -p sim` (honours CARGO_TARGET_DIR).
 Skipped only if the `iceoryx2` package cannot be imported."""
@@ -23,6 +26,7 @@ EXAMPLES = ROOT / "examples" / "python"
 sys.path.insert(0, str(EXAMPLES))
 
 import live_plot  # noqa: E402
+import send_command  # noqa: E402
 
 
 def sim_bin():
@@ -110,3 +114,46 @@ def test_the_live_plot_example_runs_headless(tmp_path):
     assert ex.returncode == 0, err
     assert "received 200 records, run_seq 0..199, 0 gaps" in out, out
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_python_client_changes_the_force_reference_at_the_next_cycle(tmp_path):
+    text = (ROOT / "crates" / "sim" / "scenarios" / "fig5_2.toml").read_text()
+    text = text[: text.rindex("[[variant]]")].replace("duration_s = 14.0", "duration_s = 3.0")
+    sc = tmp_path / "short.toml"
+    sc.write_text(text)
+    service = unique_service("cmd")
+    _node, _svc, sub = live_plot.subscribe(service)
+    run = subprocess.Popen(
+        [sim_bin(), "run", str(sc), "--quiet", "--realtime", "1", "--live", service, "--out", str(tmp_path / "o")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    recs = []
+    t0 = time.monotonic()
+    client = None
+    while client is None:
+        try:
+            client = send_command.CommandClient(service)
+        except Exception:  # the run has not created its command service yet
+            assert time.monotonic() - t0 < 60 and run.poll() is None, "no command service"
+            time.sleep(0.02)
+    ok = client.send(send_command.command(["set-force", "25"], seq=7), timeout_s=60)
+    assert ok is not None and ok.status == 0, ok and ok.text()
+    assert ok.seq == 7 and ok.effective_run_seq == ok.received_run_seq + 1
+    bad = client.send(send_command.command(["set-force", "nan"], seq=8), timeout_s=60)
+    assert bad is not None and bad.status == 1 and bad.reason == 1, bad and bad.text()
+    assert "pressing_force_n" in bad.text()
+    while run.poll() is None:
+        live_plot.drain(sub, recs)
+        assert time.monotonic() - t0 < 300
+        time.sleep(0.001)
+    live_plot.drain(sub, recs)
+    out, err = run.communicate()
+    assert run.returncode == 0, err
+    assert "1 accepted, 1 rejected" in out, out
+    assert [r["run_seq"] for r in recs] == list(range(len(recs)))
+    fr = [r["force_ref_z_n"] for r in recs]
+    e = ok.effective_run_seq
+    assert bad.effective_run_seq < len(fr), "the commands arrived during the run"
+    assert all(f == 10.0 for f in fr[:e]) and all(f == 25.0 for f in fr[e:]), (fr[e - 1], fr[e])
