@@ -46,13 +46,16 @@ pub mod plant;
 pub mod plot;
 pub mod prng;
 pub mod record;
+pub mod remote;
 pub mod report;
 pub mod robot;
 pub mod run;
 pub mod scenario;
+pub mod scene3d;
 pub mod sweep;
 pub mod sweep_plot;
 pub mod trace;
 pub mod twin;
+pub mod urdf;
 
 pub use error::SimError;

@@ -13,7 +13,11 @@
 //!   `variant`, `run_seq` (cycle index over the whole run) and `contact_normal_n` (the
 //!   plant's true contact normal force, N); `/irb6/v<i>/log` — `foxglove.Log` for the start
 //!   and end of the variant, mode changes, contact made/lost (per axis), new fault bits and
-//!   the error that stopped a run.
+//!   the error that stopped a run, and one line per remote command;
+//!   `/irb6/v<i>/commands` (`irb6.Command`, [`command_schema`], created at the variant's
+//!   first remote command: [`crate::remote`]) — every command handled, accepted or rejected
+//!   with its reason; firmware scenarios also `/irb6/v<i>/tf` (`foxglove.FrameTransforms`,
+//!   ≈ 30 Hz) and `/irb6/v<i>/scene` (`foxglove.SceneUpdate`, ≈ 1 Hz): [`crate::scene3d`].
 //! - Metadata records: `irb6_run` at the start (scenario, title, kind, seed, crate version,
 //!   controller period, variant labels, chunk size, queue capacity) and `irb6_recording` at
 //!   the end (messages per channel kind, the times the loop had to wait for the writer).
@@ -131,6 +135,12 @@ pub struct RecordStats {
     pub state_messages: u64,
     /// `foxglove.Log` messages.
     pub log_messages: u64,
+    /// `/irb6/v<i>/commands` messages (remote commands, accepted or rejected).
+    pub command_messages: u64,
+    /// `foxglove.FrameTransforms` messages (`/irb6/v<i>/tf`).
+    pub transform_messages: u64,
+    /// `foxglove.SceneUpdate` messages (`/irb6/v<i>/scene`).
+    pub scene_messages: u64,
     /// Times the loop found the queue full and waited for the writer (one per batch of
     /// [`BATCH`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
@@ -172,6 +182,7 @@ enum Msg {
     End {
         error: Option<String>,
     },
+    Command(crate::remote::CommandEvent),
     Finish {
         queue_full_waits: u64,
     },
@@ -230,6 +241,9 @@ impl Recorder {
             .chunk_size(Some(cfg.chunk_size_bytes))
             // zstd level 1: the fastest (the writer shares the machine with the loop)
             .compression_level(1)
+            // compress in the writer thread itself: zstd's worker threads (the crate's default,
+            // one per core) cost ≈ 15 % more CPU on fig5_4 and compete with the loop
+            .compression_threads(0)
             .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(64 * 1024, file))
             .map_err(|e| out_err(path, e))?;
@@ -239,6 +253,39 @@ impl Recorder {
         let log_schema = w
             .add_schema("foxglove.Log", "jsonschema", LOG_SCHEMA.as_bytes())
             .map_err(|e| out_err(path, e))?;
+        let three_d = if sc.kind == crate::scenario::Kind::Chapter4 {
+            None
+        } else {
+            let tf = w
+                .add_schema(
+                    "foxglove.FrameTransforms",
+                    "jsonschema",
+                    crate::scene3d::frame_transforms_schema().as_bytes(),
+                )
+                .map_err(|e| out_err(path, e))?;
+            let scene = w
+                .add_schema(
+                    "foxglove.SceneUpdate",
+                    "jsonschema",
+                    crate::scene3d::scene_update_schema().as_bytes(),
+                )
+                .map_err(|e| out_err(path, e))?;
+            let robot = crate::scene3d::firmware_robot();
+            Some(ThreeD {
+                tf_schema: tf,
+                scene_schema: scene,
+                channels: None,
+                seq: [0; 2],
+                robot,
+                origins: crate::urdf::joint_origins(&robot),
+                frames: crate::scene3d::frame_ids(0),
+                buf: Vec::with_capacity(2048),
+                surface: crate::scene3d::surface_of(sc, &robot),
+                tf_every: crate::scene3d::decimation(sc.controller_dt_s),
+                scene_every: crate::scene3d::scene_every(sc.controller_dt_s),
+                index: 0,
+            })
+        };
         let mut meta = BTreeMap::new();
         meta.insert("scenario".to_owned(), sc.name.clone());
         meta.insert("title".to_owned(), sc.title.clone());
@@ -278,6 +325,8 @@ impl Recorder {
                         state_schema,
                         log_schema,
                         channels: None,
+                        commands: None,
+                        three_d,
                         seq: [0; 2],
                         prev: None,
                         last_time_ns: 0,
@@ -383,6 +432,11 @@ impl CycleObserver for Recorder {
             self.flush_batch();
         }
     }
+    fn command(&mut self, event: &crate::remote::CommandEvent) {
+        // after the cycles before it, so the log stays in time order
+        self.flush_batch();
+        self.send(Msg::Command(*event));
+    }
     fn end_variant(&mut self, _index: usize, outcome: Result<usize, &SimError>) {
         self.flush_batch();
         self.send(Msg::End {
@@ -398,6 +452,11 @@ struct Writer {
     log_schema: u16,
     /// (state, log) channel ids of the current variant
     channels: Option<(u16, u16)>,
+    /// `/irb6/v<i>/commands` of the current variant (created at its first command), its
+    /// sequence and last time
+    commands: Option<(u16, u32, u64)>,
+    /// The 3-D channels (firmware scenarios)
+    three_d: Option<ThreeD>,
     /// per-channel sequence numbers (state, log) of the current variant
     seq: [u32; 2],
     prev: Option<StateRecord>,
@@ -407,6 +466,28 @@ struct Writer {
     stats: RecordStats,
     /// reused JSON buffer
     buf: Vec<u8>,
+}
+
+/// State of the `foxglove.FrameTransforms` / `foxglove.SceneUpdate` channels
+/// ([`crate::scene3d`]).
+struct ThreeD {
+    tf_schema: u16,
+    scene_schema: u16,
+    /// (tf, scene) channel ids of the current variant
+    channels: Option<(u16, u16)>,
+    seq: [u32; 2],
+    robot: kinematics::Irb6,
+    /// the chain's fixed joint origins
+    origins: [crate::urdf::Iso; 6],
+    /// frame ids of the current variant
+    frames: [String; 7],
+    /// reused JSON buffer of the transforms
+    buf: Vec<u8>,
+    surface: Option<([f64; 3], [f64; 3])>,
+    tf_every: u64,
+    scene_every: u64,
+    /// cycle index in the variant
+    index: u64,
 }
 
 /// Log levels of `foxglove.Log`.
@@ -466,6 +547,27 @@ impl Writer {
             .add_channel(self.log_schema, &format!("/irb6/v{index}/log"), "json", &md)
             .map_err(|e| self.err(e))?;
         self.channels = Some((s, l));
+        self.commands = None;
+        if let Some(td) = &mut self.three_d {
+            let md = BTreeMap::new();
+            let tf = self
+                .w
+                .add_channel(td.tf_schema, &format!("/irb6/v{index}/tf"), "json", &md)
+                .map_err(|e| out_err(&self.path, e))?;
+            let sc = self
+                .w
+                .add_channel(
+                    td.scene_schema,
+                    &format!("/irb6/v{index}/scene"),
+                    "json",
+                    &md,
+                )
+                .map_err(|e| out_err(&self.path, e))?;
+            td.channels = Some((tf, sc));
+            td.frames = crate::scene3d::frame_ids(index);
+            td.seq = [0; 2];
+            td.index = 0;
+        }
         self.seq = [0; 2];
         self.prev = None;
         self.last_time_ns = 0;
@@ -525,6 +627,7 @@ impl Writer {
         self.buf = buf;
         r?;
         self.run_seq += 1;
+        self.three_d(t, rec)?;
         match self.prev {
             None => {
                 let m = format!(
@@ -574,6 +677,121 @@ impl Writer {
         Ok(())
     }
 
+    fn command(&mut self, ev: &crate::remote::CommandEvent) -> Result<(), SimError> {
+        if self.channels.is_none() {
+            return Err(self.err("a command arrived before its variant began"));
+        }
+        // the cycle the command followed (log times never decrease)
+        let t = time_ns(ev.time_s).max(self.last_time_ns);
+        let (ch, seq, last) = match self.commands {
+            Some(c) => c,
+            None => {
+                let schema = self
+                    .w
+                    .add_schema(
+                        COMMAND_SCHEMA_NAME,
+                        "jsonschema",
+                        command_schema().as_bytes(),
+                    )
+                    .map_err(|e| self.err(e))?;
+                let ch = self
+                    .w
+                    .add_channel(
+                        schema,
+                        &format!("/irb6/v{}/commands", self.variant),
+                        "json",
+                        &BTreeMap::new(),
+                    )
+                    .map_err(|e| self.err(e))?;
+                (ch, 0, 0)
+            }
+        };
+        let t = t.max(last);
+        let data = serde_json::to_vec(&command_json(ev)).map_err(|e| self.err(e))?;
+        self.w
+            .write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: seq,
+                    log_time: t,
+                    publish_time: t,
+                },
+                &data,
+            )
+            .map_err(|e| self.err(e))?;
+        self.commands = Some((ch, seq.wrapping_add(1), t));
+        self.stats.command_messages += 1;
+        let (lvl, m) = match &ev.outcome {
+            Ok(c) => (
+                Level::Info,
+                format!(
+                    "command #{} accepted: {} (effective from run_seq {})",
+                    ev.request.seq,
+                    crate::remote::Describe(c),
+                    ev.received_run_seq + 1
+                ),
+            ),
+            Err(r) => (
+                Level::Warning,
+                format!("command #{} rejected: {r}", ev.request.seq),
+            ),
+        };
+        self.log(t, lvl, &m)
+    }
+
+    /// The decimated transforms and the ~1 Hz scene of this cycle (module docs of
+    /// [`crate::scene3d`]).
+    fn three_d(&mut self, t: u64, rec: &StateRecord) -> Result<(), SimError> {
+        let Some(td) = &mut self.three_d else {
+            return Ok(());
+        };
+        let Some((tf_ch, scene_ch)) = td.channels else {
+            return Ok(());
+        };
+        let i = td.index;
+        td.index += 1;
+        let mut scene = None;
+        let tf = i % td.tf_every == 0;
+        if tf {
+            crate::scene3d::write_frame_transforms(
+                &mut td.buf,
+                t,
+                &td.frames,
+                &td.origins,
+                &rec.q_rad,
+            );
+        }
+        if i % td.scene_every == 0 {
+            let v = crate::scene3d::scene_update_json(t, self.variant, &td.robot, td.surface);
+            scene = Some(serde_json::to_vec(&v).unwrap_or_default());
+        }
+        let out = [
+            tf.then_some((tf_ch, 0, td.buf.as_slice())),
+            scene.as_deref().map(|d| (scene_ch, 1, d)),
+        ];
+        for (ch, k, data) in out.into_iter().flatten() {
+            let seq = td.seq[k];
+            td.seq[k] = seq.wrapping_add(1);
+            self.w
+                .write_to_known_channel(
+                    &mcap::records::MessageHeader {
+                        channel_id: ch,
+                        sequence: seq,
+                        log_time: t,
+                        publish_time: t,
+                    },
+                    data,
+                )
+                .map_err(|e| out_err(&self.path, e))?;
+            if k == 0 {
+                self.stats.transform_messages += 1;
+            } else {
+                self.stats.scene_messages += 1;
+            }
+        }
+        Ok(())
+    }
+
     fn end(&mut self, error: Option<&str>) -> Result<(), SimError> {
         if self.channels.is_none() {
             return Ok(());
@@ -607,6 +825,18 @@ impl Writer {
             self.stats.log_messages.to_string(),
         );
         meta.insert("queue_full_waits".to_owned(), queue_full_waits.to_string());
+        meta.insert(
+            "command_messages".to_owned(),
+            self.stats.command_messages.to_string(),
+        );
+        meta.insert(
+            "transform_messages".to_owned(),
+            self.stats.transform_messages.to_string(),
+        );
+        meta.insert(
+            "scene_messages".to_owned(),
+            self.stats.scene_messages.to_string(),
+        );
         self.w
             .write_metadata(&mcap::records::Metadata {
                 name: "irb6_recording".to_owned(),
@@ -628,11 +858,76 @@ fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordStats, SimEr
                 }
             }
             Ok(Msg::End { error }) => w.end(error.as_deref())?,
+            Ok(Msg::Command(ev)) => w.command(&ev)?,
             Ok(Msg::Finish { queue_full_waits }) => return w.finish(queue_full_waits),
             // cannot happen (`finish` and `Drop` send `Finish` first); close the file anyway
             Err(_) => return w.finish(0),
         }
     }
+}
+
+/// Name of the command schema.
+pub const COMMAND_SCHEMA_NAME: &str = "irb6.Command";
+
+/// The JSON message of one handled command (see [`command_schema`]).
+#[must_use]
+pub fn command_json(ev: &crate::remote::CommandEvent) -> Value {
+    let r = &ev.request;
+    let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
+    let (accepted, reason, reason_code, describe) = match &ev.outcome {
+        Ok(c) => (
+            true,
+            String::new(),
+            0,
+            crate::remote::Describe(c).to_string(),
+        ),
+        Err(e) => (false, e.to_string(), e.code(), String::new()),
+    };
+    json!({
+        "seq": r.seq,
+        "kind": r.kind,
+        "arg": r.arg,
+        "values": r.values.iter().map(|&x| num(x)).collect::<Vec<_>>(),
+        "received_run_seq": ev.received_run_seq,
+        "effective_run_seq": ev.received_run_seq + 1,
+        "time_s": num(ev.time_s),
+        "accepted": accepted,
+        "reason_code": reason_code,
+        "reason": reason,
+        "command": describe,
+    })
+}
+
+/// The JSON schema of the `/irb6/v<i>/commands` messages.
+#[must_use]
+pub fn command_schema() -> String {
+    let int = json!({"type": "integer", "minimum": 0});
+    let s = json!({
+        "title": COMMAND_SCHEMA_NAME,
+        "description": "A remote command handled between two firmware cycles (sim::remote)",
+        "type": "object",
+        "properties": {
+            "seq": {"type": "integer", "minimum": 0, "description": "sender's sequence number"},
+            "kind": {"type": "integer", "minimum": 0, "description": "sim::remote::kind code"},
+            "arg": int,
+            "values": {"type": "array", "items": {"type": ["number", "null"]},
+                       "minItems": 10, "maxItems": 10,
+                       "description": "raw parameters (null = non-finite)"},
+            "received_run_seq": {"type": "integer", "minimum": 0,
+                                 "description": "run_seq of the last cycle before the command was read"},
+            "effective_run_seq": {"type": "integer", "minimum": 0,
+                                  "description": "run_seq of the first cycle that shows it (accepted)"},
+            "time_s": {"type": ["number", "null"], "description": "time of the received_run_seq cycle, s"},
+            "accepted": {"type": "boolean"},
+            "reason_code": {"type": "integer", "minimum": 0, "description": "sim::remote::reason code"},
+            "reason": {"type": "string", "description": "why it was rejected (empty if accepted)"},
+            "command": {"type": "string", "description": "the validated command (empty if rejected)"},
+        },
+        "required": ["seq", "kind", "arg", "values", "received_run_seq", "effective_run_seq",
+                     "time_s", "accepted", "reason_code", "reason", "command"],
+        "additionalProperties": false,
+    });
+    serde_json::to_string_pretty(&s).unwrap_or_default()
 }
 
 /// A numeric field of the state message.
