@@ -220,6 +220,12 @@ pub struct SupervisorLimits {
     /// control is "stuck" (0 = off; default 0 because a noise-free emulated A/D legitimately
     /// repeats codes).
     pub stuck_cycles: u32,
+    /// Contact-loss detection in 3-axis force control ([`crate::FaultKind::ContactLost`]):
+    /// `|F_z|` below this, N (default 2) …
+    pub contact_loss_n: f64,
+    /// … for this many consecutive cycles (0 = off, the default: the thesis's impacts may
+    /// bounce; `sim faults` uses 30 = 0.25 s at 120 Hz).
+    pub contact_loss_cycles: u32,
     /// Cycle compute time above which the cycle counts as overrun, s (`None` = the period).
     pub overrun_budget_s: Option<f64>,
     /// DIO input bit (0…31) of each motor's resolver module loss-of-track/servo-off signal.
@@ -237,6 +243,8 @@ impl Default for SupervisorLimits {
             max_tcp_speed_mm_s: 1000.0,
             force_limit_n: 150.0,
             stuck_cycles: 0,
+            contact_loss_n: 2.0,
+            contact_loss_cycles: 0,
             overrun_budget_s: None,
             loss_of_track_bits: [0, 1, 2, 3, 4],
             loss_of_track_active_high: true,
@@ -443,6 +451,7 @@ impl FirmwareConfig {
         }
         pos("limits.max_tcp_speed_mm_s", l.max_tcp_speed_mm_s)?;
         pos("limits.force_limit_n", l.force_limit_n)?;
+        pos("limits.contact_loss_n", l.contact_loss_n)?;
         if let Some(b) = l.overrun_budget_s {
             pos("limits.overrun_budget_s", b)?;
         }

@@ -61,10 +61,15 @@ pub enum FaultKind {
     /// The force controller rejected a step or latched a fault (value: the mrac fault bits).
     /// Abrupt stop.
     Controller = 15,
+    /// During 3-axis force control, after the contact was established (held for
+    /// [`crate::CONTACT_LOSS_ARM_S`]), `|F_z|` stayed below
+    /// `limits.contact_loss_n` for `limits.contact_loss_cycles` cycles: the tool slid off
+    /// the surface or the surface gave way (value: the filtered `F_z`, N). Smooth stop.
+    ContactLost = 16,
 }
 
 /// Number of fault kinds.
-pub const FAULT_KINDS: usize = 16;
+pub const FAULT_KINDS: usize = 17;
 
 impl FaultKind {
     /// All kinds, in bit order.
@@ -85,13 +90,16 @@ impl FaultKind {
         Self::BusTimeout,
         Self::Kinematics,
         Self::Controller,
+        Self::ContactLost,
     ];
 
     /// The defined reaction.
     #[must_use]
     pub const fn reaction(self) -> Reaction {
         match self {
-            Self::SpeedLimit | Self::CycleOverrun | Self::Kinematics => Reaction::SmoothStop,
+            Self::SpeedLimit | Self::CycleOverrun | Self::Kinematics | Self::ContactLost => {
+                Reaction::SmoothStop
+            }
             Self::PositionError
             | Self::UnexpectedMotorOff
             | Self::LossOfTrack
@@ -126,6 +134,7 @@ impl FaultKind {
             Self::BusTimeout => "LM628 busy timeout",
             Self::Kinematics => "kinematics",
             Self::Controller => "force controller",
+            Self::ContactLost => "contact lost",
         }
     }
 }
@@ -267,7 +276,7 @@ mod tests {
             assert_eq!(all & k.bit(), 0);
             all |= k.bit();
         }
-        assert_eq!(all, 0xFFFF);
+        assert_eq!(all, 0x1_FFFF);
         assert_eq!(FaultKind::LossOfTrack.reaction(), Reaction::MotorOff);
         assert_eq!(FaultKind::ForceLimit.reaction(), Reaction::AbruptStop);
         assert_eq!(FaultKind::CycleOverrun.reaction(), Reaction::SmoothStop);

@@ -153,7 +153,13 @@ pub struct Firmware<K: CycleClock = PitClock> {
     log: FaultLog,
     rec: StateRecord,
     cycle: u64,
+    /// consecutive cycles of `|F_z| < contact_loss_n` with an established contact
+    contact_low: u32,
 }
+
+/// Time a 3-axis contact must have lasted before the contact-loss detection
+/// ([`FaultKind::ContactLost`]) is armed, s: the impact transient may bounce.
+pub const CONTACT_LOSS_ARM_S: f64 = 0.5;
 
 impl Firmware<PitClock> {
     /// A firmware timing its cycle with the 8253 at `cfg.ports.pit_base`.
@@ -237,6 +243,7 @@ impl<K: CycleClock> Firmware<K> {
             log: FaultLog::new(),
             rec: StateRecord::default(),
             cycle: 0,
+            contact_low: 0,
         })
     }
 
@@ -486,6 +493,7 @@ impl<K: CycleClock> Firmware<K> {
                 for &v in f.reference_n.iter().chain(f.approach_velocity_mm_s.iter()) {
                     finite("force3", v)?;
                 }
+                self.check_reference_range("reference_n", f.reference_n)?;
                 let speed = libm::sqrt(f.approach_velocity_mm_s.iter().map(|v| v * v).sum());
                 if speed > self.cfg.limits.max_tcp_speed_mm_s {
                     return Err(CommandError::OutOfRange {
@@ -513,6 +521,7 @@ impl<K: CycleClock> Firmware<K> {
             }
             Command::PidForce(p) => {
                 finite("reference_z_n", p.reference_z_n)?;
+                self.check_reference_range("reference_z_n", [0.0, 0.0, p.reference_z_n])?;
                 finite("approach_velocity_mm_s", p.approach_velocity_mm_s)?;
                 if !(p.contact_threshold_n.is_finite() && p.contact_threshold_n >= 0.0) {
                     return Err(CommandError::OutOfRange {
@@ -564,6 +573,25 @@ impl<K: CycleClock> Firmware<K> {
         Ok(())
     }
 
+    /// A reference force beyond the supervisor's force limit would only end in a protective
+    /// stop: it is rejected when given (each component, N).
+    fn check_reference_range(
+        &self,
+        field: &'static str,
+        fr_n: [f64; 3],
+    ) -> Result<(), CommandError> {
+        let lim = self.cfg.limits.force_limit_n;
+        match fr_n.iter().find(|f| !(f.abs() <= lim)) {
+            Some(&f) => Err(CommandError::OutOfRange {
+                field,
+                value: f,
+                min: -lim,
+                max: lim,
+            }),
+            None => Ok(()),
+        }
+    }
+
     fn check_force_mode(&self) -> Result<(), CommandError> {
         if !self.started {
             return Err(CommandError::NotStarted);
@@ -591,6 +619,7 @@ impl<K: CycleClock> Firmware<K> {
         for &f in &fr_n {
             finite("force_reference_n", f)?;
         }
+        self.check_reference_range("force_reference_n", fr_n)?;
         self.pending.force_ref = Some(fr_n);
         self.pending.any = true;
         Ok(())
@@ -1183,6 +1212,7 @@ impl<K: CycleClock> Firmware<K> {
                 if contact && contact_since_s.is_none() {
                     *contact_since_s = Some(t);
                 }
+                let armed = contact_since_s.is_some_and(|t0| t - t0 >= CONTACT_LOSS_ARM_S);
                 let mut xc = [0.0; 3];
                 let mut states = [sz; 3];
                 let mut lateral_failed = false;
@@ -1259,6 +1289,16 @@ impl<K: CycleClock> Firmware<K> {
                 }
                 if contact {
                     self.rec.flags |= flags::CONTACT_X | flags::CONTACT_Y | flags::CONTACT_Z;
+                }
+                let l = &self.cfg.limits;
+                self.contact_low = if armed && ff[2].abs() < l.contact_loss_n {
+                    self.contact_low.saturating_add(1)
+                } else {
+                    0
+                };
+                if l.contact_loss_cycles > 0 && self.contact_low >= l.contact_loss_cycles {
+                    self.fault(bus, FaultKind::ContactLost, ff[2]);
+                    return Err(Halt);
                 }
                 self.velocity_output(bus, xc)
             }
@@ -1843,6 +1883,48 @@ mod tests {
             "{w:?}"
         );
         assert_eq!(orientation_error(&IDENTITY, &IDENTITY), [0.0; 3]);
+    }
+
+    #[test]
+    fn an_out_of_range_or_nan_reference_is_rejected_and_the_old_one_kept() {
+        let (mut fw, mut bus) = started(FirmwareConfig::thesis_5_2());
+        let lim = fw.config().limits.force_limit_n;
+        let task = Force3Axis::thesis_5_2([0.0, 0.0, -(lim + 1.0)]);
+        assert!(matches!(
+            fw.command(Command::Force3Axis(task)),
+            Err(CommandError::OutOfRange {
+                field: "reference_n",
+                ..
+            })
+        ));
+        fw.command(Command::Force3Axis(Force3Axis::thesis_5_2([
+            0.0, 0.0, -40.0,
+        ])))
+        .unwrap();
+        fw.cycle(&mut bus);
+        bus.sample();
+        for bad in [
+            [0.0, 0.0, -1e6],
+            [lim * 1.01, 0.0, 0.0],
+            [0.0, f64::INFINITY, 0.0],
+        ] {
+            assert!(matches!(
+                fw.set_force_reference_n(bad),
+                Err(CommandError::OutOfRange {
+                    field: "force_reference_n",
+                    ..
+                }) | Err(CommandError::NonFinite { .. })
+            ));
+        }
+        assert!(matches!(
+            fw.set_force_reference_n([f64::NAN, 0.0, 0.0]),
+            Err(CommandError::NonFinite { .. })
+        ));
+        // the limit itself is accepted
+        assert_eq!(fw.set_force_reference_n([0.0, 0.0, -lim]), Ok(()));
+        let rec = *fw.cycle(&mut bus);
+        assert_eq!(rec.force_ref_n, [0.0, 0.0, -lim]);
+        assert_eq!(rec.mode, Mode::Force3Axis.code());
     }
 
     #[test]

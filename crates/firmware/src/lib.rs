@@ -139,7 +139,7 @@ pub use config::{
 };
 pub use error::{CommandError, ConfigError, StartupError};
 pub use fault::{FAULT_KINDS, FAULT_LOG_CAPACITY, FaultEntry, FaultKind, FaultLog, Reaction};
-pub use firmware::Firmware;
+pub use firmware::{CONTACT_LOSS_ARM_S, Firmware};
 pub use hal_isreg::lm628::StopKind;
 pub use path::Path;
 pub use record::{Mode, StateRecord, flags};

@@ -467,7 +467,53 @@ fn faults_latch_until_cleared_and_commands_are_refused_meanwhile() {
 #[test]
 fn every_fault_kind_has_a_test_above() {
     // the list of kinds is closed: adding one must add a test (and this count)
-    assert_eq!(FaultKind::ALL.len(), 16);
+    assert_eq!(FaultKind::ALL.len(), 17);
+}
+
+/// Presses 40 N on a table 5 mm below the tool-down pose for `hold_cycles`, then removes the
+/// table; returns the cycle (after the removal) of the first fault, if any within 100.
+fn lose_the_table(contact_loss_cycles: u32, hold_cycles: usize) -> Option<(usize, Firmware)> {
+    let mut cfg = FirmwareConfig::thesis_5_2();
+    cfg.limits.contact_loss_cycles = contact_loss_cycles;
+    let (mut fw, mut plant) = started(cfg);
+    goto(&mut fw, &mut plant, TOOL_DOWN);
+    plant.surface_z_mm = Some(plant.tool_mm()[2] - 5.0);
+    fw.command(Command::Force3Axis(Force3Axis::thesis_5_2([
+        0.0, 0.0, -40.0,
+    ])))
+    .unwrap();
+    for _ in 0..hold_cycles {
+        let rec = plant.step(&mut fw);
+        assert_eq!(
+            rec.mode,
+            Mode::Force3Axis.code(),
+            "{:?}",
+            fw.fault_log().last()
+        );
+    }
+    assert!(fw.record().flags & flags::CONTACT_Z != 0);
+    assert!((fw.record().force_filtered_n[2] + 40.0).abs() < 5.0);
+    plant.surface_z_mm = None; // slid off the edge
+    for n in 0..100 {
+        let rec = plant.step(&mut fw);
+        if rec.mode == Mode::Fault.code() {
+            return Some((n, fw));
+        }
+    }
+    None
+}
+
+#[test]
+fn losing_the_surface_in_3axis_force_control_is_a_smooth_stop() {
+    let (n, fw) = lose_the_table(10, 120 * 4).expect("contact loss detected");
+    let e = fw.fault_log().last().unwrap();
+    assert_eq!(e.kind, FaultKind::ContactLost);
+    assert_eq!(e.reaction, Reaction::SmoothStop);
+    assert!(e.value.abs() < fw.config().limits.contact_loss_n);
+    // the filtered force decays through the 5 Hz Butterworth first, then 10 cycles below 2 N
+    assert!((10..40).contains(&n), "detected {n} cycles after the loss");
+    // off by default: the firmware keeps force-controlling into free space
+    assert!(lose_the_table(0, 120 * 4).is_none());
 }
 
 #[test]

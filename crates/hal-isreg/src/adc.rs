@@ -308,6 +308,7 @@ mod emu {
         result: i16,
         pending: i16,
         conversions: u64,
+        stuck_busy: bool,
     }
 
     impl BurrBrownAdc {
@@ -322,6 +323,7 @@ mod emu {
                 result: 0,
                 pending: 0,
                 conversions: 0,
+                stuck_busy: false,
             }
         }
 
@@ -346,6 +348,12 @@ mod emu {
             self.inputs_v.get(channel).copied().unwrap_or(0.0)
         }
 
+        /// Fault injection: `true` makes the busy bit stay set for ever (a hung converter),
+        /// so no conversion ever completes; `false` restores normal conversions.
+        pub fn set_stuck_busy(&mut self, stuck: bool) {
+            self.stuck_busy = stuck;
+        }
+
         /// Number of conversions started.
         #[must_use]
         pub const fn conversions(&self) -> u64 {
@@ -354,7 +362,7 @@ mod emu {
 
         #[inline]
         fn settle(&mut self, now_ns: u64) {
-            if now_ns >= self.busy_until_ns {
+            if !self.stuck_busy && now_ns >= self.busy_until_ns {
                 self.result = self.pending;
             }
         }
@@ -369,7 +377,7 @@ mod emu {
             self.settle(now_ns);
             match offset {
                 0 => {
-                    let busy = if now_ns < self.busy_until_ns {
+                    let busy = if self.stuck_busy || now_ns < self.busy_until_ns {
                         ADC_BUSY
                     } else {
                         0

@@ -33,6 +33,7 @@ pub mod clock;
 pub mod drive;
 pub mod environment;
 pub mod error;
+pub mod faults;
 pub mod fig5;
 pub mod fig52;
 pub mod jr3;

@@ -60,6 +60,19 @@ enum Command {
         #[arg(long)]
         all: bool,
     },
+    /// Fault-injection campaign: every fault kind on fig5_8 (or the `[[faults]]` of
+    /// SCENARIO), report table in OUT/faults.md and OUT/faults.csv, one run.mcap per fault.
+    Faults {
+        /// A scenario with `[[faults]]` tables (default: the built-in campaign on fig5_8).
+        #[arg(long)]
+        scenario: Option<String>,
+        /// Output folder (default `out/faults/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seed of the noise streams.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 /// Options of `sim run` beyond the scenario.
@@ -199,6 +212,29 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     Ok(())
 }
 
+fn faults(scenario: Option<&str>, out: Option<PathBuf>, seed: u64) -> Result<(), (SimError, u8)> {
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("faults"));
+    let exe = std::env::current_exe().ok();
+    let (outcomes, dt) = sim::faults::run_cli(scenario, seed, &dir, exe).map_err(|e| (e, 1))?;
+    print!("{}", sim::faults::report_markdown(&outcomes, dt));
+    let failed = outcomes.iter().filter(|o| !o.pass).count();
+    println!(
+        "{} faults, {failed} not as specified; table in {}",
+        outcomes.len(),
+        dir.display()
+    );
+    if failed > 0 {
+        return Err((
+            SimError::Diverged {
+                t_s: 0.0,
+                message: format!("{failed} fault(s) did not meet their specified reaction"),
+            },
+            1,
+        ));
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -243,6 +279,11 @@ fn main() -> ExitCode {
             idle_exit,
             all,
         }) => monitor(&service, count, idle_exit, all),
+        Some(Command::Faults {
+            scenario,
+            out,
+            seed,
+        }) => faults(scenario.as_deref(), out, seed),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

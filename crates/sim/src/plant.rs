@@ -36,6 +36,8 @@ pub struct MotorAxis {
     cur_alpha: (f64, f64),
     /// cached inverses of the rotor, load and total inertia, 1/(kg·m²)
     inv_j: [f64; 3],
+    /// fault injection: the joint is jammed (motor and load held, see [`MotorAxis::set_blocked`])
+    blocked: bool,
 }
 
 /// Coulomb friction with stiction (Karnopp): returns the new speed after `dt` given the net
@@ -71,6 +73,7 @@ impl MotorAxis {
                 ..AxisState::default()
             },
             enabled: true,
+            blocked: false,
             cur_alpha: (f64::NAN, 0.0),
             inv_j: [
                 1.0 / p.rotor_inertia_kg_m2,
@@ -105,6 +108,22 @@ impl MotorAxis {
         if !on {
             self.s.integral_rad = 0.0;
         }
+    }
+
+    /// Fault injection: a jammed joint (`true`): motor and load stay at their current angles
+    /// at zero speed whatever the drive does (the current still flows); `false` releases it.
+    pub fn set_blocked(&mut self, blocked: bool) {
+        self.blocked = blocked;
+        if blocked {
+            self.s.motor_rad_s = 0.0;
+            self.s.load_rad_s = 0.0;
+        }
+    }
+
+    /// Whether the joint is jammed ([`MotorAxis::set_blocked`]).
+    #[must_use]
+    pub const fn blocked(&self) -> bool {
+        self.blocked
     }
 
     /// Whether the axis has an elastic transmission.
@@ -160,6 +179,9 @@ impl MotorAxis {
             self.cur_alpha = (dt_s, 1.0 - (-dt_s / self.p.current_tau_s).exp());
         }
         self.s.current_a += (i_cmd - self.s.current_a) * self.cur_alpha.1;
+        if self.blocked {
+            return;
+        }
         let tau_m = self.p.kt_nm_per_a * self.s.current_a;
         let s = &mut self.s;
         if self.p.stiffness_nm_per_rad > 0.0 {

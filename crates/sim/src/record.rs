@@ -50,7 +50,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
@@ -172,10 +172,23 @@ enum Msg {
     End {
         error: Option<String>,
     },
+    /// an event of the simulator (fault injection, rejected command) for the log channel
+    Event {
+        time_s: f64,
+        level: Level,
+        message: String,
+    },
     Finish {
         queue_full_waits: u64,
     },
+    /// close the open chunk, flush the file, then acknowledge
+    Sync(SyncSender<bool>),
 }
+
+/// Where a recording goes: a file, or (fault injection, [`Recorder::start_with_sink`]) any
+/// seekable writer.
+pub trait Sink: Write + Seek + Send {}
+impl<T: Write + Seek + Send> Sink for T {}
 
 /// Records per queue entry: batching spares the writer a wake-up per cycle.
 pub const BATCH: usize = 32;
@@ -191,6 +204,18 @@ pub struct Recorder {
     writer_gone: bool,
     batch: Batch,
     n: usize,
+}
+
+/// An error with its sources (`mcap` wraps the I/O error that says what went wrong).
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut src = e.source();
+    while let Some(x) = src {
+        s.push_str(": ");
+        s.push_str(&x.to_string());
+        src = x.source();
+    }
+    s
 }
 
 fn out_err(path: &Path, e: impl std::fmt::Display) -> SimError {
@@ -225,6 +250,25 @@ impl Recorder {
             std::fs::create_dir_all(d).map_err(|e| out_err(d, e))?;
         }
         let file = File::create(path).map_err(|e| out_err(path, e))?;
+        Self::start_with_sink(path, Box::new(file), sc, seed, cfg)
+    }
+
+    /// As [`Recorder::start`], writing into `sink` (e.g. a writer that fails like a full
+    /// disk, for fault injection); `path` only names the recording in errors and stats.
+    ///
+    /// # Errors
+    /// [`SimError::Output`] if the header cannot be written.
+    pub fn start_with_sink(
+        path: &Path,
+        sink: Box<dyn Sink>,
+        sc: &Scenario,
+        seed: u64,
+        cfg: RecordConfig,
+    ) -> Result<Self, SimError> {
+        if cfg.chunk_size_bytes < 1024 || cfg.queue_capacity == 0 {
+            return Err(out_err(path, "invalid recorder config"));
+        }
+        let file = sink;
         let mut w = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(cfg.chunk_size_bytes))
@@ -331,6 +375,34 @@ impl Recorder {
         }
     }
 
+    /// `true` once the writer thread has stopped on an error (a full disk, a write error):
+    /// nothing sent afterwards reaches the file; [`Recorder::finish`] reports the error.
+    #[must_use]
+    pub const fn writer_failed(&self) -> bool {
+        self.writer_gone
+    }
+
+    /// Writes an event of the simulator into the current variant's `foxglove.Log` channel,
+    /// after every cycle observed so far (`time_s`: the cycle's firmware time). Allocates
+    /// (events are rare); a no-op once the writer has failed.
+    pub fn log_event(&mut self, time_s: f64, error: bool, message: &str) {
+        self.flush_batch();
+        self.send(Msg::Event {
+            time_s,
+            level: if error { Level::Error } else { Level::Warning },
+            message: message.to_owned(),
+        });
+    }
+
+    /// Waits until the writer has written everything sent so far into the file (the open
+    /// chunk closed, the buffer flushed to the OS). `false` if the writer has failed.
+    pub fn sync(&mut self) -> bool {
+        self.flush_batch();
+        let (tx, rx) = sync_channel(1);
+        self.send(Msg::Sync(tx));
+        !self.writer_gone && rx.recv().unwrap_or(false)
+    }
+
     /// Ends the recording: the writer drains the queue, writes the `irb6_recording`
     /// metadata and the summary section, and closes the file.
     ///
@@ -392,7 +464,7 @@ impl CycleObserver for Recorder {
 }
 
 struct Writer {
-    w: mcap::Writer<BufWriter<File>>,
+    w: mcap::Writer<BufWriter<Box<dyn Sink>>>,
     path: PathBuf,
     state_schema: u16,
     log_schema: u16,
@@ -460,11 +532,11 @@ impl Writer {
                 "json",
                 &md,
             )
-            .map_err(|e| self.err(e))?;
+            .map_err(|e| self.err(chain(&e)))?;
         let l = self
             .w
             .add_channel(self.log_schema, &format!("/irb6/v{index}/log"), "json", &md)
-            .map_err(|e| self.err(e))?;
+            .map_err(|e| self.err(chain(&e)))?;
         self.channels = Some((s, l));
         self.seq = [0; 2];
         self.prev = None;
@@ -488,7 +560,7 @@ impl Writer {
                 },
                 data,
             )
-            .map_err(|e| self.err(e))?;
+            .map_err(|e| self.err(chain(&e)))?;
         self.seq[k] = self.seq[k].wrapping_add(1);
         if log {
             self.stats.log_messages += 1;
@@ -507,7 +579,7 @@ impl Writer {
             "file": "",
             "line": 0,
         });
-        let data = serde_json::to_vec(&v).map_err(|e| self.err(e))?;
+        let data = serde_json::to_vec(&v).map_err(|e| self.err(chain(&e)))?;
         self.write(true, time_ns, &data)
     }
 
@@ -569,6 +641,12 @@ impl Writer {
                 rec.new_fault_bits, rec.fault_bits, rec.faults_total
             );
             self.log(t, Level::Error, &m)?;
+            // a newly latched fault closes the chunk: every cycle up to it reaches the OS
+            // (a crash or kill right after the fault loses nothing before it)
+            let was = self.prev.map_or(0, |p| p.fault_bits);
+            if rec.new_fault_bits & !was != 0 {
+                self.w.flush().map_err(|e| self.err(chain(&e)))?;
+            }
         }
         self.prev = Some(*rec);
         Ok(())
@@ -612,8 +690,8 @@ impl Writer {
                 name: "irb6_recording".to_owned(),
                 metadata: meta,
             })
-            .map_err(|e| self.err(e))?;
-        self.w.finish().map_err(|e| self.err(e))?;
+            .map_err(|e| self.err(chain(&e)))?;
+        self.w.finish().map_err(|e| self.err(chain(&e)))?;
         Ok(self.stats.clone())
     }
 }
@@ -628,6 +706,21 @@ fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordStats, SimEr
                 }
             }
             Ok(Msg::End { error }) => w.end(error.as_deref())?,
+            Ok(Msg::Event {
+                time_s,
+                level,
+                message,
+            }) => {
+                if w.channels.is_some() {
+                    let t = time_ns(time_s).max(w.last_time_ns);
+                    w.log(t, level, &message)?;
+                }
+            }
+            Ok(Msg::Sync(ack)) => {
+                let r = w.w.flush().map_err(|e| w.err(chain(&e)));
+                let _ = ack.send(r.is_ok());
+                r?;
+            }
             Ok(Msg::Finish { queue_full_waits }) => return w.finish(queue_full_waits),
             // cannot happen (`finish` and `Drop` send `Finish` first); close the file anyway
             Err(_) => return w.finish(0),

@@ -131,6 +131,8 @@ struct RawScenario {
     task: Option<RawTask>,
     #[serde(default)]
     variant: Vec<RawVariant>,
+    #[serde(default)]
+    faults: Vec<crate::faults::RawFault>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -323,6 +325,8 @@ pub struct Scenario {
     pub firmware: Option<FirmwareSettings>,
     /// The §5.2 task (kind `firmware_3axis`).
     pub task: Option<Task3>,
+    /// Injected faults (`[[faults]]`, [`crate::faults`]; run by `sim faults --scenario`).
+    pub faults: Vec<crate::faults::FaultSpec>,
 }
 
 struct Ctx<'a> {
@@ -850,6 +854,7 @@ impl Scenario {
             }
             (_, None) => None,
         };
+        let faults = crate::faults::parse_faults(file, text, &raw.faults, duration_s)?;
         Ok(Self {
             name: name.to_owned(),
             title: raw.title,
@@ -876,6 +881,7 @@ impl Scenario {
             variants,
             firmware,
             task,
+            faults,
         })
     }
 

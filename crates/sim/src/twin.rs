@@ -160,6 +160,11 @@ pub struct Twin {
     /// whether the tool is within `NEAR_MM` of the surface (contact evaluated every tick)
     near_surface: bool,
     t_ns: u64,
+    /// fault injection ([`Twin::set_resolver_signal_gain`]): per-module gains of the sine and
+    /// cosine stator envelopes (`None` = the healthy ideal-signal path)
+    resolver_gain: [Option<(f64, f64)>; 5],
+    /// peak stator amplitude `R·A` of a healthy module, V
+    resolver_peak_v: f64,
 }
 
 /// Distance from the surface below which the contact is evaluated every plant tick, mm. Far
@@ -245,6 +250,8 @@ impl Twin {
             tau_gravity: [0.0; 5],
             near_surface: true,
             t_ns: 0,
+            resolver_gain: [None; 5],
+            resolver_peak_v: cfg.resolver.resolver.signal_peak_v(),
         };
         t.update_mechanics()?;
         t.update_jr3();
@@ -272,6 +279,27 @@ impl Twin {
     #[must_use]
     pub const fn axes(&self) -> &[MotorAxis; 5] {
         &self.axes
+    }
+
+    /// The motor axes, mutable (fault injection: a jammed joint, [`MotorAxis::set_blocked`]).
+    pub fn axes_mut(&mut self) -> &mut [MotorAxis; 5] {
+        &mut self.axes
+    }
+
+    /// The surface, mutable (fault injection: a stiffness change, the table ending). A change
+    /// takes effect at the next plant tick.
+    pub fn surface_mut(&mut self) -> &mut Option<Surface> {
+        &mut self.surface
+    }
+
+    /// Fault injection on resolver module `motor` (0…4): the demodulated sine and cosine
+    /// stator envelopes are scaled by `(sin_gain, cos_gain)` and fed through the converter's
+    /// envelope path (`(0, 0)`: signal or excitation lost; `(1.3, 0.7)`: amplitude mismatch);
+    /// `None` restores the healthy ideal-signal path. Out-of-range motors are ignored.
+    pub fn set_resolver_signal_gain(&mut self, motor: usize, gains: Option<(f64, f64)>) {
+        if let Some(g) = self.resolver_gain.get_mut(motor) {
+            *g = gains;
+        }
     }
 
     fn load_rad(&self) -> [f64; 5] {
@@ -395,7 +423,18 @@ impl Twin {
             let dac = self.bus.dac_output_v(k).unwrap_or(0.0);
             self.axes[k].step_dac(dac, tau, dt);
             let theta = self.axes[k].state().motor_rad;
-            match self.converters[k].step(theta, dt) {
+            let step = match self.resolver_gain[k] {
+                None => self.converters[k].step(theta, dt),
+                Some((gs, gc)) => {
+                    let a = self.resolver_peak_v;
+                    let env = resolver::Envelope {
+                        sin_v: gs * a * theta.sin(),
+                        cos_v: gc * a * theta.cos(),
+                    };
+                    self.converters[k].step_envelope(env, dt)
+                }
+            };
+            match step {
                 Ok(out) => {
                     if let Some(chip) = self.bus.chip_mut(k) {
                         chip.add_counts(out.counts_delta);

@@ -1,0 +1,1571 @@
+//! Fault injection: `[[faults]]` in scenarios, the runner that applies them at cycle
+//! boundaries, and the `sim faults` campaign with its report table.
+//!
+//! A fault is injected **at a firmware cycle boundary** (after the plant has advanced to the
+//! cycle's time, before [`firmware::Firmware::cycle`]) into the place where it happens on the
+//! real machine: the A/D inputs or the A/D card (force sensor), the twin's resolver modules
+//! and encoder counters, the LM628 emulators, the bus (cycle time), the firmware's own command
+//! API (the validation path the iceoryx2 command service calls), the surface, and the MCAP
+//! writer. Everything else is the firmware's: detection, reaction, the fault log.
+//!
+//! # Specified reactions
+//! | kind | injected as | detection (expected) | reaction |
+//! |---|---|---|---|
+//! | `sensor_nan` | the JR3 output is non-finite: the A/D emulator refuses it (a 12-bit code is always finite); the open input reads the positive rail | `SensorSaturated` | abrupt stop |
+//! | `sensor_spike` | `volts` added to one channel for `cycles` cycles (default 8 V = 176 N on Fz) | `ForceLimit` | abrupt (protective) stop |
+//! | `sensor_saturation` | one channel held at `volts` (default +10 V, the range end) | `SensorSaturated` | abrupt stop |
+//! | `sensor_stuck` | all four A/D inputs frozen | `SensorStuck` after `stuck_cycles` (campaign: 12) | abrupt stop |
+//! | `adc_busy_stuck` | the card's busy bit never clears | `SensorTimeout` | abrupt stop |
+//! | `sensor_bias_drift` | `volts_per_s` ramp on one channel | none (no redundant force measurement): continue, warning in the MCAP log | continue; bounded by `ForceLimit` |
+//! | `resolver_signal_loss` | the sine winding of one module lost (envelope gains 0, 1) | `LossOfTrack` | motor off |
+//! | `resolver_excitation_loss` | both stator envelopes 0 (no excitation) | `LossOfTrack` once the motor turns | motor off |
+//! | `resolver_amplitude_mismatch` | sine/cosine envelope gains `1 ± mismatch/2` | `LossOfTrack` | motor off |
+//! | `encoder_lost_edges` | `edges` counts removed from one LM628 counter | `PositionError` when `edges` > the LM628 error threshold (2000) | motor off |
+//! | `encoder_duplicated_edges` | `edges` counts added | none below the threshold: continue with a position offset | continue |
+//! | `joint_blocked` | the joint jams (motor and load held) | `PositionError` when the following error reaches 2000 counts | motor off |
+//! | `lm628_command_error` | a stray data byte with no command | `CommandError` | abrupt stop |
+//! | `lm628_reset` | the chip's RST pulsed mid-run | `UnexpectedMotorOff` | motor off |
+//! | `lm628_busy_stuck` | the chip's busy flag stays set (4.3 s per command) | `BusTimeout` | motor off (best effort: the hung chip keeps its last trajectory) |
+//! | `cycle_overrun` | the bus slowed to `io_cycle_ns` per access for `cycles` cycles | `CycleOverrun` | smooth stop |
+//! | `setpoint_nan` | `set_force_reference_n([0, 0, NaN])` | rejected at once (`NonFinite`) | continue with the old reference |
+//! | `setpoint_out_of_range` | `set_force_reference_n([0, 0, force_n])` | rejected at once (`OutOfRange`, beyond the force limit) | continue with the old reference |
+//! | `surface_edge` | the table ends under the tool | contact lost (flag); the firmware re-approaches | continue (approach) |
+//! | `stiffness_change` | the table's stiffness × `factor` | none needed: the adaptive law re-converges | continue |
+//! | `recording_disk_full` / `recording_write_error` | the MCAP sink fails every write from the fault on | the recorder's writer thread stops ([`crate::record::Recorder::writer_failed`]) | the robot continues; the run reports the recording error naming the file |
+//! | `subscriber_killed` | the iceoryx2 subscriber process is SIGKILLed | none needed | the publisher continues, nothing is recorded differently |
+//!
+//! A SIGKILLed simulator is covered by `tests/live_mcap.rs`
+//! (`a_sigkilled_run_leaves_a_file_readable_up_to_its_last_finished_chunk`): every finished
+//! chunk stays readable.
+
+use std::io::{Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use firmware::{Command, FaultKind, Firmware, FirmwareConfig, Mode, Reaction, StateRecord, flags};
+use mrac::Iir;
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::SimError;
+use crate::fig5::{firmware_config, firmware_twin_config, fw_err};
+use crate::fig52::{TOOL_DOWN_RAD, command, table};
+use crate::observe::CycleObserver;
+use crate::record::{RecordConfig, Recorder};
+use crate::robot::RobotFile;
+use crate::scenario::{Kind, Scenario, Variant};
+use crate::twin::Twin;
+
+/// One injected fault: what, and when (experiment time, s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultSpec {
+    /// Experiment time of the injection (from the experiment command), s; applied at the
+    /// first cycle boundary at or after it.
+    pub time_s: f64,
+    /// What is injected.
+    pub injection: Injection,
+}
+
+/// What a fault injects (see the module table). Motors are 1…5, JR3 channels 0…3
+/// (Fx, Fy, Fz, Mz).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)] // the fields are named by unit; the table in the module docs explains
+pub enum Injection {
+    /// Non-finite JR3 output on `channel`.
+    SensorNan { channel: usize },
+    /// `volts` added to `channel` for `cycles` cycles.
+    SensorSpike {
+        channel: usize,
+        volts: f64,
+        cycles: u32,
+    },
+    /// `channel` held at `volts`.
+    SensorSaturation { channel: usize, volts: f64 },
+    /// All A/D inputs frozen at their current values.
+    SensorStuck,
+    /// The A/D busy bit never clears.
+    AdcBusyStuck,
+    /// A bias ramp of `volts_per_s` on `channel`.
+    SensorBiasDrift { channel: usize, volts_per_s: f64 },
+    /// Sine winding of `motor`'s resolver lost.
+    ResolverSignalLoss { motor: usize },
+    /// Excitation of `motor`'s resolver lost.
+    ResolverExcitationLoss { motor: usize },
+    /// Sine/cosine gain mismatch of `motor`'s resolver (relative, e.g. 0.5).
+    ResolverAmplitudeMismatch { motor: usize, mismatch: f64 },
+    /// `edges` encoder edges lost on `motor`.
+    EncoderLostEdges { motor: usize, edges: i32 },
+    /// `edges` encoder edges duplicated on `motor`.
+    EncoderDuplicatedEdges { motor: usize, edges: i32 },
+    /// `motor`'s joint jams.
+    JointBlocked { motor: usize },
+    /// A protocol error on `motor`'s LM628 (a data byte with no command).
+    Lm628CommandError { motor: usize },
+    /// `motor`'s LM628 is reset mid-run.
+    Lm628Reset { motor: usize },
+    /// `motor`'s LM628 stays busy.
+    Lm628BusyStuck { motor: usize },
+    /// The bus slowed to `io_cycle_ns` per access for `cycles` cycles.
+    CycleOverrun { io_cycle_ns: u32, cycles: u32 },
+    /// A NaN reference force through the command API.
+    SetpointNan,
+    /// A reference force of `force_n` (z) through the command API.
+    SetpointOutOfRange { force_n: f64 },
+    /// The table ends under the tool.
+    SurfaceEdge,
+    /// The table's stiffness is multiplied by `factor`.
+    StiffnessChange { factor: f64 },
+    /// The MCAP sink reports "no space left on device" from now on.
+    RecordingDiskFull,
+    /// The MCAP sink reports an I/O error from now on.
+    RecordingWriteError,
+    /// The live subscriber (another process when available) is killed.
+    SubscriberKilled,
+}
+
+/// The specified outcome of a fault (module table).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Expected {
+    /// The firmware supervisor detects this kind and applies its [`FaultKind::reaction`].
+    Fault(FaultKind),
+    /// The command API rejects the command at once; the run continues unchanged.
+    Rejected,
+    /// Not a fault for the firmware: the run continues (the injection is logged).
+    Continue,
+    /// The recorder's writer fails; the robot continues; the run reports the error.
+    RecordingError,
+}
+
+impl Expected {
+    /// Short text for reports.
+    #[must_use]
+    pub fn text(self) -> String {
+        match self {
+            Self::Fault(k) => format!("{} → {}", k.name(), reaction_name(k.reaction())),
+            Self::Rejected => "rejected → continue".to_owned(),
+            Self::Continue => "continue".to_owned(),
+            Self::RecordingError => "recording error → continue, run reports it".to_owned(),
+        }
+    }
+}
+
+/// Name of a reaction.
+#[must_use]
+pub const fn reaction_name(r: Reaction) -> &'static str {
+    match r {
+        Reaction::SmoothStop => "smooth stop",
+        Reaction::AbruptStop => "abrupt stop",
+        Reaction::MotorOff => "motor off",
+    }
+}
+
+impl Injection {
+    /// The kind's name as written in `[[faults]]`.
+    #[must_use]
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Self::SensorNan { .. } => "sensor_nan",
+            Self::SensorSpike { .. } => "sensor_spike",
+            Self::SensorSaturation { .. } => "sensor_saturation",
+            Self::SensorStuck => "sensor_stuck",
+            Self::AdcBusyStuck => "adc_busy_stuck",
+            Self::SensorBiasDrift { .. } => "sensor_bias_drift",
+            Self::ResolverSignalLoss { .. } => "resolver_signal_loss",
+            Self::ResolverExcitationLoss { .. } => "resolver_excitation_loss",
+            Self::ResolverAmplitudeMismatch { .. } => "resolver_amplitude_mismatch",
+            Self::EncoderLostEdges { .. } => "encoder_lost_edges",
+            Self::EncoderDuplicatedEdges { .. } => "encoder_duplicated_edges",
+            Self::JointBlocked { .. } => "joint_blocked",
+            Self::Lm628CommandError { .. } => "lm628_command_error",
+            Self::Lm628Reset { .. } => "lm628_reset",
+            Self::Lm628BusyStuck { .. } => "lm628_busy_stuck",
+            Self::CycleOverrun { .. } => "cycle_overrun",
+            Self::SetpointNan => "setpoint_nan",
+            Self::SetpointOutOfRange { .. } => "setpoint_out_of_range",
+            Self::SurfaceEdge => "surface_edge",
+            Self::StiffnessChange { .. } => "stiffness_change",
+            Self::RecordingDiskFull => "recording_disk_full",
+            Self::RecordingWriteError => "recording_write_error",
+            Self::SubscriberKilled => "subscriber_killed",
+        }
+    }
+
+    /// The specified outcome (module table).
+    #[must_use]
+    pub const fn expected(&self) -> Expected {
+        match self {
+            Self::SensorNan { .. } | Self::SensorSaturation { .. } => {
+                Expected::Fault(FaultKind::SensorSaturated)
+            }
+            Self::SensorSpike { .. } => Expected::Fault(FaultKind::ForceLimit),
+            Self::SensorStuck => Expected::Fault(FaultKind::SensorStuck),
+            Self::AdcBusyStuck => Expected::Fault(FaultKind::SensorTimeout),
+            Self::ResolverSignalLoss { .. }
+            | Self::ResolverExcitationLoss { .. }
+            | Self::ResolverAmplitudeMismatch { .. } => Expected::Fault(FaultKind::LossOfTrack),
+            Self::EncoderLostEdges { .. } | Self::JointBlocked { .. } => {
+                Expected::Fault(FaultKind::PositionError)
+            }
+            Self::Lm628CommandError { .. } => Expected::Fault(FaultKind::CommandError),
+            Self::Lm628Reset { .. } => Expected::Fault(FaultKind::UnexpectedMotorOff),
+            Self::Lm628BusyStuck { .. } => Expected::Fault(FaultKind::BusTimeout),
+            Self::CycleOverrun { .. } => Expected::Fault(FaultKind::CycleOverrun),
+            Self::SurfaceEdge => Expected::Fault(FaultKind::ContactLost),
+            Self::SetpointNan | Self::SetpointOutOfRange { .. } => Expected::Rejected,
+            Self::SensorBiasDrift { .. }
+            | Self::EncoderDuplicatedEdges { .. }
+            | Self::StiffnessChange { .. }
+            | Self::SubscriberKilled => Expected::Continue,
+            Self::RecordingDiskFull | Self::RecordingWriteError => Expected::RecordingError,
+        }
+    }
+
+    const fn is_recording(&self) -> bool {
+        matches!(self, Self::RecordingDiskFull | Self::RecordingWriteError)
+    }
+}
+
+// ---------------------------------------------------------------------------- parsing
+
+/// One `[[faults]]` table as written (validated by [`parse_faults`]).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawFault {
+    time_s: Spanned<f64>,
+    kind: Spanned<String>,
+    #[serde(default)]
+    channel: Option<Spanned<i64>>,
+    #[serde(default)]
+    motor: Option<Spanned<i64>>,
+    #[serde(default)]
+    volts: Option<Spanned<f64>>,
+    #[serde(default)]
+    volts_per_s: Option<Spanned<f64>>,
+    #[serde(default)]
+    cycles: Option<Spanned<i64>>,
+    #[serde(default)]
+    mismatch: Option<Spanned<f64>>,
+    #[serde(default)]
+    edges: Option<Spanned<i64>>,
+    #[serde(default)]
+    io_cycle_ns: Option<Spanned<i64>>,
+    #[serde(default)]
+    force_n: Option<Spanned<f64>>,
+    #[serde(default)]
+    factor: Option<Spanned<f64>>,
+}
+
+/// Every kind name with the parameters it takes.
+pub const KINDS: &[(&str, &[&str])] = &[
+    ("sensor_nan", &["channel"]),
+    ("sensor_spike", &["channel", "volts", "cycles"]),
+    ("sensor_saturation", &["channel", "volts"]),
+    ("sensor_stuck", &[]),
+    ("adc_busy_stuck", &[]),
+    ("sensor_bias_drift", &["channel", "volts_per_s"]),
+    ("resolver_signal_loss", &["motor"]),
+    ("resolver_excitation_loss", &["motor"]),
+    ("resolver_amplitude_mismatch", &["motor", "mismatch"]),
+    ("encoder_lost_edges", &["motor", "edges"]),
+    ("encoder_duplicated_edges", &["motor", "edges"]),
+    ("joint_blocked", &["motor"]),
+    ("lm628_command_error", &["motor"]),
+    ("lm628_reset", &["motor"]),
+    ("lm628_busy_stuck", &["motor"]),
+    ("cycle_overrun", &["io_cycle_ns", "cycles"]),
+    ("setpoint_nan", &[]),
+    ("setpoint_out_of_range", &["force_n"]),
+    ("surface_edge", &[]),
+    ("stiffness_change", &["factor"]),
+    ("recording_disk_full", &[]),
+    ("recording_write_error", &[]),
+    ("subscriber_killed", &[]),
+];
+
+fn line_of(text: &str, span: &std::ops::Range<usize>) -> usize {
+    let end = span.start.min(text.len());
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// Validates the `[[faults]]` tables of a scenario (`file`/`text` for error locations).
+///
+/// # Errors
+/// [`SimError::Invalid`] naming file, line, `faults[i].<field>`, the value, its unit and why:
+/// an unknown kind, a parameter the kind does not take, a value out of range, a time outside
+/// `[0, duration_s)`.
+pub(crate) fn parse_faults(
+    file: &str,
+    text: &str,
+    raw: &[RawFault],
+    duration_s: f64,
+) -> Result<Vec<FaultSpec>, SimError> {
+    let mut out = Vec::with_capacity(raw.len());
+    for (i, r) in raw.iter().enumerate() {
+        let bad = |span: &std::ops::Range<usize>,
+                   field: &str,
+                   value: String,
+                   unit: &'static str,
+                   reason: &'static str| SimError::Invalid {
+            file: file.to_owned(),
+            line: line_of(text, span),
+            field: format!("faults[{i}].{field}"),
+            value,
+            unit,
+            reason,
+        };
+        let t = *r.time_s.get_ref();
+        if !(t.is_finite() && t >= 0.0 && t < duration_s) {
+            return Err(bad(
+                &r.time_s.span(),
+                "time_s",
+                format!("{t}"),
+                "s",
+                "must be finite and inside the run [0, duration_s)",
+            ));
+        }
+        let kind = r.kind.get_ref().as_str();
+        let Some((_, allowed)) = KINDS.iter().find(|(k, _)| *k == kind) else {
+            return Err(bad(
+                &r.kind.span(),
+                "kind",
+                format!("\"{kind}\""),
+                "name",
+                "unknown fault kind (see `sim faults --list` / crates/sim/src/faults.rs)",
+            ));
+        };
+        let given: [(&str, Option<std::ops::Range<usize>>); 10] = [
+            ("channel", r.channel.as_ref().map(Spanned::span)),
+            ("motor", r.motor.as_ref().map(Spanned::span)),
+            ("volts", r.volts.as_ref().map(Spanned::span)),
+            ("volts_per_s", r.volts_per_s.as_ref().map(Spanned::span)),
+            ("cycles", r.cycles.as_ref().map(Spanned::span)),
+            ("mismatch", r.mismatch.as_ref().map(Spanned::span)),
+            ("edges", r.edges.as_ref().map(Spanned::span)),
+            ("io_cycle_ns", r.io_cycle_ns.as_ref().map(Spanned::span)),
+            ("force_n", r.force_n.as_ref().map(Spanned::span)),
+            ("factor", r.factor.as_ref().map(Spanned::span)),
+        ];
+        for (name, span) in &given {
+            if let Some(s) = span {
+                if !allowed.contains(name) {
+                    return Err(bad(
+                        s,
+                        name,
+                        "(given)".to_owned(),
+                        "-",
+                        "this fault kind does not take this parameter",
+                    ));
+                }
+            }
+        }
+        let int = |v: &Option<Spanned<i64>>,
+                   field: &str,
+                   default: i64,
+                   lo: i64,
+                   hi: i64,
+                   unit: &'static str,
+                   reason: &'static str|
+         -> Result<i64, SimError> {
+            match v {
+                None => Ok(default),
+                Some(s) if (lo..=hi).contains(s.get_ref()) => Ok(*s.get_ref()),
+                Some(s) => Err(bad(&s.span(), field, s.get_ref().to_string(), unit, reason)),
+            }
+        };
+        let real = |v: &Option<Spanned<f64>>,
+                    field: &str,
+                    default: f64,
+                    ok: fn(f64) -> bool,
+                    unit: &'static str,
+                    reason: &'static str|
+         -> Result<f64, SimError> {
+            match v {
+                None => Ok(default),
+                Some(s) if s.get_ref().is_finite() && ok(*s.get_ref()) => Ok(*s.get_ref()),
+                Some(s) => Err(bad(&s.span(), field, s.get_ref().to_string(), unit, reason)),
+            }
+        };
+        let channel = || -> Result<usize, SimError> {
+            int(
+                &r.channel,
+                "channel",
+                2,
+                0,
+                3,
+                "A/D channel",
+                "must be 0…3 (Fx, Fy, Fz, Mz)",
+            )
+            .map(|c| c as usize)
+        };
+        let motor = || -> Result<usize, SimError> {
+            int(&r.motor, "motor", 1, 1, 5, "motor", "must be 1…5").map(|m| m as usize)
+        };
+        let cycles = || -> Result<u32, SimError> {
+            int(
+                &r.cycles,
+                "cycles",
+                1,
+                1,
+                100_000,
+                "cycles",
+                "must be 1…100000",
+            )
+            .map(|c| c as u32)
+        };
+        let injection = match kind {
+            "sensor_nan" => Injection::SensorNan {
+                channel: channel()?,
+            },
+            "sensor_spike" => Injection::SensorSpike {
+                channel: channel()?,
+                volts: real(
+                    &r.volts,
+                    "volts",
+                    -6.0,
+                    |v| v.abs() <= 20.0,
+                    "V",
+                    "must be within ±20 V",
+                )?,
+                cycles: cycles()?,
+            },
+            "sensor_saturation" => Injection::SensorSaturation {
+                channel: channel()?,
+                volts: real(
+                    &r.volts,
+                    "volts",
+                    10.0,
+                    |v| v.abs() <= 20.0,
+                    "V",
+                    "must be within ±20 V",
+                )?,
+            },
+            "sensor_stuck" => Injection::SensorStuck,
+            "adc_busy_stuck" => Injection::AdcBusyStuck,
+            "sensor_bias_drift" => Injection::SensorBiasDrift {
+                channel: channel()?,
+                volts_per_s: real(
+                    &r.volts_per_s,
+                    "volts_per_s",
+                    0.05,
+                    |v| v.abs() <= 10.0,
+                    "V/s",
+                    "must be within ±10 V/s",
+                )?,
+            },
+            "resolver_signal_loss" => Injection::ResolverSignalLoss { motor: motor()? },
+            "resolver_excitation_loss" => Injection::ResolverExcitationLoss { motor: motor()? },
+            "resolver_amplitude_mismatch" => Injection::ResolverAmplitudeMismatch {
+                motor: motor()?,
+                mismatch: real(
+                    &r.mismatch,
+                    "mismatch",
+                    0.5,
+                    |v| v > 0.0 && v < 2.0,
+                    "1",
+                    "must be in (0, 2) (relative gain difference)",
+                )?,
+            },
+            "encoder_lost_edges" | "encoder_duplicated_edges" => {
+                let default = if kind == "encoder_lost_edges" {
+                    3000
+                } else {
+                    40
+                };
+                let edges = int(
+                    &r.edges,
+                    "edges",
+                    default,
+                    1,
+                    1_000_000,
+                    "edges",
+                    "must be 1…1000000",
+                )? as i32;
+                if kind == "encoder_lost_edges" {
+                    Injection::EncoderLostEdges {
+                        motor: motor()?,
+                        edges,
+                    }
+                } else {
+                    Injection::EncoderDuplicatedEdges {
+                        motor: motor()?,
+                        edges,
+                    }
+                }
+            }
+            "joint_blocked" => Injection::JointBlocked { motor: motor()? },
+            "lm628_command_error" => Injection::Lm628CommandError { motor: motor()? },
+            "lm628_reset" => Injection::Lm628Reset { motor: motor()? },
+            "lm628_busy_stuck" => Injection::Lm628BusyStuck { motor: motor()? },
+            "cycle_overrun" => Injection::CycleOverrun {
+                io_cycle_ns: int(
+                    &r.io_cycle_ns,
+                    "io_cycle_ns",
+                    250_000,
+                    1,
+                    1_000_000,
+                    "ns",
+                    "must be 1…1000000 ns per bus access",
+                )? as u32,
+                cycles: cycles()?,
+            },
+            "setpoint_nan" => Injection::SetpointNan,
+            "setpoint_out_of_range" => Injection::SetpointOutOfRange {
+                // any finite value: the firmware decides (that is what is tested)
+                force_n: real(
+                    &r.force_n,
+                    "force_n",
+                    -1000.0,
+                    |_| true,
+                    "N",
+                    "must be finite",
+                )?,
+            },
+            "surface_edge" => Injection::SurfaceEdge,
+            "stiffness_change" => Injection::StiffnessChange {
+                factor: real(
+                    &r.factor,
+                    "factor",
+                    0.1,
+                    |v| v > 0.0 && v <= 100.0,
+                    "1",
+                    "must be in (0, 100]",
+                )?,
+            },
+            "recording_disk_full" => Injection::RecordingDiskFull,
+            "recording_write_error" => Injection::RecordingWriteError,
+            _ => Injection::SubscriberKilled,
+        };
+        out.push(FaultSpec {
+            time_s: t,
+            injection,
+        });
+    }
+    Ok(out)
+}
+
+// ---------------------------------------------------------------------------- failing sink
+
+/// A file that fails every write once its switch is set (disk full or an I/O error): the
+/// fault-injected MCAP sink.
+#[derive(Debug)]
+pub struct FailingFile {
+    file: std::fs::File,
+    fail: Arc<AtomicBool>,
+    disk_full: bool,
+}
+
+impl FailingFile {
+    /// Wraps `file`; writes fail once `fail` is true, as "no space left on device"
+    /// (`disk_full`) or a generic I/O error.
+    #[must_use]
+    pub const fn new(file: std::fs::File, fail: Arc<AtomicBool>, disk_full: bool) -> Self {
+        Self {
+            file,
+            fail,
+            disk_full,
+        }
+    }
+}
+
+impl Write for FailingFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.fail.load(Ordering::Relaxed) {
+            return Err(if self.disk_full {
+                std::io::Error::new(
+                    std::io::ErrorKind::StorageFull,
+                    "No space left on device (injected)",
+                )
+            } else {
+                std::io::Error::other("Input/output error (injected)")
+            });
+        }
+        self.file.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        if self.fail.load(Ordering::Relaxed) {
+            return Err(std::io::Error::other("flush failed (injected)"));
+        }
+        self.file.flush()
+    }
+}
+
+impl Seek for FailingFile {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.file.seek(pos)
+    }
+}
+
+// ---------------------------------------------------------------------------- the runner
+
+/// The state of a `firmware_3axis` experiment at some cycle: twin, firmware and every record
+/// so far. Cloned for each fault of a campaign (all faults start from the same state).
+#[derive(Debug, Clone)]
+pub struct Base {
+    sc: Scenario,
+    variant: Variant,
+    twin: Twin,
+    fw: Firmware,
+    t_start_ns: u64,
+    period_ns: u64,
+    /// every experiment cycle so far: (record, contact normal force N)
+    history: Vec<(StateRecord, f64)>,
+}
+
+/// Cycles of bit-identical A/D readings that count as a stuck sensor in fault runs (the
+/// firmware default is off because a noise-free emulated A/D repeats codes; the twin's JR3
+/// has 20 mV noise, ≈ 4 LSB rms).
+pub const STUCK_CYCLES: u32 = 12;
+
+/// Cycles of `|F_z| < 2 N` after an established contact that count as a lost contact in
+/// fault runs (0.25 s at 120 Hz; the firmware default is off).
+pub const CONTACT_LOSS_CYCLES: u32 = 30;
+
+impl Base {
+    /// Runs the set-up (joint move to the tool-down pose, rest) and the first variant of `sc`
+    /// (kind `firmware_3axis`) up to experiment time `until_s`, with the supervisor's stuck
+    /// detection on ([`STUCK_CYCLES`]).
+    ///
+    /// # Errors
+    /// A scenario of another kind, configuration or start-up errors, or a fault before
+    /// `until_s`.
+    pub fn new(sc: &Scenario, seed: u64, until_s: f64) -> Result<Self, SimError> {
+        if sc.kind != Kind::Firmware3axis {
+            return Err(fw_err(
+                "fault injection runs on firmware_3axis scenarios (e.g. fig5_8)",
+            ));
+        }
+        let v = sc
+            .variants
+            .first()
+            .ok_or_else(|| fw_err("scenario has no variant"))?
+            .clone();
+        let fs = sc
+            .firmware
+            .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
+        let robot = RobotFile::irb6()?;
+        let mut tc = firmware_twin_config(&fs, &robot, seed)?;
+        let home = tc
+            .kinematics
+            .fk(&TOOL_DOWN_RAD)
+            .map_err(|e| fw_err(format!("start pose: {e}")))?
+            .position_mm;
+        tc.surface = Some(table(sc, home));
+        let mut twin = Twin::new(&tc)?;
+        let mut cfg: FirmwareConfig =
+            firmware_config(FirmwareConfig::thesis_5_2(), sc, &fs, Iir::thesis_5_2());
+        cfg.limits.stuck_cycles = STUCK_CYCLES;
+        cfg.limits.contact_loss_cycles = CONTACT_LOSS_CYCLES;
+        let mut fw = Firmware::new(cfg).map_err(fw_err)?;
+        fw.startup(twin.bus_mut()).map_err(fw_err)?;
+        let period_ns = (sc.controller_dt_s * 1e9).round() as u64;
+        fw.command(Command::JointPtp {
+            q_rad: TOOL_DOWN_RAD,
+            speed_fraction: 1.0,
+        })
+        .map_err(fw_err)?;
+        let mut t_ns = twin.bus().now_ns().div_ceil(period_ns) * period_ns;
+        let mut idle = 0;
+        for _ in 0..(30.0 / sc.controller_dt_s) as usize {
+            twin.advance_to_ns(t_ns)?;
+            twin.bus_mut().advance_to_ns(t_ns);
+            let rec = *fw.cycle(twin.bus_mut());
+            if rec.mode == Mode::Fault.code() {
+                return Err(fw_err(format!("set-up move: {:?}", fw.fault_log().last())));
+            }
+            t_ns += period_ns;
+            if rec.mode == Mode::Idle.code() {
+                idle += 1;
+                if idle as f64 * sc.controller_dt_s >= 0.2 {
+                    break;
+                }
+            }
+        }
+        fw.command(command(sc, &v)?).map_err(fw_err)?;
+        let mut b = Self {
+            sc: sc.clone(),
+            variant: v,
+            twin,
+            fw,
+            t_start_ns: t_ns,
+            period_ns,
+            history: Vec::new(),
+        };
+        let n = (until_s / sc.controller_dt_s).round() as usize;
+        b.history.reserve(n);
+        for _ in 0..n {
+            let (rec, c) = b.step()?;
+            if rec.mode == Mode::Fault.code() {
+                return Err(fw_err(format!(
+                    "fault before the injection: {:?}",
+                    b.fw.fault_log().last()
+                )));
+            }
+            b.history.push((rec, c));
+        }
+        Ok(b)
+    }
+
+    /// Experiment time of the next cycle, s.
+    #[must_use]
+    pub fn time_s(&self) -> f64 {
+        self.history.len() as f64 * self.sc.controller_dt_s
+    }
+
+    /// The firmware.
+    #[must_use]
+    pub const fn firmware(&self) -> &Firmware {
+        &self.fw
+    }
+
+    /// The records so far.
+    #[must_use]
+    pub fn history(&self) -> &[(StateRecord, f64)] {
+        &self.history
+    }
+
+    /// One experiment cycle (plant to the cycle's time, then the firmware): its record and
+    /// the contact normal force, N.
+    fn step(&mut self) -> Result<(StateRecord, f64), SimError> {
+        let t_ns = self.t_start_ns + self.history.len() as u64 * self.period_ns;
+        self.twin.advance_to_ns(t_ns)?;
+        self.twin.bus_mut().advance_to_ns(t_ns);
+        let rec = *self.fw.cycle(self.twin.bus_mut());
+        Ok((rec, self.twin.state().contact.normal_n))
+    }
+}
+
+/// Per-injection state kept by the runner.
+#[derive(Debug, Clone, Copy)]
+struct Active {
+    spec: FaultSpec,
+    cycle: usize,
+    /// frozen A/D inputs (stuck sensor)
+    frozen_v: [f64; 4],
+}
+
+/// What happened to one injected fault (a row of the campaign table).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultOutcome {
+    /// The fault.
+    pub spec: FaultSpec,
+    /// Specified outcome.
+    pub expected: Expected,
+    /// Run cycle index (`run_seq`) of the injection.
+    pub injected_cycle: usize,
+    /// Experiment time of the injection, s.
+    pub injected_at_s: f64,
+    /// First cycle at or after the injection that detected something (a new fault bit, a
+    /// rejected command, the recorder's writer failure), if any.
+    pub detected_cycle: Option<usize>,
+    /// The first fault kind the firmware logged at or after the injection (the lowest bit
+    /// of the detection cycle).
+    pub detected_kind: Option<FaultKind>,
+    /// Every fault bit new in the detection cycle ([`FaultKind::bit`]).
+    pub detected_bits: u32,
+    /// The strongest reaction the fault log shows for the detection cycle (a later entry may
+    /// escalate it: see [`Self::fault_log`]).
+    pub reaction: Option<Reaction>,
+    /// The firmware fault log from the injection on: (cycle, kind, value, reaction).
+    pub fault_log: Vec<(u64, FaultKind, f64, Reaction)>,
+    /// The command API's rejection message (setpoint faults).
+    pub rejection: Option<String>,
+    /// Mode at the end of the run ([`Mode::code`]).
+    pub final_mode: u32,
+    /// All motors off (flag) two cycles after the detection.
+    pub motors_off_after: bool,
+    /// Largest |DAC| over the run after the injection, V.
+    pub max_abs_dac_v: f64,
+    /// Largest |DAC| from two cycles after the detection on, V (0 V expected after motor off).
+    pub max_abs_dac_after_reaction_v: f64,
+    /// Any non-finite DAC voltage or state-record value after the injection.
+    pub any_nan: bool,
+    /// Cycles the loop produced.
+    pub cycles_total: usize,
+    /// State messages read back from the MCAP file.
+    pub recorded_cycles: usize,
+    /// The MCAP file has every cycle before the injection, in order.
+    pub all_cycles_before_fault_recorded: bool,
+    /// A `foxglove.Log` message of the injection is in the file.
+    pub injection_logged: bool,
+    /// A `foxglove.Log` "fault bits" message is in the file (firmware faults).
+    pub fault_logged: bool,
+    /// A "contact z lost" event is in the MCAP log after the injection.
+    pub contact_lost_logged: bool,
+    /// The recording's own error, if it failed.
+    pub recording_error: Option<String>,
+    /// Whether the outcome matches [`Self::expected`] (detection kind and latency ≤ the
+    /// allowed cycles, reaction, record).
+    pub pass: bool,
+    /// Why it does not pass (empty when it does).
+    pub notes: String,
+}
+
+impl FaultOutcome {
+    /// Detection latency, cycles (detected − injected).
+    #[must_use]
+    pub fn latency_cycles(&self) -> Option<usize> {
+        self.detected_cycle.map(|d| d - self.injected_cycle)
+    }
+
+    /// Names of every fault new in the detection cycle, `+`-joined (`—` if none).
+    #[must_use]
+    pub fn detected_names(&self) -> String {
+        let v: Vec<&str> = FaultKind::ALL
+            .iter()
+            .filter(|k| self.detected_bits & k.bit() != 0)
+            .map(|k| k.name())
+            .collect();
+        if v.is_empty() {
+            "—".to_owned()
+        } else {
+            v.join(" + ")
+        }
+    }
+
+    /// The observed reaction as text.
+    #[must_use]
+    pub fn reaction_text(&self) -> String {
+        match (self.reaction, &self.rejection, &self.recording_error) {
+            (Some(r), _, _) => {
+                let mut s = reaction_name(r).to_owned();
+                if self.motors_off_after {
+                    s.push_str(" (motors off)");
+                }
+                s
+            }
+            (None, Some(_), _) => "rejected, continued".to_owned(),
+            (None, None, Some(_)) => "recording stopped, robot continued".to_owned(),
+            _ => format!("continued (mode {})", self.final_mode),
+        }
+    }
+}
+
+/// Options of a fault run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Simulated time after the last injection, s.
+    pub post_s: f64,
+    /// `sim` executable to spawn a `sim monitor` subscriber process for `subscriber_killed`
+    /// (otherwise an in-process subscriber is dropped).
+    pub monitor_exe: Option<PathBuf>,
+}
+
+/// Allowed detection latency of a kind, cycles: one cycle for everything the firmware sees
+/// directly; the stuck window; and the physical build-up of loss of track / following error.
+fn allowed_latency(inj: &Injection, post_cycles: usize) -> usize {
+    match inj {
+        Injection::SensorStuck => STUCK_CYCLES as usize,
+        // the filtered force decays through the 5 Hz Butterworth, then the window
+        Injection::SurfaceEdge => 2 * CONTACT_LOSS_CYCLES as usize,
+        // the garbage read during the reset trips first; the motor-off status follows
+        Injection::Lm628Reset { .. } => 1,
+        Injection::ResolverExcitationLoss { .. }
+        | Injection::ResolverAmplitudeMismatch { .. }
+        | Injection::ResolverSignalLoss { .. }
+        | Injection::JointBlocked { .. } => post_cycles,
+        _ => 1,
+    }
+}
+
+/// Reads a (possibly truncated) MCAP file: the `run_seq` of every state message and every
+/// log message text, until the first read error.
+fn read_back(path: &Path) -> (Vec<u64>, Vec<String>) {
+    let Ok(buf) = std::fs::read(path) else {
+        return (Vec::new(), Vec::new());
+    };
+    let (mut seqs, mut logs) = (Vec::new(), Vec::new());
+    let Ok(stream) = mcap::MessageStream::new(&buf) else {
+        return (seqs, logs);
+    };
+    for m in stream {
+        let Ok(m) = m else { break };
+        let Ok(v) = serde_json::from_slice::<serde_json::Value>(&m.data) else {
+            continue;
+        };
+        if m.channel.topic.ends_with("/state") {
+            seqs.push(v["run_seq"].as_u64().unwrap_or(u64::MAX));
+        } else if let Some(s) = v["message"].as_str() {
+            logs.push(s.to_owned());
+        }
+    }
+    (seqs, logs)
+}
+
+fn unique_service(tag: &str) -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!("irb6/faults/{tag}/{}/{nanos}", std::process::id())
+}
+
+/// The subscriber of a `subscriber_killed` run.
+enum Subscriber {
+    Process(std::process::Child),
+    InProcess(crate::live::LiveSubscriber),
+}
+
+/// Runs the faults `specs` on a clone of `base` and records the whole experiment (every cycle
+/// of `base` first) into `dir/run.mcap`; one [`FaultOutcome`] per spec. Injections at times
+/// before the base's time are applied at its first cycle.
+///
+/// # Errors
+/// Plant errors (the arm leaving its ranges), or the recorder failing to start.
+pub fn run_faults(
+    base: &Base,
+    specs: &[FaultSpec],
+    dir: &Path,
+    opts: &RunOptions,
+) -> Result<Vec<FaultOutcome>, SimError> {
+    let mut b = base.clone();
+    let dt = b.sc.controller_dt_s;
+    let last_t = specs.iter().map(|s| s.time_s).fold(b.time_s(), f64::max);
+    let end_cycle = ((last_t + opts.post_s) / dt).round() as usize;
+    let path = dir.join("run.mcap");
+    std::fs::create_dir_all(dir).map_err(|e| SimError::Output {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let fail = Arc::new(AtomicBool::new(false));
+    let rec_fault = specs.iter().find(|s| s.injection.is_recording());
+    let mut recorder = match rec_fault {
+        Some(s) => {
+            let f = std::fs::File::create(&path).map_err(|e| SimError::Output {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+            let disk_full = matches!(s.injection, Injection::RecordingDiskFull);
+            Recorder::start_with_sink(
+                &path,
+                Box::new(FailingFile::new(f, Arc::clone(&fail), disk_full)),
+                &b.sc,
+                1,
+                RecordConfig::default(),
+            )?
+        }
+        None => Recorder::start(&path, &b.sc, 1, RecordConfig::default())?,
+    };
+    let wants_live = specs
+        .iter()
+        .any(|s| matches!(s.injection, Injection::SubscriberKilled));
+    let service = unique_service("sub");
+    let mut publisher = if wants_live {
+        Some(crate::live::LivePublisher::new(&service)?)
+    } else {
+        None
+    };
+    let mut subscriber = if wants_live {
+        Some(match &opts.monitor_exe {
+            Some(exe) => Subscriber::Process(
+                std::process::Command::new(exe)
+                    .args(["monitor", &service, "--idle-exit", "30"])
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::null())
+                    .spawn()
+                    .map_err(|e| fw_err(format!("spawning the monitor: {e}")))?,
+            ),
+            None => Subscriber::InProcess(crate::live::LiveSubscriber::new(&service)?),
+        })
+    } else {
+        None
+    };
+    recorder.begin_variant(0, &b.variant);
+    if let Some(p) = publisher.as_mut() {
+        p.begin_variant(0, &b.variant);
+    }
+    for (r, c) in &b.history {
+        recorder.cycle(r, *c);
+        if let Some(p) = publisher.as_mut() {
+            p.cycle(r, *c);
+        }
+    }
+    let mut pending: Vec<FaultSpec> = specs.to_vec();
+    pending.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    let mut active: Vec<Active> = Vec::new();
+    let mut outcomes: Vec<FaultOutcome> = Vec::new();
+    let mut restore_io: Option<usize> = None;
+    let mut k = b.history.len();
+    let mut live_failed_at_kill = 0;
+    let mut fault_logged_any = false;
+    while k < end_cycle {
+        let t = k as f64 * dt;
+        let t_ns = b.t_start_ns + k as u64 * b.period_ns;
+        b.twin.advance_to_ns(t_ns)?;
+        b.twin.bus_mut().advance_to_ns(t_ns);
+        // ---- the cycle boundary: new injections
+        while pending.first().is_some_and(|s| s.time_s <= t + 1e-9) {
+            let spec = pending.remove(0);
+            let mut frozen_v = [0.0; 4];
+            for (ch, v) in frozen_v.iter_mut().enumerate() {
+                *v = b.twin.bus().adc().input_v(ch);
+            }
+            let mut out = FaultOutcome {
+                spec,
+                expected: spec.injection.expected(),
+                injected_cycle: k,
+                injected_at_s: t,
+                detected_cycle: None,
+                detected_kind: None,
+                detected_bits: 0,
+                reaction: None,
+                fault_log: Vec::new(),
+                rejection: None,
+                final_mode: 0,
+                motors_off_after: false,
+                max_abs_dac_v: 0.0,
+                max_abs_dac_after_reaction_v: 0.0,
+                any_nan: false,
+                cycles_total: 0,
+                recorded_cycles: 0,
+                all_cycles_before_fault_recorded: false,
+                injection_logged: false,
+                fault_logged: false,
+                contact_lost_logged: false,
+                recording_error: None,
+                pass: false,
+                notes: String::new(),
+            };
+            let mut msg = format!(
+                "fault injected: {} {:?}",
+                spec.injection.name(),
+                spec.injection
+            );
+            match spec.injection {
+                Injection::AdcBusyStuck => b.twin.bus_mut().adc_mut().set_stuck_busy(true),
+                Injection::ResolverSignalLoss { motor } => {
+                    b.twin.set_resolver_signal_gain(motor - 1, Some((0.0, 1.0)));
+                }
+                Injection::ResolverExcitationLoss { motor } => {
+                    b.twin.set_resolver_signal_gain(motor - 1, Some((0.0, 0.0)));
+                }
+                Injection::ResolverAmplitudeMismatch { motor, mismatch } => {
+                    let g = Some((1.0 + 0.5 * mismatch, 1.0 - 0.5 * mismatch));
+                    b.twin.set_resolver_signal_gain(motor - 1, g);
+                }
+                Injection::EncoderLostEdges { motor, edges } => {
+                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
+                    if let Some(c) = b.twin.bus_mut().chip_mut(ch) {
+                        c.add_counts(-edges);
+                    }
+                }
+                Injection::EncoderDuplicatedEdges { motor, edges } => {
+                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
+                    if let Some(c) = b.twin.bus_mut().chip_mut(ch) {
+                        c.add_counts(edges);
+                    }
+                }
+                Injection::JointBlocked { motor } => {
+                    b.twin.axes_mut()[motor - 1].set_blocked(true);
+                }
+                Injection::Lm628CommandError { motor } => {
+                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
+                    if let Some(p) = b.twin.bus().channel_ports(ch) {
+                        hal_isreg::IoBus::write_u8(b.twin.bus_mut(), p.data, 0x00);
+                    }
+                }
+                Injection::Lm628Reset { motor } => {
+                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
+                    let now = b.twin.bus().now_ns();
+                    if let Some(c) = b.twin.bus_mut().chip_mut(ch) {
+                        c.hardware_reset(now);
+                    }
+                }
+                Injection::Lm628BusyStuck { motor } => {
+                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
+                    if let Some(c) = b.twin.bus_mut().chip_mut(ch) {
+                        c.set_busy_ns(u32::MAX);
+                    }
+                }
+                Injection::CycleOverrun {
+                    io_cycle_ns,
+                    cycles,
+                } => {
+                    b.twin.bus_mut().set_io_cycle_ns(io_cycle_ns);
+                    restore_io = Some(k + cycles as usize);
+                }
+                Injection::SetpointNan | Injection::SetpointOutOfRange { .. } => {
+                    let fz = match spec.injection {
+                        Injection::SetpointOutOfRange { force_n } => force_n,
+                        _ => f64::NAN,
+                    };
+                    // the command service's validation path: the firmware's online change
+                    match b.fw.set_force_reference_n([0.0, 0.0, fz]) {
+                        Ok(()) => msg.push_str(": ACCEPTED by the firmware"),
+                        Err(e) => {
+                            out.rejection = Some(e.to_string());
+                            out.detected_cycle = Some(k);
+                            msg.push_str(&format!(": rejected by the firmware: {e}"));
+                        }
+                    }
+                }
+                Injection::SurfaceEdge => *b.twin.surface_mut() = None,
+                Injection::StiffnessChange { factor } => {
+                    if let Some(s) = b.twin.surface_mut().as_mut() {
+                        s.stiffness_n_per_mm *= factor;
+                    }
+                }
+                Injection::RecordingDiskFull | Injection::RecordingWriteError => {
+                    // the event goes in first: it is the last thing the healthy sink takes
+                    // the disk fills up right after the injection event reached it: the
+                    // writer is synced first so the campaign is deterministic (a disk that
+                    // fills at an arbitrary moment also loses the open chunk and the write
+                    // buffer, ≤ chunk + 64 KiB: docs/errata/sim.md)
+                    recorder.log_event(t, true, &msg);
+                    recorder.sync();
+                    fail.store(true, Ordering::Relaxed);
+                }
+                Injection::SubscriberKilled => {
+                    if let Some(p) = publisher.as_ref() {
+                        live_failed_at_kill = p.stats().failed;
+                    }
+                    match subscriber.take() {
+                        Some(Subscriber::Process(mut c)) => {
+                            let _ = c.kill();
+                            let _ = c.wait();
+                        }
+                        Some(Subscriber::InProcess(s)) => drop(s),
+                        None => {}
+                    }
+                }
+                Injection::SensorNan { .. }
+                | Injection::SensorSpike { .. }
+                | Injection::SensorSaturation { .. }
+                | Injection::SensorStuck
+                | Injection::SensorBiasDrift { .. } => {}
+            }
+            if !spec.injection.is_recording() {
+                recorder.log_event(
+                    t,
+                    !matches!(spec.injection.expected(), Expected::Continue),
+                    &msg,
+                );
+            }
+            active.push(Active {
+                spec,
+                cycle: k,
+                frozen_v,
+            });
+            outcomes.push(out);
+        }
+        if restore_io == Some(k) {
+            b.twin
+                .bus_mut()
+                .set_io_cycle_ns(hal_isreg::xtbus::DEFAULT_IO_CYCLE_NS);
+            restore_io = None;
+        }
+        // ---- persistent A/D overrides (the JR3 refreshes the inputs at 2 kHz)
+        for a in &active {
+            let adc = b.twin.bus_mut().adc_mut();
+            let age = k - a.cycle;
+            match a.spec.injection {
+                Injection::SensorNan { channel } => {
+                    // the emulated card refuses a non-finite input (as no code can carry it);
+                    // a real card with an open input reads the rail
+                    let _ = adc
+                        .set_input_v(channel, f64::NAN)
+                        .or_else(|_| adc.set_input_v(channel, 10.0));
+                }
+                Injection::SensorSpike {
+                    channel,
+                    volts,
+                    cycles,
+                } if age < cycles as usize => {
+                    let v = adc.input_v(channel) + volts;
+                    let _ = adc.set_input_v(channel, v);
+                }
+                Injection::SensorSaturation { channel, volts } => {
+                    let _ = adc.set_input_v(channel, volts);
+                }
+                Injection::SensorStuck => {
+                    for (ch, &v) in a.frozen_v.iter().enumerate() {
+                        let _ = adc.set_input_v(ch, v);
+                    }
+                }
+                Injection::SensorBiasDrift {
+                    channel,
+                    volts_per_s,
+                } => {
+                    let v = adc.input_v(channel) + volts_per_s * age as f64 * dt;
+                    let _ = adc.set_input_v(channel, v);
+                }
+                _ => {}
+            }
+        }
+        // ---- the firmware cycle
+        let rec = *b.fw.cycle(b.twin.bus_mut());
+        let contact = b.twin.state().contact.normal_n;
+        recorder.cycle(&rec, contact);
+        if let Some(p) = publisher.as_mut() {
+            p.cycle(&rec, contact);
+        }
+        if rec.new_fault_bits != 0 {
+            fault_logged_any = true;
+        }
+        let dac: [f64; 5] = core::array::from_fn(|i| b.twin.bus().dac_output_v(i).unwrap_or(0.0));
+        let rec_finite = rec.force_filtered_n.iter().all(|v| v.is_finite())
+            && rec.xc_mm.iter().all(|v| v.is_finite())
+            && rec.motor_rate_cmd_deg_s.iter().all(|v| v.is_finite());
+        for o in &mut outcomes {
+            if o.detected_cycle.is_none() {
+                if rec.new_fault_bits != 0 {
+                    o.detected_cycle = Some(k);
+                    let kind = FaultKind::ALL
+                        .into_iter()
+                        .find(|f| rec.new_fault_bits & f.bit() != 0);
+                    o.detected_kind = kind;
+                    o.detected_bits = rec.new_fault_bits;
+                    o.reaction =
+                        b.fw.fault_log()
+                            .iter()
+                            .filter(|e| e.cycle == rec.cycle)
+                            .map(|e| e.reaction)
+                            .max();
+                } else if o.spec.injection.is_recording() && recorder.writer_failed() {
+                    o.detected_cycle = Some(k);
+                }
+            }
+            for &v in &dac {
+                o.max_abs_dac_v = o.max_abs_dac_v.max(v.abs());
+                if o.detected_cycle.is_some_and(|d| k >= d + 2) {
+                    o.max_abs_dac_after_reaction_v = o.max_abs_dac_after_reaction_v.max(v.abs());
+                }
+            }
+            if o.detected_cycle.is_some_and(|d| k == d + 2) {
+                o.motors_off_after = rec.flags & flags::MOTORS_OFF != 0;
+            }
+            if dac.iter().any(|v| !v.is_finite()) || !rec_finite {
+                o.any_nan = true;
+            }
+        }
+        k += 1;
+    }
+    let final_mode = b.fw.mode().code();
+    let live_failed = publisher.as_ref().map(|p| p.stats().failed);
+    if let Some(p) = publisher.as_mut() {
+        p.end_variant(0, Ok(k));
+    }
+    drop(subscriber);
+    recorder.end_variant(0, Ok(k));
+    let rec_result = recorder.finish();
+    let (seqs, logs) = read_back(&path);
+    let post_cycles =
+        end_cycle.saturating_sub(outcomes.iter().map(|o| o.injected_cycle).max().unwrap_or(0));
+    let first_fw_cycle = b.history.first().map_or(0, |(r, _)| r.cycle);
+    for o in &mut outcomes {
+        let from = first_fw_cycle + o.injected_cycle as u64;
+        o.fault_log =
+            b.fw.fault_log()
+                .iter()
+                .filter(|e| e.cycle >= from)
+                .map(|e| (e.cycle - first_fw_cycle, e.kind, e.value, e.reaction))
+                .collect();
+        o.final_mode = final_mode;
+        o.cycles_total = k;
+        o.recorded_cycles = seqs.len();
+        o.all_cycles_before_fault_recorded = seqs.len() >= o.injected_cycle
+            && seqs[..o.injected_cycle]
+                .iter()
+                .enumerate()
+                .all(|(i, &s)| s == i as u64);
+        o.injection_logged = logs
+            .iter()
+            .any(|l| l.contains("fault injected") && l.contains(o.spec.injection.name()));
+        o.fault_logged = fault_logged_any && logs.iter().any(|l| l.starts_with("fault bits"));
+        o.contact_lost_logged = logs.iter().any(|l| l.starts_with("contact z lost"));
+        if let Err(e) = &rec_result {
+            o.recording_error = Some(e.to_string());
+        }
+        judge(o, post_cycles, live_failed.map(|f| f - live_failed_at_kill));
+    }
+    Ok(outcomes)
+}
+
+/// Sets `pass` and `notes` against the specified outcome.
+fn judge(o: &mut FaultOutcome, post_cycles: usize, live_failures_after_kill: Option<u64>) {
+    let mut notes: Vec<String> = Vec::new();
+    if o.any_nan {
+        notes.push("non-finite DAC or record value".into());
+    }
+    if !o.all_cycles_before_fault_recorded {
+        notes.push("cycles before the fault missing from the MCAP".into());
+    }
+    if !o.injection_logged {
+        notes.push("injection not in the MCAP log".into());
+    }
+    let lat = o.latency_cycles();
+    match o.expected {
+        Expected::Fault(kind) => {
+            let allowed = allowed_latency(&o.spec.injection, post_cycles);
+            let inj = o.injected_cycle as u64;
+            let hit = o
+                .fault_log
+                .iter()
+                .find(|e| e.1 == kind)
+                .map(|e| e.0.saturating_sub(inj) as usize);
+            if hit.is_none_or(|l| l > allowed) {
+                notes.push(format!(
+                    "{kind:?} logged after {hit:?} cycles (allowed {allowed}); first detection {}",
+                    o.detected_names()
+                ));
+            }
+            if lat.is_none_or(|l| l > allowed) {
+                notes.push(format!("latency {lat:?} > {allowed} cycles"));
+            }
+            let strongest = o.fault_log.iter().map(|e| e.3).max();
+            if strongest.is_none_or(|r| r < kind.reaction()) {
+                notes.push(format!(
+                    "reaction {strongest:?}, expected {:?}",
+                    kind.reaction()
+                ));
+            }
+            if o.final_mode != Mode::Fault.code() {
+                notes.push("mode is not Fault at the end".into());
+            }
+            if !o.fault_logged {
+                notes.push("no fault-bits event in the MCAP".into());
+            }
+            if kind.reaction() == Reaction::MotorOff && !o.motors_off_after {
+                notes.push("motors not flagged off".into());
+            }
+        }
+        Expected::Rejected => {
+            if o.rejection.is_none() || lat != Some(0) {
+                notes.push("the command was not rejected at once".into());
+            }
+            if o.final_mode == Mode::Fault.code() {
+                notes.push("ended in Fault".into());
+            }
+        }
+        Expected::Continue => {
+            if o.final_mode == Mode::Fault.code() {
+                notes.push(format!("ended in Fault ({:?})", o.detected_kind));
+            }
+            if live_failures_after_kill.is_some_and(|f| f > 0) {
+                notes.push("the publisher failed after the subscriber was killed".into());
+            }
+        }
+        Expected::RecordingError => {
+            // the writer is asynchronous: the loop notices its failure at the next batch it
+            // sends after the writer stopped (`detected_cycle`), at the latest in `finish`
+            if o.recording_error.is_none() {
+                notes.push("the recording did not report the failure".into());
+            }
+            if o.final_mode == Mode::Fault.code() {
+                notes.push("the robot stopped on a recording failure".into());
+            }
+        }
+    }
+    o.pass = notes.is_empty();
+    o.notes = notes.join("; ");
+}
+
+// ---------------------------------------------------------------------------- campaign
+
+/// Experiment time of the campaign's injections: the circle of fig5_8 is running
+/// (contact ≈ 0.3 s, path from ≈ 1.8 s), s.
+pub const CAMPAIGN_FAULT_S: f64 = 2.5;
+/// Simulated time after each injection, s.
+pub const CAMPAIGN_POST_S: f64 = 1.0;
+
+/// The campaign: every kind once with its default parameters (motor 1, the Fz channel).
+#[must_use]
+pub fn campaign() -> Vec<FaultSpec> {
+    let t = CAMPAIGN_FAULT_S;
+    let raw: Vec<RawFault> = KINDS
+        .iter()
+        .map(|(k, _)| RawFault {
+            time_s: Spanned::new(0..0, t),
+            kind: Spanned::new(0..0, (*k).to_owned()),
+            channel: None,
+            motor: None,
+            volts: None,
+            volts_per_s: None,
+            cycles: None,
+            mismatch: None,
+            edges: None,
+            io_cycle_ns: None,
+            force_n: None,
+            factor: None,
+        })
+        .collect();
+    parse_faults("campaign", "", &raw, f64::INFINITY).unwrap_or_default()
+}
+
+type Slot = std::sync::Mutex<Option<Result<Vec<FaultOutcome>, SimError>>>;
+
+/// Runs every spec on its own clone of `base` (in parallel over the available cores), each
+/// recorded into `dir/<kind>/run.mcap`.
+///
+/// # Errors
+/// The first run error.
+pub fn run_campaign(
+    base: &Base,
+    specs: &[FaultSpec],
+    dir: &Path,
+    opts: &RunOptions,
+) -> Result<Vec<FaultOutcome>, SimError> {
+    let threads = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let mut results: Vec<Option<Result<Vec<FaultOutcome>, SimError>>> =
+        (0..specs.len()).map(|_| None).collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<Slot> = (0..specs.len())
+        .map(|_| std::sync::Mutex::new(None))
+        .collect();
+    std::thread::scope(|s| {
+        for _ in 0..threads.min(specs.len()) {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(spec) = specs.get(i) else { break };
+                    let sub = dir.join(spec.injection.name());
+                    let r = run_faults(base, &[*spec], &sub, opts);
+                    if let Ok(mut g) = slots[i].lock() {
+                        *g = Some(r);
+                    }
+                }
+            });
+        }
+    });
+    for (i, m) in slots.into_iter().enumerate() {
+        results[i] = m.into_inner().ok().flatten();
+    }
+    let mut out = Vec::new();
+    for r in results.into_iter().flatten() {
+        out.extend(r?);
+    }
+    Ok(out)
+}
+
+fn fmt_opt<T: std::fmt::Display>(x: Option<T>) -> String {
+    x.map_or_else(|| "—".to_owned(), |v| v.to_string())
+}
+
+/// The campaign table as markdown.
+#[must_use]
+pub fn report_markdown(outcomes: &[FaultOutcome], dt_s: f64) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "| fault | injected at s | detected at s | latency cycles | detected | expected | reaction | recorded | data lost before fault | max abs DAC V | after reaction V | NaN | pass |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for o in outcomes {
+        let _ = writeln!(
+            s,
+            "| {} | {:.4} | {} | {} | {} | {} | {} | {}/{} cycles{}{} | {} | {:.3} | {:.3} | {} | {} |",
+            o.spec.injection.name(),
+            o.injected_at_s,
+            fmt_opt(o.detected_cycle.map(|c| format!("{:.4}", c as f64 * dt_s))),
+            fmt_opt(o.latency_cycles()),
+            o.rejection
+                .clone()
+                .map_or_else(|| o.detected_names(), |r| format!("rejected: {r}")),
+            o.expected.text(),
+            o.reaction_text(),
+            o.recorded_cycles,
+            o.cycles_total,
+            if o.injection_logged {
+                ", injection logged"
+            } else {
+                ""
+            },
+            if o.fault_logged { ", fault logged" } else { "" },
+            if o.all_cycles_before_fault_recorded {
+                "no"
+            } else {
+                "YES"
+            },
+            o.max_abs_dac_v,
+            o.max_abs_dac_after_reaction_v,
+            if o.any_nan { "YES" } else { "no" },
+            if o.pass {
+                "yes".to_owned()
+            } else {
+                format!("NO: {}", o.notes)
+            },
+        );
+    }
+    s
+}
+
+/// The campaign table as CSV.
+#[must_use]
+pub fn report_csv(outcomes: &[FaultOutcome], dt_s: f64) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "fault,injected_at_s,detected_at_s,latency_cycles,detected,expected,reaction,recorded_cycles,cycles_total,injection_logged,fault_logged,data_lost_before_fault,max_abs_dac_v,max_abs_dac_after_reaction_v,any_nan,recording_error,pass,notes\n",
+    );
+    let q = |x: &str| format!("\"{}\"", x.replace('"', "'"));
+    for o in outcomes {
+        let _ = writeln!(
+            s,
+            "{},{:.6},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{},{},{},{}",
+            o.spec.injection.name(),
+            o.injected_at_s,
+            o.detected_cycle
+                .map_or(String::new(), |c| format!("{:.6}", c as f64 * dt_s)),
+            o.latency_cycles().map_or(String::new(), |l| l.to_string()),
+            q(&o.rejection.clone().unwrap_or_else(|| o.detected_names())),
+            q(&o.expected.text()),
+            q(&o.reaction_text()),
+            o.recorded_cycles,
+            o.cycles_total,
+            o.injection_logged,
+            o.fault_logged,
+            !o.all_cycles_before_fault_recorded,
+            o.max_abs_dac_v,
+            o.max_abs_dac_after_reaction_v,
+            o.any_nan,
+            q(o.recording_error.as_deref().unwrap_or("")),
+            o.pass,
+            q(&o.notes),
+        );
+    }
+    s
+}
+
+/// `sim faults`: the campaign on `fig5_8` (or the `[[faults]]` of `scenario`), the table into
+/// `dir/faults.md` and `dir/faults.csv`; returns the outcomes.
+///
+/// # Errors
+/// Scenario, run or output errors.
+pub fn run_cli(
+    scenario: Option<&str>,
+    seed: u64,
+    dir: &Path,
+    monitor_exe: Option<PathBuf>,
+) -> Result<(Vec<FaultOutcome>, f64), SimError> {
+    let (sc, specs) = match scenario {
+        Some(s) => {
+            let sc = Scenario::load(s)?;
+            let specs = sc.faults.clone();
+            if specs.is_empty() {
+                return Err(fw_err(format!("scenario {s} has no [[faults]]")));
+            }
+            (sc, specs)
+        }
+        None => (Scenario::load("fig5_8")?, campaign()),
+    };
+    let first = specs.iter().map(|s| s.time_s).fold(f64::INFINITY, f64::min);
+    let base = Base::new(&sc, seed, first)?;
+    let opts = RunOptions {
+        post_s: CAMPAIGN_POST_S,
+        monitor_exe,
+    };
+    let out = if scenario.is_some() {
+        run_faults(&base, &specs, dir, &opts)?
+    } else {
+        run_campaign(&base, &specs, dir, &opts)?
+    };
+    let werr = |p: &Path, e: std::io::Error| SimError::Output {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    };
+    let md = dir.join("faults.md");
+    std::fs::write(&md, report_markdown(&out, sc.controller_dt_s)).map_err(|e| werr(&md, e))?;
+    let csv = dir.join("faults.csv");
+    std::fs::write(&csv, report_csv(&out, sc.controller_dt_s)).map_err(|e| werr(&csv, e))?;
+    Ok((out, sc.controller_dt_s))
+}
