@@ -52,6 +52,8 @@
 pub mod adc;
 pub mod bus;
 pub mod dio;
+#[cfg(feature = "emulator")]
+pub mod fuzz;
 pub mod isreg;
 pub mod lm628;
 #[cfg(feature = "emulator")]

@@ -36,6 +36,7 @@ pub mod error;
 pub mod faults;
 pub mod fig5;
 pub mod fig52;
+pub mod fuzz;
 pub mod jr3;
 pub mod live;
 pub mod metrics;
