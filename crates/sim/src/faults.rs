@@ -612,8 +612,11 @@ pub struct Base {
     fw: Firmware,
     t_start_ns: u64,
     period_ns: u64,
-    /// every experiment cycle so far: (record, contact normal force N)
+    /// every experiment cycle so far: (record, contact normal force N); empty for a
+    /// streaming run ([`Base::setup`] + [`Base::step`])
     history: Vec<(StateRecord, f64)>,
+    /// experiment cycles done
+    n: usize,
 }
 
 /// Cycles of bit-identical A/D readings that count as a stuck sensor in fault runs (the
@@ -634,6 +637,28 @@ impl Base {
     /// A scenario of another kind, configuration or start-up errors, or a fault before
     /// `until_s`.
     pub fn new(sc: &Scenario, seed: u64, until_s: f64) -> Result<Self, SimError> {
+        let mut b = Self::setup(sc, seed)?;
+        let n = (until_s / sc.controller_dt_s).round() as usize;
+        b.history.reserve(n);
+        for _ in 0..n {
+            let (rec, c) = b.step()?;
+            if rec.mode == Mode::Fault.code() {
+                return Err(fw_err(format!(
+                    "fault before the injection: {:?}",
+                    b.fw.fault_log().last()
+                )));
+            }
+            b.history.push((rec, c));
+        }
+        Ok(b)
+    }
+
+    /// The set-up of [`Base::new`] up to the experiment command (no experiment cycle yet);
+    /// drive it with [`Base::step`] (nothing is kept: a streaming run, e.g. the soak).
+    ///
+    /// # Errors
+    /// As [`Base::new`].
+    pub fn setup(sc: &Scenario, seed: u64) -> Result<Self, SimError> {
         if sc.kind != Kind::Firmware3axis {
             return Err(fw_err(
                 "fault injection runs on firmware_3axis scenarios (e.g. fig5_8)",
@@ -686,7 +711,7 @@ impl Base {
             }
         }
         fw.command(command(sc, &v)?).map_err(fw_err)?;
-        let mut b = Self {
+        Ok(Self {
             sc: sc.clone(),
             variant: v,
             twin,
@@ -694,26 +719,20 @@ impl Base {
             t_start_ns: t_ns,
             period_ns,
             history: Vec::new(),
-        };
-        let n = (until_s / sc.controller_dt_s).round() as usize;
-        b.history.reserve(n);
-        for _ in 0..n {
-            let (rec, c) = b.step()?;
-            if rec.mode == Mode::Fault.code() {
-                return Err(fw_err(format!(
-                    "fault before the injection: {:?}",
-                    b.fw.fault_log().last()
-                )));
-            }
-            b.history.push((rec, c));
-        }
-        Ok(b)
+            n: 0,
+        })
     }
 
     /// Experiment time of the next cycle, s.
     #[must_use]
     pub fn time_s(&self) -> f64 {
-        self.history.len() as f64 * self.sc.controller_dt_s
+        self.n as f64 * self.sc.controller_dt_s
+    }
+
+    /// The twin.
+    #[must_use]
+    pub const fn twin(&self) -> &Twin {
+        &self.twin
     }
 
     /// The firmware.
@@ -729,9 +748,13 @@ impl Base {
     }
 
     /// One experiment cycle (plant to the cycle's time, then the firmware): its record and
-    /// the contact normal force, N.
-    fn step(&mut self) -> Result<(StateRecord, f64), SimError> {
-        let t_ns = self.t_start_ns + self.history.len() as u64 * self.period_ns;
+    /// the contact normal force, N. Allocates nothing.
+    ///
+    /// # Errors
+    /// Plant errors (the arm leaving its ranges).
+    pub fn step(&mut self) -> Result<(StateRecord, f64), SimError> {
+        let t_ns = self.t_start_ns + self.n as u64 * self.period_ns;
+        self.n += 1;
         self.twin.advance_to_ns(t_ns)?;
         self.twin.bus_mut().advance_to_ns(t_ns);
         let rec = *self.fw.cycle(self.twin.bus_mut());

@@ -48,6 +48,7 @@ pub mod record;
 pub mod robot;
 pub mod run;
 pub mod scenario;
+pub mod soak;
 pub mod trace;
 pub mod twin;
 
