@@ -70,52 +70,111 @@ pub struct FaultSpec {
 /// What a fault injects (see the module table). Motors are 1…5, JR3 channels 0…3
 /// (Fx, Fy, Fz, Mz).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[allow(missing_docs)] // the fields are named by unit; the table in the module docs explains
 pub enum Injection {
     /// Non-finite JR3 output on `channel`.
-    SensorNan { channel: usize },
+    SensorNan {
+        /// JR3 A/D channel 0…3 (Fx, Fy, Fz, Mz).
+        channel: usize,
+    },
     /// `volts` added to `channel` for `cycles` cycles.
     SensorSpike {
+        /// JR3 A/D channel 0…3 (Fx, Fy, Fz, Mz).
         channel: usize,
+        /// Voltage, V (a spike adds it; saturation holds it).
         volts: f64,
+        /// Number of firmware cycles it lasts.
         cycles: u32,
     },
     /// `channel` held at `volts`.
-    SensorSaturation { channel: usize, volts: f64 },
+    SensorSaturation {
+        /// JR3 A/D channel 0…3 (Fx, Fy, Fz, Mz).
+        channel: usize,
+        /// Voltage, V (a spike adds it; saturation holds it).
+        volts: f64,
+    },
     /// All A/D inputs frozen at their current values.
     SensorStuck,
     /// The A/D busy bit never clears.
     AdcBusyStuck,
     /// A bias ramp of `volts_per_s` on `channel`.
-    SensorBiasDrift { channel: usize, volts_per_s: f64 },
+    SensorBiasDrift {
+        /// JR3 A/D channel 0…3 (Fx, Fy, Fz, Mz).
+        channel: usize,
+        /// Ramp rate of the bias, V/s.
+        volts_per_s: f64,
+    },
     /// Sine winding of `motor`'s resolver lost.
-    ResolverSignalLoss { motor: usize },
+    ResolverSignalLoss {
+        /// Motor 1…5.
+        motor: usize,
+    },
     /// Excitation of `motor`'s resolver lost.
-    ResolverExcitationLoss { motor: usize },
+    ResolverExcitationLoss {
+        /// Motor 1…5.
+        motor: usize,
+    },
     /// Sine/cosine gain mismatch of `motor`'s resolver (relative, e.g. 0.5).
-    ResolverAmplitudeMismatch { motor: usize, mismatch: f64 },
+    ResolverAmplitudeMismatch {
+        /// Motor 1…5.
+        motor: usize,
+        /// Relative gain difference of the two windings (gains 1 ± mismatch/2).
+        mismatch: f64,
+    },
     /// `edges` encoder edges lost on `motor`.
-    EncoderLostEdges { motor: usize, edges: i32 },
+    EncoderLostEdges {
+        /// Motor 1…5.
+        motor: usize,
+        /// Number of encoder edges (counts).
+        edges: i32,
+    },
     /// `edges` encoder edges duplicated on `motor`.
-    EncoderDuplicatedEdges { motor: usize, edges: i32 },
+    EncoderDuplicatedEdges {
+        /// Motor 1…5.
+        motor: usize,
+        /// Number of encoder edges (counts).
+        edges: i32,
+    },
     /// `motor`'s joint jams.
-    JointBlocked { motor: usize },
+    JointBlocked {
+        /// Motor 1…5.
+        motor: usize,
+    },
     /// A protocol error on `motor`'s LM628 (a data byte with no command).
-    Lm628CommandError { motor: usize },
+    Lm628CommandError {
+        /// Motor 1…5.
+        motor: usize,
+    },
     /// `motor`'s LM628 is reset mid-run.
-    Lm628Reset { motor: usize },
+    Lm628Reset {
+        /// Motor 1…5.
+        motor: usize,
+    },
     /// `motor`'s LM628 stays busy.
-    Lm628BusyStuck { motor: usize },
+    Lm628BusyStuck {
+        /// Motor 1…5.
+        motor: usize,
+    },
     /// The bus slowed to `io_cycle_ns` per access for `cycles` cycles.
-    CycleOverrun { io_cycle_ns: u32, cycles: u32 },
+    CycleOverrun {
+        /// Time of one bus access while slowed, ns.
+        io_cycle_ns: u32,
+        /// Number of firmware cycles it lasts.
+        cycles: u32,
+    },
     /// A NaN reference force through the command API.
     SetpointNan,
     /// A reference force of `force_n` (z) through the command API.
-    SetpointOutOfRange { force_n: f64 },
+    SetpointOutOfRange {
+        /// The z reference force given, N.
+        force_n: f64,
+    },
     /// The table ends under the tool.
     SurfaceEdge,
     /// The table's stiffness is multiplied by `factor`.
-    StiffnessChange { factor: f64 },
+    StiffnessChange {
+        /// Multiplier of the surface stiffness.
+        factor: f64,
+    },
     /// The MCAP sink reports "no space left on device" from now on.
     RecordingDiskFull,
     /// The MCAP sink reports an I/O error from now on.
@@ -797,8 +856,11 @@ pub struct FaultOutcome {
     pub fault_log: Vec<(u64, FaultKind, f64, Reaction)>,
     /// The command API's rejection message (setpoint faults).
     pub rejection: Option<String>,
-    /// Mode at the end of the run ([`Mode::code`]).
+    /// Mode at the end of this fault's window ([`Mode::code`]): the last cycle before the
+    /// next injection, or the end of the run.
     pub final_mode: u32,
+    /// First cycle after this fault's window (the next injection, or the run's end).
+    pub window_end_cycle: usize,
     /// All motors off (flag) two cycles after the detection.
     pub motors_off_after: bool,
     /// Largest |DAC| over the run after the injection, V.
@@ -1038,6 +1100,9 @@ pub fn run_faults(
                 fault_log: Vec::new(),
                 rejection: None,
                 final_mode: 0,
+                window_end_cycle: pending.first().map_or(end_cycle, |s| {
+                    ((s.time_s / dt) - 1e-9).ceil().max(0.0) as usize
+                }),
                 motors_off_after: false,
                 max_abs_dac_v: 0.0,
                 max_abs_dac_after_reaction_v: 0.0,
@@ -1232,7 +1297,8 @@ pub fn run_faults(
         let rec_finite = rec.force_filtered_n.iter().all(|v| v.is_finite())
             && rec.xc_mm.iter().all(|v| v.is_finite())
             && rec.motor_rate_cmd_deg_s.iter().all(|v| v.is_finite());
-        for o in &mut outcomes {
+        for o in outcomes.iter_mut().filter(|o| k < o.window_end_cycle) {
+            o.final_mode = rec.mode;
             if o.detected_cycle.is_none() {
                 if rec.new_fault_bits != 0 {
                     o.detected_cycle = Some(k);
@@ -1266,7 +1332,6 @@ pub fn run_faults(
         }
         k += 1;
     }
-    let final_mode = b.fw.mode().code();
     let live_failed = publisher.as_ref().map(|p| p.stats().failed);
     if let Some(p) = publisher.as_mut() {
         p.end_variant(0, Ok(k));
@@ -1283,10 +1348,9 @@ pub fn run_faults(
         o.fault_log =
             b.fw.fault_log()
                 .iter()
-                .filter(|e| e.cycle >= from)
+                .filter(|e| e.cycle >= from && e.cycle < first_fw_cycle + o.window_end_cycle as u64)
                 .map(|e| (e.cycle - first_fw_cycle, e.kind, e.value, e.reaction))
                 .collect();
-        o.final_mode = final_mode;
         o.cycles_total = k;
         o.recorded_cycles = seqs.len();
         o.all_cycles_before_fault_recorded = seqs.len() >= o.injected_cycle

@@ -145,6 +145,11 @@ fn monitor(
 
 fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     let sc = Scenario::load(name).map_err(|e| (e, 2))?;
+    if !sc.faults.is_empty() {
+        // a scenario with `[[faults]]` runs through the fault injector
+        let out = o.out.or_else(|| Some(PathBuf::from("out").join(&sc.name)));
+        return faults(Some(name), out, o.seed.unwrap_or(sc.seed));
+    }
     let seed = o.seed.unwrap_or(sc.seed);
     let dir = o.out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
     let mut pacer = o

@@ -361,3 +361,45 @@ fn fault_tables_in_scenarios_give_typed_located_errors() {
     .unwrap_err();
     assert!(matches!(e, sim::SimError::Parse { .. }), "{e}");
 }
+
+#[test]
+fn a_scenario_with_two_faults_judges_each_in_its_own_window() {
+    let text = sim::scenario::BUILTIN
+        .iter()
+        .find(|(n, _)| *n == "fig5_8")
+        .unwrap()
+        .1;
+    let text = format!(
+        "{text}\n[[faults]]\ntime_s = 2.75\nkind = \"sensor_spike\"\nvolts = -6.0\n\n[[faults]]\ntime_s = 2.5\nkind = \"setpoint_out_of_range\"\nforce_n = 400.0\n"
+    );
+    let sc = Scenario::parse(&text, "two.toml", "two").unwrap();
+    let dir = tmp("two");
+    let opts = RunOptions {
+        post_s: 0.5,
+        monitor_exe: None,
+    };
+    // the base state of the other tests is at 2.5 s of the same scenario and seed
+    let out = run_faults(base(), &sc.faults, &dir, &opts).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(out.len(), 2);
+    let (a, b) = (&out[0], &out[1]);
+    assert_eq!(a.spec.injection.name(), "setpoint_out_of_range");
+    assert!(
+        a.pass && a.rejection.as_deref().unwrap().contains("400"),
+        "{a:?}"
+    );
+    assert_eq!(
+        a.final_mode,
+        Mode::Force3Axis.code(),
+        "still force control before the spike"
+    );
+    assert_eq!(a.window_end_cycle, b.injected_cycle);
+    assert_eq!(
+        b.injected_cycle,
+        a.injected_cycle + 30,
+        "0.25 s later at 120 Hz"
+    );
+    assert!(b.pass, "{b:?}");
+    assert_eq!(b.detected_kind, Some(FaultKind::ForceLimit));
+    assert_eq!(b.recorded_cycles, b.cycles_total);
+}
