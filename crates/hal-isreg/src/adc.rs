@@ -407,6 +407,28 @@ mod emu {
 mod tests {
     use super::*;
 
+    #[cfg(feature = "emulator")]
+    #[test]
+    fn a_stuck_busy_card_times_out_and_recovers_when_released() {
+        use crate::IoBus as _;
+        let mut bus = crate::XtBus::with_defaults();
+        bus.adc_mut().set_input_v(2, 1.0).unwrap();
+        let drv = AdcDriver::new(0x320);
+        assert_eq!(drv.read_code(&mut bus, 2), Ok(quantize_volts(1.0)));
+        bus.adc_mut().set_stuck_busy(true);
+        assert_eq!(
+            drv.read_code(&mut bus, 2),
+            Err(AdcError::BusyTimeout {
+                port: 0x320,
+                polls: drv.retry_budget
+            })
+        );
+        assert!(bus.read_u8(0x320) & ADC_BUSY != 0);
+        bus.adc_mut().set_stuck_busy(false);
+        bus.adc_mut().set_input_v(2, -2.0).unwrap();
+        assert_eq!(drv.read_code(&mut bus, 2), Ok(quantize_volts(-2.0)));
+    }
+
     #[test]
     fn quantization_reference_values() {
         assert_eq!(quantize_volts(0.0), 0);

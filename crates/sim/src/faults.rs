@@ -918,6 +918,10 @@ impl FaultOutcome {
         match (self.reaction, &self.rejection, &self.recording_error) {
             (Some(r), _, _) => {
                 let mut s = reaction_name(r).to_owned();
+                if let Some(top) = self.fault_log.iter().map(|e| e.3).max().filter(|&t| t > r) {
+                    s.push_str(" → ");
+                    s.push_str(reaction_name(top));
+                }
                 if self.motors_off_after {
                     s.push_str(" (motors off)");
                 }
