@@ -308,6 +308,7 @@ mod emu {
         result: i16,
         pending: i16,
         conversions: u64,
+        stuck_busy: bool,
     }
 
     impl BurrBrownAdc {
@@ -322,6 +323,7 @@ mod emu {
                 result: 0,
                 pending: 0,
                 conversions: 0,
+                stuck_busy: false,
             }
         }
 
@@ -346,6 +348,12 @@ mod emu {
             self.inputs_v.get(channel).copied().unwrap_or(0.0)
         }
 
+        /// Fault injection: `true` makes the busy bit stay set for ever (a hung converter),
+        /// so no conversion ever completes; `false` restores normal conversions.
+        pub fn set_stuck_busy(&mut self, stuck: bool) {
+            self.stuck_busy = stuck;
+        }
+
         /// Number of conversions started.
         #[must_use]
         pub const fn conversions(&self) -> u64 {
@@ -354,7 +362,7 @@ mod emu {
 
         #[inline]
         fn settle(&mut self, now_ns: u64) {
-            if now_ns >= self.busy_until_ns {
+            if !self.stuck_busy && now_ns >= self.busy_until_ns {
                 self.result = self.pending;
             }
         }
@@ -369,7 +377,7 @@ mod emu {
             self.settle(now_ns);
             match offset {
                 0 => {
-                    let busy = if now_ns < self.busy_until_ns {
+                    let busy = if self.stuck_busy || now_ns < self.busy_until_ns {
                         ADC_BUSY
                     } else {
                         0
@@ -398,6 +406,28 @@ mod emu {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(feature = "emulator")]
+    #[test]
+    fn a_stuck_busy_card_times_out_and_recovers_when_released() {
+        use crate::IoBus as _;
+        let mut bus = crate::XtBus::with_defaults();
+        bus.adc_mut().set_input_v(2, 1.0).unwrap();
+        let drv = AdcDriver::new(0x320);
+        assert_eq!(drv.read_code(&mut bus, 2), Ok(quantize_volts(1.0)));
+        bus.adc_mut().set_stuck_busy(true);
+        assert_eq!(
+            drv.read_code(&mut bus, 2),
+            Err(AdcError::BusyTimeout {
+                port: 0x320,
+                polls: drv.retry_budget
+            })
+        );
+        assert!(bus.read_u8(0x320) & ADC_BUSY != 0);
+        bus.adc_mut().set_stuck_busy(false);
+        bus.adc_mut().set_input_v(2, -2.0).unwrap();
+        assert_eq!(drv.read_code(&mut bus, 2), Ok(quantize_volts(-2.0)));
+    }
 
     #[test]
     fn quantization_reference_values() {

@@ -101,6 +101,19 @@ enum Command {
     /// Print the URDF of the IRb 6 (the firmware's robot description; `sim urdf >
     /// assets/irb6.urdf`).
     Urdf,
+    /// Fault-injection campaign: every fault kind on fig5_8 (or the `[[faults]]` of
+    /// SCENARIO), report table in OUT/faults.md and OUT/faults.csv, one run.mcap per fault.
+    Faults {
+        /// A scenario with `[[faults]]` tables (default: the built-in campaign on fig5_8).
+        #[arg(long)]
+        scenario: Option<String>,
+        /// Output folder (default `out/faults/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seed of the noise streams.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 fn send_command(
@@ -228,6 +241,11 @@ fn monitor(
 
 fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     let sc = Scenario::load(name).map_err(|e| (e, 2))?;
+    if !sc.faults.is_empty() {
+        // a scenario with `[[faults]]` runs through the fault injector
+        let out = o.out.or_else(|| Some(PathBuf::from("out").join(&sc.name)));
+        return faults(Some(name), out, o.seed.unwrap_or(sc.seed));
+    }
     let seed = o.seed.unwrap_or(sc.seed);
     let dir = o.out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
     let mut pacer = o
@@ -304,6 +322,29 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     Ok(())
 }
 
+fn faults(scenario: Option<&str>, out: Option<PathBuf>, seed: u64) -> Result<(), (SimError, u8)> {
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("faults"));
+    let exe = std::env::current_exe().ok();
+    let (outcomes, dt) = sim::faults::run_cli(scenario, seed, &dir, exe).map_err(|e| (e, 1))?;
+    print!("{}", sim::faults::report_markdown(&outcomes, dt));
+    let failed = outcomes.iter().filter(|o| !o.pass).count();
+    println!(
+        "{} faults, {failed} not as specified; table in {}",
+        outcomes.len(),
+        dir.display()
+    );
+    if failed > 0 {
+        return Err((
+            SimError::Diverged {
+                t_s: 0.0,
+                message: format!("{failed} fault(s) did not meet their specified reaction"),
+            },
+            1,
+        ));
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -361,6 +402,11 @@ fn main() -> ExitCode {
             print!("{}", sim::urdf::urdf(&sim::scene3d::firmware_robot()));
             Ok(())
         }
+        Some(Command::Faults {
+            scenario,
+            out,
+            seed,
+        }) => faults(scenario.as_deref(), out, seed),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -133,6 +133,8 @@ struct RawScenario {
     impact: Option<Spanned<RawImpact>>,
     #[serde(default)]
     variant: Vec<RawVariant>,
+    #[serde(default)]
+    faults: Vec<crate::faults::RawFault>,
 }
 
 /// `[impact]`: impact compensation (beyond the thesis; `crate::impact`, `mrac::impact`).
@@ -345,6 +347,8 @@ pub struct Scenario {
     pub impact: Option<mrac::ImpactConfig>,
     /// The §5.2 task (kind `firmware_3axis`).
     pub task: Option<Task3>,
+    /// Injected faults (`[[faults]]`, [`crate::faults`]; run by `sim faults --scenario`).
+    pub faults: Vec<crate::faults::FaultSpec>,
 }
 
 struct Ctx<'a> {
@@ -905,6 +909,7 @@ impl Scenario {
                 )
             }
         };
+        let faults = crate::faults::parse_faults(file, text, &raw.faults, duration_s)?;
         Ok(Self {
             name: name.to_owned(),
             title: raw.title,
@@ -932,6 +937,7 @@ impl Scenario {
             firmware,
             task,
             impact,
+            faults,
         })
     }
 
