@@ -21,7 +21,88 @@
 //! The law's sign is tied to the sensor convention `F = +kE (X − XE)` along the same axis as
 //! `X`: force and position must be expressed in the same axis direction.
 
-use crate::error::{ConfigError, Param, finite, positive};
+//! # Robustness: σ-modification (leakage) and bounds (beyond the thesis, off by default)
+//!
+//! The laws (3.38) integrate `q e` and `q ė` with no restoring term. Without persistent
+//! excitation, a bounded but non-zero-mean `q e` (sensor noise, friction ripple along a path)
+//! integrates to an unbounded, linear **parameter drift** of `kp`, `kd` (measured in the
+//! one-hour soak of Fig. 5.8: `docs/errata/sim.md` §14). The textbook remedy is the
+//! σ-modification (Ioannou & Kokotović 1983; Ioannou & Sun, *Robust Adaptive Control*, 1996,
+//! §8.5): each integral `I` of a law with rate `r` becomes
+//!
+//! ```text
+//! dI/dt = r − σ I          (σ ≥ 0 in 1/s, per parameter: Leakage)
+//! ```
+//!
+//! i.e. `dk/dt = law − σ (k − k(0))` for the integral state of `k`. It is integrated exactly
+//! for `r` held over the sample (ZOH): `I ← e^{−σΔt} I + (1 − e^{−σΔt})/σ · r`, so with `r = 0`
+//! the integral decays as exactly `e^{−σt}` and with a constant `r` it converges to `r/σ`.
+//! Consequence (the bound): `|I_n| ≤ max(|I_0|, sup|r|/σ)` for all `n`, whatever the noise.
+//! The price is a small **steady bias**: at equilibrium the law no longer drives `r` to zero
+//! but to `σ I`. For `kp`, `kd` (which have no required steady value) this bias is harmless;
+//! for `f`, whose integral must hold `xE + fR/kE − f(0)`, leakage leaves a steady force error
+//! `q = σ_f I_f / a1` — leave `σ_f = 0` unless `f` is otherwise bounded. Choose `1/σ` much
+//! longer than the force transient (`≫ 1/(ζω)`) so the transient is unchanged.
+//!
+//! `σ = 0` is the thesis law and is computed by the original rectangle rule, bit for bit.
+//! Leakage and [`Bounds`] compose: the leakage update comes first, then the clamp. Since every
+//! bound contains 0 and the leakage map contracts towards 0, pure leakage never leaves the
+//! bounds, and the clamp only acts when the law itself pushes outwards (projection /
+//! anti-windup). Bounds alone also bound the parameters, but a parameter drifting into its
+//! bound then sits there (the drift is stopped, not undone); leakage keeps it near `sup|r|/σ`.
+
+use crate::error::{ConfigError, Param, finite, non_negative, positive};
+use crate::math::{exp, exp_m1};
+
+/// σ-modification (leakage) rates of the three adaptive integrals, 1/s (see the module
+/// docs). [`Leakage::OFF`] (all 0) is the thesis law.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Leakage {
+    /// Leakage of the integral of `f(t)`, 1/s (a non-zero value biases the steady force).
+    pub f_per_s: f64,
+    /// Leakage of the integral of `kp(t)`, 1/s.
+    pub kp_per_s: f64,
+    /// Leakage of the integral of `kd(t)`, 1/s.
+    pub kd_per_s: f64,
+}
+
+impl Leakage {
+    /// No leakage: the thesis's (3.38).
+    pub const OFF: Self = Self {
+        f_per_s: 0.0,
+        kp_per_s: 0.0,
+        kd_per_s: 0.0,
+    };
+
+    /// Leakage `sigma_per_s` on `kp` and `kd` only (`f` unleaked, so no steady force bias).
+    #[must_use]
+    pub const fn gains_only(sigma_per_s: f64) -> Self {
+        Self {
+            f_per_s: 0.0,
+            kp_per_s: sigma_per_s,
+            kd_per_s: sigma_per_s,
+        }
+    }
+
+    fn validate(self) -> Result<Self, ConfigError> {
+        non_negative(Param::FLeakage, self.f_per_s)?;
+        non_negative(Param::KpLeakage, self.kp_per_s)?;
+        non_negative(Param::KdLeakage, self.kd_per_s)?;
+        Ok(self)
+    }
+}
+
+/// One sample of `dI/dt = r − σ I` with `r` held (exact ZOH); `σ = 0`: `I + r Δt` exactly.
+#[inline]
+fn leaky_step(integral: f64, rate: f64, sigma_per_s: f64, dt_s: f64) -> f64 {
+    if sigma_per_s == 0.0 {
+        integral + rate * dt_s
+    } else {
+        let x = -sigma_per_s * dt_s;
+        // (1 − e^{−σΔt})/σ without cancellation for small σΔt
+        exp(x) * integral + (-exp_m1(x) / sigma_per_s) * rate
+    }
+}
 
 /// The six adaptive gains and two weights of (3.38) and `q = wp ε + wd ε̇`.
 ///
@@ -173,6 +254,7 @@ pub struct MracConfig {
     kp_bounds_mm_per_n: Bounds,
     kd_bounds_mm_s_per_n: Bounds,
     f_sign: FLawSign,
+    leakage: Leakage,
 }
 
 impl MracConfig {
@@ -194,6 +276,7 @@ impl MracConfig {
             kp_bounds_mm_per_n: Bounds::UNBOUNDED,
             kd_bounds_mm_s_per_n: Bounds::UNBOUNDED,
             f_sign: FLawSign::Derived,
+            leakage: Leakage::OFF,
         }
     }
 
@@ -211,6 +294,7 @@ impl MracConfig {
             kp_bounds_mm_per_n: Bounds::UNBOUNDED,
             kd_bounds_mm_s_per_n: Bounds::UNBOUNDED,
             f_sign: FLawSign::Derived,
+            leakage: Leakage::OFF,
         }
     }
 
@@ -256,6 +340,24 @@ impl MracConfig {
         self.f_bounds_mm
     }
 
+    /// Bounds of the integral part of `kp`, mm/N.
+    #[must_use]
+    pub const fn kp_bounds_mm_per_n(&self) -> Bounds {
+        self.kp_bounds_mm_per_n
+    }
+
+    /// Bounds of the integral part of `kd`, mm·s/N.
+    #[must_use]
+    pub const fn kd_bounds_mm_s_per_n(&self) -> Bounds {
+        self.kd_bounds_mm_s_per_n
+    }
+
+    /// σ-modification (leakage) rates, 1/s ([`Leakage::OFF`]: the thesis).
+    #[must_use]
+    pub const fn leakage(&self) -> Leakage {
+        self.leakage
+    }
+
     /// A builder pre-filled with this configuration.
     #[must_use]
     pub const fn to_builder(&self) -> MracConfigBuilder {
@@ -269,6 +371,7 @@ impl MracConfig {
             kp_bounds_mm_per_n: self.kp_bounds_mm_per_n,
             kd_bounds_mm_s_per_n: self.kd_bounds_mm_s_per_n,
             f_sign: self.f_sign,
+            leakage: self.leakage,
         }
     }
 }
@@ -285,6 +388,7 @@ pub struct MracConfigBuilder {
     kp_bounds_mm_per_n: Bounds,
     kd_bounds_mm_s_per_n: Bounds,
     f_sign: FLawSign,
+    leakage: Leakage,
 }
 
 impl MracConfigBuilder {
@@ -326,6 +430,14 @@ impl MracConfigBuilder {
         self
     }
 
+    /// σ-modification (leakage) of the three integrals, 1/s (default [`Leakage::OFF`], the
+    /// thesis). See the [module docs](self) for the trade-off.
+    #[must_use]
+    pub const fn leakage(mut self, leakage: Leakage) -> Self {
+        self.leakage = leakage;
+        self
+    }
+
     /// Select the `f` law's sign (default [`FLawSign::Derived`]).
     #[must_use]
     pub const fn f_sign(mut self, sign: FLawSign) -> Self {
@@ -334,7 +446,7 @@ impl MracConfigBuilder {
     }
 
     /// Validate: all six gains and both weights finite and `> 0`, `ζ, ω > 0`, `kp(0), kd(0)`
-    /// finite, bounds well formed, and the Lyapunov condition (3.31) `wp/wd < 2ζω`.
+    /// finite, bounds well formed, leakage rates finite and `≥ 0`, and the Lyapunov condition (3.31) `wp/wd < 2ζω`.
     ///
     /// # Errors
     /// The first violated rule as a [`ConfigError`] naming its [`Param`].
@@ -372,6 +484,7 @@ impl MracConfigBuilder {
                 .kd_bounds_mm_s_per_n
                 .validate(Param::KdIntegralBounds)?,
             f_sign: self.f_sign,
+            leakage: self.leakage.validate()?,
         })
     }
 }
@@ -468,8 +581,8 @@ impl AdaptiveLaw {
         g.wp * (e_n - em_n) + g.wd * (e_dot_n_s - em_dot_n_s)
     }
 
-    /// Time derivatives of the integrals for `q`, `e`, `ė` (what [`Self::step`] integrates):
-    /// `(±a1 q, b1 q e, c1 q ė)`.
+    /// The laws' rates for `q`, `e`, `ė`: `(±a1 q, b1 q e, c1 q ė)` — the time derivatives
+    /// of the integrals without leakage (with it, [`Self::step`] integrates `rate − σ I`).
     #[inline]
     #[must_use]
     pub fn integral_rates(&self, q_n: f64, e_n: f64, e_dot_n_s: f64) -> AdaptiveIntegrals {
@@ -508,9 +621,10 @@ impl AdaptiveLaw {
         }
     }
 
-    /// One sample: integrate the laws over `dt_s` (rectangle rule with the current `q`,
-    /// integrals clamped to their bounds — a clamped integrator simply stops, which is the
-    /// anti-windup), then evaluate. The caller validates the inputs.
+    /// One sample: integrate the laws over `dt_s` (rectangle rule with the current `q`; with
+    /// leakage the exact ZOH solution of `dI/dt = r − σ I`), integrals clamped to their bounds
+    /// — a clamped integrator simply stops, which is the anti-windup — then evaluate. The
+    /// caller validates the inputs.
     #[inline]
     pub fn step(
         &mut self,
@@ -524,13 +638,20 @@ impl AdaptiveLaw {
         let q = self.q_n(e_n, e_dot_n_s, em_n, em_dot_n_s);
         let r = self.integral_rates(q, e_n, e_dot_n_s);
         let c = &self.config;
-        self.integrals.f_mm = c.f_bounds_mm.clamp(self.integrals.f_mm + r.f_mm * dt_s);
-        self.integrals.kp_mm_per_n = c
-            .kp_bounds_mm_per_n
-            .clamp(self.integrals.kp_mm_per_n + r.kp_mm_per_n * dt_s);
-        self.integrals.kd_mm_s_per_n = c
-            .kd_bounds_mm_s_per_n
-            .clamp(self.integrals.kd_mm_s_per_n + r.kd_mm_s_per_n * dt_s);
+        let s = c.leakage;
+        let i = self.integrals;
+        self.integrals.f_mm = c
+            .f_bounds_mm
+            .clamp(leaky_step(i.f_mm, r.f_mm, s.f_per_s, dt_s));
+        self.integrals.kp_mm_per_n =
+            c.kp_bounds_mm_per_n
+                .clamp(leaky_step(i.kp_mm_per_n, r.kp_mm_per_n, s.kp_per_s, dt_s));
+        self.integrals.kd_mm_s_per_n = c.kd_bounds_mm_s_per_n.clamp(leaky_step(
+            i.kd_mm_s_per_n,
+            r.kd_mm_s_per_n,
+            s.kd_per_s,
+            dt_s,
+        ));
         self.evaluate(f0_mm, e_n, e_dot_n_s, em_n, em_dot_n_s)
     }
 }

@@ -74,6 +74,12 @@ pub enum Param {
     ImpactFade,
     /// Impact-compensation gain on the model, -.
     ImpactGain,
+    /// σ-modification (leakage) rate of the `f(t)` integral, 1/s.
+    FLeakage,
+    /// σ-modification (leakage) rate of the `kp(t)` integral, 1/s.
+    KpLeakage,
+    /// σ-modification (leakage) rate of the `kd(t)` integral, 1/s.
+    KdLeakage,
 }
 
 impl Param {
@@ -115,6 +121,9 @@ impl Param {
             Self::ImpactWindow => "impact compensation window [s]",
             Self::ImpactFade => "impact compensation fade [s]",
             Self::ImpactGain => "impact compensation gain [-]",
+            Self::FLeakage => "f(t) leakage rate σ_f [1/s]",
+            Self::KpLeakage => "kp(t) leakage rate σ_kp [1/s]",
+            Self::KdLeakage => "kd(t) leakage rate σ_kd [1/s]",
         }
     }
 }

@@ -16,7 +16,8 @@
 //! - [`ReferenceModel`] (3.10)–(3.11) with free-motion following and contact start
 //!   `em = fR, ėm = 0`.
 //! - [`AdaptiveLaw`] (3.38) configured by [`MracConfig::builder`] ([`MracGains`], integrator
-//!   [`Bounds`], [`FLawSign`]); validation checks positivity and (3.31) `wp/wd < 2ζω`.
+//!   [`Bounds`], [`FLawSign`], σ-modification [`Leakage`] — off by default, the thesis law
+//!   drifts under noise, see [`adaptive`]); validation checks positivity and (3.31) `wp/wd < 2ζω`.
 //! - [`ContactDetector`]: threshold + hysteresis, latched or re-armed.
 //! - [`Butterworth::lowpass`] → [`Iir`] (DF-II transposed), and the printed (5.1)/(5.2) filters
 //!   [`Iir::thesis_5_1`], [`Iir::thesis_5_2`].
@@ -79,7 +80,7 @@ pub mod pid;
 pub mod reference;
 
 pub use adaptive::{
-    AdaptiveIntegrals, AdaptiveLaw, AdaptiveOutput, Bounds, FLawSign, MracConfig,
+    AdaptiveIntegrals, AdaptiveLaw, AdaptiveOutput, Bounds, FLawSign, Leakage, MracConfig,
     MracConfigBuilder, MracGains,
 };
 pub use axis::{

@@ -7,6 +7,10 @@ mod imp {
         x.exp()
     }
     #[inline]
+    pub fn exp_m1(x: f64) -> f64 {
+        x.exp_m1()
+    }
+    #[inline]
     pub fn sqrt(x: f64) -> f64 {
         x.sqrt()
     }
@@ -37,6 +41,10 @@ mod imp {
     #[inline]
     pub fn exp(x: f64) -> f64 {
         libm::exp(x)
+    }
+    #[inline]
+    pub fn exp_m1(x: f64) -> f64 {
+        libm::expm1(x)
     }
     #[inline]
     pub fn sqrt(x: f64) -> f64 {

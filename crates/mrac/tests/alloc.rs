@@ -56,12 +56,17 @@ fn control_cycle_allocates_nothing() {
         cfg.impedance_method = method;
         cfg.reference_method = method;
         let mut axis = AxisController::new(cfg, 185.0).unwrap();
-        let mut cart = CartesianForceController::new(
-            [AxisConfig::thesis_sec5_2(); 3],
-            [0.0, 0.0, 185.0],
-            CartesianContact::CommonZ,
-        )
-        .unwrap();
+        // the cartesian axes run with σ-modification (the leaky integrator path)
+        let mut leaky = AxisConfig::thesis_sec5_2();
+        leaky.mrac = leaky
+            .mrac
+            .to_builder()
+            .leakage(mrac::Leakage::gains_only(0.01))
+            .build()
+            .unwrap();
+        let mut cart =
+            CartesianForceController::new([leaky; 3], [0.0, 0.0, 185.0], CartesianContact::CommonZ)
+                .unwrap();
         let mut pid = PidForceController::new(PidGains::new(0.01, 0.1, 0.0, 5.0, 0.01).unwrap());
         let ((), n) = count(|| {
             let dt = 1.0 / 204.0;
