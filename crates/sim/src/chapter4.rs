@@ -43,7 +43,9 @@ pub fn axis_config(sc: &Scenario, v: &Variant) -> Result<AxisConfig, SimError> {
     let mut cfg = AxisConfig::thesis_sec4();
     cfg.impedance =
         ImpedanceParams::new(v.impedance[0], v.impedance[1], v.impedance[2]).map_err(cfg_err)?;
-    cfg.mrac = MracConfig::builder()
+    cfg.mrac = sc
+        .robustness
+        .apply(MracConfig::builder())
         .reference_model(v.zeta, v.omega_rad_s)
         .build()
         .map_err(cfg_err)?;

@@ -50,7 +50,9 @@ pub fn command(sc: &Scenario, v: &Variant) -> Result<Command, SimError> {
             let mut axis = AxisConfig::thesis_sec5_2();
             axis.impedance = ImpedanceParams::new(v.impedance[0], v.impedance[1], v.impedance[2])
                 .map_err(fw_err)?;
-            axis.mrac = MracConfig::builder()
+            axis.mrac = sc
+                .robustness
+                .apply(MracConfig::builder())
                 .gains(task.gains)
                 .reference_model(v.zeta, v.omega_rad_s)
                 .build()

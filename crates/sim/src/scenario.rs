@@ -80,6 +80,34 @@ pub struct Task3 {
     pub pid_contact_threshold_n: f64,
 }
 
+/// Robustness modifications of the adaptive laws (beyond the thesis; `[controller]`
+/// `leakage_per_s`, `integrator_limits`). The default is off: the thesis's (3.38).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveRobustness {
+    /// σ-modification rates of the `f`, `kp`, `kd` integrals, 1/s (`mrac::Leakage`).
+    pub leakage: mrac::Leakage,
+    /// Symmetric clamps of the `f` (mm), `kp` (mm/N), `kd` (mm·s/N) integrals (anti-windup).
+    pub integrator_bounds: [mrac::Bounds; 3],
+}
+
+impl Default for AdaptiveRobustness {
+    fn default() -> Self {
+        Self {
+            leakage: mrac::Leakage::OFF,
+            integrator_bounds: [mrac::Bounds::UNBOUNDED; 3],
+        }
+    }
+}
+
+impl AdaptiveRobustness {
+    /// `b` with these leakage rates and integrator bounds.
+    #[must_use]
+    pub const fn apply(&self, b: mrac::MracConfigBuilder) -> mrac::MracConfigBuilder {
+        let [f, kp, kd] = self.integrator_bounds;
+        b.leakage(self.leakage).integrator_bounds(f, kp, kd)
+    }
+}
+
 /// Joint of the chapter-4 chain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -223,6 +251,10 @@ struct RawController {
     force_steps: Vec<Spanned<[f64; 2]>>,
     #[serde(default)]
     force_noise_n_rms: Option<Spanned<f64>>,
+    #[serde(default)]
+    leakage_per_s: Option<Spanned<[f64; 3]>>,
+    #[serde(default)]
+    integrator_limits: Option<Spanned<[f64; 3]>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -320,6 +352,8 @@ pub struct Scenario {
     pub plant_dt_s: f64,
     /// Measurement noise added to the force, N rms.
     pub force_noise_n_rms: f64,
+    /// Leakage and integrator bounds of the adaptive laws (default off = the thesis).
+    pub robustness: AdaptiveRobustness,
     /// Start of the approach, mm.
     pub start_mm: f64,
     /// Surface position `xE`, mm.
@@ -558,6 +592,48 @@ fn parse_task(cx: &Ctx<'_>, t: &RawTask) -> Result<Task3, SimError> {
     })
 }
 
+/// `[controller] leakage_per_s = [σ_f, σ_kp, σ_kd]` (finite, ≥ 0, ≤ 1000 1/s) and
+/// `integrator_limits = [f mm, kp mm/N, kd mm·s/N]` (> 0, `inf` allowed).
+fn parse_robustness(cx: &Ctx<'_>, c: &RawController) -> Result<AdaptiveRobustness, SimError> {
+    let mut r = AdaptiveRobustness::default();
+    if let Some(v) = &c.leakage_per_s {
+        let a = *v.get_ref();
+        if !a
+            .iter()
+            .all(|x| x.is_finite() && (0.0..=1000.0).contains(x))
+        {
+            return Err(SimError::Invalid {
+                file: cx.file.to_owned(),
+                line: cx.line(&v.span()),
+                field: "controller.leakage_per_s".to_owned(),
+                value: format!("{a:?}"),
+                unit: "[1/s, 1/s, 1/s] (f, kp, kd)",
+                reason: "leakage rates must be finite and in [0, 1000] 1/s",
+            });
+        }
+        r.leakage = mrac::Leakage {
+            f_per_s: a[0],
+            kp_per_s: a[1],
+            kd_per_s: a[2],
+        };
+    }
+    if let Some(v) = &c.integrator_limits {
+        let a = *v.get_ref();
+        if !a.iter().all(|x| !x.is_nan() && *x > 0.0) {
+            return Err(SimError::Invalid {
+                file: cx.file.to_owned(),
+                line: cx.line(&v.span()),
+                field: "controller.integrator_limits".to_owned(),
+                value: format!("{a:?}"),
+                unit: "[mm, mm/N, mm·s/N] (f, kp, kd)",
+                reason: "integrator limits must be > 0 (inf: unbounded)",
+            });
+        }
+        r.integrator_bounds = a.map(mrac::Bounds::symmetric);
+    }
+    Ok(r)
+}
+
 impl Scenario {
     /// Parses scenario text; `file` names it in errors, `name` is the scenario name.
     ///
@@ -641,6 +717,7 @@ impl Scenario {
             )?,
             None => 0.0,
         };
+        let robustness = parse_robustness(&cx, c)?;
         let start = cx.check(
             &raw.approach.start_mm,
             "approach.start_mm",
@@ -924,6 +1001,7 @@ impl Scenario {
             controller_dt_s: dt,
             plant_dt_s: plant_dt,
             force_noise_n_rms: noise,
+            robustness,
             start_mm: start,
             surface_mm: xe,
             surface_stiffness_n_per_mm: ke,

@@ -7,12 +7,24 @@
 //! (`kp`, `kd`, `f` of the z axis, the force error) bounded and not drifting from window to
 //! window; the caller measures memory (RSS from `/proc/self/statm`, allocation counts).
 //! `tests/soak.rs` runs 90 s by default and the full hour with
-//! `cargo test --release -p sim --test soak -- --ignored`.
+//! `cargo test --release -p sim --test soak -- --ignored`, each twice: with the thesis's
+//! law (kp, kd drift linearly, `docs/errata/sim.md` §14) and with the σ-modification
+//! [`ROBUST`] (kp, kd bounded), via [`soak_with`].
 
 use crate::error::SimError;
 use crate::faults::Base;
 use crate::fig5::fw_err;
-use crate::scenario::Scenario;
+use crate::scenario::{AdaptiveRobustness, Scenario};
+
+/// The robust setting of the soak: leakage σ = 0.1 1/s on the `kp`, `kd` integrals (none on
+/// `f`, so no steady force bias), no extra bounds. `1/σ = 10 s` is 100× the force
+/// transient's time constant `1/(ζω) = 0.1 s` of fig5_8 and longer than its 9 s run, so the
+/// figure barely changes, while the drift `ṙ ≈ 6.3e-7 mm/N per s` of the thesis law settles
+/// at `≈ ṙ/σ ≈ 6e-6 mm/N` within a few `1/σ` (`docs/errata/sim.md` §14).
+pub const ROBUST: AdaptiveRobustness = AdaptiveRobustness {
+    leakage: mrac::Leakage::gains_only(0.1),
+    integrator_bounds: [mrac::Bounds::UNBOUNDED; 3],
+};
 
 /// Statistics of one window of the soak.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -104,7 +116,29 @@ pub fn soak(
     seed: u64,
     on_window: &mut dyn FnMut(&SoakWindow),
 ) -> Result<SoakReport, SimError> {
-    let sc = soak_scenario(duration_s)?;
+    soak_with(
+        duration_s,
+        window_s,
+        seed,
+        AdaptiveRobustness::default(),
+        on_window,
+    )
+}
+
+/// [`soak`] with the adaptive laws' robustness setting (leakage, integrator bounds)
+/// replaced by `robustness` (`AdaptiveRobustness::default()`: the thesis law).
+///
+/// # Errors
+/// Set-up or plant errors.
+pub fn soak_with(
+    duration_s: f64,
+    window_s: f64,
+    seed: u64,
+    robustness: AdaptiveRobustness,
+    on_window: &mut dyn FnMut(&SoakWindow),
+) -> Result<SoakReport, SimError> {
+    let mut sc = soak_scenario(duration_s)?;
+    sc.robustness = robustness;
     let dt = sc.controller_dt_s;
     let mut b = Base::setup(&sc, seed)?;
     let n = (duration_s / dt).round() as usize;

@@ -1,12 +1,16 @@
 //! Soak of the circle on the tilted table (fig5_8 repeated, JR3 noise on): no fault, no NaN,
-//! the force error and `f` bounded, the (unbounded, linear) drift of kp/kd pinned, memory flat (no allocation in the
-//! steady-state loop, RSS flat). 90 s simulated by default; the full hour:
+//! the force error and `f` bounded, memory flat (no allocation in the steady-state loop, RSS
+//! flat), each run twice: (a) the thesis law — the (unbounded, linear) drift of kp/kd pinned —
+//! and (b) the σ-modification `sim::soak::ROBUST` — kp/kd bounded (the last third of the
+//! windows no higher than the middle third, and below `r̄/σ` plus the early value).
+//! 90 s simulated by default; the full hour:
 //! `cargo test --release -p sim --test soak -- --ignored --nocapture`.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use sim::soak::{SoakReport, soak};
+use sim::scenario::AdaptiveRobustness;
+use sim::soak::{ROBUST, SoakReport, soak_with};
 
 /// Counts every allocation of the process (the soak runs on the test's thread only).
 struct Counting;
@@ -30,10 +34,11 @@ static A: Counting = Counting;
 
 /// Runs the soak; returns the report and the allocations counted in each window (from the
 /// window's start to its end, the window callback's own work excluded).
-fn run(duration_s: f64, window_s: f64) -> (SoakReport, Vec<u64>) {
+fn run(duration_s: f64, window_s: f64, robust: AdaptiveRobustness) -> (SoakReport, Vec<u64>) {
     let mut allocs = Vec::with_capacity(200);
     let mut last = ALLOCS.load(Ordering::Relaxed);
-    let rep = soak(duration_s, window_s, 7, &mut |w| {
+    println!("leakage {:?}", robust.leakage);
+    let rep = soak_with(duration_s, window_s, 7, robust, &mut |w| {
         let now = ALLOCS.load(Ordering::Relaxed);
         allocs.push(now - last);
         println!(
@@ -53,6 +58,10 @@ fn run(duration_s: f64, window_s: f64) -> (SoakReport, Vec<u64>) {
     .unwrap();
     (rep, allocs)
 }
+
+/// Largest ever drift rate of the thesis law allowed below (×≈2 the measured hour's rate).
+const KP_DRIFT_MAX: f64 = 1.1e-6;
+const KD_DRIFT_MAX: f64 = 1.5e-8;
 
 fn check(rep: &SoakReport, allocs: &[u64]) {
     assert_eq!(rep.faults, 0, "no fault");
@@ -77,19 +86,6 @@ fn check(rep: &SoakReport, allocs: &[u64]) {
         assert!(x.f_range_mm.0 >= r.f_range_mm.0 - 1.0 && x.f_range_mm.1 <= r.f_range_mm.1 + 1.0);
         assert!(x.dac_max_abs_v < 1.0);
     }
-    // kp and kd are NOT bounded: they drift linearly with the noise (docs/errata/sim.md §11,
-    // ≈ 6.3e-7 mm/N per s and ≈ 4.5e-9 mm·s/N per s over the hour). Pinned: the drift does not
-    // exceed these rates (×2), i.e. does not accelerate.
-    let last = &w[w.len() - 1];
-    let span = last.t_end_s - r.t_end_s;
-    assert!(
-        last.kp_max_abs_mm_per_n <= r.kp_max_abs_mm_per_n + 1.1e-6 * span,
-        "kp {last:?}"
-    );
-    assert!(
-        last.kd_max_abs_mm_s_per_n <= r.kd_max_abs_mm_s_per_n + 1.5e-8 * span,
-        "kd {last:?}"
-    );
     // memory flat: nothing allocated per cycle once running (the first window holds the
     // set-up), RSS does not grow
     assert!(
@@ -101,22 +97,114 @@ fn check(rep: &SoakReport, allocs: &[u64]) {
     }
 }
 
+/// (a) The thesis law: kp and kd are NOT bounded, they drift linearly with the noise
+/// (docs/errata/sim.md §14, ≈ 6.3e-7 mm/N per s and ≈ 4.5e-9 mm·s/N per s over the hour).
+/// Pinned: they do grow, but not faster than these rates (×2), i.e. do not accelerate.
+fn check_thesis_drift(rep: &SoakReport) {
+    let w = &rep.windows;
+    let (r, last) = (&w[1], &w[w.len() - 1]);
+    let span = last.t_end_s - r.t_end_s;
+    assert!(
+        last.kp_max_abs_mm_per_n <= r.kp_max_abs_mm_per_n + KP_DRIFT_MAX * span,
+        "kp {last:?}"
+    );
+    assert!(
+        last.kd_max_abs_mm_s_per_n <= r.kd_max_abs_mm_s_per_n + KD_DRIFT_MAX * span,
+        "kd {last:?}"
+    );
+    assert!(
+        last.kp_max_abs_mm_per_n > 1.5 * r.kp_max_abs_mm_per_n,
+        "the drift: {w:?}"
+    );
+}
+
+fn max_of(w: &[sim::soak::SoakWindow], f: impl Fn(&sim::soak::SoakWindow) -> f64) -> f64 {
+    w.iter().map(f).fold(0.0, f64::max)
+}
+
+/// (b) With leakage σ: kp, kd bounded. The last third of the windows with the path running
+/// all along is no higher than the middle third (+5 %), and below the analytic bound: the integral of `dI/dt = r − σI` stays
+/// within `r̄/σ` of the drift-free value, `r̄` the thesis law's drift rate bound, on top of
+/// the thesis run's own early value (which includes the proportional terms). The thesis's
+/// last value is far above.
+fn check_bounded(rep: &SoakReport, thesis: &SoakReport) {
+    // the first window holds the approach and impact, the last the end of the path
+    let w = &rep.windows[1..rep.windows.len() - 1];
+    let n = w.len();
+    let (mid, last) = (&w[n / 3..2 * n / 3], &w[2 * n / 3..]);
+    let sigma_kp = ROBUST.leakage.kp_per_s;
+    let sigma_kd = ROBUST.leakage.kd_per_s;
+    let t1 = &thesis.windows[1];
+    let t_last = &thesis.windows[thesis.windows.len() - 1];
+    for (name, get, drift, sigma, early, thesis_last) in [
+        (
+            "kp",
+            (|x: &sim::soak::SoakWindow| x.kp_max_abs_mm_per_n) as fn(&_) -> f64,
+            KP_DRIFT_MAX,
+            sigma_kp,
+            t1.kp_max_abs_mm_per_n,
+            t_last.kp_max_abs_mm_per_n,
+        ),
+        (
+            "kd",
+            |x: &sim::soak::SoakWindow| x.kd_max_abs_mm_s_per_n,
+            KD_DRIFT_MAX,
+            sigma_kd,
+            t1.kd_max_abs_mm_s_per_n,
+            t_last.kd_max_abs_mm_s_per_n,
+        ),
+    ] {
+        let (m, l) = (max_of(mid, get), max_of(last, get));
+        assert!(
+            l <= 1.05 * m,
+            "{name}: last third {l:e} > middle third {m:e}"
+        );
+        let bound = early + drift / sigma;
+        assert!(
+            l <= bound,
+            "{name}: {l:e} above the analytic bound {bound:e}"
+        );
+        println!(
+            "{name}: middle third {m:.3e}, last third {l:.3e}, bound {bound:.3e}, thesis law's last {thesis_last:.3e}"
+        );
+        assert!(
+            l < thesis_last,
+            "{name}: leakage does not lower it: {l:e} vs {thesis_last:e}"
+        );
+    }
+}
+
 #[test]
 fn soak_90_s_of_circles_stays_bounded_and_flat() {
-    let (rep, allocs) = run(90.0, 15.0);
-    check(&rep, &allocs);
+    let (thesis, allocs) = run(90.0, 10.0, AdaptiveRobustness::default());
+    check(&thesis, &allocs);
+    check_thesis_drift(&thesis);
+    let (robust, allocs) = run(90.0, 10.0, ROBUST);
+    check(&robust, &allocs);
+    check_bounded(&robust, &thesis);
 }
 
 #[test]
 #[ignore = "one hour simulated: cargo test --release -p sim --test soak -- --ignored --nocapture"]
 fn soak_one_hour() {
     let t0 = std::time::Instant::now();
-    let (rep, allocs) = run(3600.0, 300.0);
+    let (rep, allocs) = run(3600.0, 300.0, AdaptiveRobustness::default());
     println!(
-        "one hour simulated in {:.1} s wall, {} cycles, {} faults",
+        "thesis law: one hour simulated in {:.1} s wall, {} cycles, {} faults",
         t0.elapsed().as_secs_f64(),
         rep.cycles,
         rep.faults
     );
     check(&rep, &allocs);
+    check_thesis_drift(&rep);
+    let t0 = std::time::Instant::now();
+    let (robust, allocs) = run(3600.0, 300.0, ROBUST);
+    println!(
+        "σ-modification: one hour simulated in {:.1} s wall, {} cycles, {} faults",
+        t0.elapsed().as_secs_f64(),
+        robust.cycles,
+        robust.faults
+    );
+    check(&robust, &allocs);
+    check_bounded(&robust, &rep);
 }
