@@ -1,0 +1,101 @@
+//! `[controller] leakage_per_s` and `integrator_limits`: parsed, validated with located
+//! errors, off by default (the thesis), and carried into the firmware's MRAC axis configs.
+
+use firmware::Command;
+use mrac::{Bounds, Leakage};
+use sim::error::SimError;
+use sim::scenario::{AdaptiveRobustness, Scenario};
+
+const FIG5_8: &str = include_str!("../scenarios/fig5_8.toml");
+const DT_LINE: &str = "dt_s = 0.008333333333333333\n";
+
+fn with(extra: &str) -> Result<Scenario, SimError> {
+    let text = FIG5_8.replacen(DT_LINE, &format!("{DT_LINE}{extra}\n"), 1);
+    assert_ne!(text, FIG5_8);
+    Scenario::parse(&text, "robust.toml", "robust")
+}
+
+fn axes(sc: &Scenario) -> [mrac::AxisConfig; 3] {
+    match sim::fig52::command(sc, &sc.variants[0]).unwrap() {
+        Command::Force3Axis(c) => c.axes,
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn default_is_the_thesis_law() {
+    let sc = Scenario::parse(FIG5_8, "fig5_8.toml", "fig5_8").unwrap();
+    assert_eq!(sc.robustness, AdaptiveRobustness::default());
+    for a in axes(&sc) {
+        assert_eq!(a.mrac.leakage(), Leakage::OFF);
+        assert_eq!(a.mrac.kp_bounds_mm_per_n(), Bounds::UNBOUNDED);
+    }
+}
+
+#[test]
+fn leakage_and_limits_reach_the_firmware_axis_configs() {
+    let sc =
+        with("leakage_per_s = [0.0, 0.1, 0.2]\nintegrator_limits = [inf, 1e-3, 2e-5]").unwrap();
+    let want = Leakage {
+        f_per_s: 0.0,
+        kp_per_s: 0.1,
+        kd_per_s: 0.2,
+    };
+    assert_eq!(sc.robustness.leakage, want);
+    for a in axes(&sc) {
+        assert_eq!(a.mrac.leakage(), want);
+        assert_eq!(a.mrac.f_bounds_mm(), Bounds::UNBOUNDED);
+        assert_eq!(a.mrac.kp_bounds_mm_per_n(), Bounds::symmetric(1e-3));
+        assert_eq!(a.mrac.kd_bounds_mm_s_per_n(), Bounds::symmetric(2e-5));
+    }
+    // the 1-DOF / chapter-4 builder too
+    let ax = sim::chapter4::axis_config(&sc, &sc.variants[0]).unwrap();
+    assert_eq!(ax.mrac.leakage(), want);
+}
+
+#[test]
+fn bad_values_are_located_errors() {
+    let line = FIG5_8
+        .lines()
+        .position(|l| l == DT_LINE.trim_end())
+        .unwrap()
+        + 2;
+    for (extra, field) in [
+        (
+            "leakage_per_s = [0.0, -0.1, 0.1]",
+            "controller.leakage_per_s",
+        ),
+        (
+            "leakage_per_s = [0.0, nan, 0.1]",
+            "controller.leakage_per_s",
+        ),
+        (
+            "leakage_per_s = [0.0, 0.1, 1e4]",
+            "controller.leakage_per_s",
+        ),
+        (
+            "integrator_limits = [1.0, 0.0, 1.0]",
+            "controller.integrator_limits",
+        ),
+        (
+            "integrator_limits = [1.0, -1.0, nan]",
+            "controller.integrator_limits",
+        ),
+    ] {
+        match with(extra) {
+            Err(SimError::Invalid {
+                file,
+                line: l,
+                field: f,
+                unit,
+                ..
+            }) => {
+                assert_eq!(file, "robust.toml");
+                assert_eq!(l, line, "{extra}");
+                assert_eq!(f, field);
+                assert!(unit.contains('/'), "{unit}");
+            }
+            other => panic!("{extra}: {other:?}"),
+        }
+    }
+}
