@@ -99,3 +99,26 @@ fn bad_values_are_located_errors() {
         }
     }
 }
+
+/// fig5_8 (9 s) with the soak's robust setting `sim::soak::ROBUST` (σ = 0.1 1/s on kp, kd):
+/// the figure's metrics barely change (measured: rms(e−em) +0.0003 N, steady-state error
+/// +0.002 N, peak +0.004 N, settling one cycle, final f −0.0005 mm), while kp, kd end lower.
+#[test]
+fn fig5_8_metrics_barely_change_with_the_robust_setting() {
+    let thesis = Scenario::load("fig5_8").unwrap();
+    let mut robust = thesis.clone();
+    robust.robustness = sim::soak::ROBUST;
+    let a = sim::run::run(&thesis, 1, &mut |_| {}).unwrap();
+    let b = sim::run::run(&robust, 1, &mut |_| {}).unwrap();
+    let (ma, mb) = (&a.variants[0].metrics, &b.variants[0].metrics);
+    println!("thesis {ma:#?}\nrobust {mb:#?}");
+    assert!((ma.rms_e_minus_em_n - mb.rms_e_minus_em_n).abs() < 0.01);
+    assert!((ma.steady_state_error_n - mb.steady_state_error_n).abs() < 0.01);
+    assert!((ma.peak_force_n - mb.peak_force_n).abs() < 0.05);
+    let (sa, sb) = (ma.settling_time_s.unwrap(), mb.settling_time_s.unwrap());
+    assert!((sa - sb).abs() < 0.05, "settling {sa} vs {sb}");
+    assert!((ma.final_f_mm - mb.final_f_mm).abs() < 0.005);
+    // the leakage does act: the adaptive gains end lower (and the runs are not identical)
+    assert!(mb.final_kp_mm_per_n.abs() < 0.8 * ma.final_kp_mm_per_n.abs());
+    assert!(mb.final_kd_mm_s_per_n.abs() < 0.8 * ma.final_kd_mm_s_per_n.abs());
+}
