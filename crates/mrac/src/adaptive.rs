@@ -28,7 +28,7 @@
 //! integrates to an unbounded, linear **parameter drift** of `kp`, `kd` (measured in the
 //! one-hour soak of Fig. 5.8: `docs/errata/sim.md` §14). The textbook remedy is the
 //! σ-modification (Ioannou & Kokotović 1983; Ioannou & Sun, *Robust Adaptive Control*, 1996,
-//! §8.5): each integral `I` of a law with rate `r` becomes
+//! ch. 8, "fixed σ-modification"): each integral `I` of a law with rate `r` becomes
 //!
 //! ```text
 //! dI/dt = r − σ I          (σ ≥ 0 in 1/s, per parameter: Leakage)
