@@ -18,6 +18,16 @@
 //!
 //! A line reads the OR of its external input and its output latch (open-collector style).
 //!
+//! **Servo-power enable output (UNVERIFIED, beyond the thesis).** One output line
+//! ([`DEFAULT_SERVO_ENABLE_LINE`] = line 8, port `base + 1` bit 0, so it never reads back on the
+//! loss-of-track inputs 0–4) drives the servo amplifiers' enable relay: high = power stages
+//! may be energised. The thesis describes only the external comparator that cuts servo power
+//! on loss of track (HARDWARE.md §2, LOS/DOS row); a PC-driven enable in series with it is the
+//! path that stops a motor whose LM628 no longer takes commands. [`DioDriver::set_output_line`]
+//! changes one line with **one** port write (the port that holds it), keeping the other
+//! seven lines of that port from the caller's shadow of the latch (the latch is write-only on
+//! the real card: a read returns the lines, not the latch).
+//!
 //! ```
 //! # #[cfg(feature = "emulator")] {
 //! use hal_isreg::XtBus;
@@ -37,6 +47,31 @@ pub const DIO_PORTS: u16 = 4;
 pub const DEFAULT_DIO_BASE: u16 = 0x324;
 /// Number of lines.
 pub const DIO_LINES: u8 = 32;
+/// Default (invented, UNVERIFIED) output line of the servo-power enable: line 8 (port
+/// `base + 1`, bit 0), outside the loss-of-track input lines 0–4.
+pub const DEFAULT_SERVO_ENABLE_LINE: u8 = 8;
+
+/// A DIO request the card cannot carry out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DioError {
+    /// The line number is not 0…31.
+    NoSuchLine {
+        /// The line asked for.
+        line: u8,
+    },
+}
+
+impl core::fmt::Display for DioError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::NoSuchLine { line } => write!(
+                f,
+                "DIO line {line} does not exist (the card has lines 0…{})",
+                DIO_LINES - 1
+            ),
+        }
+    }
+}
 
 /// Driver of the 32 digital lines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,6 +94,33 @@ impl DioDriver {
             v |= u32::from(bus.read_u8(self.base.wrapping_add(i))) << (8 * i);
         }
         v
+    }
+
+    /// Sets output `line` high or low with one write to the port holding it; `latch` is the
+    /// caller's shadow of the whole 32-line latch (updated; the other lines of that port are
+    /// written from it unchanged). Allocates nothing.
+    ///
+    /// # Errors
+    /// [`DioError::NoSuchLine`] for `line` ≥ 32 (nothing is written).
+    pub fn set_output_line<B: IoBus + ?Sized>(
+        &self,
+        bus: &mut B,
+        latch: &mut u32,
+        line: u8,
+        high: bool,
+    ) -> Result<(), DioError> {
+        if line >= DIO_LINES {
+            return Err(DioError::NoSuchLine { line });
+        }
+        let m = 1u32 << line;
+        if high {
+            *latch |= m;
+        } else {
+            *latch &= !m;
+        }
+        let port = u16::from(line / 8);
+        bus.write_u8(self.base.wrapping_add(port), (*latch >> (8 * port)) as u8);
+        Ok(())
     }
 
     /// Writes the 32-line output latch (four port writes, lines 0–7 first).
@@ -129,6 +191,12 @@ mod emu {
         #[must_use]
         pub const fn reads(&self) -> u64 {
             self.reads
+        }
+
+        /// Whether output `line` (0–31) is latched high (`false` for other numbers).
+        #[must_use]
+        pub const fn output_line(&self, line: u8) -> bool {
+            line < DIO_LINES && self.outputs >> line & 1 == 1
         }
 
         /// What a line reads: input OR output latch.
