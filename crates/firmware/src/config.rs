@@ -40,6 +40,13 @@ pub struct PortMap {
     /// starts all channels with **one** STT byte; otherwise with one STT per chip, back to back
     /// (both start all channels in the same LM628 sample).
     pub broadcast_stt_port: Option<u16>,
+    /// DIO **output** line (0…31) of the servo-power enable (UNVERIFIED wiring, beyond the
+    /// thesis: `hal_isreg::dio`): raised at the end of a successful [`crate::Firmware::startup`],
+    /// dropped on every abrupt-stop / motor-off fault before the stop commands go to the
+    /// LM628s, so a hung chip cannot keep its motor energised. `None` = not fitted (the
+    /// thesis's machine). Needs `dio_base`; must differ from the loss-of-track input bits.
+    /// Default line 8 ([`hal_isreg::dio::DEFAULT_SERVO_ENABLE_LINE`]).
+    pub servo_enable_line: Option<u8>,
 }
 
 impl Default for PortMap {
@@ -50,6 +57,7 @@ impl Default for PortMap {
             pit_base: DEFAULT_PIT_BASE,
             dio_base: Some(DEFAULT_DIO_BASE),
             broadcast_stt_port: None,
+            servo_enable_line: Some(hal_isreg::dio::DEFAULT_SERVO_ENABLE_LINE),
         }
     }
 }
@@ -451,6 +459,20 @@ impl FirmwareConfig {
         }
         pos("limits.max_tcp_speed_mm_s", l.max_tcp_speed_mm_s)?;
         pos("limits.force_limit_n", l.force_limit_n)?;
+        if let Some(line) = self.ports.servo_enable_line {
+            let lo_bits = l.loss_of_track_bits;
+            if line >= hal_isreg::dio::DIO_LINES
+                || self.ports.dio_base.is_none()
+                || lo_bits.contains(&line)
+            {
+                return Err(ConfigError::OutOfRange {
+                    field: "ports.servo_enable_line",
+                    value: f64::from(line),
+                    min: 0.0,
+                    max: f64::from(hal_isreg::dio::DIO_LINES - 1),
+                });
+            }
+        }
         pos("limits.contact_loss_n", l.contact_loss_n)?;
         if let Some(b) = l.overrun_budget_s {
             pos("limits.overrun_budget_s", b)?;

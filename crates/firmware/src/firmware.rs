@@ -117,6 +117,10 @@ pub struct Firmware<K: CycleClock = PitClock> {
     drivers: [Lm628Driver; MOTORS],
     adc: AdcDriver,
     dio: Option<DioDriver>,
+    /// shadow of the DIO output latch (the servo-power enable line)
+    dio_latch: u32,
+    /// the servo-power enable output is high
+    servo_power: bool,
     ts: SamplePeriod,
     one_dof: OneDof,
     filter_proto: Iir,
@@ -210,6 +214,8 @@ impl<K: CycleClock> Firmware<K> {
             drivers,
             adc: AdcDriver::new(cfg.ports.adc_base),
             dio: cfg.ports.dio_base.map(DioDriver::new),
+            dio_latch: 0,
+            servo_power: false,
             ts,
             one_dof: OneDof::new(&robot),
             filter_proto: filter,
@@ -321,13 +327,15 @@ impl<K: CycleClock> Firmware<K> {
     /// 3. the 8253 counter 0 to mode 2 (cycle timing);
     /// 4. the resolver modules' loss-of-track lines (DIO) must be inactive;
     /// 5. taring: the mean of `tare_samples` JR3 readings becomes the bias;
-    /// 6. read back the positions (RDRP) → joints → FK.
+    /// 6. read back the positions (RDRP) → joints → FK;
+    /// 7. the servo-power enable output high (`PortMap::servo_enable_line`, if fitted).
     ///
     /// # Errors
     /// [`StartupError`]; the firmware stays `Off` and may be started again.
     pub fn startup<B: IoBus + ?Sized>(&mut self, bus: &mut B) -> Result<(), StartupError> {
         self.started = false;
         self.mode = Mode::Off;
+        self.set_servo_power(bus, false);
         for m in 0..MOTORS {
             let d = self.drivers[m];
             let ch = self.cfg.channel_of_motor[m];
@@ -417,6 +425,8 @@ impl<K: CycleClock> Firmware<K> {
         self.rec = StateRecord::default();
         self.fill_pose_record();
         self.rec.mode = self.mode.code();
+        // everything is initialised: the servo power stages may be energised
+        self.set_servo_power(bus, true);
         Ok(())
     }
 
@@ -678,7 +688,8 @@ impl<K: CycleClock> Firmware<K> {
     }
 
     /// Clears latched faults at the next cycle: `RSTI 0` on every channel (status flags), the
-    /// motors hold their current positions again, the mode becomes [`Mode::Idle`]. A fault
+    /// motors hold their current positions again, the servo-power enable is raised again, the
+    /// mode becomes [`Mode::Idle`]. A fault
     /// whose cause persists is detected again in that cycle.
     ///
     /// # Errors
@@ -768,7 +779,16 @@ impl<K: CycleClock> Firmware<K> {
         if self.motors_off {
             self.rec.flags |= flags::MOTORS_OFF;
         }
+        if self.cfg.ports.servo_enable_line.is_some() && !self.servo_power {
+            self.rec.flags |= flags::SERVO_POWER_OFF;
+        }
         &self.rec
+    }
+
+    /// Whether the servo-power enable output is high (`false` when not fitted).
+    #[must_use]
+    pub const fn servo_power_enabled(&self) -> bool {
+        self.servo_power
     }
 
     // ------------------------------------------------------------------ boundary
@@ -788,6 +808,8 @@ impl<K: CycleClock> Firmware<K> {
             self.reaction = None;
             self.stuck = 0;
             self.hold_here(bus);
+            // the chips hold the current position again: power back on (explicit clear only)
+            self.set_servo_power(bus, true);
             self.mode = Mode::Idle;
         }
         if let Some(kind) = self.pending.stop.take() {
@@ -1600,7 +1622,9 @@ impl<K: CycleClock> Firmware<K> {
             }
         }
         if let Some(dio) = self.dio {
-            let lines = dio.read_inputs(bus);
+            // a line reads input OR latch: the firmware's own outputs (the servo-power
+            // enable) are masked out of the recorded inputs
+            let lines = dio.read_inputs(bus) & !self.dio_latch;
             self.rec.dio_inputs = lines;
             if let Some(m) = self.loss_of_track(lines) {
                 self.fault(bus, FaultKind::LossOfTrack, (m + 1) as f64);
@@ -1730,6 +1754,24 @@ impl<K: CycleClock> Firmware<K> {
         }
     }
 
+    /// Drives the servo-power enable output (one DIO port write when it changes; nothing when
+    /// not fitted). Allocates nothing.
+    fn set_servo_power<B: IoBus + ?Sized>(&mut self, bus: &mut B, on: bool) {
+        let (Some(dio), Some(line)) = (self.dio, self.cfg.ports.servo_enable_line) else {
+            return;
+        };
+        if on == self.servo_power {
+            return;
+        }
+        // the line is validated by `FirmwareConfig::validate` (0…31): cannot fail
+        if dio
+            .set_output_line(bus, &mut self.dio_latch, line, on)
+            .is_ok()
+        {
+            self.servo_power = on;
+        }
+    }
+
     fn motors_on(&mut self) {
         if self.motors_off {
             self.motors_off = false;
@@ -1758,6 +1800,10 @@ impl<K: CycleClock> Firmware<K> {
                 Reaction::AbruptStop => StopKind::Abrupt,
                 Reaction::MotorOff => StopKind::MotorOff,
             };
+            // the power path first: it does not depend on the LM628s taking the stop
+            if stop != StopKind::Smooth {
+                self.set_servo_power(bus, false);
+            }
             self.issue_stop(bus, stop);
         }
         self.motion = Motion::None;

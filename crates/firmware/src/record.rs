@@ -60,6 +60,9 @@ pub mod flags {
     pub const STOP_ISSUED: u32 = 1 << 6;
     /// The force-control path (slide/circle) is running.
     pub const PATH_RUNNING: u32 = 1 << 7;
+    /// The servo-power enable output (`PortMap::servo_enable_line`) is low: the power
+    /// stages are de-energised whatever the LM628s command.
+    pub const SERVO_POWER_OFF: u32 = 1 << 8;
 }
 
 /// Everything one cycle computed. Axis arrays are `[x, y, z]` in base axes (mm, N); in
@@ -132,7 +135,8 @@ pub struct StateRecord {
     pub velocity_word: [u32; 5],
     /// LM628 status bytes read back this cycle.
     pub lm628_status: [u32; 5],
-    /// The 32 DIO input lines read this cycle.
+    /// The 32 DIO input lines read this cycle (the firmware's own output lines, the
+    /// servo-power enable, masked out).
     pub dio_inputs: u32,
     /// Compute time in 8253 ticks (1.19318 MHz).
     pub compute_ticks: u32,

@@ -99,6 +99,17 @@ fn check(
             "{kind}: chip {ch} got no stop bit {bit:#x}"
         );
     }
+    // the servo-power enable (DIO line 8) drops in the detecting cycle on every abrupt stop
+    // and motor off, before the stop commands; a smooth stop keeps the power
+    let line = hal_isreg::dio::DEFAULT_SERVO_ENABLE_LINE;
+    let power_kept = kind.reaction() == Reaction::SmoothStop;
+    assert_eq!(fw.servo_power_enabled(), power_kept, "{kind}");
+    assert_eq!(plant.bus.dio().output_line(line), power_kept, "{kind}");
+    assert_eq!(
+        rec.flags & flags::SERVO_POWER_OFF == 0,
+        power_kept,
+        "{kind}"
+    );
     plant.advance(SAMPLE_NS);
     if kind.reaction() == Reaction::MotorOff {
         for ch in (0..5).filter(|&c| Some(c) != skip_chip) {
@@ -460,6 +471,15 @@ fn faults_latch_until_cleared_and_commands_are_refused_meanwhile() {
     let rec = plant.step(&mut fw);
     assert_eq!(rec.mode, Mode::Idle.code(), "{:?}", fw.fault_log().last());
     assert_eq!(rec.fault_bits, 0);
+    // …and the servo power is back on (the chips hold the current position first)
+    assert!(fw.servo_power_enabled());
+    assert!(
+        plant
+            .bus
+            .dio()
+            .output_line(hal_isreg::dio::DEFAULT_SERVO_ENABLE_LINE)
+    );
+    assert_eq!(rec.flags & flags::SERVO_POWER_OFF, 0);
     fw.command(cmd).unwrap();
     assert_eq!(plant.step(&mut fw).mode, Mode::JointPtp.code());
 }
@@ -556,4 +576,45 @@ fn the_compute_time_is_measured_with_the_8253() {
             );
         }
     }
+}
+
+#[test]
+fn the_servo_power_enable_is_raised_only_by_a_finished_start_up_and_validated() {
+    let line = hal_isreg::dio::DEFAULT_SERVO_ENABLE_LINE;
+    // a failed start-up (no boards on the bus) leaves the power off
+    let mut empty = hal_isreg::XtBus::with_defaults();
+    for ch in 0..6 {
+        if let Some(c) = empty.chip_mut(ch) {
+            c.set_busy_ns(u32::MAX);
+        }
+    }
+    let mut fw = Firmware::new(FirmwareConfig::thesis_5_2()).unwrap();
+    assert!(fw.startup(&mut empty).is_err());
+    assert!(!fw.servo_power_enabled());
+    assert!(!empty.dio().output_line(line));
+    // a finished one raises it
+    let (fw, plant) = started(FirmwareConfig::thesis_5_2());
+    assert!(fw.servo_power_enabled());
+    assert!(plant.bus.dio().output_line(line));
+    // a line that collides with a loss-of-track input, or without the DIO card: rejected
+    let mut cfg = FirmwareConfig::thesis_5_2();
+    cfg.ports.servo_enable_line = Some(2);
+    assert!(matches!(
+        Firmware::new(cfg),
+        Err(firmware::ConfigError::OutOfRange {
+            field: "ports.servo_enable_line",
+            ..
+        })
+    ));
+    cfg.ports.servo_enable_line = Some(32);
+    assert!(Firmware::new(cfg).is_err());
+    cfg.ports.servo_enable_line = Some(line);
+    cfg.ports.dio_base = None;
+    assert!(Firmware::new(cfg).is_err());
+    // not fitted: nothing is written, the flag is never set
+    let mut cfg = FirmwareConfig::thesis_5_2();
+    cfg.ports.servo_enable_line = None;
+    let (mut fw, mut plant) = started(cfg);
+    assert!(!plant.bus.dio().output_line(line));
+    assert_eq!(plant.step(&mut fw).flags & flags::SERVO_POWER_OFF, 0);
 }
