@@ -4,9 +4,17 @@
 //! A fault is injected **at a firmware cycle boundary** (after the plant has advanced to the
 //! cycle's time, before [`firmware::Firmware::cycle`]) into the place where it happens on the
 //! real machine: the A/D inputs or the A/D card (force sensor), the twin's resolver modules
-//! and encoder counters, the LM628 emulators, the bus (cycle time), the firmware's own command
-//! API (the validation path the iceoryx2 command service calls), the surface, and the MCAP
-//! writer. Everything else is the firmware's: detection, reaction, the fault log.
+//! and encoder counters, the LM628 emulators, the bus (cycle time), the iceoryx2 command
+//! service's validation path ([`crate::remote::handle`] with an [`crate::remote::Irb6CommandV1`],
+//! the same code a remote request meets, recorded in `/irb6/v0/commands` + `foxglove.Log`),
+//! the surface, and the MCAP writer. Everything else is the firmware's: detection, reaction,
+//! the fault log.
+//!
+//! Every abrupt stop and motor off also drops the firmware's **servo-power enable** (DIO line
+//! 8, `firmware::PortMap::servo_enable_line`, UNVERIFIED wiring) in the detecting cycle; the
+//! twin de-energises every power stage at the next plant tick, so the table's "energised
+//! after" column is 0 V and the reaction shows `servo power off +1` (cycles after the
+//! detection), whatever the LM628s still output.
 //!
 //! # Specified reactions
 //! | kind | injected as | detection (expected) | reaction |
@@ -25,10 +33,10 @@
 //! | `joint_blocked` | the joint jams (motor and load held) | `PositionError` when the following error reaches 2000 counts | motor off |
 //! | `lm628_command_error` | a stray data byte with no command | `CommandError` | abrupt stop |
 //! | `lm628_reset` | the chip's RST pulsed mid-run | `UnexpectedMotorOff` | motor off |
-//! | `lm628_busy_stuck` | the chip's busy flag stays set (4.3 s per command) | `BusTimeout` | motor off (best effort: the hung chip keeps its last trajectory) |
+//! | `lm628_busy_stuck` | the chip's busy flag stays set (4.3 s per command) | `BusTimeout` | motor off; the hung chip keeps its last trajectory on its DAC, but the servo-power enable (not through the chip) de-energises every stage within one cycle |
 //! | `cycle_overrun` | the bus slowed to `io_cycle_ns` per access for `cycles` cycles | `CycleOverrun` | smooth stop |
-//! | `setpoint_nan` | `set_force_reference_n([0, 0, NaN])` | rejected at once (`NonFinite`) | continue with the old reference |
-//! | `setpoint_out_of_range` | `set_force_reference_n([0, 0, force_n])` | rejected at once (`OutOfRange`, beyond the force limit) | continue with the old reference |
+//! | `setpoint_nan` | command-service request `SET_FORCE_AXES (0, 0, NaN)` through [`crate::remote::handle`] | rejected at once (`NonFinite`), request + reason in `/irb6/v0/commands` and the log | continue with the old reference |
+//! | `setpoint_out_of_range` | `SET_FORCE_AXES (0, 0, force_n)` through [`crate::remote::handle`] | rejected at once (`OutOfRange`, beyond the firmware's force limit, the service's limit too) | continue with the old reference |
 //! | `surface_edge` | the table ends under the tool | contact lost (flag); the firmware re-approaches | continue (approach) |
 //! | `stiffness_change` | the table's stiffness × `factor` | none needed: the adaptive law re-converges | continue |
 //! | `recording_disk_full` / `recording_write_error` | the MCAP sink fails every write from the fault on | the recorder's writer thread stops ([`crate::record::Recorder::writer_failed`]) | the robot continues; the run reports the recording error naming the file |
@@ -867,6 +875,18 @@ pub struct FaultOutcome {
     pub max_abs_dac_v: f64,
     /// Largest |DAC| from two cycles after the detection on, V (0 V expected after motor off).
     pub max_abs_dac_after_reaction_v: f64,
+    /// Cycles from the detection until every servo power stage of the twin is de-energised
+    /// (the firmware's servo-power enable line, or the loss-of-track comparators), if they were.
+    pub power_off_latency_cycles: Option<usize>,
+    /// Largest |DAC| of a stage that is still energised, from one cycle after the detection
+    /// on, V: what can still drive a motor (0 V once the enable line is down, even when a hung
+    /// LM628 keeps its DAC output).
+    pub max_abs_energised_dac_after_v: f64,
+    /// The command service's `/irb6/v<i>/commands` message of an injected setpoint is in the
+    /// file, marked rejected, with its reason.
+    pub command_recorded: bool,
+    /// The `foxglove.Log` line "command #… rejected: …" is in the file.
+    pub command_logged: bool,
     /// Any non-finite DAC voltage or state-record value after the injection.
     pub any_nan: bool,
     /// Cycles the loop produced.
@@ -922,8 +942,11 @@ impl FaultOutcome {
                     s.push_str(" → ");
                     s.push_str(reaction_name(top));
                 }
-                if self.motors_off_after {
-                    s.push_str(" (motors off)");
+                match (self.motors_off_after, self.power_off_latency_cycles) {
+                    (true, Some(l)) => s.push_str(&format!(" (motors off, servo power off +{l})")),
+                    (false, Some(l)) => s.push_str(&format!(" (servo power off +{l})")),
+                    (true, None) => s.push_str(" (motors off)"),
+                    (false, None) => {}
                 }
                 s
             }
@@ -961,15 +984,18 @@ fn allowed_latency(inj: &Injection, post_cycles: usize) -> usize {
     }
 }
 
-/// Reads a (possibly truncated) MCAP file: the `run_seq` of every state message and every
-/// log message text, until the first read error.
-fn read_back(path: &Path) -> (Vec<u64>, Vec<String>) {
+/// What [`read_back`] finds: state `run_seq`s, log texts, command messages.
+type ReadBack = (Vec<u64>, Vec<String>, Vec<serde_json::Value>);
+
+/// Reads a (possibly truncated) MCAP file: the `run_seq` of every state message, every
+/// log message text and every `/commands` message, until the first read error.
+fn read_back(path: &Path) -> ReadBack {
     let Ok(buf) = std::fs::read(path) else {
-        return (Vec::new(), Vec::new());
+        return (Vec::new(), Vec::new(), Vec::new());
     };
-    let (mut seqs, mut logs) = (Vec::new(), Vec::new());
+    let (mut seqs, mut logs, mut commands) = (Vec::new(), Vec::new(), Vec::new());
     let Ok(stream) = mcap::MessageStream::new(&buf) else {
-        return (seqs, logs);
+        return (seqs, logs, commands);
     };
     for m in stream {
         let Ok(m) = m else { break };
@@ -978,11 +1004,27 @@ fn read_back(path: &Path) -> (Vec<u64>, Vec<String>) {
         };
         if m.channel.topic.ends_with("/state") {
             seqs.push(v["run_seq"].as_u64().unwrap_or(u64::MAX));
+        } else if m.channel.topic.ends_with("/commands") {
+            commands.push(v);
         } else if let Some(s) = v["message"].as_str() {
             logs.push(s.to_owned());
         }
     }
-    (seqs, logs)
+    (seqs, logs, commands)
+}
+
+/// The command-service request of an injected setpoint: `SET_FORCE_AXES` with the reference
+/// `(0, 0, fz_n)`, sequence number `seq` (the run cycle of the injection).
+#[must_use]
+pub fn setpoint_request(seq: u64, fz_n: f64) -> crate::remote::Irb6CommandV1 {
+    let mut values = [0.0; 10];
+    values[2] = fz_n;
+    crate::remote::Irb6CommandV1 {
+        seq,
+        kind: crate::remote::kind::SET_FORCE_AXES,
+        arg: 0,
+        values,
+    }
 }
 
 fn unique_service(tag: &str) -> String {
@@ -1080,6 +1122,8 @@ pub fn run_faults(
     let mut k = b.history.len();
     let mut live_failed_at_kill = 0;
     let mut fault_logged_any = false;
+    // the last record before the cycle boundary (what the command service sees)
+    let mut last_rec = b.history.last().map_or_else(|| *b.fw.record(), |h| h.0);
     while k < end_cycle {
         let t = k as f64 * dt;
         let t_ns = b.t_start_ns + k as u64 * b.period_ns;
@@ -1088,6 +1132,7 @@ pub fn run_faults(
         // ---- the cycle boundary: new injections
         while pending.first().is_some_and(|s| s.time_s <= t + 1e-9) {
             let spec = pending.remove(0);
+            let mut command_event: Option<crate::remote::CommandEvent> = None;
             let mut frozen_v = [0.0; 4];
             for (ch, v) in frozen_v.iter_mut().enumerate() {
                 *v = b.twin.bus().adc().input_v(ch);
@@ -1110,6 +1155,10 @@ pub fn run_faults(
                 motors_off_after: false,
                 max_abs_dac_v: 0.0,
                 max_abs_dac_after_reaction_v: 0.0,
+                power_off_latency_cycles: None,
+                max_abs_energised_dac_after_v: 0.0,
+                command_recorded: false,
+                command_logged: false,
                 any_nan: false,
                 cycles_total: 0,
                 recorded_cycles: 0,
@@ -1184,15 +1233,29 @@ pub fn run_faults(
                         Injection::SetpointOutOfRange { force_n } => force_n,
                         _ => f64::NAN,
                     };
-                    // the command service's validation path: the firmware's online change
-                    match b.fw.set_force_reference_n([0.0, 0.0, fz]) {
-                        Ok(()) => msg.push_str(": ACCEPTED by the firmware"),
+                    // exactly what a remote process's request meets: the command service's
+                    // `handle` (validate against the limits, then apply) at the cycle
+                    // boundary, recorded like the server records it
+                    let request = setpoint_request(k as u64, fz);
+                    let limits = crate::remote::CommandLimits::from_firmware(b.fw.config());
+                    let outcome = crate::remote::handle(&mut b.fw, &last_rec, &limits, &request);
+                    match &outcome {
+                        Ok(c) => msg.push_str(&format!(
+                            ": ACCEPTED by the command service: {}",
+                            crate::remote::Describe(c)
+                        )),
                         Err(e) => {
                             out.rejection = Some(e.to_string());
                             out.detected_cycle = Some(k);
-                            msg.push_str(&format!(": rejected by the firmware: {e}"));
+                            msg.push_str(&format!(": rejected by the command service: {e}"));
                         }
                     }
+                    command_event = Some(crate::remote::CommandEvent {
+                        request,
+                        received_run_seq: (k as u64).saturating_sub(1),
+                        time_s: last_rec.time_s,
+                        outcome,
+                    });
                 }
                 Injection::SurfaceEdge => *b.twin.surface_mut() = None,
                 Injection::StiffnessChange { factor } => {
@@ -1235,6 +1298,9 @@ pub fn run_faults(
                     !matches!(spec.injection.expected(), Expected::Continue),
                     &msg,
                 );
+            }
+            if let Some(ev) = command_event.take() {
+                recorder.command(&ev);
             }
             active.push(Active {
                 spec,
@@ -1289,7 +1355,9 @@ pub fn run_faults(
         }
         // ---- the firmware cycle
         let rec = *b.fw.cycle(b.twin.bus_mut());
-        let contact = b.twin.state().contact.normal_n;
+        last_rec = rec;
+        let plant = b.twin.state();
+        let contact = plant.contact.normal_n;
         recorder.cycle(&rec, contact);
         if let Some(p) = publisher.as_mut() {
             p.cycle(&rec, contact);
@@ -1321,10 +1389,18 @@ pub fn run_faults(
                     o.detected_cycle = Some(k);
                 }
             }
-            for &v in &dac {
+            for (i, &v) in dac.iter().enumerate() {
                 o.max_abs_dac_v = o.max_abs_dac_v.max(v.abs());
                 if o.detected_cycle.is_some_and(|d| k >= d + 2) {
                     o.max_abs_dac_after_reaction_v = o.max_abs_dac_after_reaction_v.max(v.abs());
+                }
+                if plant.servo_on[i] && o.detected_cycle.is_some_and(|d| k > d) {
+                    o.max_abs_energised_dac_after_v = o.max_abs_energised_dac_after_v.max(v.abs());
+                }
+            }
+            if let Some(d) = o.detected_cycle {
+                if o.power_off_latency_cycles.is_none() && plant.servo_on.iter().all(|&on| !on) {
+                    o.power_off_latency_cycles = Some(k - d);
                 }
             }
             if o.detected_cycle.is_some_and(|d| k == d + 2) {
@@ -1343,7 +1419,7 @@ pub fn run_faults(
     drop(subscriber);
     recorder.end_variant(0, Ok(k));
     let rec_result = recorder.finish();
-    let (seqs, logs) = read_back(&path);
+    let (seqs, logs, commands) = read_back(&path);
     let post_cycles =
         end_cycle.saturating_sub(outcomes.iter().map(|o| o.injected_cycle).max().unwrap_or(0));
     let first_fw_cycle = b.history.first().map_or(0, |(r, _)| r.cycle);
@@ -1367,6 +1443,17 @@ pub fn run_faults(
             .any(|l| l.contains("fault injected") && l.contains(o.spec.injection.name()));
         o.fault_logged = fault_logged_any && logs.iter().any(|l| l.starts_with("fault bits"));
         o.contact_lost_logged = logs.iter().any(|l| l.starts_with("contact z lost"));
+        let seq = o.injected_cycle as u64;
+        o.command_recorded = commands.iter().any(|c| {
+            c["seq"].as_u64() == Some(seq)
+                && c["accepted"] == serde_json::Value::Bool(false)
+                && c["reason"]
+                    .as_str()
+                    .is_some_and(|r| o.rejection.as_deref() == Some(r))
+        });
+        o.command_logged = logs
+            .iter()
+            .any(|l| l.starts_with(&format!("command #{seq} rejected: ")));
         if let Err(e) = &rec_result {
             o.recording_error = Some(e.to_string());
         }
@@ -1422,10 +1509,29 @@ fn judge(o: &mut FaultOutcome, post_cycles: usize, live_failures_after_kill: Opt
             if kind.reaction() == Reaction::MotorOff && !o.motors_off_after {
                 notes.push("motors not flagged off".into());
             }
+            // an abrupt stop or motor off drops the servo-power enable in the detecting
+            // cycle: every stage is de-energised at the next cycle, nothing drives a motor
+            if o.reaction.is_some_and(|r| r >= Reaction::AbruptStop) {
+                if o.power_off_latency_cycles.is_none_or(|l| l > 1) {
+                    notes.push(format!(
+                        "servo power off after {:?} cycles (allowed 1)",
+                        o.power_off_latency_cycles
+                    ));
+                }
+                if o.max_abs_energised_dac_after_v > 0.0 {
+                    notes.push(format!(
+                        "an energised stage still sees {:.3} V",
+                        o.max_abs_energised_dac_after_v
+                    ));
+                }
+            }
         }
         Expected::Rejected => {
             if o.rejection.is_none() || lat != Some(0) {
                 notes.push("the command was not rejected at once".into());
+            }
+            if !o.command_recorded || !o.command_logged {
+                notes.push("the rejected command is not in the MCAP (/commands + log)".into());
             }
             if o.final_mode == Mode::Fault.code() {
                 notes.push("ended in Fault".into());
@@ -1540,12 +1646,12 @@ fn fmt_opt<T: std::fmt::Display>(x: Option<T>) -> String {
 pub fn report_markdown(outcomes: &[FaultOutcome], dt_s: f64) -> String {
     use std::fmt::Write as _;
     let mut s = String::from(
-        "| fault | injected at s | detected at s | latency cycles | detected | expected | reaction | recorded | data lost before fault | max abs DAC V | after reaction V | NaN | pass |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| fault | injected at s | detected at s | latency cycles | detected | expected | reaction | recorded | data lost before fault | max abs DAC V | after reaction V | energised after V | NaN | pass |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for o in outcomes {
         let _ = writeln!(
             s,
-            "| {} | {:.4} | {} | {} | {} | {} | {} | {}/{} cycles{}{} | {} | {:.3} | {:.3} | {} | {} |",
+            "| {} | {:.4} | {} | {} | {} | {} | {} | {}/{} cycles{}{}{} | {} | {:.3} | {:.3} | {:.3} | {} | {} |",
             o.spec.injection.name(),
             o.injected_at_s,
             fmt_opt(o.detected_cycle.map(|c| format!("{:.4}", c as f64 * dt_s))),
@@ -1563,6 +1669,11 @@ pub fn report_markdown(outcomes: &[FaultOutcome], dt_s: f64) -> String {
                 ""
             },
             if o.fault_logged { ", fault logged" } else { "" },
+            if o.command_recorded && o.command_logged {
+                ", command + log"
+            } else {
+                ""
+            },
             if o.all_cycles_before_fault_recorded {
                 "no"
             } else {
@@ -1570,6 +1681,7 @@ pub fn report_markdown(outcomes: &[FaultOutcome], dt_s: f64) -> String {
             },
             o.max_abs_dac_v,
             o.max_abs_dac_after_reaction_v,
+            o.max_abs_energised_dac_after_v,
             if o.any_nan { "YES" } else { "no" },
             if o.pass {
                 "yes".to_owned()
@@ -1586,13 +1698,13 @@ pub fn report_markdown(outcomes: &[FaultOutcome], dt_s: f64) -> String {
 pub fn report_csv(outcomes: &[FaultOutcome], dt_s: f64) -> String {
     use std::fmt::Write as _;
     let mut s = String::from(
-        "fault,injected_at_s,detected_at_s,latency_cycles,detected,expected,reaction,recorded_cycles,cycles_total,injection_logged,fault_logged,data_lost_before_fault,max_abs_dac_v,max_abs_dac_after_reaction_v,any_nan,recording_error,pass,notes\n",
+        "fault,injected_at_s,detected_at_s,latency_cycles,detected,expected,reaction,recorded_cycles,cycles_total,injection_logged,fault_logged,data_lost_before_fault,max_abs_dac_v,max_abs_dac_after_reaction_v,max_abs_energised_dac_after_v,power_off_latency_cycles,command_recorded,any_nan,recording_error,pass,notes\n",
     );
     let q = |x: &str| format!("\"{}\"", x.replace('"', "'"));
     for o in outcomes {
         let _ = writeln!(
             s,
-            "{},{:.6},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{},{},{},{}",
+            "{},{:.6},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{},{},{},{},{},{}",
             o.spec.injection.name(),
             o.injected_at_s,
             o.detected_cycle
@@ -1608,6 +1720,10 @@ pub fn report_csv(outcomes: &[FaultOutcome], dt_s: f64) -> String {
             !o.all_cycles_before_fault_recorded,
             o.max_abs_dac_v,
             o.max_abs_dac_after_reaction_v,
+            o.max_abs_energised_dac_after_v,
+            o.power_off_latency_cycles
+                .map_or(String::new(), |l| l.to_string()),
+            o.command_recorded && o.command_logged,
             o.any_nan,
             q(o.recording_error.as_deref().unwrap_or("")),
             o.pass,

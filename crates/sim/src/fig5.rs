@@ -37,6 +37,8 @@ pub(crate) fn firmware_twin_config(
     tc.robot = robot.clone();
     tc.seed = seed;
     tc.plant_tick_ns = (fs.plant_dt_s * 1e9).round() as u64;
+    // the firmware drives the servo-power enable (firmware::PortMap default)
+    tc.servo_enable_line = Some(hal_isreg::dio::DEFAULT_SERVO_ENABLE_LINE);
     Ok(tc)
 }
 

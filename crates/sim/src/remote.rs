@@ -337,7 +337,9 @@ impl std::error::Error for Rejection {}
 /// The accepted intervals of [`validate`] (inclusive; documented defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommandLimits {
-    /// `|fR|` per axis at most (default: the firmware's force limit, 150 N), N.
+    /// `|fR|` per axis at most (default: the firmware's force limit
+    /// `firmware::SupervisorLimits::force_limit_n`, 150 N, which also bounds the firmware's own
+    /// reference-force check; [`CommandLimits::from_firmware`] follows a configured one), N.
     pub force_limit_n: f64,
     /// `M` interval, N·s²/mm (default 0.01 … 100).
     pub mass_n_s2_per_mm: (f64, f64),
@@ -358,7 +360,8 @@ pub struct CommandLimits {
 impl Default for CommandLimits {
     fn default() -> Self {
         Self {
-            force_limit_n: 150.0,
+            // one source of truth: the firmware supervisor's default force limit
+            force_limit_n: firmware::SupervisorLimits::default().force_limit_n,
             mass_n_s2_per_mm: (0.01, 100.0),
             damping_n_s_per_mm: (0.0, 1000.0),
             stiffness_n_per_mm: (0.01, 1000.0),

@@ -9,6 +9,11 @@
 //!   `resolver::LossOfTrackComparator`: same behaviour, without a `libm::round` per step), whose
 //!   `counts_delta` is added to the LM628's position counter; its loss-of-track comparator
 //!   switches the servo amplifier off (latched) and raises the DIO line the firmware watches.
+//! * **Servo-power enable** (optional, [`TwinConfig::servo_enable_line`]; UNVERIFIED wiring,
+//!   `hal_isreg::dio`): the DIO output line in series with the comparators' cut-off. While
+//!   the firmware holds it low every power stage is off (no torque: the motor coasts against
+//!   its friction and load, whatever its LM628's DAC says); raising it again re-energises the
+//!   stages whose comparator has not tripped. Read once per plant tick.
 //! * **Mechanics** (every `mechanics_period_ns`, default 500 µs = 2 kHz): load angles (motor radians) →
 //!   joint angles (`kinematics::Irb6::motor_deg_to_joint_rad`) → tool pose and 6×5 Jacobian →
 //!   `∂p/∂M` (3×5, mm per motor rad, through a central difference of the motor→joint map;
@@ -70,6 +75,11 @@ pub struct TwinConfig {
     pub tip_mass_kg: f64,
     /// DIO line of each motor's loss-of-track signal (active high).
     pub loss_of_track_lines: [u8; 5],
+    /// DIO **output** line that enables the servo power stages (`None` = no enable relay:
+    /// the stages are on unless their comparator trips, the thesis's machine). With `Some`,
+    /// the stages start de-energised and follow the line (the firmware raises it after its
+    /// start-up: `firmware::PortMap::servo_enable_line`).
+    pub servo_enable_line: Option<u8>,
     /// Noise seed.
     pub seed: u64,
 }
@@ -101,6 +111,7 @@ impl TwinConfig {
             jr3,
             jr3_base_aligned: true,
             loss_of_track_lines: [0, 1, 2, 3, 4],
+            servo_enable_line: None,
             seed: 1,
         })
     }
@@ -165,6 +176,12 @@ pub struct Twin {
     resolver_gain: [Option<(f64, f64)>; 5],
     /// peak stator amplitude `R·A` of a healthy module, V
     resolver_peak_v: f64,
+    /// the servo-power enable output line, if wired
+    enable_line: Option<u8>,
+    /// the enable line's state at the last plant tick
+    power_enabled: bool,
+    /// the loss-of-track comparator of each module has cut its stage (latched)
+    los_tripped: [bool; 5],
 }
 
 /// Distance from the surface below which the contact is evaluated every plant tick, mm. Far
@@ -252,7 +269,20 @@ impl Twin {
             t_ns: 0,
             resolver_gain: [None; 5],
             resolver_peak_v: cfg.resolver.resolver.signal_peak_v(),
+            enable_line: cfg.servo_enable_line,
+            power_enabled: cfg.servo_enable_line.is_none(),
+            los_tripped: [false; 5],
         };
+        if let Some(line) = cfg.servo_enable_line {
+            if line >= hal_isreg::dio::DIO_LINES || cfg.loss_of_track_lines.contains(&line) {
+                return Err(bad(
+                    "servo_enable_line must be a DIO line 0…31 other than the loss-of-track lines",
+                ));
+            }
+            for a in &mut t.axes {
+                a.set_enabled(false);
+            }
+        }
         t.update_mechanics()?;
         t.update_jr3();
         Ok(t)
@@ -284,6 +314,13 @@ impl Twin {
     /// The motor axes, mutable (fault injection: a jammed joint, [`MotorAxis::set_blocked`]).
     pub fn axes_mut(&mut self) -> &mut [MotorAxis; 5] {
         &mut self.axes
+    }
+
+    /// Whether the servo-power enable line lets the power stages on (always `true` when no
+    /// enable line is wired), as of the last plant tick.
+    #[must_use]
+    pub const fn servo_power_enabled(&self) -> bool {
+        self.power_enabled
     }
 
     /// The surface, mutable (fault injection: a stiffness change, the table ending). A change
@@ -417,6 +454,15 @@ impl Twin {
             .map_or_else(Contact::default, |s| s.contact_with_stick(&p, &v));
         let mut f = self.contact.force_on_tool_n;
         f[2] -= self.tip_mass_kg * G_M_S2;
+        if let Some(line) = self.enable_line {
+            let on = self.bus.dio().output_line(line);
+            if on != self.power_enabled {
+                self.power_enabled = on;
+                for k in 0..5 {
+                    self.axes[k].set_enabled(on && !self.los_tripped[k]);
+                }
+            }
+        }
         for k in 0..5 {
             let tau = (self.dp_dm[0][k] * f[0] + self.dp_dm[1][k] * f[1] + self.dp_dm[2][k] * f[2])
                 * 1e-3;
@@ -446,12 +492,14 @@ impl Twin {
                         err -= core::f64::consts::TAU * (err / core::f64::consts::TAU).round();
                     }
                     let on = self.comparators[k].update(out.velocity_rps, err);
-                    if !on && self.axes[k].enabled() {
+                    if !on && !self.los_tripped[k] {
+                        self.los_tripped[k] = true;
                         self.axes[k].set_enabled(false);
                         self.bus.dio_mut().set_input_line(self.lines[k], true);
                     }
                 }
                 Err(_) => {
+                    self.los_tripped[k] = true;
                     self.axes[k].set_enabled(false);
                     self.bus.dio_mut().set_input_line(self.lines[k], true);
                 }

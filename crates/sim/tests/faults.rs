@@ -82,6 +82,17 @@ fn firmware_fault(o: &FaultOutcome, kind: FaultKind, max_latency: usize, value: 
     if kind.reaction() == Reaction::MotorOff {
         assert!(o.motors_off_after);
     }
+    // abrupt stop / motor off: the servo-power enable drops in the detecting cycle, so every
+    // power stage is de-energised at the next cycle and nothing drives a motor any more
+    if o.reaction.unwrap() >= Reaction::AbruptStop {
+        assert_eq!(o.power_off_latency_cycles, Some(1), "{kind}: {o:?}");
+        assert_eq!(o.max_abs_energised_dac_after_v, 0.0, "{kind}");
+    } else {
+        assert_eq!(
+            o.power_off_latency_cycles, None,
+            "{kind}: a smooth stop keeps the power"
+        );
+    }
 }
 
 fn continued(o: &FaultOutcome) {
@@ -97,7 +108,10 @@ fn sensor_nan_reads_as_an_open_input_and_stops_abruptly() {
     assert!(bus.adc_mut().set_input_v(2, f64::NAN).is_err());
     let o = run("sensor_nan");
     firmware_fault(&o, FaultKind::SensorSaturated, 0, Some(2.0));
-    assert!(o.max_abs_dac_after_reaction_v < 0.2);
+    // the servo power is off one cycle later: the chips' DACs (abrupt stop, holding the
+    // position the coasting motor leaves) drive nothing
+    assert!(o.max_abs_dac_after_reaction_v <= 10.0);
+    assert_eq!(o.max_abs_energised_dac_after_v, 0.0);
 }
 
 #[test]
@@ -232,8 +246,18 @@ fn a_hung_lm628_times_out_and_the_others_are_switched_off() {
     let o = run("lm628_busy_stuck");
     firmware_fault(&o, FaultKind::BusTimeout, 0, Some(0.0));
     // the hung chip cannot take the motor-off command: its DAC keeps its last output
-    // (bounded by what it was; docs/errata/firmware.md)
+    // (bounded by what it was; docs/errata/firmware.md §14) …
+    assert!(o.max_abs_dac_after_reaction_v > 0.0, "{o:?}");
     assert!(o.max_abs_dac_after_reaction_v <= o.max_abs_dac_v);
+    // … but the servo-power enable does not go through the chip: every stage is off one
+    // cycle after the detection, so that DAC drives nothing
+    assert_eq!(o.power_off_latency_cycles, Some(1));
+    assert_eq!(o.max_abs_energised_dac_after_v, 0.0);
+    assert!(
+        o.reaction_text().contains("servo power off +1"),
+        "{}",
+        o.reaction_text()
+    );
 }
 
 #[test]
@@ -243,12 +267,22 @@ fn a_cycle_overrun_is_a_smooth_stop() {
 
 #[test]
 fn bad_setpoints_from_the_command_api_are_rejected_with_a_reason() {
+    // through the command service's `handle`: its rejection text, and the request recorded
+    // in /irb6/v0/commands (accepted = false, the same reason) + a foxglove.Log line
     let o = run("setpoint_nan");
-    assert!(o.rejection.as_deref().unwrap().contains("finite"), "{o:?}");
+    assert_eq!(
+        o.rejection.as_deref(),
+        Some("`fr_z_n` = NaN is not finite"),
+        "{o:?}"
+    );
+    assert!(o.command_recorded && o.command_logged, "{o:?}");
     continued(&o);
     let o = run("setpoint_out_of_range");
-    let r = o.rejection.as_deref().unwrap();
-    assert!(r.contains("-1000") && r.contains("150"), "{r}");
+    assert_eq!(
+        o.rejection.as_deref(),
+        Some("`fr_z_n` = -1000 is outside [-150, 150]")
+    );
+    assert!(o.command_recorded && o.command_logged, "{o:?}");
     continued(&o);
 }
 
@@ -402,4 +436,38 @@ fn a_scenario_with_two_faults_judges_each_in_its_own_window() {
     assert!(b.pass, "{b:?}");
     assert_eq!(b.detected_kind, Some(FaultKind::ForceLimit));
     assert_eq!(b.recorded_cycles, b.cycles_total);
+}
+
+#[test]
+fn the_command_service_and_the_firmware_agree_on_the_reference_force_range() {
+    // one source of truth: the service's default limit is the firmware supervisor's
+    let fw_default = firmware::SupervisorLimits::default().force_limit_n;
+    assert_eq!(
+        sim::remote::CommandLimits::default().force_limit_n,
+        fw_default
+    );
+    let mut fw = base().firmware().clone();
+    assert_eq!(fw.mode(), Mode::Force3Axis);
+    let limits = sim::remote::CommandLimits::from_firmware(fw.config());
+    assert_eq!(limits.force_limit_n, fw.config().limits.force_limit_n);
+    let lim = limits.force_limit_n;
+    for fz in [
+        0.0,
+        -40.0,
+        lim,
+        -lim,
+        lim * (1.0 + 1e-12),
+        -lim * (1.0 + 1e-12),
+        -1000.0,
+        f64::NAN,
+        f64::INFINITY,
+    ] {
+        let req = sim::faults::setpoint_request(1, fz);
+        let service = sim::remote::validate(&req, &limits).is_ok();
+        let firmware = fw.set_force_reference_n([0.0, 0.0, fz]).is_ok();
+        assert_eq!(
+            service, firmware,
+            "fz = {fz} N: service {service}, firmware {firmware}"
+        );
+    }
 }
