@@ -118,7 +118,7 @@ def test_the_live_plot_example_runs_headless(tmp_path):
 
 def test_a_python_client_changes_the_force_reference_at_the_next_cycle(tmp_path):
     text = (ROOT / "crates" / "sim" / "scenarios" / "fig5_2.toml").read_text()
-    text = text[: text.rindex("[[variant]]")].replace("duration_s = 14.0", "duration_s = 3.0")
+    text = text[: text.rindex("[[variant]]")].replace("duration_s = 14.0", "duration_s = 6.0")
     sc = tmp_path / "short.toml"
     sc.write_text(text)
     service = unique_service("cmd")

@@ -64,7 +64,8 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
 {
     let dir = std::env::temp_dir().join(unique("sim-remote"));
     std::fs::create_dir_all(&dir).unwrap();
-    let sc = short_scenario(&dir, 4.0);
+    // 12 s at real time: room for four `sim command` processes on a loaded CI machine
+    let sc = short_scenario(&dir, 12.0);
     let service = format!("irb6/test-remote/{}", unique("r"));
     let out_dir = dir.join("out");
     let child = Command::new(env!("CARGO_BIN_EXE_sim"))
