@@ -98,10 +98,16 @@ fn leaky_step(integral: f64, rate: f64, sigma_per_s: f64, dt_s: f64) -> f64 {
     if sigma_per_s == 0.0 {
         integral + rate * dt_s
     } else {
-        let x = -sigma_per_s * dt_s;
-        // (1 − e^{−σΔt})/σ without cancellation for small σΔt
-        exp(x) * integral + (-exp_m1(x) / sigma_per_s) * rate
+        leaky_step_sigma(integral, rate, sigma_per_s, dt_s)
     }
+}
+
+/// The `σ > 0` branch of [`leaky_step`], kept out of line so the thesis path stays small.
+#[inline(never)]
+fn leaky_step_sigma(integral: f64, rate: f64, sigma_per_s: f64, dt_s: f64) -> f64 {
+    let x = -sigma_per_s * dt_s;
+    // (1 − e^{−σΔt})/σ without cancellation for small σΔt
+    exp(x) * integral + (-exp_m1(x) / sigma_per_s) * rate
 }
 
 /// The six adaptive gains and two weights of (3.38) and `q = wp ε + wd ε̇`.
