@@ -18,6 +18,15 @@ if [ -z "${SKIP_INSTALL:-}" ]; then
   python3 -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt
 fi
 
+# A clean run needs about 5 GB under the target dir (debug 2.8 GB, release 1.2 GB, measured
+# 2026-12-13); say so up front rather than fail in a linker with ENOSPC.
+mkdir -p "$CARGO_TARGET_DIR"
+free_mb=$(df -Pm "$CARGO_TARGET_DIR" | awk 'NR==2 {print $4}')
+echo "target dir: $CARGO_TARGET_DIR (${free_mb} MB free on its disk)"
+if [ "${free_mb:-0}" -lt 6000 ]; then
+  echo "warning: less than 6 GB free; a clean build may run out of disk" >&2
+fi
+
 step "format"
 cargo fmt --all -- --check
 
@@ -55,4 +64,5 @@ if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
   python3 -m pytest -q tests/python
 fi
 
+echo "target dir size: $(du -sh "$CARGO_TARGET_DIR" 2>/dev/null | cut -f1)"
 step "all checks passed"
