@@ -13,7 +13,8 @@
 //! │   ├── ForceControlConfigError  invalid controller / filter configuration
 //! │   └── ForceControlFault        a rejected set-point (non-finite)
 //! └── SimError                   any failure of the simulator crate
-//!     └── ScenarioError          unknown / unreadable / invalid scenario or field change
+//!     ├── ScenarioError          unknown / unreadable / invalid scenario or field change
+//!     └── IdentificationError    an ARX identification refused (orders, data, conditioning)
 //! ```
 
 use kinematics::{DescriptionError as KinDescError, KinematicsError as KinError};
@@ -104,6 +105,15 @@ pyo3::create_exception!(
      the file, line, field, value and unit)."
 );
 
+pyo3::create_exception!(
+    irb6,
+    IdentificationError,
+    SimError,
+    "An ARX identification was refused: invalid orders, too short a record, a zero regressor \
+     column, an ill-conditioned least-squares problem or a bad validation fraction (the \
+     message says which, with the values)."
+);
+
 /// The Python exception of a kinematics error, with `prefix` (e.g. `"row 3: "`) before the
 /// Rust message.
 pub fn kin_err(e: KinError, prefix: &str) -> PyErr {
@@ -165,5 +175,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ForceControlFault", py.get_type::<ForceControlFault>())?;
     m.add("SimError", py.get_type::<SimError>())?;
     m.add("ScenarioError", py.get_type::<ScenarioError>())?;
+    m.add("IdentificationError", py.get_type::<IdentificationError>())?;
     Ok(())
 }

@@ -552,7 +552,12 @@ pub fn fault_names(flags: u8) -> Vec<&'static str> {
         .collect()
 }
 
-fn f64_vec(obj: &Bound<'_, PyAny>, name: &str, len: Option<usize>) -> PyResult<Vec<f64>> {
+/// `obj` as a `(N,)` (or `(len,)`) float64 vector; anything else is an `InputError`.
+pub(crate) fn f64_vec(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    len: Option<usize>,
+) -> PyResult<Vec<f64>> {
     let a = as_f64(obj, name)?;
     if a.ndim() != 1 || len.is_some_and(|l| a.len() != l) {
         return Err(InputError::new_err(format!(

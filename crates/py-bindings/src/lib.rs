@@ -21,6 +21,8 @@
 //! - [`simpy::Scenario`]: the simulator (`crates/sim`): load by name or path, change any
 //!   field (re-validated), `run()` with the GIL released → traces as numpy arrays, the CLI's
 //!   metrics JSON and the files the CLI writes (CSV traces, PNG plots, `metrics.json`).
+//! - [`ident`]: `identify_arx` (ARX least squares of `sim::identify`) and `excite_joint`
+//!   (a step or chirp experiment on one LM628 channel of the twin), as `sim identify` runs.
 //! - One exception class per error family ([`errors`]).
 //!
 //! The batch engine [`par::par_rows`] is plain Rust and is what the criterion bench measures:
@@ -42,6 +44,7 @@
 pub mod array;
 pub mod errors;
 pub mod force;
+pub mod ident;
 pub mod kin;
 pub mod par;
 pub mod simpy;
@@ -62,5 +65,6 @@ fn _irb6(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kin::rotation_to_rpy, m)?)?;
     force::register(m)?;
     simpy::register(m)?;
+    ident::register(m)?;
     Ok(())
 }

@@ -10,7 +10,8 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use crate::errors::{ScenarioError, SimError as PySimError};
 
-fn sim_err(e: &sim::SimError) -> PyErr {
+/// The Python exception of a simulator error (`ScenarioError` for scenario problems).
+pub(crate) fn sim_err(e: &sim::SimError) -> PyErr {
     match e {
         sim::SimError::Io { .. }
         | sim::SimError::Parse { .. }

@@ -768,13 +768,19 @@ pub fn read_csv(path: &Path) -> Result<IoData, IdentifyError> {
     })
 }
 
-/// Writes `data` as CSV (`time_s,<input>,<output>`), readable by [`read_csv`].
+/// Writes `data` as CSV (`time_s,<input>,<output>`), readable by [`read_csv`]. A comma in a
+/// label is written as `;` (the header must keep three fields).
 ///
 /// # Errors
 /// [`SimError::Output`] if the file cannot be written.
 pub fn write_csv(data: &IoData, path: &Path) -> Result<(), SimError> {
     use std::fmt::Write as _;
-    let mut s = format!("time_s,{},{}\n", data.input_label, data.output_label);
+    let label = |l: &str| l.replace(',', ";");
+    let mut s = format!(
+        "time_s,{},{}\n",
+        label(&data.input_label),
+        label(&data.output_label)
+    );
     for (k, (u, y)) in data.u.iter().zip(&data.y).enumerate() {
         let _ = writeln!(s, "{},{u},{y}", k as f64 * data.sample_s);
     }
@@ -1017,12 +1023,12 @@ pub fn excite_twin(ex: &Excitation) -> Result<IoData, SimError> {
     }
     let (il, ol) = match ex.mode {
         LoopMode::Position => (
-            format!("commanded position ch{ch}, motor deg"),
-            format!("measured position ch{ch}, motor deg"),
+            format!("commanded position ch{ch} (motor deg)"),
+            format!("measured position ch{ch} (motor deg)"),
         ),
         LoopMode::Velocity => (
-            format!("commanded velocity ch{ch}, motor deg/s"),
-            format!("measured velocity ch{ch}, motor deg/s"),
+            format!("commanded velocity ch{ch} (motor deg/s)"),
+            format!("measured velocity ch{ch} (motor deg/s)"),
         ),
     };
     Ok(IoData {

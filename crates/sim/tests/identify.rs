@@ -5,7 +5,7 @@
 
 use sim::identify::{
     ArxOrders, Excitation, IdentifyError, IoData, Signal, estimate, excite_twin, identify,
-    nrmse_fit_percent, read_csv,
+    nrmse_fit_percent, read_csv, write_csv,
 };
 use sim::prng::Prng;
 
@@ -542,5 +542,36 @@ fn cli_identify_end_to_end() {
         .unwrap();
     assert_eq!(out3.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out3.stderr).contains("bad.csv:2: column 2"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A twin record written by `write_csv` (what `sim identify` leaves as `data.csv`) reads back
+/// as the same record: samples, period and both labels (which once held commas and came back
+/// split).
+#[test]
+fn twin_record_round_trips_through_csv() {
+    let mut ex = Excitation::default_position();
+    ex.duration_s = 0.5;
+    let data = excite_twin(&ex).unwrap();
+    let dir = std::env::temp_dir().join(format!("irb6-identify-rt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("data.csv");
+    write_csv(&data, &p).unwrap();
+    let back = read_csv(&p).unwrap();
+    assert_eq!(back.input_label, data.input_label);
+    assert_eq!(back.output_label, data.output_label);
+    assert!(
+        data.input_label.contains("motor deg"),
+        "{}",
+        data.input_label
+    );
+    assert_eq!(back.u, data.u);
+    assert_eq!(back.y, data.y);
+    assert!((back.sample_s - data.sample_s).abs() < 1e-12);
+    // a label with a comma still leaves a three-field header
+    let mut odd = data.clone();
+    odd.input_label = "u, deg".into();
+    write_csv(&odd, &p).unwrap();
+    assert_eq!(read_csv(&p).unwrap().input_label, "u; deg");
     let _ = std::fs::remove_dir_all(&dir);
 }

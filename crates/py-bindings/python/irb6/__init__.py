@@ -22,12 +22,16 @@ Simulator (``sim`` crate; see :mod:`irb6.sim`)
     :func:`irb6.sim.run` (traces as numpy arrays + the CLI's metrics), :func:`irb6.sim.sweep`
     (serial or on a Dask client).
 
+System identification (``sim::identify``, as ``sim identify``; Kamnik 1995 §4.2)
+    :func:`excite_joint` (a step or chirp experiment on one LM628 channel of the twin) and
+    :func:`identify_arx` (ARX least squares with validation fit and poles).
+
 Errors (all derive from ``ValueError``)
     :class:`InputError` (shape, dtype, NaN), :class:`KinematicsError` with
     :class:`DescriptionError`, :class:`UnreachableError`, :class:`JointLimitError`,
     :class:`LinkageError`, :class:`SingularityError`; :class:`ForceControlError` with
     :class:`ForceControlConfigError`, :class:`ForceControlFault`; :class:`SimError` with
-    :class:`ScenarioError`.
+    :class:`ScenarioError`, :class:`IdentificationError`.
 
 Units are in the names: ``_mm``, ``_rad``, ``_deg``, ``_n`` (newton), ``_s``, ``_hz``.
 
@@ -49,6 +53,7 @@ from ._irb6 import (  # noqa: F401
     ForceControlConfigError,
     ForceControlError,
     ForceControlFault,
+    IdentificationError,
     InputError,
     JointLimitError,
     KinematicsError,
@@ -63,7 +68,9 @@ from ._irb6 import (  # noqa: F401
     VelocityStep,
     __version__,
     butterworth,
+    excite_joint,
     fault_names,
+    identify_arx,
     iir_filter,
     rotation_to_rpy,
     rpy_to_rotation,
@@ -84,6 +91,7 @@ __all__ = [
     "ForceControlConfigError",
     "ForceControlError",
     "ForceControlFault",
+    "IdentificationError",
     "InputError",
     "JointLimitError",
     "KinematicsError",
@@ -98,7 +106,9 @@ __all__ = [
     "VelocityStep",
     "__version__",
     "butterworth",
+    "excite_joint",
     "fault_names",
+    "identify_arx",
     "iir_filter",
     "rotation_to_rpy",
     "rpy_to_rotation",

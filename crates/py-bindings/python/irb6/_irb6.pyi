@@ -285,3 +285,30 @@ class Scenario:
     def run(self, seed: Optional[int] = None, out_dir: Optional[str] = None) -> dict[str, Any]: ...
 
 def _scenario_from_toml(text: str, name: str) -> Scenario: ...
+
+# --- system identification -----------------------------------------------------------------
+class IdentificationError(SimError): ...
+
+def identify_arx(
+    u: ArrayLike,
+    y: ArrayLike,
+    sample_s: float,
+    na: int = 2,
+    nb: int = 2,
+    nk: int = 1,
+    validation_fraction: float = 0.35,
+) -> dict[str, Any]: ...
+def excite_joint(
+    channel: int = 2,
+    mode: str = "position",
+    signal: str = "step",
+    amplitude: Optional[float] = None,
+    period_s: float = 0.5,
+    f0_hz: float = 0.2,
+    f1_hz: float = 10.0,
+    duration_s: float = 2.0,
+    sample_s: float = 0.00625,
+    kp: int = 8,
+    kd: int = 0,
+    seed: int = 1,
+) -> dict[str, Any]: ...
