@@ -18,8 +18,9 @@ if [ -z "${SKIP_INSTALL:-}" ]; then
   python3 -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt
 fi
 
-# A clean run needs about 5 GB under the target dir (debug 2.8 GB, release 1.2 GB, measured
-# 2026-12-13); say so up front rather than fail in a linker with ENOSPC.
+# A clean run leaves 3.1 GB under the target dir without incremental caches (as .ci/run),
+# 4.0 GB with them (debug 2.8 GB, release 1.2 GB; measured 2026-12-13); the 6 GB warning
+# leaves room for the linker's temporaries. Say so up front rather than fail with ENOSPC.
 mkdir -p "$CARGO_TARGET_DIR"
 free_mb=$(df -Pm "$CARGO_TARGET_DIR" | awk 'NR==2 {print $4}')
 echo "target dir: $CARGO_TARGET_DIR (${free_mb} MB free on its disk)"
