@@ -126,7 +126,8 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
         assert meta["irb6_run"]["seed"] == "5"
         assert json.loads(meta["irb6_run"]["variants"]) and len(json.loads(meta["irb6_run"]["variants"])) == len(rows)
         assert int(meta["irb6_recording"]["state_messages"]) == sum(len(r) for r in rows.values())
-        assert "queue_full_waits" in meta["irb6_recording"]
+        # the writer's timing (how often the loop waited for it) is not part of the run
+        assert "queue_full_waits" not in meta["irb6_recording"]
 
 
 def quat_rot(q):

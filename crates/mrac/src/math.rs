@@ -1,78 +1,9 @@
-//! Transcendental functions: the platform's `f64` methods with `std`, `libm` without.
+//! Transcendental functions, always through the `libm` crate (with and without `std`): one
+//! numeric policy for every core crate, so the firmware inside the host simulator computes the
+//! same bits as a `no_std` build (pinned by `tools/nostd-replay` and the workspace test that
+//! compares its hash).
 
-#[cfg(feature = "std")]
-mod imp {
-    #[inline]
-    pub fn exp(x: f64) -> f64 {
-        x.exp()
-    }
-    #[inline]
-    pub fn exp_m1(x: f64) -> f64 {
-        x.exp_m1()
-    }
-    #[inline]
-    pub fn sqrt(x: f64) -> f64 {
-        x.sqrt()
-    }
-    #[inline]
-    pub fn sin(x: f64) -> f64 {
-        x.sin()
-    }
-    #[inline]
-    pub fn cos(x: f64) -> f64 {
-        x.cos()
-    }
-    #[inline]
-    pub fn tan(x: f64) -> f64 {
-        x.tan()
-    }
-    #[inline]
-    pub fn cosh(x: f64) -> f64 {
-        x.cosh()
-    }
-    #[inline]
-    pub fn sinh(x: f64) -> f64 {
-        x.sinh()
-    }
-}
-
-#[cfg(not(feature = "std"))]
-mod imp {
-    #[inline]
-    pub fn exp(x: f64) -> f64 {
-        libm::exp(x)
-    }
-    #[inline]
-    pub fn exp_m1(x: f64) -> f64 {
-        libm::expm1(x)
-    }
-    #[inline]
-    pub fn sqrt(x: f64) -> f64 {
-        libm::sqrt(x)
-    }
-    #[inline]
-    pub fn sin(x: f64) -> f64 {
-        libm::sin(x)
-    }
-    #[inline]
-    pub fn cos(x: f64) -> f64 {
-        libm::cos(x)
-    }
-    #[inline]
-    pub fn tan(x: f64) -> f64 {
-        libm::tan(x)
-    }
-    #[inline]
-    pub fn cosh(x: f64) -> f64 {
-        libm::cosh(x)
-    }
-    #[inline]
-    pub fn sinh(x: f64) -> f64 {
-        libm::sinh(x)
-    }
-}
-
-pub(crate) use imp::*;
+pub(crate) use libm::{cos, cosh, exp, expm1 as exp_m1, sin, sinh, sqrt, tan};
 
 /// Values below this magnitude are flushed to zero in decaying states. Decaying states of a
 /// long-running loop (reference model, filter states in free motion, impedance velocity at

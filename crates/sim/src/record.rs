@@ -31,7 +31,8 @@
 //! [`RecordConfig::queue_capacity`] entries; a writer thread turns records into JSON,
 //! detects events and writes the MCAP file. If the queue is full the loop **waits** (no
 //! message is ever dropped) and counts the waits: [`RecordStats::queue_full_waits`], shown
-//! in the run summary and in the `irb6_recording` metadata.
+//! in the run summary (not in the file: it depends on the machine's timing, and the file must be
+//! byte-identical for the same scenario and seed).
 //!
 //! # A killed run
 //! A chunk is closed and handed to the OS once its uncompressed size reaches
@@ -902,7 +903,9 @@ impl Writer {
             "log_messages".to_owned(),
             self.stats.log_messages.to_string(),
         );
-        meta.insert("queue_full_waits".to_owned(), queue_full_waits.to_string());
+        // `queue_full_waits` depends on the machine's timing, not on the run: it is reported
+        // (RecordStats, the run's summary line) but never written into the file, which must be
+        // byte-identical for the same scenario and seed.
         meta.insert(
             "command_messages".to_owned(),
             self.stats.command_messages.to_string(),
