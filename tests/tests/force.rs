@@ -6,7 +6,7 @@ use firmware::{
     Axis, Command, Firmware, FirmwareConfig, Force1Dof, Force3Axis, Mode, Path, PidForce,
     StateRecord,
 };
-use irb6_e2e::Plant;
+use testkit::Plant;
 
 const TOOL_DOWN: [f64; 5] = [0.0, 0.1, 0.1, std::f64::consts::FRAC_PI_2 - 0.2, 0.0];
 

@@ -1,8 +1,8 @@
 //! Point-to-point and Cartesian path tracking, closed loop through the emulated bus.
 
 use firmware::{Command, FirmwareConfig, Mode, Path, flags};
-use irb6_e2e::Plant;
 use kinematics::Pose;
+use testkit::Plant;
 
 fn run_until_idle(fw: &mut firmware::Firmware, plant: &mut Plant, max: usize) -> (usize, f64) {
     let mut worst: f64 = 0.0;

@@ -142,4 +142,6 @@ pub use fault::{FAULT_KINDS, FAULT_LOG_CAPACITY, FaultEntry, FaultKind, FaultLog
 pub use firmware::{CONTACT_LOSS_ARM_S, Firmware};
 pub use hal_isreg::lm628::StopKind;
 pub use path::Path;
-pub use record::{Mode, StateRecord, flags};
+pub use record::{
+    Elem, FieldInfo, FieldValue, FieldVisitor, Mode, RecordField, StateDigest, StateRecord, flags,
+};

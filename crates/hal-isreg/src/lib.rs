@@ -52,8 +52,6 @@
 pub mod adc;
 pub mod bus;
 pub mod dio;
-#[cfg(feature = "emulator")]
-pub mod fuzz;
 pub mod isreg;
 pub mod lm628;
 #[cfg(feature = "emulator")]

@@ -1,48 +1,18 @@
 //! A counting (per-thread) global allocator proves the hot paths allocate nothing: the LM628 sample, driver
 //! word transfers and reads, trajectory load + STT, the JR3 read and the PIT read.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use hal_isreg::XtBus;
 use hal_isreg::adc::{AdcDriver, DEFAULT_ADC_BASE, Jr3Scaling, read_jr3};
 use hal_isreg::lm628::FilterParams;
 use hal_isreg::lm628::driver::{InitParams, Lm628Driver, Trajectory, load_and_start};
 use hal_isreg::pit::{DEFAULT_PIT_BASE, PitDriver};
 
-struct Counting;
+use testkit::alloc::allocations_here as allocs_here;
 
-thread_local! {
-    // Per thread: the test harness's own threads (bookkeeping while the test body runs) must
-    // not be counted; on a loaded CI machine they were.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-/// Allocations made so far by the calling thread.
-fn allocs_here() -> usize {
-    ALLOCS.with(Cell::get)
-}
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.with(|a| a.set(a.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.with(|a| a.set(a.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// per thread: the test harness's own threads (bookkeeping while the test body runs) are not
+// counted; on a loaded CI machine they were
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: testkit::alloc::Counting = testkit::alloc::Counting;
 
 #[test]
 fn hot_paths_do_not_allocate() {

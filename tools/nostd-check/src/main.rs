@@ -8,6 +8,7 @@ use hal_isreg as _;
 use kinematics as _;
 use mrac as _;
 use resolver as _;
+use testkit as _;
 
 /// Our own panic handler: a second one from `std` would be error E0152.
 #[panic_handler]
