@@ -12,3 +12,5 @@
 //! let (mut fw, mut plant) = testkit::Plant::started(FirmwareConfig::thesis_5_2());
 //! assert_eq!(plant.step(&mut fw).mode, firmware::Mode::Idle.code());
 //! ```
+
+pub mod layout;
