@@ -309,6 +309,12 @@ impl AxisController {
         self.law.integrals()
     }
 
+    /// The desired free-motion trajectory point, mm (the last one set).
+    #[must_use]
+    pub const fn desired_position_mm(&self) -> f64 {
+        self.x_desired_mm
+    }
+
     /// Set the desired free-motion trajectory point, mm (used by [`Self::step`]).
     ///
     /// # Errors
@@ -401,7 +407,8 @@ impl AxisController {
         self.last
     }
 
-    fn fault(&mut self, f: Fault) {
+    /// Latch `f` (also in the held snapshot).
+    pub(crate) fn fault(&mut self, f: Fault) {
         self.faults.set(f);
         self.last.faults = self.faults;
     }
@@ -412,7 +419,10 @@ impl AxisController {
         self.last.faults = self.faults;
     }
 
-    /// One step; the result is in `self.last`.
+    /// One step; the result is in `self.last`. The order of the stages is Fig. 3.4's: force
+    /// filter (and impact compensation) → `e`, `ė` (3.3) → contact → reference model
+    /// (3.10)–(3.11) → adaptive laws (3.38) → impedance filter (3.1) → snapshot; a step that
+    /// produces a non-finite value is rolled back.
     pub(crate) fn advance(&mut self, force_raw_n: f64, dt_s: f64, contact: Option<bool>) {
         if !force_raw_n.is_finite() {
             self.fault(Fault::NonFiniteForce);
@@ -425,26 +435,9 @@ impl AxisController {
             return;
         }
         // save what the step mutates, to restore on a numerical blow-up
-        let saved_filter: [f64; MAX_ORDER] = self.force_filter.state();
-        let saved_impedance = (self.impedance.position_mm(), self.impedance.velocity_mm_s());
-        let saved_reference = self.reference.raw_state();
-        let saved_integrals = self.law.integrals();
-        let saved_contact = self.detector.in_contact();
-        let saved_impact = self.impact;
-
+        let saved = self.save();
         let fr = self.config.reference_force_n;
-        let force_measured = self.force_filter.step(force_raw_n);
-        // impact compensation: the laws see the measured force minus the predicted transient;
-        // contact is still decided on the measured force
-        let mut force = force_measured;
-        if let Some(c) = self.impact.as_mut() {
-            match c.next(dt_s) {
-                Ok(p) => force = force_measured - p,
-                Err(f) => {
-                    self.faults.set(f);
-                }
-            }
-        }
+        let (force_measured, force) = self.measure(force_raw_n, dt_s);
         let e = fr - force;
         if dt_s.to_bits() != self.inv_dt_cache.0.to_bits() {
             self.inv_dt_cache = (dt_s, 1.0 / dt_s);
@@ -459,26 +452,8 @@ impl AxisController {
             Some(c) => self.detector.set_in_contact(c),
         };
         let prev_xc = self.last.xc_mm;
-        match event {
-            ContactEvent::Made => {
-                self.f0_mm = prev_xc;
-                self.impedance.reset(prev_xc);
-                self.reference.start_contact(fr);
-                self.law.reset();
-                e_dot = 0.0;
-                if let Some(c) = self.impact.as_mut() {
-                    if let Err(f) = c.trigger(self.xc_rate_mm_s) {
-                        self.faults.set(f);
-                    }
-                }
-            }
-            ContactEvent::Lost => {
-                self.law.reset();
-                if let Some(c) = self.impact.as_mut() {
-                    c.reset();
-                }
-            }
-            ContactEvent::None => {}
+        if self.on_contact_event(event, prev_xc, fr) {
+            e_dot = 0.0;
         }
         let in_contact = self.detector.in_contact();
         let mut step_ok = true;
@@ -492,19 +467,7 @@ impl AxisController {
             self.f0_mm = self.x_desired_mm;
             (e, e_dot)
         };
-        let out: AdaptiveOutput = match (in_contact, self.config.adaptation) {
-            (true, AdaptationMode::Adaptive) => {
-                self.law.step(self.f0_mm, e, e_dot, em, em_dot, dt_s)
-            }
-            (true, AdaptationMode::Off) => AdaptiveOutput {
-                q_n: self.law.q_n(e, e_dot, em, em_dot),
-                f_mm: self.x_desired_mm,
-                kp_mm_per_n: self.config.mrac.kp0_mm_per_n(),
-                kd_mm_s_per_n: self.config.mrac.kd0_mm_s_per_n(),
-                x_ref_mm: self.x_desired_mm,
-            },
-            (false, _) => self.law.evaluate(self.f0_mm, e, e_dot, em, em_dot),
-        };
+        let out = self.adapt(in_contact, e, e_dot, em, em_dot, dt_s);
         let xc = if in_contact || self.config.free_motion == FreeMotion::Filter {
             match self.impedance.step(e, out.x_ref_mm, dt_s) {
                 Ok(x) => x,
@@ -527,16 +490,7 @@ impl AxisController {
             && e_dot.is_finite()
             && force.is_finite();
         if !all_finite {
-            self.force_filter.set_state(saved_filter);
-            self.impedance
-                .set_state(saved_impedance.0, saved_impedance.1);
-            self.reference.set_raw_state(saved_reference);
-            self.law.set_integrals(saved_integrals);
-            self.detector.set_in_contact(saved_contact);
-            self.f0_mm = self.last.f0_mm;
-            self.impact = saved_impact;
-            self.fault(Fault::NonFiniteState);
-            self.reject();
+            self.restore(saved);
             return;
         }
         self.prev_force_n = force;
@@ -566,4 +520,115 @@ impl AxisController {
             faults: self.faults,
         };
     }
+
+    /// The state a step mutates (restored by [`Self::restore`] after a numerical blow-up).
+    fn save(&self) -> Saved {
+        Saved {
+            filter: self.force_filter.state(),
+            impedance: (self.impedance.position_mm(), self.impedance.velocity_mm_s()),
+            reference: self.reference.raw_state(),
+            integrals: self.law.integrals(),
+            contact: self.detector.in_contact(),
+            impact: self.impact,
+        }
+    }
+
+    /// Rolls a step back to `saved`, latches [`Fault::NonFiniteState`] and holds the snapshot.
+    fn restore(&mut self, saved: Saved) {
+        self.force_filter.set_state(saved.filter);
+        self.impedance
+            .set_state(saved.impedance.0, saved.impedance.1);
+        self.reference.set_raw_state(saved.reference);
+        self.law.set_integrals(saved.integrals);
+        self.detector.set_in_contact(saved.contact);
+        self.f0_mm = self.last.f0_mm;
+        self.impact = saved.impact;
+        self.fault(Fault::NonFiniteState);
+        self.reject();
+    }
+
+    /// The force filter, then (when on) impact compensation: `(measured, seen by the laws)`,
+    /// N. Contact is decided on the measured force.
+    fn measure(&mut self, force_raw_n: f64, dt_s: f64) -> (f64, f64) {
+        let force_measured = self.force_filter.step(force_raw_n);
+        // impact compensation: the laws see the measured force minus the predicted transient;
+        // contact is still decided on the measured force
+        let mut force = force_measured;
+        if let Some(c) = self.impact.as_mut() {
+            match c.next(dt_s) {
+                Ok(p) => force = force_measured - p,
+                Err(f) => {
+                    self.faults.set(f);
+                }
+            }
+        }
+        (force_measured, force)
+    }
+
+    /// At contact: `f(0)` latched at the last `XC`, the impedance filter at rest there, the
+    /// reference model from `em = fR, ėm = 0`, integrals cleared, the impact compensator
+    /// triggered with the approach speed; at a loss of contact the integrals are cleared.
+    /// Returns `true` at contact (`ė = 0` in that sample).
+    fn on_contact_event(&mut self, event: ContactEvent, prev_xc: f64, fr: f64) -> bool {
+        match event {
+            ContactEvent::Made => {
+                self.f0_mm = prev_xc;
+                self.impedance.reset(prev_xc);
+                self.reference.start_contact(fr);
+                self.law.reset();
+                if let Some(c) = self.impact.as_mut() {
+                    if let Err(f) = c.trigger(self.xc_rate_mm_s) {
+                        self.faults.set(f);
+                    }
+                }
+                true
+            }
+            ContactEvent::Lost => {
+                self.law.reset();
+                if let Some(c) = self.impact.as_mut() {
+                    c.reset();
+                }
+                false
+            }
+            ContactEvent::None => false,
+        }
+    }
+
+    /// The adaptive reference (3.8) with the laws (3.38) in contact; in free motion the laws
+    /// are only evaluated (nothing integrated). With [`AdaptationMode::Off`] the reference is
+    /// the desired trajectory (plain impedance control).
+    fn adapt(
+        &mut self,
+        in_contact: bool,
+        e: f64,
+        e_dot: f64,
+        em: f64,
+        em_dot: f64,
+        dt_s: f64,
+    ) -> AdaptiveOutput {
+        match (in_contact, self.config.adaptation) {
+            (true, AdaptationMode::Adaptive) => {
+                self.law.step(self.f0_mm, e, e_dot, em, em_dot, dt_s)
+            }
+            (true, AdaptationMode::Off) => AdaptiveOutput {
+                q_n: self.law.q_n(e, e_dot, em, em_dot),
+                f_mm: self.x_desired_mm,
+                kp_mm_per_n: self.config.mrac.kp0_mm_per_n(),
+                kd_mm_s_per_n: self.config.mrac.kd0_mm_s_per_n(),
+                x_ref_mm: self.x_desired_mm,
+            },
+            (false, _) => self.law.evaluate(self.f0_mm, e, e_dot, em, em_dot),
+        }
+    }
+}
+
+/// What one step mutates, saved for the rollback of a non-finite step.
+#[derive(Debug, Clone, Copy)]
+struct Saved {
+    filter: [f64; MAX_ORDER],
+    impedance: (f64, f64),
+    reference: (f64, f64, bool),
+    integrals: AdaptiveIntegrals,
+    contact: bool,
+    impact: Option<ImpactCompensator>,
 }

@@ -25,7 +25,8 @@
 //! - [`ImpactCompensation`] (beyond the thesis, off by default): subtract an identified impact
 //!   transient ([`ImpactModel`], [`ImpactCompensator`]) from the force the laws see after contact.
 //! - [`AxisController`] (one axis, snapshot [`AxisState`]) and [`CartesianForceController`]
-//!   (three independent axes, §5.2).
+//!   (three axes, §5.2, with the lateral law [`LateralLaw`]: x, y adaptive, or the impedance
+//!   around a path point with the hold at first contact) — the firmware's 3-axis mode runs it.
 //!
 //! ## The sign of the `f(t)` law (erratum of (3.32))
 //!
@@ -86,7 +87,7 @@ pub use adaptive::{
 pub use axis::{
     AdaptationMode, AxisConfig, AxisController, AxisState, FreeMotion, ReferenceChange,
 };
-pub use cartesian::{Axis, CartesianContact, CartesianForceController, CartesianState};
+pub use cartesian::{Axis, CartesianContact, CartesianForceController, CartesianState, LateralLaw};
 pub use contact::{ContactConfig, ContactDetector, ContactEvent, ContactLatch, ContactPolarity};
 pub use error::{ConfigError, Fault, FaultFlags, Param};
 pub use iir::{Butterworth, Iir, MAX_ORDER};

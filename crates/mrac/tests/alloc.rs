@@ -1,6 +1,6 @@
 //! A counting (per-thread) global allocator proves the control cycle allocates nothing: axis and Cartesian
-//! steps (both discretisations, contact transition, faults), the filters, the PID and the
-//! filter design itself.
+//! steps (both discretisations, contact transition, faults; both lateral laws), the filters, the
+//! PID and the filter design itself.
 
 use mrac::{
     AxisConfig, AxisController, Butterworth, CartesianContact, CartesianForceController,
@@ -67,6 +67,17 @@ fn control_cycle_allocates_nothing() {
         let mut cart =
             CartesianForceController::new([leaky; 3], [0.0, 0.0, 185.0], CartesianContact::CommonZ)
                 .unwrap();
+        let along = mrac::LateralLaw::PathImpedance {
+            impedance: mrac::ImpedanceParams::THESIS,
+            method,
+        };
+        let mut path = CartesianForceController::with_lateral_law(
+            [leaky; 3],
+            [0.0, 0.0, 185.0],
+            CartesianContact::CommonZ,
+            along,
+        )
+        .unwrap();
         let mut pid = PidForceController::new(PidGains::new(0.01, 0.1, 0.0, 5.0, 0.01).unwrap());
         let ((), n) = count(|| {
             let dt = 1.0 / 204.0;
@@ -80,16 +91,23 @@ fn control_cycle_allocates_nothing() {
                 x = axis.step_tracking(f, 185.0 + 20.0 * t, dt).xc_mm;
                 let s = cart.step([0.1, -0.1, f], dt);
                 std::hint::black_box(s);
+                let xd = [0.0, 0.0, 185.0 + 20.0 * t];
+                let s = path.step_along_path([0.1, -0.1, f], xd, dt, |h| {
+                    (k > 2000).then(|| [h[0], h[1] + 0.01 * f64::from(k - 2000)])
+                });
+                std::hint::black_box(s);
                 std::hint::black_box(pid.step(10.0, f, dt).ok());
             }
             // fault paths
             std::hint::black_box(axis.step(f64::NAN, dt));
             std::hint::black_box(axis.step(1.0, -1.0));
             std::hint::black_box(cart.step([f64::NAN, 0.0, 0.0], dt));
+            std::hint::black_box(path.step([f64::NAN, 0.0, 0.0], dt));
             let mut bw = Butterworth::lowpass(8, 40.0, 1000.0).unwrap();
             std::hint::black_box(bw.step(1.0));
         });
         assert!(axis.in_contact());
+        assert!(path.hold_xy_mm().is_some());
         assert_eq!(n, 0, "{method:?}: {n} allocations in the cycle");
     }
 }
