@@ -13,8 +13,8 @@ use hal_isreg::units::{
 use kinematics::one_dof::OneDof;
 use kinematics::{Irb6, Solver};
 use mrac::{
-    AdaptationMode, AxisController, AxisState, Discretisation, Iir, ImpedanceFilter,
-    ImpedanceParams, MracConfig, PidForceController,
+    AdaptationMode, AxisController, AxisState, CartesianContact, CartesianForceController,
+    Discretisation, Iir, ImpedanceParams, LateralLaw, MracConfig, PidForceController,
 };
 
 use crate::clock::{CycleClock, PitClock};
@@ -83,14 +83,12 @@ enum Motion {
         speed_mm_s: f64,
     },
     Force3 {
-        axes: [AxisController; 3],
+        ctl: CartesianForceController,
         ramp: Ramp,
         path: Option<Path>,
         path_delay_s: f64,
-        lateral: [ImpedanceFilter; 2],
         contact_since_s: Option<f64>,
         run: Option<(PathRun, f64)>,
-        hold_xy: Option<[f64; 2]>,
     },
     Pid {
         pid: PidForceController,
@@ -311,7 +309,7 @@ impl<K: CycleClock> Firmware<K> {
     pub fn axis_config(&self, axis: Axis) -> Option<&mrac::AxisConfig> {
         match &self.motion {
             Motion::Force1 { axis: a, .. } if axis == Axis::Z => Some(a.config()),
-            Motion::Force3 { axes, .. } => Some(axes[axis as usize].config()),
+            Motion::Force3 { ctl, .. } => Some(ctl.axis(axis).config()),
             _ => None,
         }
     }
@@ -841,19 +839,16 @@ impl<K: CycleClock> Firmware<K> {
                     axis.set_mrac(g);
                 }
             }
-            Motion::Force3 { axes, lateral, .. } => {
-                for k in 0..3 {
+            Motion::Force3 { ctl, .. } => {
+                for (k, axis) in [Axis::X, Axis::Y, Axis::Z].into_iter().enumerate() {
                     if let Some(fr) = fr {
-                        let _ = axes[k].set_reference_force_n(fr[k]);
+                        let _ = ctl.axis_mut(axis).set_reference_force_n(fr[k]);
                     }
                     if let Some(p) = imp[k] {
-                        axes[k].set_impedance(p);
-                        if k < 2 {
-                            lateral[k].set_params(p);
-                        }
+                        ctl.set_impedance(axis, p);
                     }
                     if let Some(g) = gains[k] {
-                        axes[k].set_mrac(g);
+                        ctl.axis_mut(axis).set_mrac(g);
                     }
                 }
             }
@@ -1051,23 +1046,31 @@ impl<K: CycleClock> Firmware<K> {
                 c.adaptation = AdaptationMode::Off;
             }
         }
-        let mk = |k: usize| AxisController::new(axes_cfg[k], self.x[k]);
-        let (Ok(ax), Ok(ay), Ok(az)) = (mk(0), mk(1), mk(2)) else {
+        let lateral = match f.path {
+            None => LateralLaw::Adaptive,
+            Some(_) => LateralLaw::PathImpedance {
+                impedance: f.lateral_impedance,
+                method: Discretisation::Euler,
+            },
+        };
+        let Ok(ctl) = CartesianForceController::with_lateral_law(
+            axes_cfg,
+            self.x,
+            CartesianContact::CommonZ,
+            lateral,
+        ) else {
             return;
         };
-        let lat = ImpedanceFilter::new(f.lateral_impedance, Discretisation::Euler, 0.0);
         self.motion = Motion::Force3 {
-            axes: [ax, ay, az],
+            ctl,
             ramp: Ramp {
                 x0: self.x,
                 v: f.approach_velocity_mm_s,
             },
             path: f.path,
             path_delay_s: f.path_delay_s,
-            lateral: [lat, lat],
             contact_since_s: None,
             run: None,
-            hold_xy: None,
         };
         self.rec.force_ref_n = f.reference_n;
         self.mode = Mode::Force3Axis;
@@ -1229,87 +1232,43 @@ impl<K: CycleClock> Firmware<K> {
                 let ff = self.rec.force_filtered_n;
                 let accel = self.cfg.path.accel_mm_s2;
                 let Motion::Force3 {
-                    axes,
+                    ctl,
                     ramp,
                     path,
                     path_delay_s,
-                    lateral,
                     contact_since_s,
                     run,
-                    hold_xy,
                 } = &mut self.motion
                 else {
                     return Ok(());
                 };
-                let mut xd = ramp.at(t + dt);
-                let sz = axes[2].step_tracking(ff[2], xd[2], dt);
-                let contact = sz.in_contact;
+                let xd = ramp.at(t + dt);
+                // §5.2 law (mrac): z adaptive; x, y adaptive with z's contact, or along a
+                // path the impedance around the path point (held at the first contact)
+                let s = ctl.step_along_path(ff, xd, dt, |hold| {
+                    // first called in the cycle of the first contact
+                    let t0 = *contact_since_s.get_or_insert(t);
+                    let p = (*path)?;
+                    if run.is_none() && t - t0 >= *path_delay_s {
+                        *run = Some((PathRun::new(p, [hold[0], hold[1], xd[2]], accel), t));
+                    }
+                    let (r, t_start) = (*run)?;
+                    let point = r.point_at(t - t_start + dt);
+                    Some([point[0], point[1]])
+                });
+                let contact = s.axes[2].in_contact;
                 if contact && contact_since_s.is_none() {
                     *contact_since_s = Some(t);
                 }
                 let armed = contact_since_s.is_some_and(|t0| t - t0 >= CONTACT_LOSS_ARM_S);
-                let mut xc = [0.0; 3];
-                let mut states = [sz; 3];
-                let mut lateral_failed = false;
-                let mut path_running = false;
-                if let Some(p) = *path {
-                    // lateral axes: XC = path point + XP (impedance (3.1) around the path point)
-                    if contact && hold_xy.is_none() {
-                        *hold_xy = Some([xd[0], xd[1]]);
-                    }
-                    if let Some(h) = *hold_xy {
-                        if run.is_none()
-                            && contact_since_s.is_some_and(|t0| t - t0 >= *path_delay_s)
-                        {
-                            *run = Some((PathRun::new(p, [h[0], h[1], xd[2]], accel), t));
-                        }
-                        let base = match *run {
-                            Some((r, t0)) => {
-                                path_running = true;
-                                r.point_at(t - t0 + dt)
-                            }
-                            None => [h[0], h[1], 0.0],
-                        };
-                        xd[0] = base[0];
-                        xd[1] = base[1];
-                    }
-                    for k in 0..2 {
-                        let fr = axes[k].config().reference_force_n;
-                        let e = fr - ff[k];
-                        let xp = if contact {
-                            lateral[k].step(e, 0.0, dt).unwrap_or_else(|_| {
-                                lateral_failed = true;
-                                0.0
-                            })
-                        } else {
-                            0.0
-                        };
-                        xc[k] = xd[k] + xp;
-                        // the lateral axes are impedance-only here: no MRAC step needed
-                        states[k] = AxisState {
-                            xc_mm: xc[k],
-                            xc_velocity_mm_s: lateral[k].velocity_mm_s(),
-                            x_ref_mm: xd[k],
-                            x_desired_mm: xd[k],
-                            f0_mm: xd[k],
-                            force_raw_n: ff[k],
-                            force_n: ff[k],
-                            reference_force_n: fr,
-                            e_n: e,
-                            f_mm: xd[k],
-                            in_contact: contact,
-                            ..AxisState::default()
-                        };
-                    }
-                } else {
-                    for k in 0..2 {
-                        let _ = axes[k].set_desired_position_mm(xd[k]);
-                        let s = axes[k].step_with_contact(ff[k], dt, contact);
-                        xc[k] = s.xc_mm;
-                        states[k] = s;
-                    }
-                }
-                xc[2] = sz.xc_mm;
+                let path_running = run.is_some();
+                let states = s.axes;
+                let xc = s.xc_mm();
+                // the record shows the lateral base point along a path, else the ramp
+                let xd = match path {
+                    Some(_) => [states[0].x_desired_mm, states[1].x_desired_mm, xd[2]],
+                    None => xd,
+                };
                 if path_running {
                     self.rec.flags |= flags::PATH_RUNNING;
                 }
@@ -1317,7 +1276,7 @@ impl<K: CycleClock> Firmware<K> {
                     self.record_axis(k, &states[k], xd[k]);
                     self.rec.xc_mm[k] = xc[k];
                 }
-                if lateral_failed || states.iter().any(|s| s.rejected) {
+                if s.rejected() {
                     let bits = states.iter().fold(0u32, |a, s| a | u32::from(s.faults.0));
                     self.fault(bus, FaultKind::Controller, f64::from(bits));
                     return Err(Halt);
