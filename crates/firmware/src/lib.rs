@@ -122,14 +122,28 @@
 //! assert!((rec.force_filtered_n[2] + 40.0).abs() < 1.0);          // F_z → fR
 //! ```
 
+// The public vocabulary: configuration, commands, faults, paths, the record, the clock.
 pub mod clock;
 pub mod command;
 pub mod config;
 pub mod error;
 pub mod fault;
-mod firmware;
 pub mod path;
 pub mod record;
+
+// The program, one file per stage and concern (see `cycle` for the sequence).
+mod accept;
+mod boundary;
+mod cycle;
+mod firmware;
+mod io;
+mod modes;
+mod output;
+mod publish;
+mod readback;
+mod sense;
+mod startup;
+mod supervisor;
 
 pub use clock::{CycleClock, PitClock};
 pub use command::{Axis, Command, Force1Dof, Force3Axis, PidForce};
@@ -139,7 +153,8 @@ pub use config::{
 };
 pub use error::{CommandError, ConfigError, StartupError};
 pub use fault::{FAULT_KINDS, FAULT_LOG_CAPACITY, FaultEntry, FaultKind, FaultLog, Reaction};
-pub use firmware::{CONTACT_LOSS_ARM_S, Firmware};
+pub use firmware::Firmware;
 pub use hal_isreg::lm628::StopKind;
+pub use modes::force_3axis::CONTACT_LOSS_ARM_S;
 pub use path::Path;
 pub use record::{Mode, StateRecord, flags};

@@ -1,0 +1,170 @@
+//! One control cycle, as a pipeline of stages (ARCHITECTURE.md "One control cycle"):
+//!
+//! | # | stage | file |
+//! |---|---|---|
+//! | 0 | latch the 8253; pending commands and changes at the cycle boundary | here, [`crate::boundary`] |
+//! | 1–3 | JR3 → tare/gravity → Butterworth (5.1)/(5.2) → [`ForceSample`] | [`crate::sense`] |
+//! | 4 | the mode: force sample, pose → [`Setpoint`](crate::modes::Setpoint) | [`crate::modes`] |
+//! | 4–5 | setpoint → `du` → LU step (2.69) → motor words → LTRJ/STT | [`crate::output`] |
+//! | 6 | RDRP → joints → FK; status bytes, DIO, limits | [`crate::readback`] |
+//! | 7 | latch the 8253 again: compute time, overrun | here |
+//! | — | every stage's fault → its reaction, at once | [`crate::supervisor`] |
+//! | — | the record from the stages' values | [`crate::publish`] |
+
+use hal_isreg::IoBus;
+
+use crate::clock::CycleClock;
+use crate::config::MOTORS;
+use crate::fault::FaultKind;
+use crate::firmware::Firmware;
+use crate::modes::{ModeInputs, Motion, Setpoint};
+use crate::record::{Mode, StateRecord, flags};
+use crate::sense::ForceSample;
+use crate::supervisor::Fault;
+
+/// The per-cycle values the stages return, gathered for the record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CycleValues {
+    /// Firmware time at the start of the cycle, s.
+    pub(crate) time_s: f64,
+    /// The cycle number.
+    pub(crate) cycle: u64,
+    /// Time since the previous cycle's start (8253), s.
+    pub(crate) period_measured_s: f64,
+    /// The force sample.
+    pub(crate) force: ForceSample,
+    /// Record flags raised this cycle.
+    pub(crate) flags: u32,
+    /// Faults detected this cycle.
+    pub(crate) new_fault_bits: u32,
+    /// Velocity words sent.
+    pub(crate) velocity_word: [u32; MOTORS],
+    /// Motor rates sent, motor deg/s.
+    pub(crate) motor_rate_cmd_deg_s: [f64; MOTORS],
+    /// LM628 status bytes read back.
+    pub(crate) lm628_status: [u32; MOTORS],
+    /// DIO inputs read back (own outputs masked).
+    pub(crate) dio_inputs: u32,
+    /// Compute time, 8253 ticks.
+    pub(crate) compute_ticks: u32,
+    /// Compute time, s.
+    pub(crate) compute_time_s: f64,
+}
+
+impl<K: CycleClock> Firmware<K> {
+    /// One control cycle, exactly ARCHITECTURE.md's data flow:
+    /// 1. latch the 8253; apply pending commands at the cycle boundary;
+    /// 2. read the JR3 through the A/D driver → tare, sign, tool gravity compensation
+    ///    (sensor sanity: saturation, non-finite, stuck; force limit);
+    /// 3. 3rd-order Butterworth per axis;
+    /// 4. the mode: per-axis MRAC + impedance → `XC`; `ΔXC/Δt` (+ position feedback,
+    ///    orientation hold) → `dq = (JᵀJ)⁻¹Jᵀdu` by LU → motor rates → 16.16 velocity words
+    ///    (or position targets) → LTRJ on every channel, then STT (all channels in one sample);
+    /// 5. read back RDRP → motor angles → joint angles → FK for the next cycle; status bytes
+    ///    (position error, command error, motor off), the resolver loss-of-track lines, joint
+    ///    limits and workspace;
+    /// 6. latch the 8253 again: the compute time goes into the record (overrun check).
+    ///
+    /// Any fault applies its reaction within this cycle (see [`crate::FaultKind`]). Before a
+    /// successful [`Self::startup`] it does nothing and returns the empty record.
+    pub fn cycle<B: IoBus + ?Sized>(&mut self, bus: &mut B) -> &StateRecord {
+        if !self.program.started {
+            return &self.rec;
+        }
+        let (mut cv, t0) = self.begin_cycle(bus);
+        self.apply_pending(bus, &mut cv);
+        let force_mode = self.program.mode.is_force();
+        let (sample, sensed) = self.sensor.sense(
+            bus,
+            &self.io.adc,
+            &self.cfg,
+            &self.pose.rotation,
+            force_mode,
+        );
+        cv.force = sample;
+        if self.check(bus, &mut cv, sensed) && self.supervisor.reaction.is_none() {
+            self.run_mode(bus, &mut cv, sample.filtered_n);
+        }
+        self.read_back(bus, &mut cv);
+        self.end_cycle(bus, &mut cv, t0);
+        self.publish(&cv);
+        &self.rec
+    }
+
+    /// Latches the 8253 (period since the last cycle); the cycle's time.
+    fn begin_cycle<B: IoBus + ?Sized>(&mut self, bus: &mut B) -> (CycleValues, u16) {
+        let t0 = self.clock.read(bus);
+        let period_ticks = self
+            .program
+            .last_tick
+            .map_or(0, |p| self.clock.elapsed_ticks(p, t0));
+        self.program.last_tick = Some(t0);
+        let cv = CycleValues {
+            time_s: self.program.cycle as f64 * self.cfg.cycle_period_s,
+            cycle: self.program.cycle,
+            period_measured_s: f64::from(period_ticks) / self.clock.tick_hz(),
+            force: ForceSample {
+                raw_n: [0.0; 4],
+                force_n: [0.0; 4],
+                filtered_n: [0.0; 3],
+            },
+            flags: 0,
+            new_fault_bits: 0,
+            velocity_word: [0; MOTORS],
+            motor_rate_cmd_deg_s: [0.0; MOTORS],
+            lm628_status: [0; MOTORS],
+            dio_inputs: 0,
+            compute_ticks: 0,
+            compute_time_s: 0.0,
+        };
+        (cv, t0)
+    }
+
+    /// Stages 4–5: the mode's step on the filtered force `force_n`, then the output of its
+    /// setpoint.
+    fn run_mode<B: IoBus + ?Sized>(
+        &mut self,
+        bus: &mut B,
+        cv: &mut CycleValues,
+        force_n: [f64; 3],
+    ) {
+        let inputs = ModeInputs {
+            t_s: self.program.motion_t_s,
+            dt_s: self.cfg.cycle_period_s,
+            force_n,
+            measured: &self.pose,
+            cfg: &self.cfg,
+        };
+        let step = self.program.motion.step(&inputs);
+        self.shown.mode(&step.trace);
+        cv.flags |= step.flags;
+        let sp = match step.result {
+            Ok(sp) => sp,
+            Err(f) => return self.supervise(bus, cv, f),
+        };
+        let (report, r) = self.output(bus, sp);
+        self.shown.output(&report);
+        cv.output(&report);
+        if self.check(bus, cv, r) && matches!(sp, Setpoint::PtpArrived | Setpoint::PathFinished) {
+            cv.flags |= flags::MOTION_DONE;
+            self.program.motion = Motion::None;
+            self.program.mode = Mode::Idle;
+        }
+    }
+
+    /// Latches the 8253: compute time (overrun check); the next cycle's counters.
+    fn end_cycle<B: IoBus + ?Sized>(&mut self, bus: &mut B, cv: &mut CycleValues, t0: u16) {
+        let dt = self.cfg.cycle_period_s;
+        let t1 = self.clock.read(bus);
+        let ticks = self.clock.elapsed_ticks(t0, t1);
+        let compute_s = f64::from(ticks) / self.clock.tick_hz();
+        cv.compute_ticks = ticks;
+        cv.compute_time_s = compute_s;
+        let budget = self.cfg.limits.overrun_budget_s.unwrap_or(dt);
+        if compute_s > budget {
+            self.supervise(bus, cv, Fault::new(FaultKind::CycleOverrun, compute_s));
+        }
+        self.program.motion_t_s += dt;
+        self.program.cycle = self.program.cycle.wrapping_add(1);
+    }
+}

@@ -1,0 +1,63 @@
+//! §5.1: 1-DOF force control along z through joint 3. One adaptive impedance axis
+//! (`mrac::AxisController`: Fig. 3.4, impedance (3.1), adaptive reference (3.8), reference model
+//! (3.10)–(3.11), laws (3.38)) on the thesis's axis `X` (downwards from the `q3 = 0` height,
+//! force positive pressing), approaching at a constant speed; the output stage maps `XC`
+//! through (4.1)–(4.2) to joint 3's motor (LM628 position mode).
+
+use mrac::AxisController;
+
+use crate::fault::FaultKind;
+use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Setpoint};
+use crate::record::flags;
+use crate::supervisor::Fault;
+
+/// Motor index of joint 3's motor (the 1-DOF axis of §5.1).
+pub(crate) const MOTOR3: usize = 2;
+
+/// A running §5.1 task.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Force1Dof {
+    /// The axis controller (its force filter is the identity: the force is filtered already).
+    pub(crate) axis: AxisController,
+    /// `X` where the approach started, mm.
+    x0_mm: f64,
+    /// Approach speed along `X`, mm/s.
+    speed_mm_s: f64,
+}
+
+impl Force1Dof {
+    /// A task starting at `x0_mm` (thesis `X`) approaching at `speed_mm_s`.
+    pub(crate) const fn new(axis: AxisController, x0_mm: f64, speed_mm_s: f64) -> Self {
+        Self {
+            axis,
+            x0_mm,
+            speed_mm_s,
+        }
+    }
+
+    /// One step of the axis: the pressing force is `−F_z`.
+    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput {
+        let (t, dt) = (inp.t_s, inp.dt_s);
+        let force = -inp.force_n[2];
+        let xd = self.x0_mm + self.speed_mm_s * (t + dt);
+        let s = self.axis.step_tracking(force, xd, dt);
+        let trace = ModeTrace::Axis {
+            k: 2,
+            state: s,
+            x_desired_mm: xd,
+        };
+        if s.rejected {
+            let f = Fault::new(FaultKind::Controller, f64::from(s.faults.0));
+            return ModeOutput {
+                trace,
+                flags: 0,
+                result: Err(f),
+            };
+        }
+        ModeOutput {
+            trace,
+            flags: if s.in_contact { flags::CONTACT_Z } else { 0 },
+            result: Ok(Setpoint::OneDof(s.xc_mm)),
+        }
+    }
+}

@@ -1,0 +1,155 @@
+//! §5.2: 3-axis force control. The law is `mrac::CartesianForceController` — z an adaptive
+//! impedance axis (Fig. 3.4: (3.1), (3.8), (3.10)–(3.11), (3.38)) whose detector decides
+//! contact for all three; without a path x, y are adaptive axes too (Fig. 5.6), along a path
+//! they run the impedance (3.1) around the path point, held at the first contact
+//! (`mrac::LateralLaw::PathImpedance`, Figs. 5.5, 5.7–5.9). This mode adds what belongs to the
+//! program: the approach ramp, the path generation (when the slide starts, its profile), and
+//! the contact-loss supervision. The output stage resolves `XC` by velocity control (2.69).
+
+use mrac::CartesianForceController;
+
+use crate::fault::FaultKind;
+use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Setpoint};
+use crate::path::{Path, PathRun};
+use crate::record::flags;
+use crate::supervisor::Fault;
+
+/// Time a 3-axis contact must have lasted before the contact-loss detection
+/// ([`FaultKind::ContactLost`]) is armed, s: the impact transient may bounce.
+pub const CONTACT_LOSS_ARM_S: f64 = 0.5;
+
+/// A linear approach ramp `x0 + v t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Ramp {
+    /// Start point, mm.
+    pub(crate) x0_mm: [f64; 3],
+    /// Velocity, mm/s.
+    pub(crate) v_mm_s: [f64; 3],
+}
+
+impl Ramp {
+    /// The ramp point at `t`, mm.
+    pub(crate) fn at(&self, t: f64) -> [f64; 3] {
+        [
+            self.x0_mm[0] + self.v_mm_s[0] * t,
+            self.x0_mm[1] + self.v_mm_s[1] * t,
+            self.x0_mm[2] + self.v_mm_s[2] * t,
+        ]
+    }
+}
+
+/// A running §5.2 task.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Force3Axis {
+    /// The §5.2 law.
+    pub(crate) ctl: CartesianForceController,
+    /// The approach.
+    ramp: Ramp,
+    /// The path for x, y once in contact.
+    path: Option<Path>,
+    /// Time in contact before the path starts, s.
+    path_delay_s: f64,
+    /// Time of the first contact, s since the command started.
+    contact_since_s: Option<f64>,
+    /// The running path and its start time, s.
+    run: Option<(PathRun, f64)>,
+    /// Consecutive cycles of `|F_z| < contact_loss_n` with an established contact.
+    contact_low_cycles: u32,
+}
+
+impl Force3Axis {
+    /// A task with the law `ctl`, approaching along `ramp`, then following `path` (if any)
+    /// `path_delay_s` after the first contact.
+    pub(crate) const fn new(
+        ctl: CartesianForceController,
+        ramp: Ramp,
+        path: Option<Path>,
+        path_delay_s: f64,
+    ) -> Self {
+        Self {
+            ctl,
+            ramp,
+            path,
+            path_delay_s,
+            contact_since_s: None,
+            run: None,
+            contact_low_cycles: 0,
+        }
+    }
+
+    /// One step: the law on the ramp point (and the path point), then the contact-loss check.
+    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput {
+        let (t, dt) = (inp.t_s, inp.dt_s);
+        let ff = inp.force_n;
+        let accel = inp.cfg.path.accel_mm_s2;
+        let xd = self.ramp.at(t + dt);
+        let (path, path_delay_s) = (self.path, self.path_delay_s);
+        let (contact_since_s, run) = (&mut self.contact_since_s, &mut self.run);
+        let s = self.ctl.step_along_path(ff, xd, dt, |hold| {
+            // asked from the cycle of the first contact on
+            let t0 = *contact_since_s.get_or_insert(t);
+            let p = path?;
+            if run.is_none() && t - t0 >= path_delay_s {
+                *run = Some((PathRun::new(p, [hold[0], hold[1], xd[2]], accel), t));
+            }
+            let (r, t_start) = (*run)?;
+            let point = r.point_at(t - t_start + dt);
+            Some([point[0], point[1]])
+        });
+        let contact = s.axes[2].in_contact;
+        if contact && self.contact_since_s.is_none() {
+            self.contact_since_s = Some(t);
+        }
+        // the record shows the lateral base point along a path, else the ramp
+        let shown_xd = match self.path {
+            Some(_) => [s.axes[0].x_desired_mm, s.axes[1].x_desired_mm, xd[2]],
+            None => xd,
+        };
+        let trace = ModeTrace::Axes {
+            states: s.axes,
+            x_desired_mm: shown_xd,
+        };
+        let mut fl = if self.run.is_some() {
+            flags::PATH_RUNNING
+        } else {
+            0
+        };
+        if s.rejected() {
+            let f = Fault::new(FaultKind::Controller, f64::from(s.faults().0));
+            return ModeOutput {
+                trace,
+                flags: fl,
+                result: Err(f),
+            };
+        }
+        if contact {
+            fl |= flags::CONTACT_X | flags::CONTACT_Y | flags::CONTACT_Z;
+        }
+        let result = self
+            .contact_loss(inp, ff[2], t)
+            .map(|()| Setpoint::Cartesian(s.xc_mm()));
+        ModeOutput {
+            trace,
+            flags: fl,
+            result,
+        }
+    }
+
+    /// [`FaultKind::ContactLost`]: armed [`CONTACT_LOSS_ARM_S`] after the first contact,
+    /// `|F_z| < contact_loss_n` for `contact_loss_cycles` cycles (0 = off).
+    fn contact_loss(&mut self, inp: &ModeInputs<'_>, fz: f64, t: f64) -> Result<(), Fault> {
+        let armed = self
+            .contact_since_s
+            .is_some_and(|t0| t - t0 >= CONTACT_LOSS_ARM_S);
+        let l = &inp.cfg.limits;
+        self.contact_low_cycles = if armed && fz.abs() < l.contact_loss_n {
+            self.contact_low_cycles.saturating_add(1)
+        } else {
+            0
+        };
+        if l.contact_loss_cycles > 0 && self.contact_low_cycles >= l.contact_loss_cycles {
+            return Err(Fault::new(FaultKind::ContactLost, fz));
+        }
+        Ok(())
+    }
+}
