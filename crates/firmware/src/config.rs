@@ -289,6 +289,15 @@ impl Default for FirmwareConfig {
     }
 }
 
+/// `v` finite and `> 0`, else [`ConfigError::NotPositive`] naming `field`.
+fn positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::NotPositive { field, value: v })
+    }
+}
+
 impl FirmwareConfig {
     /// §5.2: 120 Hz cycle, velocity-mode path and 3-axis force control.
     #[must_use]
@@ -319,17 +328,17 @@ impl FirmwareConfig {
     /// # Errors
     /// The first [`ConfigError`] found.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let pos = |name: &'static str, v: f64| -> Result<(), ConfigError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(ConfigError::NotPositive {
-                    field: name,
-                    value: v,
-                })
-            }
-        };
-        pos("cycle_period_s", self.cycle_period_s)?;
+        self.validate_timing()?;
+        self.validate_channels()?;
+        self.validate_servo()?;
+        self.validate_sensor()?;
+        self.validate_path()?;
+        self.validate_limits()
+    }
+
+    /// The cycle period (0, 50 ms] and the LM628 sample period.
+    fn validate_timing(&self) -> Result<(), ConfigError> {
+        positive("cycle_period_s", self.cycle_period_s)?;
         if self.cycle_period_s > 0.05 {
             return Err(ConfigError::OutOfRange {
                 field: "cycle_period_s",
@@ -338,10 +347,14 @@ impl FirmwareConfig {
                 max: 0.05,
             });
         }
-        pos(
+        positive(
             "servo.lm628_sample_period_s",
             self.servo.lm628_sample_period_s,
-        )?;
+        )
+    }
+
+    /// Every motor on its own existing channel.
+    fn validate_channels(&self) -> Result<(), ConfigError> {
         for (i, &ch) in self.channel_of_motor.iter().enumerate() {
             if usize::from(ch) >= hal_isreg::isreg::CHANNELS {
                 return Err(ConfigError::InvalidChannel {
@@ -355,6 +368,12 @@ impl FirmwareConfig {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// No `ki` in force mode, the error threshold, per-motor speeds and accelerations, the
+    /// loss-of-track bits.
+    fn validate_servo(&self) -> Result<(), ConfigError> {
         for (i, g) in self.servo.force_gains.iter().enumerate() {
             if g.ki != 0 {
                 return Err(ConfigError::IntegralInForceMode {
@@ -372,9 +391,9 @@ impl FirmwareConfig {
             });
         }
         for i in 0..MOTORS {
-            pos("servo.accel_deg_s2", self.servo.accel_deg_s2[i])?;
-            pos("servo.ptp_speed_deg_s", self.servo.ptp_speed_deg_s[i])?;
-            pos(
+            positive("servo.accel_deg_s2", self.servo.accel_deg_s2[i])?;
+            positive("servo.ptp_speed_deg_s", self.servo.ptp_speed_deg_s[i])?;
+            positive(
                 "limits.max_motor_speed_deg_s",
                 self.limits.max_motor_speed_deg_s[i],
             )?;
@@ -387,6 +406,11 @@ impl FirmwareConfig {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// Signs ±1, taring, tool mass and CoG, gravity, scaling, A/D channels, the filter design.
+    fn validate_sensor(&self) -> Result<(), ConfigError> {
         let s = &self.sensor;
         for &g in &s.sign {
             if g != 1.0 && g != -1.0 {
@@ -415,14 +439,14 @@ impl FirmwareConfig {
                 field: "sensor.tool_cog_mm",
             });
         }
-        pos("sensor.gravity_m_s2", s.gravity_m_s2)?;
+        positive("sensor.gravity_m_s2", s.gravity_m_s2)?;
         for v in [
             s.scaling.fx_n_per_v,
             s.scaling.fy_n_per_v,
             s.scaling.fz_n_per_v,
             s.scaling.mz_nm_per_v,
         ] {
-            pos("sensor.scaling", v)?;
+            positive("sensor.scaling", v)?;
         }
         for &c in &s.scaling.channels {
             if usize::from(c) >= hal_isreg::adc::ADC_CHANNELS {
@@ -434,7 +458,11 @@ impl FirmwareConfig {
                 });
             }
         }
-        self.force_filter()?;
+        self.force_filter().map(|_| ())
+    }
+
+    /// Path gains ≥ 0, path acceleration > 0.
+    fn validate_path(&self) -> Result<(), ConfigError> {
         let p = &self.path;
         for (name, v) in [
             ("path.position_gain_per_s", p.position_gain_per_s),
@@ -447,7 +475,12 @@ impl FirmwareConfig {
                 });
             }
         }
-        pos("path.accel_mm_s2", p.accel_mm_s2)?;
+        positive("path.accel_mm_s2", p.accel_mm_s2)
+    }
+
+    /// The workspace box, tool speed and force limits, the servo-enable line, contact loss,
+    /// the overrun budget.
+    fn validate_limits(&self) -> Result<(), ConfigError> {
         let l = &self.limits;
         for k in 0..3 {
             if !(l.workspace_min_mm[k].is_finite()
@@ -457,8 +490,8 @@ impl FirmwareConfig {
                 return Err(ConfigError::EmptyWorkspace { axis: k as u8 });
             }
         }
-        pos("limits.max_tcp_speed_mm_s", l.max_tcp_speed_mm_s)?;
-        pos("limits.force_limit_n", l.force_limit_n)?;
+        positive("limits.max_tcp_speed_mm_s", l.max_tcp_speed_mm_s)?;
+        positive("limits.force_limit_n", l.force_limit_n)?;
         if let Some(line) = self.ports.servo_enable_line {
             let lo_bits = l.loss_of_track_bits;
             if line >= hal_isreg::dio::DIO_LINES
@@ -473,9 +506,9 @@ impl FirmwareConfig {
                 });
             }
         }
-        pos("limits.contact_loss_n", l.contact_loss_n)?;
+        positive("limits.contact_loss_n", l.contact_loss_n)?;
         if let Some(b) = l.overrun_budget_s {
-            pos("limits.overrun_budget_s", b)?;
+            positive("limits.overrun_budget_s", b)?;
         }
         Ok(())
     }
