@@ -258,6 +258,60 @@ def test_cartesian_common_z_contact_and_run_equals_steps():
         assert np.array_equal(s.as_array(), np.stack([tr[k][i] for k in irb6.STATE_FIELDS], axis=1))
 
 
+def test_cartesian_path_law_is_the_impedance_around_the_path_point_with_the_hold():
+    # Section 5.2 along a path, the law the firmware's 3-axis mode runs: z adaptive decides
+    # contact; x, y: XC = path point + XP, XP the Euler impedance (3.1) of E = fR - F (xR = 0),
+    # stepped in contact only; before a path point is given, the base is the x, y desired
+    # position of the first contact sample (the hold).
+    lat = irb6.AxisConfig("sec5_2", force_filter="identity", reference_force_n=2.0)
+    z = irb6.AxisConfig("sec5_2", force_filter="identity", reference_force_n=-40.0)
+    m, b, k = 1.0, 6.32, 10.0
+    c = irb6.CartesianForceController([lat, lat, z], [0.0, 0.0, 102.0], lateral_impedance=(m, b, k))
+    assert c.lateral == "path_impedance" and c.hold_xy_mm is None
+    assert irb6.CartesianForceController(lat, [0, 0, 0]).lateral == "adaptive"
+    dt, z_e, k_e, k_xy = 1 / 120, 100.0, 64.0, 20.0
+    xp, vp = np.zeros(2), np.zeros(2)  # the independent lateral filters
+    x, anchor, hold, start = np.array([0.0, 0.0, 102.0]), None, None, None
+    for n in range(int(6.0 / dt)):
+        fz = k_e * (x[2] - z_e) if x[2] < z_e else 0.0
+        if fz != 0.0 and anchor is None:
+            anchor = x[:2].copy()
+        fxy = k_xy * (x[:2] - anchor) if anchor is not None and fz != 0.0 else np.zeros(2)
+        f = np.array([fxy[0], fxy[1], fz])
+        xd = np.array([3.0 * n * dt, -2.0 * n * dt, 102.0 - 20.0 * n * dt])  # a slanted approach
+        if hold is not None and start is None:
+            start = n + int(1.0 / dt)  # the slide starts 1 s after the contact
+        point = None
+        if start is not None and n >= start:
+            point = hold + np.array([0.0, 50.0 * (n - start) * dt])  # 50 mm/s along y
+        s = c.step_along_path(f, xd, dt, path_point_mm=point)
+        contact = s.axes[2].in_contact
+        assert all(a.in_contact == contact and not a.rejected for a in s.axes)
+        if not contact:
+            np.testing.assert_array_equal(s.xc_mm[:2], xd[:2])  # XP = 0 before contact
+        else:
+            if hold is None:
+                hold = xd[:2].copy()
+                np.testing.assert_array_equal(c.hold_xy_mm, hold)
+            base = hold if point is None else point
+            for i in range(2):
+                e = 2.0 - f[i]
+                a = (e - b * vp[i] - k * (xp[i] - 0.0)) * (1.0 / m)
+                xp[i], vp[i] = xp[i] + dt * vp[i], vp[i] + dt * a
+                vp[i] = 0.0 if abs(vp[i]) < 1e-200 else vp[i]
+                assert s.axes[i].xc_mm == base[i] + xp[i]  # bit for bit
+                assert s.axes[i].x_desired_mm == base[i] and s.axes[i].e_n == e
+                assert s.axes[i].kp_mm_per_n == 0.0  # no adaptation on the lateral axes
+        x = s.xc_mm
+    assert start is not None and n > start + 100
+    np.testing.assert_array_equal(c.hold_xy_mm, hold)
+    assert abs(c.state.axes[2].force_n + 40.0) < 0.5
+    # the lateral impedance changes online; the adaptive z axis is not touched by it
+    c.set_impedance(1, 1.0, 5.0, 3.0)
+    with pytest.raises(irb6.InputError):
+        c.step_along_path(f, xd, dt, path_point_mm=[1.0, 2.0, 3.0])
+
+
 def test_cartesian_bad_inputs():
     c = irb6.CartesianForceController(irb6.AxisConfig(), [0, 0, 0])
     with pytest.raises(irb6.InputError, match=r"shape \(3,\)"):

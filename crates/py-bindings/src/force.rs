@@ -828,10 +828,19 @@ fn cart_state(s: &mrac::CartesianState) -> CartesianState {
     }
 }
 
-/// Three independent axis controllers, one per Cartesian axis (section 5.2):
-/// ``CartesianForceController(configs, x0_mm, contact="common_z")`` with ``configs`` one
-/// ``AxisConfig`` (used for all three) or a sequence of three, ``x0_mm`` ``(3,)`` mm, and
-/// ``contact`` ``"common_z"`` (the z detector decides for all axes) or ``"per_axis"``.
+/// The section 5.2 three-axis force controller, one axis controller per Cartesian axis:
+/// ``CartesianForceController(configs, x0_mm, contact="common_z", lateral_impedance=None)``
+/// with ``configs`` one ``AxisConfig`` (used for all three) or a sequence of three, ``x0_mm``
+/// ``(3,)`` mm, and ``contact`` ``"common_z"`` (the z detector decides for all axes) or
+/// ``"per_axis"``.
+///
+/// The lateral law: with ``lateral_impedance=None`` x and y are adaptive axes like z (Fig. 5.6,
+/// holding a force vector). With ``lateral_impedance=(m, b, k)`` (N s^2/mm, N s/mm, N/mm) the
+/// section 5.2 law along a path (Figs. 5.5, 5.7-5.9): z stays adaptive and decides contact; x,
+/// y run the impedance (3.1) around a path point, ``XC = x_path + XP`` with
+/// ``M XP'' + B XP' + K XP = fR - F`` (Euler), stepped only in contact; the x, y desired
+/// position of the first contact sample is held (``hold_xy_mm``) until ``step_along_path``
+/// is given a path point. The firmware's 3-axis mode runs this same code.
 ///
 /// A non-finite force component or a bad ``dt_s`` rejects the whole vector (all axes hold
 /// and latch the fault).
@@ -843,8 +852,13 @@ pub struct CartesianForceController {
 #[pymethods]
 impl CartesianForceController {
     #[new]
-    #[pyo3(signature = (configs, x0_mm, contact="common_z"))]
-    fn new(configs: &Bound<'_, PyAny>, x0_mm: &Bound<'_, PyAny>, contact: &str) -> PyResult<Self> {
+    #[pyo3(signature = (configs, x0_mm, contact="common_z", lateral_impedance=None))]
+    fn new(
+        configs: &Bound<'_, PyAny>,
+        x0_mm: &Bound<'_, PyAny>,
+        contact: &str,
+        lateral_impedance: Option<(f64, f64, f64)>,
+    ) -> PyResult<Self> {
         let cfgs: [mrac::AxisConfig; 3] = if let Ok(c) = configs.extract::<AxisConfig>() {
             [c.inner; 3]
         } else {
@@ -874,7 +888,14 @@ impl CartesianForceController {
                 ("per_axis", mrac::CartesianContact::PerAxis),
             ],
         )?;
-        mrac::CartesianForceController::new(cfgs, x0, contact)
+        let law = match lateral_impedance {
+            None => mrac::LateralLaw::Adaptive,
+            Some((m, b, k)) => mrac::LateralLaw::PathImpedance {
+                impedance: ImpedanceParams::new(m, b, k).map_err(config_err)?,
+                method: Discretisation::Euler,
+            },
+        };
+        mrac::CartesianForceController::with_lateral_law(cfgs, x0, contact, law)
             .map(|inner| Self { inner })
             .map_err(config_err)
     }
@@ -895,6 +916,32 @@ impl CartesianForceController {
         let f = vec3(forces_n, "forces_n")?;
         let x = vec3(x_desired_mm, "x_desired_mm")?;
         Ok(cart_state(&self.inner.step_tracking(f, x, dt_s)))
+    }
+
+    /// One step with a new desired position ``x_desired_mm`` ``(3,)`` (mm) and, with the
+    /// path law (``lateral_impedance`` given), the x, y path point ``path_point_mm`` ``(2,)``
+    /// (mm) to follow once in contact (``None``: stay at the hold point). Before contact the
+    /// path point is ignored; without the path law this is ``step_tracking``.
+    #[pyo3(signature = (forces_n, x_desired_mm, dt_s, path_point_mm=None))]
+    fn step_along_path(
+        &mut self,
+        forces_n: &Bound<'_, PyAny>,
+        x_desired_mm: &Bound<'_, PyAny>,
+        dt_s: f64,
+        path_point_mm: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<CartesianState> {
+        let f = vec3(forces_n, "forces_n")?;
+        let x = vec3(x_desired_mm, "x_desired_mm")?;
+        let point = match path_point_mm {
+            Some(p) => {
+                let v = f64_vec(p, "path_point_mm", Some(2))?;
+                Some([v[0], v[1]])
+            }
+            None => None,
+        };
+        Ok(cart_state(
+            &self.inner.step_along_path(f, x, dt_s, |_| point),
+        ))
     }
 
     /// ``N`` steps on recorded forces ``forces_n`` ``(N, 3)`` (N), optional desired
@@ -956,7 +1003,7 @@ impl CartesianForceController {
     }
 
     /// Change one axis's impedance online: ``axis`` 0/1/2 (x/y/z), M (N s^2/mm),
-    /// B (N s/mm), K (N/mm).
+    /// B (N s/mm), K (N/mm); with the path law x, y change the lateral impedance.
     fn set_impedance(
         &mut self,
         axis: usize,
@@ -976,8 +1023,26 @@ impl CartesianForceController {
         };
         let p = ImpedanceParams::new(mass_n_s2_per_mm, damping_n_s_per_mm, stiffness_n_per_mm)
             .map_err(config_err)?;
-        self.inner.axis_mut(a).set_impedance(p);
+        self.inner.set_impedance(a, p);
         Ok(())
+    }
+
+    /// With the path law: the x, y point held since the first contact, ``(2,)`` mm, else
+    /// ``None`` (before contact, or x, y adaptive).
+    #[getter]
+    fn hold_xy_mm<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner
+            .hold_xy_mm()
+            .map(|h| PyArray1::from_slice(py, &h))
+    }
+
+    /// The lateral law: ``"adaptive"`` or ``"path_impedance"``.
+    #[getter]
+    fn lateral(&self) -> &'static str {
+        match self.inner.lateral_law() {
+            mrac::LateralLaw::Adaptive => "adaptive",
+            mrac::LateralLaw::PathImpedance { .. } => "path_impedance",
+        }
     }
 
     /// Clear the latched faults of all axes.
