@@ -138,7 +138,8 @@ impl<K: CycleClock> Firmware<K> {
         let step = self.program.motion.step(&inputs);
         self.shown.mode(&step.trace);
         cv.flags |= step.flags;
-        let sp = match step.result {
+        let result = step.result;
+        let sp = match result {
             Ok(sp) => sp,
             Err(f) => return self.supervise(bus, cv, f),
         };

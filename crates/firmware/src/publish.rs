@@ -55,7 +55,7 @@ impl Shown {
     }
 
     /// What a mode step computed.
-    pub(crate) fn mode(&mut self, t: &ModeTrace) {
+    pub(crate) fn mode(&mut self, t: &ModeTrace<'_>) {
         match t {
             ModeTrace::None => {}
             ModeTrace::PathPoint(x) => {
@@ -76,7 +76,7 @@ impl Shown {
                 x_desired_mm,
             } => {
                 for k in 0..3 {
-                    self.axis(k, &states[k], x_desired_mm[k]);
+                    self.axis(k, states[k], x_desired_mm[k]);
                 }
             }
             ModeTrace::Pid {

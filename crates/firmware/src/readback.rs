@@ -110,10 +110,10 @@ pub(crate) fn workspace(l: &SupervisorLimits, x_mm: &[f64; 3]) -> Result<(), Fau
 /// The faults a status byte `s` of motor `m` (0…4) flags by itself: excessive position error,
 /// command error.
 fn status_faults(s: u8, m: usize) -> [Option<Fault>; 2] {
-    let motor = (m + 1) as f64;
+    let motor = || (m + 1) as f64;
     [
-        (s & status::POSITION_ERROR != 0).then(|| Fault::new(FaultKind::PositionError, motor)),
-        (s & status::COMMAND_ERROR != 0).then(|| Fault::new(FaultKind::CommandError, motor)),
+        (s & status::POSITION_ERROR != 0).then(|| Fault::new(FaultKind::PositionError, motor())),
+        (s & status::COMMAND_ERROR != 0).then(|| Fault::new(FaultKind::CommandError, motor())),
     ]
 }
 

@@ -276,6 +276,12 @@ impl AxisController {
         self.last
     }
 
+    /// The last snapshot, by reference (no copy).
+    #[must_use]
+    pub const fn last_state(&self) -> &AxisState {
+        &self.last
+    }
+
     /// Latched faults.
     #[must_use]
     pub const fn faults(&self) -> FaultFlags {

@@ -216,8 +216,19 @@ impl CartesianForceController {
         self.path.as_ref().and_then(|p| p.hold_xy_mm)
     }
 
+    /// The last snapshot of one axis, by reference (no copy).
+    #[must_use]
+    pub fn axis_state(&self, axis: Axis) -> &AxisState {
+        let k = axis as usize;
+        match self.path.as_ref().and_then(|p| p.last.get(k)) {
+            Some(s) => s,
+            None => self.axes[k].last_state(),
+        }
+    }
+
     /// The last snapshot.
     #[must_use]
+    #[inline]
     pub fn state(&self) -> CartesianState {
         match &self.path {
             None => CartesianState {
@@ -309,6 +320,7 @@ impl CartesianForceController {
     /// the hold point). The caller decides there when its path starts (e.g. a delay after the
     /// contact) and where (the hold point). With [`LateralLaw::Adaptive`] `path_point` is
     /// never called and this is [`Self::step_tracking`].
+    #[inline]
     pub fn step_along_path<F>(
         &mut self,
         forces_n: [f64; 3],
@@ -331,6 +343,7 @@ impl CartesianForceController {
         self.state()
     }
 
+    #[inline]
     fn advance<F>(&mut self, forces_n: [f64; 3], dt_s: f64, path_point: F)
     where
         F: FnOnce([f64; 2]) -> Option<[f64; 2]>,

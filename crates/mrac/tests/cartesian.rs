@@ -338,3 +338,21 @@ fn common_z_is_the_z_step_and_the_lateral_axes_with_its_contact_decision() {
     }
     assert!(c.state().axes.iter().all(|a| a.in_contact));
 }
+
+#[test]
+fn axis_state_is_the_snapshot_by_reference_for_both_lateral_laws() {
+    let mut adaptive = controller(CartesianContact::CommonZ);
+    let mut path = path_controller();
+    for n in 0..200u32 {
+        let fz = if n > 50 { -20.0 } else { 0.0 };
+        let xd = [0.5, -0.5, Z_E + 2.0 - 0.1 * f64::from(n)];
+        for c in [&mut adaptive, &mut path] {
+            let s = c.step_tracking([1.0, -1.0, fz], xd, DT);
+            for (k, a) in [Axis::X, Axis::Y, Axis::Z].into_iter().enumerate() {
+                assert_eq!(*c.axis_state(a), s.axes[k], "step {n} axis {k}");
+            }
+            assert_eq!(c.state(), s);
+        }
+    }
+    assert!(path.axis_state(Axis::X).in_contact && adaptive.axis_state(Axis::Y).in_contact);
+}

@@ -30,7 +30,7 @@ impl CartesianPath {
     }
 
     /// `XC` = the path point at the end of this cycle's command interval.
-    pub(crate) fn step(&self, inp: &ModeInputs<'_>) -> ModeOutput {
+    pub(crate) fn step(&self, inp: &ModeInputs<'_>) -> ModeOutput<'static> {
         let t = inp.t_s;
         let xc = self.run.point_at(t + inp.dt_s);
         let err = dist(inp.measured.x_mm, self.end_mm);

@@ -36,7 +36,7 @@ impl Force1Dof {
     }
 
     /// One step of the axis: the pressing force is `−F_z`.
-    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput {
+    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput<'static> {
         let (t, dt) = (inp.t_s, inp.dt_s);
         let force = -inp.force_n[2];
         let xd = self.x0_mm + self.speed_mm_s * (t + dt);

@@ -6,7 +6,9 @@
 //! program: the approach ramp, the path generation (when the slide starts, its profile), and
 //! the contact-loss supervision. The output stage resolves `XC` by velocity control (2.69).
 
-use mrac::CartesianForceController;
+use mrac::{Axis, CartesianForceController};
+
+use crate::config::SupervisorLimits;
 
 use crate::fault::FaultKind;
 use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Setpoint};
@@ -78,14 +80,15 @@ impl Force3Axis {
     }
 
     /// One step: the law on the ramp point (and the path point), then the contact-loss check.
-    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput {
+    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput<'_> {
         let (t, dt) = (inp.t_s, inp.dt_s);
         let ff = inp.force_n;
         let accel = inp.cfg.path.accel_mm_s2;
         let xd = self.ramp.at(t + dt);
         let (path, path_delay_s) = (self.path, self.path_delay_s);
         let (contact_since_s, run) = (&mut self.contact_since_s, &mut self.run);
-        let s = self.ctl.step_along_path(ff, xd, dt, |hold| {
+        // the snapshot is read back below by reference (the three states are not copied)
+        let _ = self.ctl.step_along_path(ff, xd, dt, |hold| {
             // asked from the cycle of the first contact on
             let t0 = *contact_since_s.get_or_insert(t);
             let p = path?;
@@ -96,60 +99,73 @@ impl Force3Axis {
             let point = r.point_at(t - t_start + dt);
             Some([point[0], point[1]])
         });
-        let contact = s.axes[2].in_contact;
+        let z = self.ctl.axis_state(Axis::Z);
+        let contact = z.in_contact;
         if contact && self.contact_since_s.is_none() {
             self.contact_since_s = Some(t);
         }
-        // the record shows the lateral base point along a path, else the ramp
-        let shown_xd = match self.path {
-            Some(_) => [s.axes[0].x_desired_mm, s.axes[1].x_desired_mm, xd[2]],
-            None => xd,
-        };
-        let trace = ModeTrace::Axes {
-            states: s.axes,
-            x_desired_mm: shown_xd,
-        };
         let mut fl = if self.run.is_some() {
             flags::PATH_RUNNING
         } else {
             0
         };
-        if s.rejected() {
-            let f = Fault::new(FaultKind::Controller, f64::from(s.faults().0));
-            return ModeOutput {
-                trace,
-                flags: fl,
-                result: Err(f),
-            };
-        }
-        if contact {
-            fl |= flags::CONTACT_X | flags::CONTACT_Y | flags::CONTACT_Z;
-        }
-        let result = self
-            .contact_loss(inp, ff[2], t)
-            .map(|()| Setpoint::Cartesian(s.xc_mm()));
+        let states = [Axis::X, Axis::Y, Axis::Z].map(|a| self.ctl.axis_state(a));
+        let rejected = states.iter().any(|s| s.rejected);
+        let result = if rejected {
+            let bits = states.iter().fold(0u8, |b, s| b | s.faults.0);
+            Err(Fault::new(FaultKind::Controller, f64::from(bits)))
+        } else {
+            if contact {
+                fl |= flags::CONTACT_X | flags::CONTACT_Y | flags::CONTACT_Z;
+            }
+            let xc = states.map(|s| s.xc_mm);
+            self.contact_low_cycles = contact_low(
+                self.contact_low_cycles,
+                self.contact_since_s,
+                t,
+                ff[2],
+                &inp.cfg.limits,
+            );
+            contact_lost(self.contact_low_cycles, ff[2], &inp.cfg.limits)
+                .map(|()| Setpoint::Cartesian(xc))
+        };
+        // the record shows the lateral base point along a path, else the ramp
+        let x_desired_mm = match self.path {
+            Some(_) => [states[0].x_desired_mm, states[1].x_desired_mm, xd[2]],
+            None => xd,
+        };
         ModeOutput {
-            trace,
+            trace: ModeTrace::Axes {
+                states,
+                x_desired_mm,
+            },
             flags: fl,
             result,
         }
     }
+}
 
-    /// [`FaultKind::ContactLost`]: armed [`CONTACT_LOSS_ARM_S`] after the first contact,
-    /// `|F_z| < contact_loss_n` for `contact_loss_cycles` cycles (0 = off).
-    fn contact_loss(&mut self, inp: &ModeInputs<'_>, fz: f64, t: f64) -> Result<(), Fault> {
-        let armed = self
-            .contact_since_s
-            .is_some_and(|t0| t - t0 >= CONTACT_LOSS_ARM_S);
-        let l = &inp.cfg.limits;
-        self.contact_low_cycles = if armed && fz.abs() < l.contact_loss_n {
-            self.contact_low_cycles.saturating_add(1)
-        } else {
-            0
-        };
-        if l.contact_loss_cycles > 0 && self.contact_low_cycles >= l.contact_loss_cycles {
-            return Err(Fault::new(FaultKind::ContactLost, fz));
-        }
-        Ok(())
+/// The count of consecutive low-force cycles: armed [`CONTACT_LOSS_ARM_S`] after the first
+/// contact (`contact_since_s`), `|F_z| < contact_loss_n`.
+fn contact_low(
+    cycles: u32,
+    contact_since_s: Option<f64>,
+    t: f64,
+    fz: f64,
+    l: &SupervisorLimits,
+) -> u32 {
+    let armed = contact_since_s.is_some_and(|t0| t - t0 >= CONTACT_LOSS_ARM_S);
+    if armed && fz.abs() < l.contact_loss_n {
+        cycles.saturating_add(1)
+    } else {
+        0
     }
+}
+
+/// [`FaultKind::ContactLost`] after `contact_loss_cycles` low-force cycles (0 = off).
+fn contact_lost(cycles: u32, fz: f64, l: &SupervisorLimits) -> Result<(), Fault> {
+    if l.contact_loss_cycles > 0 && cycles >= l.contact_loss_cycles {
+        return Err(Fault::new(FaultKind::ContactLost, fz));
+    }
+    Ok(())
 }

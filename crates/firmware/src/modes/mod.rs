@@ -74,8 +74,7 @@ pub(crate) enum Setpoint {
 /// What a mode step shows in the record's controller fields (what it does not show stays as
 /// shown before).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[allow(clippy::large_enum_variant)] // returned once per cycle
-pub(crate) enum ModeTrace {
+pub(crate) enum ModeTrace<'a> {
     /// Nothing computed.
     None,
     /// A path point: desired = `XC`, mm.
@@ -89,10 +88,11 @@ pub(crate) enum ModeTrace {
         /// Desired position, mm.
         x_desired_mm: f64,
     },
-    /// Three axis controllers and their desired positions, mm.
+    /// Three axis controllers (their snapshots in the mode's state) and their desired
+    /// positions, mm.
     Axes {
         /// The snapshots.
-        states: [AxisState; 3],
+        states: [&'a AxisState; 3],
         /// Desired positions, mm.
         x_desired_mm: [f64; 3],
     },
@@ -111,16 +111,16 @@ pub(crate) enum ModeTrace {
 
 /// The result of a mode step.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct ModeOutput {
+pub(crate) struct ModeOutput<'a> {
     /// What to show in the record (also when the step failed).
-    pub(crate) trace: ModeTrace,
+    pub(crate) trace: ModeTrace<'a>,
     /// Record flags of this step ([`crate::flags`]).
     pub(crate) flags: u32,
     /// The setpoint, or the fault that stops the motion.
     pub(crate) result: Result<Setpoint, Fault>,
 }
 
-impl ModeOutput {
+impl ModeOutput<'_> {
     /// A setpoint without anything to show.
     pub(crate) const fn setpoint(sp: Setpoint) -> Self {
         Self {
@@ -133,7 +133,7 @@ impl ModeOutput {
 
 impl Motion {
     /// One step of the running motion.
-    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput {
+    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput<'_> {
         match self {
             Self::None => ModeOutput::setpoint(Setpoint::Hold),
             Self::Ptp(m) => m.step(inp),

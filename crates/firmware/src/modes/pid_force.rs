@@ -38,7 +38,7 @@ impl PidForce {
     }
 
     /// One step: ramp until contact, then the PID correction.
-    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput {
+    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput<'static> {
         let (t, dt) = (inp.t_s, inp.dt_s);
         let cmd = self.task;
         let fz = inp.force_n[2];

@@ -73,7 +73,7 @@ pub(crate) fn plan(
 
 impl Ptp {
     /// Arrived when every motor is within the done tolerance of its target.
-    pub(crate) fn step(&self, inp: &ModeInputs<'_>) -> ModeOutput {
+    pub(crate) fn step(&self, inp: &ModeInputs<'_>) -> ModeOutput<'static> {
         let tol = i64::from(inp.cfg.servo.ptp_done_tolerance_counts);
         let done = self
             .target_counts
