@@ -4,7 +4,7 @@
 //! |---|---|---|
 //! | 0 | latch the 8253; pending commands and changes at the cycle boundary | here, [`crate::boundary`] |
 //! | 1–3 | JR3 → tare/gravity → Butterworth (5.1)/(5.2) → [`ForceSample`] | [`crate::sense`] |
-//! | 4 | the mode: force sample, pose → [`Setpoint`](crate::modes::Setpoint) | [`crate::modes`] |
+//! | 4 | the mode: force sample, pose → `Setpoint` | [`crate::modes`] |
 //! | 4–5 | setpoint → `du` → LU step (2.69) → motor words → LTRJ/STT | [`crate::output`] |
 //! | 6 | RDRP → joints → FK; status bytes, DIO, limits | [`crate::readback`] |
 //! | 7 | latch the 8253 again: compute time, overrun | here |
@@ -71,8 +71,10 @@ impl<K: CycleClock> Firmware<K> {
         if !self.program.started {
             return &self.rec;
         }
+        // 0. the 8253; what was given since the last cycle
         let (mut cv, t0) = self.begin_cycle(bus);
         self.apply_pending(bus, &mut cv);
+        // 1–3. the force sample (each stage's fault goes to the supervisor at once)
         let force_mode = self.program.mode.is_force();
         let (sample, sensed) = self.sensor.sense(
             bus,
@@ -82,11 +84,14 @@ impl<K: CycleClock> Firmware<K> {
             force_mode,
         );
         cv.force = sample;
+        // 4–5. the mode and its output, unless a reaction is in effect
         if self.check(bus, &mut cv, sensed) && self.supervisor.reaction.is_none() {
             self.run_mode(bus, &mut cv, sample.filtered_n);
         }
+        // 6. read back and supervise; 7. the compute time
         self.read_back(bus, &mut cv);
         self.end_cycle(bus, &mut cv, t0);
+        // the record, from the values above
         self.publish(&cv);
         &self.rec
     }
