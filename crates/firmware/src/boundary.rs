@@ -15,12 +15,12 @@ use crate::command::{Axis, Command, Force1Dof, Force3Axis};
 use crate::cycle::CycleValues;
 use crate::fault::FaultKind;
 use crate::firmware::Firmware;
-use crate::modes::Motion;
 use crate::modes::cartesian_path::CartesianPath;
 use crate::modes::force_1dof::Force1Dof as Force1Run;
-use crate::modes::force_3axis::{Force3Axis as Force3Run, Ramp};
+use crate::modes::force_3axis::Force3Axis as Force3Run;
 use crate::modes::pid_force::PidForce as PidRun;
 use crate::modes::ptp::{self, Ptp};
+use crate::modes::{Motion, Ramp};
 use crate::record::Mode;
 use crate::supervisor::Fault;
 

@@ -7,7 +7,7 @@
 use mrac::AxisController;
 
 use crate::fault::FaultKind;
-use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Setpoint};
+use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Ramp, Setpoint};
 use crate::record::flags;
 use crate::supervisor::Fault;
 
@@ -19,10 +19,8 @@ pub(crate) const MOTOR3: usize = 2;
 pub(crate) struct Force1Dof {
     /// The axis controller (its force filter is the identity: the force is filtered already).
     pub(crate) axis: AxisController,
-    /// `X` where the approach started, mm.
-    x0_mm: f64,
-    /// Approach speed along `X`, mm/s.
-    speed_mm_s: f64,
+    /// The approach along `X`.
+    ramp: Ramp<1>,
 }
 
 impl Force1Dof {
@@ -30,8 +28,10 @@ impl Force1Dof {
     pub(crate) const fn new(axis: AxisController, x0_mm: f64, speed_mm_s: f64) -> Self {
         Self {
             axis,
-            x0_mm,
-            speed_mm_s,
+            ramp: Ramp {
+                x0_mm: [x0_mm],
+                v_mm_s: [speed_mm_s],
+            },
         }
     }
 
@@ -39,7 +39,7 @@ impl Force1Dof {
     pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput<'static> {
         let (t, dt) = (inp.t_s, inp.dt_s);
         let force = -inp.force_n[2];
-        let xd = self.x0_mm + self.speed_mm_s * (t + dt);
+        let [xd] = self.ramp.at(t + dt);
         let s = self.axis.step_tracking(force, xd, dt);
         let trace = ModeTrace::Axis {
             k: 2,

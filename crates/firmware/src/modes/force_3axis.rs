@@ -11,7 +11,7 @@ use mrac::{Axis, CartesianForceController};
 use crate::config::SupervisorLimits;
 
 use crate::fault::FaultKind;
-use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Setpoint};
+use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Ramp, Setpoint};
 use crate::path::{Path, PathRun};
 use crate::record::flags;
 use crate::supervisor::Fault;
@@ -20,33 +20,13 @@ use crate::supervisor::Fault;
 /// ([`FaultKind::ContactLost`]) is armed, s: the impact transient may bounce.
 pub const CONTACT_LOSS_ARM_S: f64 = 0.5;
 
-/// A linear approach ramp `x0 + v t`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Ramp {
-    /// Start point, mm.
-    pub(crate) x0_mm: [f64; 3],
-    /// Velocity, mm/s.
-    pub(crate) v_mm_s: [f64; 3],
-}
-
-impl Ramp {
-    /// The ramp point at `t`, mm.
-    pub(crate) fn at(&self, t: f64) -> [f64; 3] {
-        [
-            self.x0_mm[0] + self.v_mm_s[0] * t,
-            self.x0_mm[1] + self.v_mm_s[1] * t,
-            self.x0_mm[2] + self.v_mm_s[2] * t,
-        ]
-    }
-}
-
 /// A running §5.2 task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Force3Axis {
     /// The §5.2 law.
     pub(crate) ctl: CartesianForceController,
     /// The approach.
-    ramp: Ramp,
+    ramp: Ramp<3>,
     /// The path for x, y once in contact.
     path: Option<Path>,
     /// Time in contact before the path starts, s.
@@ -64,7 +44,7 @@ impl Force3Axis {
     /// `path_delay_s` after the first contact.
     pub(crate) const fn new(
         ctl: CartesianForceController,
-        ramp: Ramp,
+        ramp: Ramp<3>,
         path: Option<Path>,
         path_delay_s: f64,
     ) -> Self {

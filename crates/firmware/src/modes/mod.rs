@@ -23,6 +23,23 @@ use crate::config::FirmwareConfig;
 use crate::readback::Measured;
 use crate::supervisor::Fault;
 
+/// A linear approach ramp `x0 + v t` (the desired position before contact of the force
+/// modes; `N` axes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Ramp<const N: usize> {
+    /// Start point, mm.
+    pub(crate) x0_mm: [f64; N],
+    /// Velocity, mm/s.
+    pub(crate) v_mm_s: [f64; N],
+}
+
+impl<const N: usize> Ramp<N> {
+    /// The ramp point at `t` (s since the start), mm.
+    pub(crate) fn at(&self, t: f64) -> [f64; N] {
+        core::array::from_fn(|k| self.x0_mm[k] + self.v_mm_s[k] * t)
+    }
+}
+
 /// The state of the running motion (mode-specific).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[allow(clippy::large_enum_variant)] // stepped in place, never moved in the cycle

@@ -6,7 +6,7 @@ use mrac::PidForceController;
 
 use crate::command::PidForce as PidTask;
 use crate::fault::FaultKind;
-use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Setpoint};
+use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Ramp, Setpoint};
 use crate::record::flags;
 use crate::supervisor::Fault;
 
@@ -17,8 +17,8 @@ pub(crate) struct PidForce {
     pid: PidForceController,
     /// The task (its reference changes online).
     pub(crate) task: PidTask,
-    /// `z` where the approach started, mm.
-    ramp_z0_mm: f64,
+    /// The approach along z.
+    ramp: Ramp<1>,
     /// The held x, y, mm.
     hold_xy_mm: [f64; 2],
     /// When the ramp stopped (contact), s since the command started.
@@ -31,7 +31,10 @@ impl PidForce {
         Self {
             pid: PidForceController::new(task.gains),
             task,
-            ramp_z0_mm: x_mm[2],
+            ramp: Ramp {
+                x0_mm: [x_mm[2]],
+                v_mm_s: [task.approach_velocity_mm_s],
+            },
             hold_xy_mm: [x_mm[0], x_mm[1]],
             ramp_stopped_at_s: None,
         }
@@ -46,7 +49,7 @@ impl PidForce {
             self.ramp_stopped_at_s = Some(t);
         }
         let t_ramp = self.ramp_stopped_at_s.unwrap_or(t + dt);
-        let zd = self.ramp_z0_mm + cmd.approach_velocity_mm_s * t_ramp;
+        let [zd] = self.ramp.at(t_ramp);
         let xp = if self.ramp_stopped_at_s.is_some() {
             match self.pid.step(cmd.reference_z_n, fz, dt) {
                 Ok(v) => v,
