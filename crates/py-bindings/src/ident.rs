@@ -163,7 +163,7 @@ pub fn excite_joint<'py>(
         },
         s => return Err(bad(format!("signal `{s}`: expected step or chirp"))),
     };
-    let mut filter = sim::drive::P_ONLY;
+    let mut filter = twin::drive::P_ONLY;
     filter.kp = kp;
     filter.kd = kd;
     let ex = Excitation {

@@ -11,10 +11,10 @@
 //! Real-time factor = simulated seconds / median wall seconds.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sim::drive::{P_ONLY, init_channels, move_to};
-use sim::robot::RobotFile;
 use sim::scenario::Scenario;
-use sim::twin::{Twin, TwinConfig};
+use twin::drive::{P_ONLY, init_channels, move_to};
+use twin::robot::RobotFile;
+use twin::{Twin, TwinConfig};
 
 fn one_dof(c: &mut Criterion) {
     let sc = Scenario::load("fig4_5").unwrap();

@@ -16,7 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sc.surface_mm = s.parse()?;
     }
     let gain: f64 = args.next().map_or(Ok(1.0), |s| s.parse())?;
-    let robot = sim::robot::RobotFile::irb6()?;
+    let robot = twin::robot::RobotFile::irb6()?;
     let cal = sim::impact::calibrate(&sc, 10.0, 20.0, 0.5, &robot, 1)?;
     println!(
         "impact model (N per mm/s): b = {:?}, a = {:?}",

@@ -4,10 +4,10 @@
 
 use std::time::Instant;
 
-use sim::drive::{P_ONLY, init_channels, move_to};
-use sim::robot::RobotFile;
 use sim::scenario::Scenario;
-use sim::twin::{Twin, TwinConfig};
+use twin::drive::{P_ONLY, init_channels, move_to};
+use twin::robot::RobotFile;
+use twin::{Twin, TwinConfig};
 
 fn min_of(n: usize, mut f: impl FnMut()) -> f64 {
     (0..n)

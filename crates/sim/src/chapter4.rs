@@ -13,11 +13,11 @@ use mrac::{AxisConfig, AxisController, Discretisation, ImpedanceParams, MracConf
 
 use crate::error::SimError;
 use crate::observe::CycleObserver;
-use crate::plant::{JointModel, MotorAxis};
-use crate::prng::Prng;
-use crate::robot::RobotFile;
 use crate::scenario::{Joint, Scenario, Variant};
 use crate::trace::Row;
+use twin::plant::{JointModel, MotorAxis};
+use twin::prng::Prng;
+use twin::robot::RobotFile;
 
 fn cfg_err(e: impl std::fmt::Display) -> SimError {
     SimError::Config {

@@ -103,3 +103,14 @@ pub enum SimError {
         message: String,
     },
 }
+
+/// The twin's errors are the simulator's, variant for variant (same texts).
+impl From<twin::TwinError> for SimError {
+    fn from(e: twin::TwinError) -> Self {
+        match e {
+            twin::TwinError::Robot { origin, reason } => Self::Robot { origin, reason },
+            twin::TwinError::Config { component, message } => Self::Config { component, message },
+            twin::TwinError::Diverged { t_s, message } => Self::Diverged { t_s, message },
+        }
+    }
+}

@@ -61,9 +61,9 @@ use crate::fig5::{firmware_config, firmware_twin_config, fw_err};
 use crate::fig52::{TOOL_DOWN_RAD, command, table};
 use crate::observe::CycleObserver;
 use crate::record::{RecordConfig, Recorder};
-use crate::robot::RobotFile;
 use crate::scenario::{Kind, Scenario, Variant};
-use crate::twin::Twin;
+use twin::Twin;
+use twin::robot::RobotFile;
 
 /// One injected fault: what, and when (experiment time, s).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,13 +11,13 @@ use hal_isreg::lm628::FilterParams;
 use mrac::Iir;
 
 use crate::chapter4::axis_config;
-use crate::environment::Surface;
 use crate::error::SimError;
 use crate::observe::CycleObserver;
-use crate::robot::RobotFile;
 use crate::scenario::{ForceFilter, Scenario, Variant};
 use crate::trace::Row;
-use crate::twin::{Twin, TwinConfig};
+use twin::environment::Surface;
+use twin::robot::RobotFile;
+use twin::{Twin, TwinConfig};
 
 pub(crate) fn fw_err(e: impl std::fmt::Display) -> SimError {
     SimError::Config {

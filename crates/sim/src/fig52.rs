@@ -9,14 +9,14 @@
 use firmware::{Command, FirmwareConfig, Force3Axis, Mode, PidForce, flags};
 use mrac::{AxisConfig, Discretisation, Iir, ImpedanceParams, MracConfig, PidGains};
 
-use crate::environment::Surface;
 use crate::error::SimError;
 use crate::fig5::{firmware_config, firmware_twin_config, fw_err};
 use crate::observe::CycleObserver;
-use crate::robot::RobotFile;
 use crate::scenario::{ForceLaw, Scenario, Variant};
 use crate::trace::{Row, Row3};
-use crate::twin::Twin;
+use twin::Twin;
+use twin::environment::Surface;
+use twin::robot::RobotFile;
 
 /// The start pose of the §5.2 runs: tool pointing down (`q2 + q3 + q4 = 90°`), so that the
 /// wrist roll can hold the tool's yaw while joint 1 moves it along y (at the home pose, tool

@@ -36,9 +36,9 @@ use hal_isreg::lm628::{FilterParams, TrajMode};
 use hal_isreg::units::{SamplePeriod, accel_word_from_deg_s2, signed_velocity_from_deg_s};
 use serde::Serialize;
 
-use crate::drive::{init_channels, move_to, real_position};
 use crate::error::SimError;
-use crate::twin::{Twin, TwinConfig};
+use twin::drive::{init_channels, move_to, real_position};
+use twin::{Twin, TwinConfig};
 
 /// Largest accepted condition number of the column-normalised regressor matrix.
 pub const MAX_CONDITION: f64 = 1e8;
@@ -882,7 +882,7 @@ impl Excitation {
             },
             duration_s: 2.0,
             sample_s: 0.00625,
-            filter: crate::drive::P_ONLY,
+            filter: twin::drive::P_ONLY,
             seed: 1,
         }
     }
@@ -1293,7 +1293,7 @@ pub mod cli {
                 },
                 s => return Err(usage(format!("--signal `{s}`: expected step or chirp"))),
             };
-            let mut filter = crate::drive::P_ONLY;
+            let mut filter = twin::drive::P_ONLY;
             filter.kp = a.kp;
             filter.kd = a.kd;
             let ex = Excitation {

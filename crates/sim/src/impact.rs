@@ -20,9 +20,9 @@ use serde::Serialize;
 
 use crate::error::SimError;
 use crate::identify::{ArxOrders, estimate};
-use crate::robot::RobotFile;
 use crate::scenario::Scenario;
 use crate::trace::Row;
+use twin::robot::RobotFile;
 
 /// One run of the approach-speed series.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

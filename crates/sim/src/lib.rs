@@ -29,10 +29,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod chapter4;
-pub mod clock;
-pub mod drive;
 pub mod edit;
-pub mod environment;
 pub mod error;
 pub mod faults;
 pub mod fig5;
@@ -40,17 +37,13 @@ pub mod fig52;
 pub mod fuzz;
 pub mod identify;
 pub mod impact;
-pub mod jr3;
 pub mod live;
 pub mod metrics;
 pub mod observe;
-pub mod plant;
 pub mod plot;
-pub mod prng;
 pub mod record;
 pub mod remote;
 pub mod report;
-pub mod robot;
 pub mod run;
 pub mod scenario;
 pub mod scene3d;
@@ -58,7 +51,5 @@ pub mod soak;
 pub mod sweep;
 pub mod sweep_plot;
 pub mod trace;
-pub mod twin;
-pub mod urdf;
 
 pub use error::SimError;

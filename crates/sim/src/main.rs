@@ -399,7 +399,7 @@ fn main() -> ExitCode {
             words,
         }) => send_command(&service, timeout, seq, &words),
         Some(Command::Urdf) => {
-            print!("{}", sim::urdf::urdf(&sim::scene3d::firmware_robot()));
+            print!("{}", twin::urdf::urdf(&sim::scene3d::firmware_robot()));
             Ok(())
         }
         Some(Command::Faults {

@@ -322,7 +322,7 @@ impl Recorder {
                 channels: None,
                 seq: [0; 2],
                 robot,
-                origins: crate::urdf::joint_origins(&robot),
+                origins: twin::urdf::joint_origins(&robot),
                 frames: crate::scene3d::frame_ids(0),
                 buf: Vec::with_capacity(2048),
                 surface: crate::scene3d::surface_of(sc, &robot),
@@ -551,7 +551,7 @@ struct ThreeD {
     seq: [u32; 2],
     robot: kinematics::Irb6,
     /// the chain's fixed joint origins
-    origins: [crate::urdf::Iso; 6],
+    origins: [twin::urdf::Iso; 6],
     /// frame ids of the current variant
     frames: [String; 7],
     /// reused JSON buffer of the transforms

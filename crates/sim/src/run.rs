@@ -8,9 +8,9 @@ use crate::chapter4;
 use crate::error::SimError;
 use crate::metrics::{self, Metrics};
 use crate::observe::CycleObserver;
-use crate::robot::RobotFile;
 use crate::scenario::{Kind, Scenario, Variant};
 use crate::trace::{self, Row, Row3};
+use twin::robot::RobotFile;
 
 /// One finished variant.
 #[derive(Debug, Clone, PartialEq)]

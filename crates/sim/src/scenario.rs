@@ -41,7 +41,7 @@ pub enum Kind {
     /// chain with an ideal joint or the joint model (no firmware, no emulated PC).
     Chapter4,
     /// §5.1: the real firmware (`firmware::Firmware`, mode `ForceZ1Dof`, 4.9 ms cycle, filter
-    /// (5.1)) against the emulated PC and the full five-axis plant ([`crate::twin::Twin`]).
+    /// (5.1)) against the emulated PC and the full five-axis plant ([`twin::Twin`]).
     #[serde(rename = "firmware_1dof")]
     Firmware1dof,
     /// §5.2: the real firmware in mode `Force3Axis` (or the `PidForce` baseline), 120 Hz,

@@ -4,13 +4,13 @@
 //!
 //! # Channels (firmware scenarios; the chapter-4 model has no joints)
 //! - `/irb6/v<i>/tf` (`foxglove.FrameTransforms`): `world → v<i>/base_link` (identity) and
-//!   the chain [`crate::urdf::link_transforms`] of the record's `q_rad` (`v<i>/base_link →
+//!   the chain [`twin::urdf::link_transforms`] of the record's `q_rad` (`v<i>/base_link →
 //!   v<i>/link1 → … → v<i>/link5 → v<i>/tool`), m, at a decimated rate: every
 //!   [`decimation`]-th cycle of the variant (≈ [`TF_RATE_HZ`]: every 7th 4.9 ms cycle = 29.2
 //!   Hz, every 4th 8.3 ms cycle = 30 Hz), starting with its first cycle, at that cycle's
 //!   time. The frame prefix `v<i>/` keeps variants apart (they overlay in time).
 //! - `/irb6/v<i>/scene` (`foxglove.SceneUpdate`): one cylinder per link (from its frame to
-//!   the next joint, [`crate::urdf::link_segments_mm`]; a cube for the zero-length wrist
+//!   the next joint, [`twin::urdf::link_segments_mm`]; a cube for the zero-length wrist
 //!   link), a cube at the tool, all `frame_locked` to their link frames; and the table, a
 //!   thin cube in `world` at the scenario's plane pose (point, normal), top face on the plane.
 //!   Written at the variant's first cycle and then once per simulated second
@@ -26,7 +26,7 @@ use kinematics::Irb6;
 use serde_json::{Value, json};
 
 use crate::scenario::{Kind, Scenario};
-use crate::urdf::{self, Iso, LINK_RADIUS_MM, LINKS};
+use twin::urdf::{self, Iso, LINK_RADIUS_MM, LINKS};
 
 /// Target rate of the transforms, Hz.
 pub const TF_RATE_HZ: f64 = 30.0;

@@ -49,7 +49,7 @@ use serde::Deserialize;
 
 use crate::edit::{ScenarioSource, parse_value};
 use crate::error::SimError;
-use crate::prng::Prng;
+use twin::prng::Prng;
 
 /// The values of one swept parameter.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,13 +4,13 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use sim::clock::Clock;
-use sim::drive::{P_ONLY, init_channels, move_to};
-use sim::environment::Surface;
-use sim::jr3::{Jr3, Jr3Params};
-use sim::plant::MotorAxis;
-use sim::robot::RobotFile;
-use sim::twin::{Twin, TwinConfig};
+use twin::clock::Clock;
+use twin::drive::{P_ONLY, init_channels, move_to};
+use twin::environment::Surface;
+use twin::jr3::{Jr3, Jr3Params};
+use twin::plant::MotorAxis;
+use twin::robot::RobotFile;
+use twin::{Twin, TwinConfig};
 
 thread_local! {
     static COUNT: Cell<u64> = const { Cell::new(0) };

@@ -7,7 +7,7 @@ use sim::identify::{
     ArxOrders, Excitation, IdentifyError, IoData, Signal, estimate, excite_twin, identify,
     nrmse_fit_percent, read_csv, write_csv,
 };
-use sim::prng::Prng;
+use twin::prng::Prng;
 
 /// A random-level input held for `hold` samples (persistently exciting).
 fn prbs(n: usize, hold: usize, seed: u64) -> Vec<f64> {
@@ -302,7 +302,7 @@ fn recovers_natural_frequency_and_damping_of_a_second_order_loop() {
 /// transmission elasticity, the PI integral, the current loop and the 1.56 ms LM628 sampling).
 #[test]
 fn twin_position_loop_matches_its_analytic_closed_loop() {
-    let robot = sim::robot::RobotFile::irb6().unwrap();
+    let robot = twin::robot::RobotFile::irb6().unwrap();
     let ax = &robot.axes[2];
     let k =
         8.0 * (10.0 / 2048.0 / 16.0) * ax.velocity_per_volt_rad_s * 4096.0 / std::f64::consts::TAU;

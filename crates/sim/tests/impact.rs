@@ -8,8 +8,8 @@
 //! 187 mm series).
 
 use sim::impact::{calibrate, run_at_speed};
-use sim::robot::RobotFile;
 use sim::scenario::Scenario;
+use twin::robot::RobotFile;
 
 fn scenario() -> Scenario {
     let mut sc = Scenario::load("fig5_2").unwrap();

@@ -1,5 +1,5 @@
 //! The IRb 6 as a serial chain of link frames, shared by the URDF (`sim urdf >
-//! assets/irb6.urdf`) and the MCAP 3-D channels ([`crate::scene3d`]).
+//! assets/irb6.urdf`) and the simulator's MCAP 3-D channels (`sim::outputs::scene3d`).
 //!
 //! # The chain
 //! The thesis's Denavit–Hartenberg table (Table 2.1 with the (2.20) angle offsets, as

@@ -35,7 +35,7 @@ use resolver::{Ad2s90, LossOfTrackComparator, ModuleParams};
 
 use crate::clock::Clock;
 use crate::environment::{Contact, Surface};
-use crate::error::SimError;
+use crate::error::TwinError;
 use crate::jr3::{G_M_S2, Jr3, Jr3Params};
 use crate::plant::MotorAxis;
 use crate::robot::RobotFile;
@@ -90,7 +90,7 @@ impl TwinConfig {
     ///
     /// # Errors
     /// If the robot file is invalid.
-    pub fn new() -> Result<Self, SimError> {
+    pub fn new() -> Result<Self, TwinError> {
         let robot = RobotFile::irb6()?;
         let jr3 = Jr3Params {
             tool_mass_kg: robot.tool.mass_kg,
@@ -189,8 +189,8 @@ pub struct Twin {
 /// gravity load is applied.
 const NEAR_MM: f64 = 5.0;
 
-fn kin_err(t_s: f64, e: impl std::fmt::Display) -> SimError {
-    SimError::Diverged {
+fn kin_err(t_s: f64, e: impl std::fmt::Display) -> TwinError {
+    TwinError::Diverged {
         t_s,
         message: format!("kinematics: {e}"),
     }
@@ -200,10 +200,10 @@ impl Twin {
     /// Builds the twin at rest at `cfg.motor0_deg`.
     ///
     /// # Errors
-    /// [`SimError::Config`] for invalid tick sizes or resolver parameters, kinematics errors
+    /// [`TwinError::Config`] for invalid tick sizes or resolver parameters, kinematics errors
     /// for an unreachable initial pose.
-    pub fn new(cfg: &TwinConfig) -> Result<Self, SimError> {
-        let bad = |m: &str| SimError::Config {
+    pub fn new(cfg: &TwinConfig) -> Result<Self, TwinError> {
+        let bad = |m: &str| TwinError::Config {
             component: "twin",
             message: m.to_owned(),
         };
@@ -221,7 +221,7 @@ impl Twin {
         let kin_every = u32::try_from((cfg.mechanics_period_ns / cfg.plant_tick_ns).max(1))
             .map_err(|_| bad("mechanics_period_ns too long"))?;
         let mut axes = [MotorAxis::new(cfg.robot.axes[0], 0.0); 5];
-        let rerr = |e: resolver::ResolverError| SimError::Config {
+        let rerr = |e: resolver::ResolverError| TwinError::Config {
             component: "resolver",
             message: e.to_string(),
         };
@@ -343,11 +343,11 @@ impl Twin {
         core::array::from_fn(|i| self.axes[i].state().load_rad)
     }
 
-    fn update_mechanics(&mut self) -> Result<(), SimError> {
+    fn update_mechanics(&mut self) -> Result<(), TwinError> {
         self.update_mechanics_with(true)
     }
 
-    fn update_mechanics_with(&mut self, jacobian: bool) -> Result<(), SimError> {
+    fn update_mechanics_with(&mut self, jacobian: bool) -> Result<(), TwinError> {
         let t_s = self.t_ns as f64 * 1e-9;
         let lr = self.load_rad();
         let m_deg: [f64; 5] = core::array::from_fn(|i| lr[i] * DEG_PER_RAD);
@@ -435,7 +435,7 @@ impl Twin {
     ///
     /// # Errors
     /// Kinematics errors (the arm left its joint ranges / linkage reach).
-    pub fn tick(&mut self) -> Result<(), SimError> {
+    pub fn tick(&mut self) -> Result<(), TwinError> {
         let dt = self.plant_dt_s;
         // tool point by linear extrapolation from the last mechanics update
         let mut p = self.p_at_kin_mm;
@@ -523,7 +523,7 @@ impl Twin {
     ///
     /// # Errors
     /// As [`Self::tick`].
-    pub fn advance_to_ns(&mut self, t_ns: u64) -> Result<(), SimError> {
+    pub fn advance_to_ns(&mut self, t_ns: u64) -> Result<(), TwinError> {
         loop {
             let mut peek = self.clock;
             let Some((_, t_next)) = peek.next_event() else {
@@ -555,13 +555,13 @@ impl Twin {
         period_ns: u64,
         mut cycle: impl FnMut(&mut XtBus, u64) -> Result<(), E>,
         mut observe: impl FnMut(&Self),
-    ) -> Result<(), SimError> {
+    ) -> Result<(), TwinError> {
         let t0 = self.t_ns;
         let mut t = t0;
         while t < t0 + duration_ns {
             self.advance_to_ns(t)?;
             self.bus.advance_to_ns(t);
-            cycle(&mut self.bus, t).map_err(|e| SimError::Diverged {
+            cycle(&mut self.bus, t).map_err(|e| TwinError::Diverged {
                 t_s: t as f64 * 1e-9,
                 message: format!("firmware: {e}"),
             })?;

@@ -6,7 +6,7 @@ use hal_isreg::lm628::FilterParams;
 use hal_isreg::lm628::driver::{InitParams, Lm628Driver, Trajectory};
 use hal_isreg::units::{SamplePeriod, accel_word_from_deg_s2, velocity_word_from_deg_s};
 
-use crate::error::SimError;
+use crate::error::TwinError;
 
 /// A proportional-only LM628 filter: `kp = 8` gives ≈ 49 1/s position-loop gain with the
 /// robot file's power stage (DAC 10 V/2048 codes, u/16 → code, 30 rad/s per V, 4096 counts/rev:
@@ -19,8 +19,8 @@ pub const P_ONLY: FilterParams = FilterParams {
     ds: 0,
 };
 
-fn e(ch: usize, err: impl std::fmt::Display) -> SimError {
-    SimError::Config {
+fn e(ch: usize, err: impl std::fmt::Display) -> TwinError {
+    TwinError::Config {
         component: "lm628 driver",
         message: format!("channel {ch}: {err}"),
     }
@@ -30,7 +30,7 @@ fn e(ch: usize, err: impl std::fmt::Display) -> SimError {
 ///
 /// # Errors
 /// Driver errors.
-pub fn init_channels(bus: &mut XtBus, n: usize, filter: FilterParams) -> Result<(), SimError> {
+pub fn init_channels(bus: &mut XtBus, n: usize, filter: FilterParams) -> Result<(), TwinError> {
     for ch in 0..n {
         let d = Lm628Driver::new(
             bus.channel_ports(ch)
@@ -61,7 +61,7 @@ pub fn move_to(
     target_counts: i32,
     speed_deg_s: f64,
     accel_deg_s2: f64,
-) -> Result<(), SimError> {
+) -> Result<(), TwinError> {
     let ts = SamplePeriod::DEFAULT;
     let d = Lm628Driver::new(
         bus.channel_ports(ch)
@@ -78,7 +78,7 @@ pub fn move_to(
 ///
 /// # Errors
 /// Driver errors.
-pub fn real_position(bus: &mut XtBus, ch: usize) -> Result<i32, SimError> {
+pub fn real_position(bus: &mut XtBus, ch: usize) -> Result<i32, TwinError> {
     let d = Lm628Driver::new(
         bus.channel_ports(ch)
             .ok_or_else(|| e(ch, "no such channel"))?,

@@ -1,9 +1,9 @@
 //! The robot file: every plant parameter in one documented TOML file
-//! (`crates/sim/robots/irb6.toml`, compiled in as the default).
+//! (`crates/twin/robots/irb6.toml`, compiled in as the default).
 
 use serde::Deserialize;
 
-use crate::error::SimError;
+use crate::error::TwinError;
 
 /// The shipped robot file.
 pub const IRB6_TOML: &str = include_str!("../robots/irb6.toml");
@@ -115,20 +115,20 @@ impl RobotFile {
     ///
     /// # Errors
     /// Never for the shipped file (a test parses it); typed error otherwise.
-    pub fn irb6() -> Result<Self, SimError> {
+    pub fn irb6() -> Result<Self, TwinError> {
         Self::parse(IRB6_TOML, "robots/irb6.toml")
     }
 
     /// Parses a robot file; `origin` names it in errors.
     ///
     /// # Errors
-    /// [`SimError::Robot`] with the location and reason.
-    pub fn parse(text: &str, origin: &str) -> Result<Self, SimError> {
-        let raw: RawRobot = toml::from_str(text).map_err(|e| SimError::Robot {
+    /// [`TwinError::Robot`] with the location and reason.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, TwinError> {
+        let raw: RawRobot = toml::from_str(text).map_err(|e| TwinError::Robot {
             origin: origin.to_owned(),
             reason: e.to_string(),
         })?;
-        let bad = |reason: String| SimError::Robot {
+        let bad = |reason: String| TwinError::Robot {
             origin: origin.to_owned(),
             reason,
         };

@@ -1,8 +1,8 @@
 //! The emulated PC + plant closed loop: LM628 position loop through the power stage, motor,
 //! resolver module and encoder counts; loss of track; determinism.
 
-use sim::drive::{P_ONLY, init_channels, move_to, real_position};
-use sim::twin::{Twin, TwinConfig};
+use twin::drive::{P_ONLY, init_channels, move_to, real_position};
+use twin::{Twin, TwinConfig};
 
 const COUNTS_PER_RAD: f64 = 4096.0 / std::f64::consts::TAU;
 
@@ -93,7 +93,7 @@ fn dp_dm(m_deg: [f64; 5], k: usize) -> [f64; 3] {
 /// The robot file's claim: M3's 0.36 N·m/rad is 25 N/mm at the tool along z at the 1-DOF pose.
 #[test]
 fn joint_3_compliance_is_25_n_per_mm_at_the_tool() {
-    let robot = sim::robot::RobotFile::irb6().unwrap();
+    let robot = twin::robot::RobotFile::irb6().unwrap();
     let d = dp_dm([0.0; 5], 2);
     let k_tip = robot.axes[2].stiffness_nm_per_rad * 1000.0 / (d[2] * d[2]);
     assert!(
@@ -111,17 +111,17 @@ fn static_contact_force_gives_the_predicted_joint_deflections() {
     cfg.tip_mass_kg = 0.0;
     // a ceiling 1 mm below the tool point: it pushes the tool down (−z)
     let mut s =
-        sim::environment::Surface::new([home[0], home[1], home[2] - 1.0], [0.0, 0.0, -1.0], 20.0);
+        twin::environment::Surface::new([home[0], home[1], home[2] - 1.0], [0.0, 0.0, -1.0], 20.0);
     s.damping_n_s_per_mm = 0.5;
     cfg.surface = Some(s);
     let mut t = Twin::new(&cfg).unwrap();
-    init_channels(t.bus_mut(), 5, sim::drive::P_ONLY).unwrap();
+    init_channels(t.bus_mut(), 5, twin::drive::P_ONLY).unwrap();
     let t0 = t.bus().now_ns();
     t.advance_to_ns(t0 + 4_000_000_000).unwrap();
     let st = t.state();
     let f = st.contact.force_on_tool_n;
     assert!(f[2] < -5.0, "contact force {f:?}");
-    let robot = sim::robot::RobotFile::irb6().unwrap();
+    let robot = twin::robot::RobotFile::irb6().unwrap();
     for k in 0..5 {
         let d = dp_dm(st.load_deg, k);
         let tau = (d[0] * f[0] + d[1] * f[1] + d[2] * f[2]) * 1e-3;
