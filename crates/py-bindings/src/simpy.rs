@@ -120,10 +120,10 @@ impl Scenario {
             .map_err(|e| ScenarioError::new_err(e.to_string()))
     }
 
-    /// Dotted-path changes through the simulator's `sim::edit` (the same code `sim sweep` uses).
+    /// Dotted-path changes through the simulator's `sim::scenario::edit` (the same code `sim sweep` uses).
     fn with_changes(&self, changes: &[(String, toml::Value)]) -> PyResult<Self> {
-        let text =
-            sim::edit::apply_changes(&self.text, &self.name, changes).map_err(|e| sim_err(&e))?;
+        let text = sim::scenario::edit::apply_changes(&self.text, &self.name, changes)
+            .map_err(|e| sim_err(&e))?;
         Self::parse(text, &format!("{} (modified)", self.name), &self.name)
     }
 }
@@ -217,7 +217,7 @@ impl Scenario {
 
     /// The value at a dotted field path, e.g. ``"controller.zeta"``.
     fn get<'py>(&self, py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyAny>> {
-        let src = sim::edit::ScenarioSource {
+        let src = sim::scenario::edit::ScenarioSource {
             text: self.text.clone(),
             file: self.name.clone(),
             name: self.name.clone(),

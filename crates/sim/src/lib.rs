@@ -29,7 +29,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod chapter4;
-pub mod edit;
+
 pub mod error;
 pub mod faults;
 pub mod fig5;

@@ -1,6 +1,6 @@
 //! Parameter sweeps (`sim sweep`): a grid (cartesian product of value lists and linspace /
 //! logspace ranges) or a seeded random sample (uniform / log-uniform in ranges) over any
-//! scenario field by dotted TOML path ([`crate::edit`]), run in parallel, written as a table
+//! scenario field by dotted TOML path ([`crate::scenario::edit`]), run in parallel, written as a table
 //! (`sweep.csv`, `sweep.json`) with summary plots and the best setting by a chosen metric.
 //!
 //! Every run uses the same seed rule as `sim run`: the spec's `seed` (else the changed
@@ -47,8 +47,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde::Deserialize;
 
-use crate::edit::{ScenarioSource, parse_value};
 use crate::error::SimError;
+use crate::scenario::edit::{ScenarioSource, parse_value};
 use twin::prng::Prng;
 
 /// The values of one swept parameter.

@@ -8,10 +8,11 @@ use std::sync::OnceLock;
 
 use firmware::{FaultKind, Mode, Reaction};
 use sim::faults::{
-    Base, CAMPAIGN_FAULT_S, CAMPAIGN_POST_S, Expected, FaultOutcome, Injection, RunOptions,
-    STUCK_CYCLES, campaign, run_faults,
+    Base, CAMPAIGN_FAULT_S, CAMPAIGN_POST_S, FaultOutcome, RunOptions, STUCK_CYCLES, campaign,
+    run_faults,
 };
 use sim::scenario::Scenario;
+use sim::scenario::faults::{Expected, Injection};
 
 fn base() -> &'static Base {
     static B: OnceLock<Base> = OnceLock::new();
@@ -325,8 +326,8 @@ fn a_killed_subscriber_does_not_disturb_the_run() {
 #[test]
 fn every_kind_is_in_the_campaign_once() {
     let c = campaign();
-    assert_eq!(c.len(), sim::faults::KINDS.len());
-    for (k, _) in sim::faults::KINDS {
+    assert_eq!(c.len(), sim::scenario::faults::KINDS.len());
+    for (k, _) in sim::scenario::faults::KINDS {
         assert_eq!(
             c.iter().filter(|s| s.injection.name() == *k).count(),
             1,

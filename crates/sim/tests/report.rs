@@ -45,7 +45,7 @@ fn committed_reproduction_md_is_up_to_date_and_verdicts_are_computed() {
     assert_eq!(status("5.4"), Status::Reproduced);
     // a check does fail on a run that contradicts its statement: fig5_4 with both approaches at
     // 20 mm/s has no larger impulse at "40 mm/s"
-    let src = sim::edit::ScenarioSource::load("fig5_4").unwrap();
+    let src = sim::scenario::edit::ScenarioSource::load("fig5_4").unwrap();
     let (sc, _) = src
         .with_changes(&[("variant.1.speed_mm_s".into(), toml::Value::Float(20.0))])
         .unwrap();

@@ -94,7 +94,7 @@ fn random_firmware_sweep_is_reproducible_and_failed_runs_are_rows() {
         assert!(tc > 0.5 && tc < 2.0, "contact {tc}");
     }
     // the selected variant keeps its `sim run` seed (seed + index)
-    let (sc, _) = sim::edit::ScenarioSource::load("fig5_2")
+    let (sc, _) = sim::scenario::edit::ScenarioSource::load("fig5_2")
         .unwrap()
         .with_changes(&[
             ("duration_s".into(), toml::Value::Float(2.0)),

@@ -10,7 +10,7 @@
 //! index fails here with [`SimError::Change`].
 //!
 //! ```
-//! use sim::edit::ScenarioSource;
+//! use sim::scenario::edit::ScenarioSource;
 //! let src = ScenarioSource::load("fig4_4").unwrap();
 //! let (sc, _text) = src
 //!     .with_changes(&[("surface.stiffness_n_per_mm".into(), toml::Value::Float(32.0))])
@@ -22,8 +22,8 @@
 
 use std::path::Path;
 
+use super::{BUILTIN, Scenario};
 use crate::error::SimError;
-use crate::scenario::{BUILTIN, Scenario};
 
 /// A scenario's TOML text with the names [`Scenario::parse`] needs.
 #[derive(Debug, Clone, PartialEq, Eq)]
