@@ -14,9 +14,9 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use sim::live::LivePublisher;
+use sim::live::{CommandServer, command_service_name};
 use sim::observe::Tee;
 use sim::record::{RecordConfig, Recorder};
-use sim::remote::{CommandServer, command_service_name};
 use sim::scenario::Scenario;
 
 fn overhead(c: &mut Criterion) {

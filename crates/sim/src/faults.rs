@@ -5,7 +5,7 @@
 //! cycle's time, before [`firmware::Firmware::cycle`]) into the place where it happens on the
 //! real machine: the A/D inputs or the A/D card (force sensor), the twin's resolver modules
 //! and encoder counters, the LM628 emulators, the bus (cycle time), the iceoryx2 command
-//! service's validation path ([`crate::remote::handle`] with an [`crate::remote::Irb6CommandV1`],
+//! service's validation path ([`crate::command::handle`] with an [`crate::command::Irb6CommandV1`],
 //! the same code a remote request meets, recorded in `/irb6/v0/commands` + `foxglove.Log`),
 //! the surface, and the MCAP writer. Everything else is the firmware's: detection, reaction,
 //! the fault log.
@@ -35,8 +35,8 @@
 //! | `lm628_reset` | the chip's RST pulsed mid-run | `UnexpectedMotorOff` | motor off |
 //! | `lm628_busy_stuck` | the chip's busy flag stays set (4.3 s per command) | `BusTimeout` | motor off; the hung chip keeps its last trajectory on its DAC, but the servo-power enable (not through the chip) de-energises every stage within one cycle |
 //! | `cycle_overrun` | the bus slowed to `io_cycle_ns` per access for `cycles` cycles | `CycleOverrun` | smooth stop |
-//! | `setpoint_nan` | command-service request `SET_FORCE_AXES (0, 0, NaN)` through [`crate::remote::handle`] | rejected at once (`NonFinite`), request + reason in `/irb6/v0/commands` and the log | continue with the old reference |
-//! | `setpoint_out_of_range` | `SET_FORCE_AXES (0, 0, force_n)` through [`crate::remote::handle`] | rejected at once (`OutOfRange`, beyond the firmware's force limit, the service's limit too) | continue with the old reference |
+//! | `setpoint_nan` | command-service request `SET_FORCE_AXES (0, 0, NaN)` through [`crate::command::handle`] | rejected at once (`NonFinite`), request + reason in `/irb6/v0/commands` and the log | continue with the old reference |
+//! | `setpoint_out_of_range` | `SET_FORCE_AXES (0, 0, force_n)` through [`crate::command::handle`] | rejected at once (`OutOfRange`, beyond the firmware's force limit, the service's limit too) | continue with the old reference |
 //! | `surface_edge` | the table ends under the tool | contact lost (flag); the firmware re-approaches | continue (approach) |
 //! | `stiffness_change` | the table's stiffness × `factor` | none needed: the adaptive law re-converges | continue |
 //! | `recording_disk_full` / `recording_write_error` | the MCAP sink fails every write from the fault on | the recorder's writer thread stops ([`crate::record::Recorder::writer_failed`]) | the robot continues; the run reports the recording error naming the file |
@@ -464,12 +464,12 @@ fn read_back(path: &Path) -> ReadBack {
 /// The command-service request of an injected setpoint: `SET_FORCE_AXES` with the reference
 /// `(0, 0, fz_n)`, sequence number `seq` (the run cycle of the injection).
 #[must_use]
-pub fn setpoint_request(seq: u64, fz_n: f64) -> crate::remote::Irb6CommandV1 {
+pub fn setpoint_request(seq: u64, fz_n: f64) -> crate::command::Irb6CommandV1 {
     let mut values = [0.0; 10];
     values[2] = fz_n;
-    crate::remote::Irb6CommandV1 {
+    crate::command::Irb6CommandV1 {
         seq,
-        kind: crate::remote::kind::SET_FORCE_AXES,
+        kind: crate::command::kind::SET_FORCE_AXES,
         arg: 0,
         values,
     }
@@ -580,7 +580,7 @@ pub fn run_faults(
         // ---- the cycle boundary: new injections
         while pending.first().is_some_and(|s| s.time_s <= t + 1e-9) {
             let spec = pending.remove(0);
-            let mut command_event: Option<crate::remote::CommandEvent> = None;
+            let mut command_event: Option<crate::command::CommandEvent> = None;
             let mut frozen_v = [0.0; 4];
             for (ch, v) in frozen_v.iter_mut().enumerate() {
                 *v = b.twin.bus().adc().input_v(ch);
@@ -685,12 +685,12 @@ pub fn run_faults(
                     // `handle` (validate against the limits, then apply) at the cycle
                     // boundary, recorded like the server records it
                     let request = setpoint_request(k as u64, fz);
-                    let limits = crate::remote::CommandLimits::from_firmware(b.fw.config());
-                    let outcome = crate::remote::handle(&mut b.fw, &last_rec, &limits, &request);
+                    let limits = crate::command::CommandLimits::from_firmware(b.fw.config());
+                    let outcome = crate::command::handle(&mut b.fw, &last_rec, &limits, &request);
                     match &outcome {
                         Ok(c) => msg.push_str(&format!(
                             ": ACCEPTED by the command service: {}",
-                            crate::remote::Describe(c)
+                            crate::command::Describe(c)
                         )),
                         Err(e) => {
                             out.rejection = Some(e.to_string());
@@ -698,7 +698,7 @@ pub fn run_faults(
                             msg.push_str(&format!(": rejected by the command service: {e}"));
                         }
                     }
-                    command_event = Some(crate::remote::CommandEvent {
+                    command_event = Some(crate::command::CommandEvent {
                         request,
                         received_run_seq: (k as u64).saturating_sub(1),
                         time_s: last_rec.time_s,

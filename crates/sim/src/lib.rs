@@ -29,6 +29,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod chapter4;
+pub mod command;
 
 pub mod error;
 pub mod faults;
@@ -42,7 +43,7 @@ pub mod metrics;
 pub mod observe;
 pub mod plot;
 pub mod record;
-pub mod remote;
+
 pub mod report;
 pub mod run;
 pub mod scenario;

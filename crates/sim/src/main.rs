@@ -122,7 +122,7 @@ fn send_command(
     seq: u64,
     words: &[String],
 ) -> Result<(), (SimError, u8)> {
-    let cmd = sim::remote::parse_command(words, seq).map_err(|e| (e, 2))?;
+    let cmd = sim::command::parse_command(words, seq).map_err(|e| (e, 2))?;
     if !(timeout.is_finite() && timeout > 0.0) {
         let message = format!("--timeout {timeout} s must be finite and > 0");
         return Err((
@@ -133,8 +133,8 @@ fn send_command(
             2,
         ));
     }
-    let name = sim::remote::command_service_name(service);
-    let client = sim::remote::CommandClient::new(&name).map_err(|e| (e, 1))?;
+    let name = sim::live::command_service_name(service);
+    let client = sim::live::CommandClient::new(&name).map_err(|e| (e, 1))?;
     let r = client
         .send(cmd, std::time::Duration::from_secs_f64(timeout))
         .map_err(|e| (e, 1))?;
@@ -250,7 +250,7 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     let dir = o.out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
     let mut pacer = o
         .realtime
-        .map(sim::observe::Pacer::new)
+        .map(sim::live::Pacer::new)
         .transpose()
         .map_err(|e| (e, 2))?;
     let mut commands = None;
@@ -261,8 +261,8 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
             } else {
                 s.clone()
             };
-            let cmd = sim::remote::command_service_name(&name);
-            commands = Some(sim::remote::CommandServer::new(&cmd).map_err(|e| (e, 1))?);
+            let cmd = sim::live::command_service_name(&name);
+            commands = Some(sim::live::CommandServer::new(&cmd).map_err(|e| (e, 1))?);
             eprintln!("sim: publishing live on iceoryx2 service `{name}`, commands on `{cmd}`");
             Some(sim::live::LivePublisher::new(&name).map_err(|e| (e, 1))?)
         }

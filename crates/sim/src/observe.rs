@@ -22,8 +22,6 @@
 //! assert_eq!(c.0, res.variants[0].rows.len());
 //! ```
 
-use std::time::{Duration, Instant};
-
 use firmware::{Mode, StateRecord, flags};
 
 use crate::error::SimError;
@@ -43,18 +41,18 @@ pub trait CycleObserver {
         let _ = (index, outcome);
     }
     /// Between two firmware cycles (after [`Self::cycle`] saw `rec`): a command source
-    /// ([`crate::remote::CommandServer`]) may change the firmware here and reports what it
+    /// (the live command server) may change the firmware here and reports what it
     /// handled into `out`. Must not block. Firmware scenarios only.
     fn between_cycles(
         &mut self,
         fw: &mut firmware::Firmware,
         rec: &StateRecord,
-        out: &mut crate::remote::CommandEvents,
+        out: &mut crate::command::CommandEvents,
     ) {
         let _ = (fw, rec, out);
     }
     /// A command was handled between cycles (recording).
-    fn command(&mut self, event: &crate::remote::CommandEvent) {
+    fn command(&mut self, event: &crate::command::CommandEvent) {
         let _ = event;
     }
 }
@@ -62,7 +60,7 @@ pub trait CycleObserver {
 /// The run loops' cycle-boundary hook: lets `obs` change the firmware between cycles, then
 /// shows every handled command to every observer (the recorder records it).
 pub fn between_cycles(obs: &mut dyn CycleObserver, fw: &mut firmware::Firmware, rec: &StateRecord) {
-    let mut events = crate::remote::CommandEvents::default();
+    let mut events = crate::command::CommandEvents::default();
     obs.between_cycles(fw, rec, &mut events);
     for ev in events.iter() {
         obs.command(ev);
@@ -97,57 +95,15 @@ impl CycleObserver for Tee<'_> {
         &mut self,
         fw: &mut firmware::Firmware,
         rec: &StateRecord,
-        out: &mut crate::remote::CommandEvents,
+        out: &mut crate::command::CommandEvents,
     ) {
         for o in &mut self.0 {
             o.between_cycles(fw, rec, out);
         }
     }
-    fn command(&mut self, event: &crate::remote::CommandEvent) {
+    fn command(&mut self, event: &crate::command::CommandEvent) {
         for o in &mut self.0 {
             o.command(event);
-        }
-    }
-}
-
-/// Paces a run to wall time: simulated time runs at most `factor` × real time
-/// (`sim run --realtime [FACTOR]`), restarting its clock at each variant. Sleeps in
-/// [`CycleObserver::cycle`] when the simulation is ahead (that is its purpose).
-#[derive(Debug, Clone, Copy)]
-pub struct Pacer {
-    factor: f64,
-    origin: Option<(Instant, f64)>,
-}
-
-impl Pacer {
-    /// A pacer at `factor` × real time (1 = real time, 10 = ten times faster).
-    ///
-    /// # Errors
-    /// [`SimError::Config`] if `factor` is not finite and > 0.
-    pub fn new(factor: f64) -> Result<Self, SimError> {
-        if !(factor.is_finite() && factor > 0.0) {
-            return Err(SimError::Config {
-                component: "realtime",
-                message: format!("real-time factor {factor} must be finite and > 0"),
-            });
-        }
-        Ok(Self {
-            factor,
-            origin: None,
-        })
-    }
-}
-
-impl CycleObserver for Pacer {
-    fn begin_variant(&mut self, _index: usize, _variant: &Variant) {
-        self.origin = None;
-    }
-    fn cycle(&mut self, rec: &StateRecord, _contact_normal_n: f64) {
-        let (t0_wall, t0_sim) = *self.origin.get_or_insert((Instant::now(), rec.time_s));
-        let due_s = (rec.time_s - t0_sim) / self.factor;
-        let elapsed_s = t0_wall.elapsed().as_secs_f64();
-        if due_s.is_finite() && due_s > elapsed_s {
-            std::thread::sleep(Duration::from_secs_f64(due_s - elapsed_s));
         }
     }
 }
@@ -188,26 +144,4 @@ pub fn chapter4_record(
     r.force_n[2] = s.force_raw_n;
     r.motor_target_deg[2] = motor_cmd_rad.to_degrees();
     r
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn pacer_rejects_bad_factors_and_paces() {
-        assert!(Pacer::new(0.0).is_err());
-        assert!(Pacer::new(f64::NAN).is_err());
-        assert!(Pacer::new(-1.0).is_err());
-        let mut p = Pacer::new(10.0).unwrap();
-        let t0 = Instant::now();
-        let mut r = StateRecord::default();
-        for n in 0..=10 {
-            r.time_s = 5.0 + f64::from(n) * 0.05; // 0.5 s simulated at 10× → ≥ 50 ms
-            p.cycle(&r, 0.0);
-        }
-        let wall = t0.elapsed().as_secs_f64();
-        assert!(wall >= 0.049, "paced 0.5 s at 10x in {wall} s");
-        assert!(wall < 1.0, "{wall}");
-    }
 }

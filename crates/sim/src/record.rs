@@ -183,7 +183,7 @@ enum Msg {
     End {
         error: Option<String>,
     },
-    Command(crate::remote::CommandEvent),
+    Command(crate::command::CommandEvent),
     /// an event of the simulator (fault injection, rejected command) for the log channel
     Event {
         time_s: f64,
@@ -505,7 +505,7 @@ impl CycleObserver for Recorder {
             self.flush_batch();
         }
     }
-    fn command(&mut self, event: &crate::remote::CommandEvent) {
+    fn command(&mut self, event: &crate::command::CommandEvent) {
         // after the cycles before it, so the log stays in time order
         self.flush_batch();
         self.send(Msg::Command(*event));
@@ -756,7 +756,7 @@ impl Writer {
         Ok(())
     }
 
-    fn command(&mut self, ev: &crate::remote::CommandEvent) -> Result<(), SimError> {
+    fn command(&mut self, ev: &crate::command::CommandEvent) -> Result<(), SimError> {
         if self.channels.is_none() {
             return Err(self.err("a command arrived before its variant began"));
         }
@@ -806,7 +806,7 @@ impl Writer {
                 format!(
                     "command #{} accepted: {} (effective from run_seq {})",
                     ev.request.seq,
-                    crate::remote::Describe(c),
+                    crate::command::Describe(c),
                     ev.received_run_seq + 1
                 ),
             ),
@@ -967,7 +967,7 @@ pub const COMMAND_SCHEMA_NAME: &str = "irb6.Command";
 
 /// The JSON message of one handled command (see [`command_schema`]).
 #[must_use]
-pub fn command_json(ev: &crate::remote::CommandEvent) -> Value {
+pub fn command_json(ev: &crate::command::CommandEvent) -> Value {
     let r = &ev.request;
     let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
     let (accepted, reason, reason_code, describe) = match &ev.outcome {
@@ -975,7 +975,7 @@ pub fn command_json(ev: &crate::remote::CommandEvent) -> Value {
             true,
             String::new(),
             0,
-            crate::remote::Describe(c).to_string(),
+            crate::command::Describe(c).to_string(),
         ),
         Err(e) => (false, e.to_string(), e.code(), String::new()),
     };

@@ -88,10 +88,10 @@ fn recorder_cycles_do_not_allocate_publisher_only_iceoryx2s_loan() {
 #[test]
 fn polling_the_command_server_without_requests_does_not_allocate() {
     let service = format!("irb6/test-alloc-cmd/{}/cmd", std::process::id());
-    let mut server = sim::remote::CommandServer::new(&service).unwrap();
+    let mut server = sim::live::CommandServer::new(&service).unwrap();
     let mut fw = firmware::Firmware::new(firmware::FirmwareConfig::thesis_5_1()).unwrap();
     let r = StateRecord::default();
-    let mut ev = sim::remote::CommandEvents::default();
+    let mut ev = sim::command::CommandEvents::default();
     server.between_cycles(&mut fw, &r, &mut ev); // warm-up (limits cached)
     let n = allocations(|| {
         for _ in 0..1000 {

@@ -444,12 +444,12 @@ fn the_command_service_and_the_firmware_agree_on_the_reference_force_range() {
     // one source of truth: the service's default limit is the firmware supervisor's
     let fw_default = firmware::SupervisorLimits::default().force_limit_n;
     assert_eq!(
-        sim::remote::CommandLimits::default().force_limit_n,
+        sim::command::CommandLimits::default().force_limit_n,
         fw_default
     );
     let mut fw = base().firmware().clone();
     assert_eq!(fw.mode(), Mode::Force3Axis);
-    let limits = sim::remote::CommandLimits::from_firmware(fw.config());
+    let limits = sim::command::CommandLimits::from_firmware(fw.config());
     assert_eq!(limits.force_limit_n, fw.config().limits.force_limit_n);
     let lim = limits.force_limit_n;
     for fz in [
@@ -464,7 +464,7 @@ fn the_command_service_and_the_firmware_agree_on_the_reference_force_range() {
         f64::INFINITY,
     ] {
         let req = sim::faults::setpoint_request(1, fz);
-        let service = sim::remote::validate(&req, &limits).is_ok();
+        let service = sim::command::validate(&req, &limits).is_ok();
         let firmware = fw.set_force_reference_n([0.0, 0.0, fz]).is_ok();
         assert_eq!(
             service, firmware,

@@ -8,8 +8,9 @@ use std::time::{Duration, Instant};
 
 use firmware::StateRecord;
 use serde_json::Value;
+use sim::command::{self, CommandEvents, Irb6CommandV1, kind, reason};
+use sim::live;
 use sim::observe::CycleObserver;
-use sim::remote::{self, CommandEvents, Irb6CommandV1, kind, reason};
 use sim::scenario::{BUILTIN, Scenario};
 
 fn unique(tag: &str) -> String {
@@ -78,9 +79,9 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
         .spawn()
         .unwrap();
     // the run creates its command service before the first cycle
-    let name = remote::command_service_name(&service);
+    let name = live::command_service_name(&service);
     let t0 = Instant::now();
-    while remote::CommandClient::new(&name).is_err() {
+    while live::CommandClient::new(&name).is_err() {
         assert!(t0.elapsed() < Duration::from_secs(60), "no command service");
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -194,7 +195,7 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
 struct Inject {
     at: Vec<(u64, Irb6CommandV1)>,
     n: u64,
-    results: Vec<Result<(), remote::Rejection>>,
+    results: Vec<Result<(), command::Rejection>>,
 }
 
 impl CycleObserver for Inject {
@@ -209,9 +210,9 @@ impl CycleObserver for Inject {
     ) {
         for (at, c) in &self.at {
             if *at == self.n {
-                let l = remote::CommandLimits::from_firmware(fw.config());
+                let l = command::CommandLimits::from_firmware(fw.config());
                 self.results
-                    .push(remote::handle(fw, rec, &l, c).map(|_| ()));
+                    .push(command::handle(fw, rec, &l, c).map(|_| ()));
             }
         }
     }
@@ -261,7 +262,7 @@ fn rejected_commands_leave_the_run_bit_identical_valid_ones_change_it() {
     assert_eq!(res.len(), 7);
     assert_eq!(
         res[6],
-        Err(remote::Rejection::Firmware(
+        Err(command::Rejection::Firmware(
             firmware::CommandError::WrongMode
         ))
     );
