@@ -268,10 +268,10 @@ impl Scenario {
             .detach(move || -> Result<_, sim::SimError> {
                 match &out_dir {
                     Some(d) => {
-                        let r = sim::run::run_to_dir(&sc, seed, d, &mut |_| {}, &mut ())?;
+                        let r = sim::outputs::run_to_dir(&sc, seed, d, &mut |_| {}, &mut ())?;
                         Ok((r.result, r.files))
                     }
-                    None => Ok((sim::run::run(&sc, seed, &mut |_| {})?, Vec::new())),
+                    None => Ok((sim::experiments::run(&sc, seed, &mut |_| {})?, Vec::new())),
                 }
             })
             .map_err(|e| sim_err(&e))?;

@@ -2,7 +2,7 @@
 //! (iceoryx2 publishing + the command server polled every cycle) on a run's wall time.
 //! Target (issue 9): recording + publishing ≤ 10 % over the plain run.
 //!
-//! * `overhead/<scenario>/plain`: `sim::run::run`, no observer.
+//! * `overhead/<scenario>/plain`: `sim::experiments::run`, no observer.
 //! * `overhead/<scenario>/record`: + `run.mcap` through the writer thread.
 //! * `overhead/<scenario>/record_live`: + iceoryx2 publisher + command server (`sim run
 //!   --live`), nobody listening.
@@ -13,10 +13,10 @@
 //! is `record_live / plain` of the medians.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use sim::experiments::Tee;
 use sim::live::LivePublisher;
 use sim::live::{CommandServer, command_service_name};
-use sim::observe::Tee;
-use sim::record::{RecordConfig, Recorder};
+use sim::outputs::record::{RecordConfig, Recorder};
 use sim::scenario::Scenario;
 
 fn overhead(c: &mut Criterion) {
@@ -27,12 +27,12 @@ fn overhead(c: &mut Criterion) {
     for name in ["fig5_5", "fig5_4"] {
         let sc = Scenario::load(name).unwrap();
         g.bench_function(format!("{name}/plain"), |b| {
-            b.iter(|| sim::run::run(&sc, 1, &mut |_| {}).unwrap());
+            b.iter(|| sim::experiments::run(&sc, 1, &mut |_| {}).unwrap());
         });
         g.bench_function(format!("{name}/record"), |b| {
             b.iter(|| {
                 let mut r = Recorder::start(&path, &sc, 1, RecordConfig::default()).unwrap();
-                sim::run::run_observed(&sc, 1, &mut |_| {}, &mut r).unwrap();
+                sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut r).unwrap();
                 r.finish().unwrap()
             });
         });
@@ -43,7 +43,7 @@ fn overhead(c: &mut Criterion) {
             b.iter(|| {
                 let mut r = Recorder::start(&path, &sc, 1, RecordConfig::default()).unwrap();
                 let mut obs = Tee(vec![&mut r, &mut live, &mut cmds]);
-                sim::run::run_observed(&sc, 1, &mut |_| {}, &mut obs).unwrap();
+                sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut obs).unwrap();
                 drop(obs);
                 r.finish().unwrap()
             });

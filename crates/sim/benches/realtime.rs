@@ -21,7 +21,9 @@ fn one_dof(c: &mut Criterion) {
     let robot = RobotFile::irb6().unwrap();
     let v = sc.variants[1].clone(); // joint model, 20 mm/s
     c.bench_function("chapter4_fig4_5_joint_model_2s", |b| {
-        b.iter(|| sim::chapter4::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap());
+        b.iter(|| {
+            sim::experiments::chapter4_model::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap()
+        });
     });
 }
 
@@ -52,7 +54,9 @@ fn firmware_one_dof(c: &mut Criterion) {
     let mut g = c.benchmark_group("firmware");
     g.sample_size(10);
     g.bench_function("fig5_4_firmware_twin_20s", |b| {
-        b.iter(|| sim::fig5::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap());
+        b.iter(|| {
+            sim::experiments::firmware_1dof::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap()
+        });
     });
     g.finish();
 }

@@ -40,7 +40,7 @@ fn main() {
     let sc = Scenario::load("fig4_5").unwrap();
     let v = sc.variants[1].clone();
     let w = min_of(7, || {
-        sim::chapter4::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap();
+        sim::experiments::chapter4_model::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap();
     });
     println!(
         "chapter-4 1-DOF (joint model), 2 s: {:.1} ms → {:.0}× real time",
@@ -50,7 +50,7 @@ fn main() {
     let sc = Scenario::load("fig5_4").unwrap();
     let v = sc.variants[1].clone();
     let w = min_of(5, || {
-        sim::fig5::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap();
+        sim::experiments::firmware_1dof::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap();
     });
     println!(
         "§5.1 firmware + twin 1-DOF, 20 s: {:.1} ms → {:.0}× real time",

@@ -39,7 +39,7 @@
 //! | `setpoint_out_of_range` | `SET_FORCE_AXES (0, 0, force_n)` through [`crate::command::handle`] | rejected at once (`OutOfRange`, beyond the firmware's force limit, the service's limit too) | continue with the old reference |
 //! | `surface_edge` | the table ends under the tool | contact lost (flag); the firmware re-approaches | continue (approach) |
 //! | `stiffness_change` | the table's stiffness × `factor` | none needed: the adaptive law re-converges | continue |
-//! | `recording_disk_full` / `recording_write_error` | the MCAP sink fails every write from the fault on | the recorder's writer thread stops ([`crate::record::Recorder::writer_failed`]) | the robot continues; the run reports the recording error naming the file |
+//! | `recording_disk_full` / `recording_write_error` | the MCAP sink fails every write from the fault on | the recorder's writer thread stops ([`crate::outputs::record::Recorder::writer_failed`]) | the robot continues; the run reports the recording error naming the file |
 //! | `subscriber_killed` | the iceoryx2 subscriber process is SIGKILLed | none needed | the publisher continues, nothing is recorded differently |
 //!
 //! A SIGKILLed simulator is covered by `tests/live_mcap.rs`
@@ -51,14 +51,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use firmware::{Command, FaultKind, Firmware, FirmwareConfig, Mode, Reaction, StateRecord, flags};
-use mrac::Iir;
+use firmware::{FaultKind, Firmware, Mode, Reaction, StateRecord, flags};
 
 use crate::error::SimError;
-use crate::fig5::{firmware_config, firmware_twin_config, fw_err};
-use crate::fig52::{TOOL_DOWN_RAD, command, table};
-use crate::observe::CycleObserver;
-use crate::record::{RecordConfig, Recorder};
+use crate::experiments::CycleObserver;
+use crate::experiments::firmware_3axis;
+use crate::experiments::rig::{self, Rig, SetupMove, fw_err};
+use crate::outputs::record::{RecordConfig, Recorder};
 use crate::scenario::faults::{Expected, FaultSpec, Injection, reaction_name};
 use crate::scenario::{Kind, Scenario, Variant};
 use twin::Twin;
@@ -123,10 +122,7 @@ impl Seek for FailingFile {
 pub struct Base {
     sc: Scenario,
     variant: Variant,
-    twin: Twin,
-    fw: Firmware,
-    t_start_ns: u64,
-    period_ns: u64,
+    rig: Rig,
     /// every experiment cycle so far: (record, contact normal force N); empty for a
     /// streaming run ([`Base::setup`] + [`Base::step`])
     history: Vec<(StateRecord, f64)>,
@@ -160,7 +156,7 @@ impl Base {
             if rec.mode == Mode::Fault.code() {
                 return Err(fw_err(format!(
                     "fault before the injection: {:?}",
-                    b.fw.fault_log().last()
+                    b.rig.fw.fault_log().last()
                 )));
             }
             b.history.push((rec, c));
@@ -184,55 +180,25 @@ impl Base {
             .first()
             .ok_or_else(|| fw_err("scenario has no variant"))?
             .clone();
-        let fs = sc
-            .firmware
-            .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
         let robot = RobotFile::irb6()?;
-        let mut tc = firmware_twin_config(&fs, &robot, seed)?;
-        let home = tc
-            .kinematics
-            .fk(&TOOL_DOWN_RAD)
-            .map_err(|e| fw_err(format!("start pose: {e}")))?
-            .position_mm;
-        tc.surface = Some(table(sc, home));
-        let mut twin = Twin::new(&tc)?;
-        let mut cfg: FirmwareConfig =
-            firmware_config(FirmwareConfig::thesis_5_2(), sc, &fs, Iir::thesis_5_2());
-        cfg.limits.stuck_cycles = STUCK_CYCLES;
-        cfg.limits.contact_loss_cycles = CONTACT_LOSS_CYCLES;
-        let mut fw = Firmware::new(cfg).map_err(fw_err)?;
-        fw.startup(twin.bus_mut()).map_err(fw_err)?;
-        let period_ns = (sc.controller_dt_s * 1e9).round() as u64;
-        fw.command(Command::JointPtp {
-            q_rad: TOOL_DOWN_RAD,
-            speed_fraction: 1.0,
-        })
-        .map_err(fw_err)?;
-        let mut t_ns = twin.bus().now_ns().div_ceil(period_ns) * period_ns;
-        let mut idle = 0;
-        for _ in 0..(30.0 / sc.controller_dt_s) as usize {
-            twin.advance_to_ns(t_ns)?;
-            twin.bus_mut().advance_to_ns(t_ns);
-            let rec = *fw.cycle(twin.bus_mut());
-            if rec.mode == Mode::Fault.code() {
-                return Err(fw_err(format!("set-up move: {:?}", fw.fault_log().last())));
-            }
-            t_ns += period_ns;
-            if rec.mode == Mode::Idle.code() {
-                idle += 1;
-                if idle as f64 * sc.controller_dt_s >= 0.2 {
-                    break;
-                }
-            }
+        // the §5.2 set-up of the runs, with the supervisor's stuck and contact-loss detection on
+        let (mut rig, setup) = rig::start(sc, &robot, seed, &firmware_3axis::RIG, |cfg| {
+            cfg.limits.stuck_cycles = STUCK_CYCLES;
+            cfg.limits.contact_loss_cycles = CONTACT_LOSS_CYCLES;
+        })?;
+        if let SetupMove::Fault { .. } = setup {
+            return Err(fw_err(format!(
+                "set-up move: {:?}",
+                rig.fw.fault_log().last()
+            )));
         }
-        fw.command(command(sc, &v)?).map_err(fw_err)?;
+        rig.fw
+            .command(firmware_3axis::command(sc, &v)?)
+            .map_err(fw_err)?;
         Ok(Self {
             sc: sc.clone(),
             variant: v,
-            twin,
-            fw,
-            t_start_ns: t_ns,
-            period_ns,
+            rig,
             history: Vec::new(),
             n: 0,
         })
@@ -247,13 +213,13 @@ impl Base {
     /// The twin.
     #[must_use]
     pub const fn twin(&self) -> &Twin {
-        &self.twin
+        &self.rig.twin
     }
 
     /// The firmware.
     #[must_use]
     pub const fn firmware(&self) -> &Firmware {
-        &self.fw
+        &self.rig.fw
     }
 
     /// The records so far.
@@ -268,12 +234,9 @@ impl Base {
     /// # Errors
     /// Plant errors (the arm leaving its ranges).
     pub fn step(&mut self) -> Result<(StateRecord, f64), SimError> {
-        let t_ns = self.t_start_ns + self.n as u64 * self.period_ns;
+        let rec = self.rig.cycle(self.n)?;
         self.n += 1;
-        self.twin.advance_to_ns(t_ns)?;
-        self.twin.bus_mut().advance_to_ns(t_ns);
-        let rec = *self.fw.cycle(self.twin.bus_mut());
-        Ok((rec, self.twin.state().contact.normal_n))
+        Ok((rec, self.rig.twin.state().contact.normal_n))
     }
 }
 
@@ -571,19 +534,17 @@ pub fn run_faults(
     let mut live_failed_at_kill = 0;
     let mut fault_logged_any = false;
     // the last record before the cycle boundary (what the command service sees)
-    let mut last_rec = b.history.last().map_or_else(|| *b.fw.record(), |h| h.0);
+    let mut last_rec = b.history.last().map_or_else(|| *b.rig.fw.record(), |h| h.0);
     while k < end_cycle {
         let t = k as f64 * dt;
-        let t_ns = b.t_start_ns + k as u64 * b.period_ns;
-        b.twin.advance_to_ns(t_ns)?;
-        b.twin.bus_mut().advance_to_ns(t_ns);
+        b.rig.advance_to_cycle(k)?;
         // ---- the cycle boundary: new injections
         while pending.first().is_some_and(|s| s.time_s <= t + 1e-9) {
             let spec = pending.remove(0);
             let mut command_event: Option<crate::command::CommandEvent> = None;
             let mut frozen_v = [0.0; 4];
             for (ch, v) in frozen_v.iter_mut().enumerate() {
-                *v = b.twin.bus().adc().input_v(ch);
+                *v = b.rig.twin.bus().adc().input_v(ch);
             }
             let mut out = FaultOutcome {
                 spec,
@@ -624,48 +585,52 @@ pub fn run_faults(
                 spec.injection
             );
             match spec.injection {
-                Injection::AdcBusyStuck => b.twin.bus_mut().adc_mut().set_stuck_busy(true),
+                Injection::AdcBusyStuck => b.rig.twin.bus_mut().adc_mut().set_stuck_busy(true),
                 Injection::ResolverSignalLoss { motor } => {
-                    b.twin.set_resolver_signal_gain(motor - 1, Some((0.0, 1.0)));
+                    b.rig
+                        .twin
+                        .set_resolver_signal_gain(motor - 1, Some((0.0, 1.0)));
                 }
                 Injection::ResolverExcitationLoss { motor } => {
-                    b.twin.set_resolver_signal_gain(motor - 1, Some((0.0, 0.0)));
+                    b.rig
+                        .twin
+                        .set_resolver_signal_gain(motor - 1, Some((0.0, 0.0)));
                 }
                 Injection::ResolverAmplitudeMismatch { motor, mismatch } => {
                     let g = Some((1.0 + 0.5 * mismatch, 1.0 - 0.5 * mismatch));
-                    b.twin.set_resolver_signal_gain(motor - 1, g);
+                    b.rig.twin.set_resolver_signal_gain(motor - 1, g);
                 }
                 Injection::EncoderLostEdges { motor, edges } => {
-                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
-                    if let Some(c) = b.twin.bus_mut().chip_mut(ch) {
+                    let ch = usize::from(b.rig.fw.config().channel_of_motor[motor - 1]);
+                    if let Some(c) = b.rig.twin.bus_mut().chip_mut(ch) {
                         c.add_counts(-edges);
                     }
                 }
                 Injection::EncoderDuplicatedEdges { motor, edges } => {
-                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
-                    if let Some(c) = b.twin.bus_mut().chip_mut(ch) {
+                    let ch = usize::from(b.rig.fw.config().channel_of_motor[motor - 1]);
+                    if let Some(c) = b.rig.twin.bus_mut().chip_mut(ch) {
                         c.add_counts(edges);
                     }
                 }
                 Injection::JointBlocked { motor } => {
-                    b.twin.axes_mut()[motor - 1].set_blocked(true);
+                    b.rig.twin.axes_mut()[motor - 1].set_blocked(true);
                 }
                 Injection::Lm628CommandError { motor } => {
-                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
-                    if let Some(p) = b.twin.bus().channel_ports(ch) {
-                        hal_isreg::IoBus::write_u8(b.twin.bus_mut(), p.data, 0x00);
+                    let ch = usize::from(b.rig.fw.config().channel_of_motor[motor - 1]);
+                    if let Some(p) = b.rig.twin.bus().channel_ports(ch) {
+                        hal_isreg::IoBus::write_u8(b.rig.twin.bus_mut(), p.data, 0x00);
                     }
                 }
                 Injection::Lm628Reset { motor } => {
-                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
-                    let now = b.twin.bus().now_ns();
-                    if let Some(c) = b.twin.bus_mut().chip_mut(ch) {
+                    let ch = usize::from(b.rig.fw.config().channel_of_motor[motor - 1]);
+                    let now = b.rig.twin.bus().now_ns();
+                    if let Some(c) = b.rig.twin.bus_mut().chip_mut(ch) {
                         c.hardware_reset(now);
                     }
                 }
                 Injection::Lm628BusyStuck { motor } => {
-                    let ch = usize::from(b.fw.config().channel_of_motor[motor - 1]);
-                    if let Some(c) = b.twin.bus_mut().chip_mut(ch) {
+                    let ch = usize::from(b.rig.fw.config().channel_of_motor[motor - 1]);
+                    if let Some(c) = b.rig.twin.bus_mut().chip_mut(ch) {
                         c.set_busy_ns(u32::MAX);
                     }
                 }
@@ -673,7 +638,7 @@ pub fn run_faults(
                     io_cycle_ns,
                     cycles,
                 } => {
-                    b.twin.bus_mut().set_io_cycle_ns(io_cycle_ns);
+                    b.rig.twin.bus_mut().set_io_cycle_ns(io_cycle_ns);
                     restore_io = Some(k + cycles as usize);
                 }
                 Injection::SetpointNan | Injection::SetpointOutOfRange { .. } => {
@@ -685,8 +650,9 @@ pub fn run_faults(
                     // `handle` (validate against the limits, then apply) at the cycle
                     // boundary, recorded like the server records it
                     let request = setpoint_request(k as u64, fz);
-                    let limits = crate::command::CommandLimits::from_firmware(b.fw.config());
-                    let outcome = crate::command::handle(&mut b.fw, &last_rec, &limits, &request);
+                    let limits = crate::command::CommandLimits::from_firmware(b.rig.fw.config());
+                    let outcome =
+                        crate::command::handle(&mut b.rig.fw, &last_rec, &limits, &request);
                     match &outcome {
                         Ok(c) => msg.push_str(&format!(
                             ": ACCEPTED by the command service: {}",
@@ -705,9 +671,9 @@ pub fn run_faults(
                         outcome,
                     });
                 }
-                Injection::SurfaceEdge => *b.twin.surface_mut() = None,
+                Injection::SurfaceEdge => *b.rig.twin.surface_mut() = None,
                 Injection::StiffnessChange { factor } => {
-                    if let Some(s) = b.twin.surface_mut().as_mut() {
+                    if let Some(s) = b.rig.twin.surface_mut().as_mut() {
                         s.stiffness_n_per_mm *= factor;
                     }
                 }
@@ -758,14 +724,15 @@ pub fn run_faults(
             outcomes.push(out);
         }
         if restore_io == Some(k) {
-            b.twin
+            b.rig
+                .twin
                 .bus_mut()
                 .set_io_cycle_ns(hal_isreg::xtbus::DEFAULT_IO_CYCLE_NS);
             restore_io = None;
         }
         // ---- persistent A/D overrides (the JR3 refreshes the inputs at 2 kHz)
         for a in &active {
-            let adc = b.twin.bus_mut().adc_mut();
+            let adc = b.rig.twin.bus_mut().adc_mut();
             let age = k - a.cycle;
             match a.spec.injection {
                 Injection::SensorNan { channel } => {
@@ -802,9 +769,9 @@ pub fn run_faults(
             }
         }
         // ---- the firmware cycle
-        let rec = *b.fw.cycle(b.twin.bus_mut());
+        let rec = b.rig.firmware_cycle();
         last_rec = rec;
-        let plant = b.twin.state();
+        let plant = b.rig.twin.state();
         let contact = plant.contact.normal_n;
         recorder.cycle(&rec, contact);
         if let Some(p) = publisher.as_mut() {
@@ -813,7 +780,8 @@ pub fn run_faults(
         if rec.new_fault_bits != 0 {
             fault_logged_any = true;
         }
-        let dac: [f64; 5] = core::array::from_fn(|i| b.twin.bus().dac_output_v(i).unwrap_or(0.0));
+        let dac: [f64; 5] =
+            core::array::from_fn(|i| b.rig.twin.bus().dac_output_v(i).unwrap_or(0.0));
         let rec_finite = rec.force_filtered_n.iter().all(|v| v.is_finite())
             && rec.xc_mm.iter().all(|v| v.is_finite())
             && rec.motor_rate_cmd_deg_s.iter().all(|v| v.is_finite());
@@ -827,12 +795,14 @@ pub fn run_faults(
                         .find(|f| rec.new_fault_bits & f.bit() != 0);
                     o.detected_kind = kind;
                     o.detected_bits = rec.new_fault_bits;
-                    o.reaction =
-                        b.fw.fault_log()
-                            .iter()
-                            .filter(|e| e.cycle == rec.cycle)
-                            .map(|e| e.reaction)
-                            .max();
+                    o.reaction = b
+                        .rig
+                        .fw
+                        .fault_log()
+                        .iter()
+                        .filter(|e| e.cycle == rec.cycle)
+                        .map(|e| e.reaction)
+                        .max();
                 } else if o.spec.injection.is_recording() && recorder.writer_failed() {
                     o.detected_cycle = Some(k);
                 }
@@ -873,12 +843,14 @@ pub fn run_faults(
     let first_fw_cycle = b.history.first().map_or(0, |(r, _)| r.cycle);
     for o in &mut outcomes {
         let from = first_fw_cycle + o.injected_cycle as u64;
-        o.fault_log =
-            b.fw.fault_log()
-                .iter()
-                .filter(|e| e.cycle >= from && e.cycle < first_fw_cycle + o.window_end_cycle as u64)
-                .map(|e| (e.cycle - first_fw_cycle, e.kind, e.value, e.reaction))
-                .collect();
+        o.fault_log = b
+            .rig
+            .fw
+            .fault_log()
+            .iter()
+            .filter(|e| e.cycle >= from && e.cycle < first_fw_cycle + o.window_end_cycle as u64)
+            .map(|e| (e.cycle - first_fw_cycle, e.kind, e.value, e.reaction))
+            .collect();
         o.cycles_total = k;
         o.recorded_cycles = seqs.len();
         o.all_cycles_before_fault_recorded = seqs.len() >= o.injected_cycle

@@ -1051,9 +1051,9 @@ pub fn plot_comparison(data: &IoData, id: &Identification, path: &Path) -> Resul
         path: path.to_owned(),
         message: m,
     };
-    crate::plot::register_font();
+    crate::outputs::plot::register_font();
     let draw = || -> Result<(), String> {
-        let root = BitMapBackend::new(path, (crate::plot::W, 760)).into_drawing_area();
+        let root = BitMapBackend::new(path, (crate::outputs::plot::W, 760)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (top, bottom) = root.split_vertically(480);
         let t_end = data.y.len() as f64 * data.sample_s;
@@ -1109,8 +1109,8 @@ pub fn plot_comparison(data: &IoData, id: &Identification, path: &Path) -> Resul
                 RGBColor(235, 235, 235).filled(),
             )
         });
-        let c0 = crate::plot::color(0);
-        let c1 = crate::plot::color(1);
+        let c0 = crate::outputs::plot::color(0);
+        let c1 = crate::outputs::plot::color(1);
         c.draw_series(LineSeries::new(
             data.y.iter().enumerate().map(|(k, &v)| (t(k), v)),
             c0.stroke_width(2),
@@ -1144,7 +1144,7 @@ pub fn plot_comparison(data: &IoData, id: &Identification, path: &Path) -> Resul
             .y_desc(data.input_label.as_str())
             .draw()
             .map_err(|e| e.to_string())?;
-        let c2 = crate::plot::color(2);
+        let c2 = crate::outputs::plot::color(2);
         c.draw_series(LineSeries::new(
             data.u.iter().enumerate().map(|(k, &v)| (t(k), v)),
             c2.stroke_width(1),

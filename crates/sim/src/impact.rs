@@ -19,9 +19,9 @@ use mrac::{ImpactConfig, ImpactModel};
 use serde::Serialize;
 
 use crate::error::SimError;
+use crate::experiments::trace::Row;
 use crate::identify::{ArxOrders, estimate};
 use crate::scenario::Scenario;
-use crate::trace::Row;
 use twin::robot::RobotFile;
 
 /// One run of the approach-speed series.
@@ -85,7 +85,7 @@ pub fn run_at_speed(
             message: "scenario has no variant".into(),
         })?;
     v.speed_mm_s = speed_mm_s;
-    let rows = crate::fig5::run_variant(&sc, &v, robot, seed, &mut |_| {})?;
+    let rows = crate::experiments::firmware_1dof::run_variant(&sc, &v, robot, seed, &mut |_| {})?;
     let first = rows.iter().position(|r| r.force_n > 0.0);
     let dt = sc.controller_dt_s;
     let (mut peak, mut peak_law, mut lost) = (0.0_f64, 0.0_f64, 0_usize);
@@ -231,9 +231,9 @@ pub fn speed_series(
 /// [`SimError::Output`].
 pub fn plot_series(series: &[(ImpactRun, ImpactRun)], path: &Path) -> Result<(), SimError> {
     use plotters::prelude::*;
-    crate::plot::register_font();
+    crate::outputs::plot::register_font();
     let draw = || -> Result<(), String> {
-        let root = BitMapBackend::new(path, (crate::plot::W, 800)).into_drawing_area();
+        let root = BitMapBackend::new(path, (crate::outputs::plot::W, 800)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (top, bottom) = root.split_vertically(400);
         let vmax = series.iter().map(|s| s.0.speed_mm_s).fold(0.0, f64::max) * 1.05;
@@ -277,7 +277,7 @@ pub fn plot_series(series: &[(ImpactRun, ImpactRun)], path: &Path) -> Result<(),
                 .draw()
                 .map_err(|e| e.to_string())?;
             for (k, label) in [(0, "plain (thesis)"), (1, "impact-compensated")] {
-                let c = crate::plot::color(k);
+                let c = crate::outputs::plot::color(k);
                 let pts: Vec<(f64, f64)> = series
                     .iter()
                     .map(|(p, q)| {

@@ -15,7 +15,7 @@
 //!
 //! ```
 //! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();
-//! let res = sim::run::run(&sc, 1, &mut |_| {}).unwrap();
+//! let res = sim::experiments::run(&sc, 1, &mut |_| {}).unwrap();
 //! let m = &res.variants[0].metrics;
 //! assert!(m.contact_time_s.is_some());
 //! assert!((m.final_f_mm - sc.expected_f_mm()).abs() < 0.05); // (3.7)
@@ -28,29 +28,24 @@
 // index loops mirror the matrix formulas (Jᵀ F, ∂p/∂M = J ∂q/∂M)
 #![allow(clippy::needless_range_loop)]
 
-pub mod chapter4;
 pub mod command;
 
 pub mod error;
+pub mod experiments;
 pub mod faults;
-pub mod fig5;
-pub mod fig52;
+
 pub mod fuzz;
 pub mod identify;
 pub mod impact;
 pub mod live;
-pub mod metrics;
-pub mod observe;
-pub mod plot;
-pub mod record;
+pub mod outputs;
 
 pub mod report;
-pub mod run;
+
 pub mod scenario;
-pub mod scene3d;
+
 pub mod soak;
 pub mod sweep;
 pub mod sweep_plot;
-pub mod trace;
 
 pub use error::SimError;

@@ -280,7 +280,7 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     );
     bar.set_message(sc.name.clone());
     let t0 = std::time::Instant::now();
-    let mut extra = sim::observe::Tee(Vec::new());
+    let mut extra = sim::experiments::Tee(Vec::new());
     if let Some(l) = live.as_mut() {
         extra.0.push(l);
     }
@@ -290,7 +290,7 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     if let Some(c) = commands.as_mut() {
         extra.0.push(c);
     }
-    let recorded = sim::run::run_to_dir(
+    let recorded = sim::outputs::run_to_dir(
         &sc,
         seed,
         &dir,
@@ -299,7 +299,7 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     );
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    let sim::run::RecordedRun {
+    let sim::outputs::RecordedRun {
         result: res,
         files,
         recording: rec_stats,
@@ -399,7 +399,10 @@ fn main() -> ExitCode {
             words,
         }) => send_command(&service, timeout, seq, &words),
         Some(Command::Urdf) => {
-            print!("{}", twin::urdf::urdf(&sim::scene3d::firmware_robot()));
+            print!(
+                "{}",
+                twin::urdf::urdf(&sim::outputs::scene3d::firmware_robot())
+            );
             Ok(())
         }
         Some(Command::Faults {

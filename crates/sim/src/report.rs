@@ -11,8 +11,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
-use crate::metrics::Metrics3;
-use crate::run::{RunResult, VariantResult};
+use crate::experiments::metrics::Metrics3;
+use crate::experiments::{RunResult, VariantResult};
 use crate::scenario::Scenario;
 
 /// How far a thesis statement is reproduced.
@@ -150,7 +150,7 @@ fn fig4_6(r: &RunResult) -> Verdict {
         return v(false, "no contact".into());
     };
     let tail: Vec<_> = rows.iter().filter(|x| x.t_s > tc + 0.7).collect();
-    let rms = |f: &dyn Fn(&crate::trace::Row) -> f64| {
+    let rms = |f: &dyn Fn(&crate::experiments::trace::Row) -> f64| {
         (tail.iter().map(|x| f(x).powi(2)).sum::<f64>() / tail.len().max(1) as f64).sqrt()
     };
     let (e, d) = (
@@ -590,7 +590,7 @@ pub fn run_all(jobs: usize) -> Result<Vec<RunResult>, SimError> {
     let work = || loop {
         let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let Some(n) = names.get(i) else { break };
-        let r = Scenario::load(n).and_then(|sc| crate::run::run(&sc, sc.seed, &mut |_| {}));
+        let r = Scenario::load(n).and_then(|sc| crate::experiments::run(&sc, sc.seed, &mut |_| {}));
         out.lock().unwrap_or_else(|e| e.into_inner()).push((i, r));
     };
     std::thread::scope(|s| {
@@ -712,7 +712,7 @@ pub fn write(runs: &[RunResult], root: &Path) -> Result<Vec<PathBuf>, SimError> 
     for r in runs {
         let d = tmp.join(&r.scenario.name);
         std::fs::create_dir_all(&d).map_err(|e| werr(&d, &e))?;
-        crate::plot::draw_all(r, &d)?;
+        crate::outputs::plot::draw_all(r, &d)?;
         for f in FIGURES.iter().filter(|f| f.scenario == r.scenario.name) {
             let (from, to) = (d.join(f.plot), figs.join(figure_png(f)));
             shrink_png(&from, &to).map_err(|e| werr(&to, &e))?;

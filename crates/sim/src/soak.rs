@@ -12,8 +12,8 @@
 //! [`ROBUST`] (kp, kd bounded), via [`soak_with`].
 
 use crate::error::SimError;
+use crate::experiments::rig::fw_err;
 use crate::faults::Base;
-use crate::fig5::fw_err;
 use crate::scenario::{AdaptiveRobustness, Scenario};
 
 /// The robust setting of the soak: leakage σ = 0.1 1/s on the `kp`, `kd` integrals (none on

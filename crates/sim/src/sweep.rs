@@ -589,7 +589,7 @@ impl SweepSpec {
             }
             None => (sc, seed),
         };
-        match crate::run::run(&sc, seed, &mut |_| {}) {
+        match crate::experiments::run(&sc, seed, &mut |_| {}) {
             Ok(r) => r
                 .variants
                 .iter()
@@ -600,11 +600,11 @@ impl SweepSpec {
     }
 }
 
-/// The metrics of a run as `(name, value)`: every number of [`crate::metrics::Metrics`]
+/// The metrics of a run as `(name, value)`: every number of [`crate::experiments::metrics::Metrics`]
 /// (and of `three_axis.*`, arrays as `name[i]`), `None` as NaN, booleans as 0/1; the
 /// per-segment list is left out.
 #[must_use]
-pub fn flatten_metrics(m: &crate::metrics::Metrics) -> Vec<(String, f64)> {
+pub fn flatten_metrics(m: &crate::experiments::metrics::Metrics) -> Vec<(String, f64)> {
     fn walk(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, f64)>) {
         match v {
             serde_json::Value::Number(n) => {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use crate::error::SimError;
-use crate::plot::{color, register_font};
+use crate::outputs::plot::{color, register_font};
 use crate::sweep::SweepResult;
 
 const W: u32 = 900;

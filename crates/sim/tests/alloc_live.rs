@@ -7,7 +7,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use firmware::StateRecord;
-use sim::observe::CycleObserver;
+use sim::experiments::CycleObserver;
 use sim::scenario::Scenario;
 
 thread_local! {
@@ -43,7 +43,8 @@ fn recorder_cycles_do_not_allocate_publisher_only_iceoryx2s_loan() {
     let sc = Scenario::load("fig5_2").unwrap();
     let dir = std::env::temp_dir().join(format!("sim-alloc-live-{}", std::process::id()));
     let mut rec =
-        sim::record::Recorder::start(&dir.join("run.mcap"), &sc, 1, Default::default()).unwrap();
+        sim::outputs::record::Recorder::start(&dir.join("run.mcap"), &sc, 1, Default::default())
+            .unwrap();
     let service = format!("irb6/test-alloc/{}", std::process::id());
     let mut live = sim::live::LivePublisher::new(&service).unwrap();
     // a subscriber that never reads (stalled): the publisher must still not allocate or block

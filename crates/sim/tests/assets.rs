@@ -22,7 +22,7 @@ fn the_committed_urdf_is_the_generated_one() {
     let generated = String::from_utf8(out.stdout).unwrap();
     assert_eq!(
         generated,
-        twin::urdf::urdf(&sim::scene3d::firmware_robot()),
+        twin::urdf::urdf(&sim::outputs::scene3d::firmware_robot()),
         "the CLI prints the library's URDF"
     );
     let committed = std::fs::read_to_string(repo().join("assets/irb6.urdf")).unwrap();
@@ -70,7 +70,8 @@ fn the_foxglove_layout_shows_channels_and_fields_the_recording_has() {
     for k in ["3D", "Plot", "RosOut"] {
         assert!(kinds.contains(&k), "a {k} panel");
     }
-    let schema: serde_json::Value = serde_json::from_str(&sim::record::state_schema()).unwrap();
+    let schema: serde_json::Value =
+        serde_json::from_str(&sim::outputs::record::state_schema()).unwrap();
     let props = schema["properties"].as_object().unwrap();
     let topics = ["tf", "scene", "log", "state"].map(|k| format!("/irb6/v0/{k}"));
     let mut n_paths = 0;

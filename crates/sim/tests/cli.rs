@@ -95,7 +95,7 @@ fn run_writes_metrics_csv_and_png_plots() {
         assert!(b.len() > 20_000, "{png}: {} bytes", b.len());
     }
     let csv = std::fs::read_to_string(dir.join("trace_0_ideal_joint_20_mm_s.csv")).unwrap();
-    assert!(csv.starts_with(sim::trace::CSV_HEADER));
+    assert!(csv.starts_with(sim::experiments::trace::CSV_HEADER));
     assert_eq!(csv.lines().count(), 1 + 16_000);
     std::fs::remove_dir_all(&dir).unwrap();
 }

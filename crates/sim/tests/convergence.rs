@@ -8,8 +8,8 @@
 //! * the twin: plant tick 50 µs (the firmware's 4.9 ms cycle is part of the experiment, not a
 //!   step size), at the fixed 2 kHz mechanics rate (JR3 noise drawn at the same instants).
 
-use sim::metrics::Metrics;
-use sim::run::run;
+use sim::experiments::metrics::Metrics;
+use sim::experiments::run;
 use sim::scenario::{BUILTIN, Scenario};
 
 fn rel(a: f64, b: f64, scale: f64) -> f64 {

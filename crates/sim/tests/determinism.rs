@@ -1,7 +1,7 @@
 //! Determinism and typed, located scenario errors.
 
 use sim::SimError;
-use sim::run::run;
+use sim::experiments::run;
 use sim::scenario::{BUILTIN, Scenario};
 
 #[test]
@@ -20,10 +20,16 @@ fn two_runs_are_bit_identical_and_the_seed_matters_with_noise() {
     let b = run(&sc, 5, &mut |_| {}).unwrap();
     let c = run(&sc, 6, &mut |_| {}).unwrap();
     for (x, y) in a.variants.iter().zip(&b.variants) {
-        assert_eq!(sim::trace::to_csv(&x.rows), sim::trace::to_csv(&y.rows));
+        assert_eq!(
+            sim::experiments::trace::to_csv(&x.rows),
+            sim::experiments::trace::to_csv(&y.rows)
+        );
     }
     assert_eq!(a.metrics_json(), b.metrics_json());
-    assert!(sim::trace::to_csv(&a.variants[1].rows) != sim::trace::to_csv(&c.variants[1].rows));
+    assert!(
+        sim::experiments::trace::to_csv(&a.variants[1].rows)
+            != sim::experiments::trace::to_csv(&c.variants[1].rows)
+    );
 }
 
 #[test]
@@ -123,7 +129,8 @@ fn firmware_twin_runs_are_bit_identical_and_seeded() {
     let a = run(&one, 4, &mut |_| {}).unwrap();
     let b = run(&one, 4, &mut |_| {}).unwrap();
     let c = run(&one, 5, &mut |_| {}).unwrap();
-    let csv = |r: &sim::run::RunResult| sim::trace::to_csv(&r.variants[0].rows);
+    let csv =
+        |r: &sim::experiments::RunResult| sim::experiments::trace::to_csv(&r.variants[0].rows);
     assert!(csv(&a) == csv(&b));
     // the JR3 noise stream depends on the seed
     assert!(csv(&a) != csv(&c));

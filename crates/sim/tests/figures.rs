@@ -2,8 +2,8 @@
 //! scenarios. Where the twin shows something else, the test asserts what it shows and
 //! `crates/sim/README.md` ("Reproduction") says why.
 
-use sim::metrics::Metrics;
-use sim::run::{RunResult, run};
+use sim::experiments::metrics::Metrics;
+use sim::experiments::{RunResult, run};
 use sim::scenario::Scenario;
 
 fn go(name: &str) -> RunResult {
@@ -183,7 +183,7 @@ fn fig4_9_fast_and_slow_reference_models_are_both_tracked() {
         assert!((v.metrics.final_f_mm - r.scenario.expected_f_mm()).abs() < 0.05);
     }
     // half a second after contact: fast model force ≈ Fr, slow ≈ Fr − em (well below Fr)
-    let at = |v: &sim::run::VariantResult, dt: f64| {
+    let at = |v: &sim::experiments::VariantResult, dt: f64| {
         let t0 = v.metrics.contact_time_s.unwrap();
         *v.rows.iter().find(|x| x.t_s >= t0 + dt).unwrap()
     };

@@ -1,7 +1,7 @@
 //! The §5.1 statements (Figs. 5.2–5.4) through the real firmware against the emulated PC and
 //! the full plant. Forces are the plant's true contact force (N).
 
-use sim::run::{RunResult, VariantResult, run};
+use sim::experiments::{RunResult, VariantResult, run};
 use sim::scenario::Scenario;
 
 fn go(name: &str) -> RunResult {

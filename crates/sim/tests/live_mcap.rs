@@ -52,8 +52,8 @@ fn recording_has_one_state_message_per_cycle_events_and_metadata() {
     let sc = Scenario::load("fig4_4").unwrap();
     let dir = tmp("rec");
     let path = dir.join("run.mcap");
-    let mut rec = sim::record::Recorder::start(&path, &sc, 3, Default::default()).unwrap();
-    let res = sim::run::run_observed(&sc, 3, &mut |_| {}, &mut rec).unwrap();
+    let mut rec = sim::outputs::record::Recorder::start(&path, &sc, 3, Default::default()).unwrap();
+    let res = sim::experiments::run_observed(&sc, 3, &mut |_| {}, &mut rec).unwrap();
     let stats = rec.finish().unwrap();
     let rows = &res.variants[0].rows;
     assert_eq!(stats.state_messages, rows.len() as u64);
@@ -120,12 +120,12 @@ fn a_full_queue_makes_the_loop_wait_and_count_never_drop() {
     let sc = Scenario::load("fig4_4").unwrap();
     let dir = tmp("queue");
     let path = dir.join("run.mcap");
-    let cfg = sim::record::RecordConfig {
+    let cfg = sim::outputs::record::RecordConfig {
         queue_capacity: 1,
         ..Default::default()
     };
-    let mut rec = sim::record::Recorder::start(&path, &sc, 1, cfg).unwrap();
-    let res = sim::run::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
+    let mut rec = sim::outputs::record::Recorder::start(&path, &sc, 1, cfg).unwrap();
+    let res = sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
     let stats = rec.finish().unwrap();
     assert!(stats.queue_full_waits > 0, "{stats:?}");
     assert!(stats.to_string().contains("WRITER FELL BEHIND"));
@@ -312,11 +312,11 @@ fn sim_monitor_prints_the_live_values_of_a_run() {
 #[test]
 fn mode_changes_contacts_faults_and_errors_are_logged_with_levels() {
     use firmware::{Mode, StateRecord, flags};
-    use sim::observe::CycleObserver;
+    use sim::experiments::CycleObserver;
     let sc = Scenario::load("fig5_2").unwrap();
     let dir = tmp("events");
     let path = dir.join("run.mcap");
-    let mut rec = sim::record::Recorder::start(&path, &sc, 1, Default::default()).unwrap();
+    let mut rec = sim::outputs::record::Recorder::start(&path, &sc, 1, Default::default()).unwrap();
     rec.begin_variant(0, &sc.variants[0]);
     let mut r = StateRecord {
         mode: Mode::Idle.code(),

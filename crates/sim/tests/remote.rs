@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 use firmware::StateRecord;
 use serde_json::Value;
 use sim::command::{self, CommandEvents, Irb6CommandV1, kind, reason};
+use sim::experiments::CycleObserver;
 use sim::live;
-use sim::observe::CycleObserver;
 use sim::scenario::{BUILTIN, Scenario};
 
 fn unique(tag: &str) -> String {
@@ -239,7 +239,7 @@ fn rejected_commands_leave_the_run_bit_identical_valid_ones_change_it() {
             n: 0,
             results: Vec::new(),
         };
-        let r = sim::run::run_observed(&sc, 3, &mut |_| {}, &mut o).unwrap();
+        let r = sim::experiments::run_observed(&sc, 3, &mut |_| {}, &mut o).unwrap();
         (r.variants[0].rows.clone(), o.results)
     };
     let (base, _) = run(Vec::new());
@@ -307,11 +307,11 @@ fn three_axis_force_references_and_a_stop_apply_at_the_next_cycle() {
         }
     }
     let mut modes = Modes(Vec::new());
-    let r = sim::run::run_observed(
+    let r = sim::experiments::run_observed(
         &sc,
         1,
         &mut |_| {},
-        &mut sim::observe::Tee(vec![&mut o, &mut modes]),
+        &mut sim::experiments::Tee(vec![&mut o, &mut modes]),
     )
     .unwrap();
     assert!(o.results.iter().all(Result::is_ok), "{:?}", o.results);

@@ -49,7 +49,7 @@ fn committed_reproduction_md_is_up_to_date_and_verdicts_are_computed() {
     let (sc, _) = src
         .with_changes(&[("variant.1.speed_mm_s".into(), toml::Value::Float(20.0))])
         .unwrap();
-    let r = sim::run::run(&sc, sc.seed, &mut |_| {}).unwrap();
+    let r = sim::experiments::run(&sc, sc.seed, &mut |_| {}).unwrap();
     let f54 = FIGURES.iter().find(|f| f.figure == "5.4").unwrap();
     assert_eq!((f54.check)(&r).status, Status::NotReproduced);
 }

@@ -16,7 +16,7 @@ fn with(extra: &str) -> Result<Scenario, SimError> {
 }
 
 fn axes(sc: &Scenario) -> [mrac::AxisConfig; 3] {
-    match sim::fig52::command(sc, &sc.variants[0]).unwrap() {
+    match sim::experiments::firmware_3axis::command(sc, &sc.variants[0]).unwrap() {
         Command::Force3Axis(c) => c.axes,
         other => panic!("{other:?}"),
     }
@@ -49,7 +49,7 @@ fn leakage_and_limits_reach_the_firmware_axis_configs() {
         assert_eq!(a.mrac.kd_bounds_mm_s_per_n(), Bounds::symmetric(2e-5));
     }
     // the 1-DOF / chapter-4 builder too
-    let ax = sim::chapter4::axis_config(&sc, &sc.variants[0]).unwrap();
+    let ax = sim::experiments::chapter4_model::axis_config(&sc, &sc.variants[0]).unwrap();
     assert_eq!(ax.mrac.leakage(), want);
 }
 
@@ -108,8 +108,8 @@ fn fig5_8_metrics_barely_change_with_the_robust_setting() {
     let thesis = Scenario::load("fig5_8").unwrap();
     let mut robust = thesis.clone();
     robust.robustness = sim::soak::ROBUST;
-    let a = sim::run::run(&thesis, 1, &mut |_| {}).unwrap();
-    let b = sim::run::run(&robust, 1, &mut |_| {}).unwrap();
+    let a = sim::experiments::run(&thesis, 1, &mut |_| {}).unwrap();
+    let b = sim::experiments::run(&robust, 1, &mut |_| {}).unwrap();
     let (ma, mb) = (&a.variants[0].metrics, &b.variants[0].metrics);
     println!("thesis {ma:#?}\nrobust {mb:#?}");
     assert!((ma.rms_e_minus_em_n - mb.rms_e_minus_em_n).abs() < 0.01);

@@ -102,7 +102,7 @@ fn random_firmware_sweep_is_reproducible_and_failed_runs_are_rows() {
             ("approach.speed_mm_s".into(), a.rows[0].values[2].clone()),
         ])
         .unwrap();
-    let full = sim::run::run(&sc, sc.seed, &mut |_| {}).unwrap();
+    let full = sim::experiments::run(&sc, sc.seed, &mut |_| {}).unwrap();
     let bits = |m: &[(String, f64)]| -> Vec<(String, u64)> {
         m.iter().map(|(n, x)| (n.clone(), x.to_bits())).collect()
     };

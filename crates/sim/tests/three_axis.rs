@@ -3,8 +3,8 @@
 //! scenario files and docs/errata/sim.md §7–§8). Every number compared here comes from the
 //! scenario (μ, Fn, tilt, speeds) or is a bound stated in the thesis's words.
 
-use sim::metrics::Metrics3;
-use sim::run::{RunResult, run};
+use sim::experiments::metrics::Metrics3;
+use sim::experiments::{RunResult, run};
 use sim::scenario::{ForceLaw, Scenario};
 
 fn go(name: &str) -> RunResult {
@@ -194,7 +194,7 @@ fn three_axis_outputs_are_written() {
     assert!(json.contains("\"three_axis\"") && json.contains("slip_mm"));
     assert!(json.contains("\"law\": \"adaptive\""), "{json}");
     let csv = std::fs::read_to_string(dir.join("axes_0_run.csv")).unwrap();
-    assert!(csv.starts_with(sim::trace::CSV3_HEADER));
+    assert!(csv.starts_with(sim::experiments::trace::CSV3_HEADER));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -1,7 +1,7 @@
 //! A run seen and steered from other processes, while it runs (iceoryx2 shared memory, never
 //! blocking the loop): the state of every cycle published (`sim run --live`, read by
 //! `sim monitor`, Python, Foxglove bridges), the command service (`sim command`), and
-//! real-time pacing (`--realtime`). Each is a [`crate::observe::CycleObserver`]; without
+//! real-time pacing (`--realtime`). Each is a [`crate::experiments::CycleObserver`]; without
 //! `--live` nothing here touches shared memory.
 //!
 //! | file | what |

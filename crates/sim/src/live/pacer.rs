@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use firmware::StateRecord;
 
 use crate::error::SimError;
-use crate::observe::CycleObserver;
+use crate::experiments::CycleObserver;
 use crate::scenario::Variant;
 
 /// Paces a run to wall time: simulated time runs at most `factor` × real time

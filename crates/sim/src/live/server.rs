@@ -26,7 +26,7 @@ use crate::command::{
     handle, set_message,
 };
 use crate::error::SimError;
-use crate::observe::CycleObserver;
+use crate::experiments::CycleObserver;
 use crate::scenario::Variant;
 
 /// Requests the server reads per cycle at most (the rest wait for the next cycle).

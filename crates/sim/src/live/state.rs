@@ -37,7 +37,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 
 use crate::error::SimError;
-use crate::observe::CycleObserver;
+use crate::experiments::CycleObserver;
 use crate::scenario::Variant;
 
 pub use payload::Irb6StateRecordV1;

@@ -1,15 +1,16 @@
 //! Per-cycle observers of a run: the hook through which the MCAP recorder
-//! ([`crate::record`]), the iceoryx2 publisher ([`crate::live`]) and real-time pacing
-//! ([`Pacer`]) see every controller cycle without the run loops knowing about them.
+//! (`crate::outputs::record`), the iceoryx2 publisher, the command server and real-time pacing
+//! (`crate::live`) see every controller cycle without the run loops knowing about them.
 //!
 //! The run loops call [`CycleObserver::cycle`] once per controller cycle with the cycle's
-//! [`StateRecord`] (for `firmware_1dof` scenarios the firmware's own record; for the chapter-4
-//! scenarios, which run `mrac::AxisController` without the firmware, a record built by
-//! [`chapter4_record`] with the 1-DOF axis in index 2). [`crate::run::run_observed`] brackets
-//! each variant with [`CycleObserver::begin_variant`] / [`CycleObserver::end_variant`].
+//! [`StateRecord`] (for the firmware experiments the firmware's own record; for the chapter-4
+//! model, which runs `mrac::AxisController` without the firmware, a record built by
+//! [`super::chapter4_model::chapter4_record`] with the 1-DOF axis in index 2).
+//! [`super::run_observed`] brackets each variant with [`CycleObserver::begin_variant`] /
+//! [`CycleObserver::end_variant`].
 //!
 //! ```
-//! use sim::observe::CycleObserver;
+//! use sim::experiments::CycleObserver;
 //! struct Count(usize);
 //! impl CycleObserver for Count {
 //!     fn cycle(&mut self, _rec: &firmware::StateRecord, _contact_normal_n: f64) {
@@ -18,11 +19,11 @@
 //! }
 //! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();
 //! let mut c = Count(0);
-//! let res = sim::run::run_observed(&sc, 1, &mut |_| {}, &mut c).unwrap();
+//! let res = sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut c).unwrap();
 //! assert_eq!(c.0, res.variants[0].rows.len());
 //! ```
 
-use firmware::{Mode, StateRecord, flags};
+use firmware::StateRecord;
 
 use crate::error::SimError;
 use crate::scenario::Variant;
@@ -67,7 +68,7 @@ pub fn between_cycles(obs: &mut dyn CycleObserver, fw: &mut firmware::Firmware, 
     }
 }
 
-/// The no-op observer (plain [`crate::run::run`]).
+/// The no-op observer (plain [`super::run`]).
 impl CycleObserver for () {
     fn cycle(&mut self, _rec: &StateRecord, _contact_normal_n: f64) {}
 }
@@ -106,42 +107,4 @@ impl CycleObserver for Tee<'_> {
             o.command(event);
         }
     }
-}
-
-/// The state record of a chapter-4 cycle (no firmware): the 1-DOF axis (thesis `X`, mm
-/// downwards, force positive = pressing) in index 2 of the axis arrays, as the firmware's
-/// `ForceZ1Dof` mode does; `mode` = `ForceZ1Dof`, `CONTACT_Z` from the controller's contact
-/// detector. Fields the chapter-4 model has no counterpart for (joint angles, JR3 raw
-/// channels, LM628 words, timing) stay 0.
-#[must_use]
-pub fn chapter4_record(
-    cycle: u64,
-    t_s: f64,
-    s: &mrac::AxisState,
-    xm_mm: f64,
-    motor_cmd_rad: f64,
-) -> StateRecord {
-    let z = |v: f64| [0.0, 0.0, v];
-    let mut r = StateRecord {
-        time_s: t_s,
-        x_mm: z(xm_mm),
-        x_desired_mm: z(s.x_desired_mm),
-        xc_mm: z(s.xc_mm),
-        x_ref_mm: z(s.x_ref_mm),
-        force_filtered_n: z(s.force_n),
-        force_ref_n: z(s.reference_force_n),
-        e_n: z(s.e_n),
-        em_n: z(s.em_n),
-        f_mm: z(s.f_mm),
-        kp_mm_per_n: z(s.kp_mm_per_n),
-        kd_mm_s_per_n: z(s.kd_mm_s_per_n),
-        cycle,
-        mode: Mode::ForceZ1Dof.code(),
-        flags: if s.in_contact { flags::CONTACT_Z } else { 0 },
-        ..StateRecord::default()
-    };
-    r.force_raw_n[2] = s.force_raw_n;
-    r.force_n[2] = s.force_raw_n;
-    r.motor_target_deg[2] = motor_cmd_rad.to_degrees();
-    r
 }

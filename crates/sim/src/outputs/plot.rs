@@ -7,11 +7,11 @@ use std::sync::Once;
 use plotters::prelude::*;
 
 use crate::error::SimError;
-use crate::run::RunResult;
+use crate::experiments::RunResult;
+use crate::experiments::trace::{Row, Row3};
 use crate::scenario::Plot;
-use crate::trace::{Row, Row3};
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 pub(crate) fn register_font() {

@@ -7,17 +7,22 @@
 //! produces the force the controller reads next cycle. The contact reaction loads the motor
 //! through the chain's `dX/dM`. No firmware and no emulated PC are involved: these are the
 //! thesis's pure simulations.
+//!
+//! Scenario kind `chapter4` ([`Chapter4Model`]).
 
+use firmware::{Mode, StateRecord, flags};
 use kinematics::one_dof::OneDof;
 use mrac::{AxisConfig, AxisController, Discretisation, ImpedanceParams, MracConfig};
 
-use crate::error::SimError;
-use crate::observe::CycleObserver;
-use crate::scenario::{Joint, Scenario, Variant};
-use crate::trace::Row;
+use twin::environment::Surface;
 use twin::plant::{JointModel, MotorAxis};
 use twin::prng::Prng;
 use twin::robot::RobotFile;
+
+use super::trace::Row;
+use super::{CycleObserver, Experiment, Traces};
+use crate::error::SimError;
+use crate::scenario::{Joint, Kind, Scenario, Variant};
 
 fn cfg_err(e: impl std::fmt::Display) -> SimError {
     SimError::Config {
@@ -158,7 +163,7 @@ pub fn run_variant_observed(
             }
         }
         obs.cycle(
-            &crate::observe::chapter4_record(n as u64, t, &s, xm, m_cmd),
+            &chapter4_record(n as u64, t, &s, xm, m_cmd),
             contact(xm, vm),
         );
         rows.push(Row {
@@ -184,4 +189,79 @@ pub fn run_variant_observed(
         }
     }
     Ok(rows)
+}
+
+/// The state record of a chapter-4 cycle (no firmware): the 1-DOF axis (thesis `X`, mm
+/// downwards, force positive = pressing) in index 2 of the axis arrays, as the firmware's
+/// `ForceZ1Dof` mode does; `mode` = `ForceZ1Dof`, `CONTACT_Z` from the controller's contact
+/// detector. Fields the chapter-4 model has no counterpart for (joint angles, JR3 raw
+/// channels, LM628 words, timing) stay 0.
+#[must_use]
+pub fn chapter4_record(
+    cycle: u64,
+    t_s: f64,
+    s: &mrac::AxisState,
+    xm_mm: f64,
+    motor_cmd_rad: f64,
+) -> StateRecord {
+    let z = |v: f64| [0.0, 0.0, v];
+    let mut r = StateRecord {
+        time_s: t_s,
+        x_mm: z(xm_mm),
+        x_desired_mm: z(s.x_desired_mm),
+        xc_mm: z(s.xc_mm),
+        x_ref_mm: z(s.x_ref_mm),
+        force_filtered_n: z(s.force_n),
+        force_ref_n: z(s.reference_force_n),
+        e_n: z(s.e_n),
+        em_n: z(s.em_n),
+        f_mm: z(s.f_mm),
+        kp_mm_per_n: z(s.kp_mm_per_n),
+        kd_mm_s_per_n: z(s.kd_mm_s_per_n),
+        cycle,
+        mode: Mode::ForceZ1Dof.code(),
+        flags: if s.in_contact { flags::CONTACT_Z } else { 0 },
+        ..StateRecord::default()
+    };
+    r.force_raw_n[2] = s.force_raw_n;
+    r.force_n[2] = s.force_raw_n;
+    r.motor_target_deg[2] = motor_cmd_rad.to_degrees();
+    r
+}
+
+/// Kind `chapter4`: the chapter-4 controller model (no firmware, no emulated PC, no arm).
+#[derive(Debug, Clone, Copy)]
+pub struct Chapter4Model;
+
+impl Experiment for Chapter4Model {
+    fn kind(&self) -> Kind {
+        Kind::Chapter4
+    }
+
+    fn run_variant(
+        &self,
+        sc: &Scenario,
+        v: &Variant,
+        robot: &RobotFile,
+        seed: u64,
+        progress: &mut dyn FnMut(f64),
+        obs: &mut dyn CycleObserver,
+    ) -> Result<Traces, SimError> {
+        run_variant_observed(sc, v, robot, seed, progress, obs).map(|rows| Traces {
+            rows,
+            axes: Vec::new(),
+        })
+    }
+
+    fn start_pose_rad(&self) -> Option<[f64; 5]> {
+        None
+    }
+
+    fn table(&self, _sc: &Scenario, _start_tool_mm: [f64; 3]) -> Option<Surface> {
+        None
+    }
+
+    fn expected_f_note(&self) -> &'static str {
+        " (f converges here, (3.7))"
+    }
 }

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::trace::{Row, Row3};
+use super::trace::{Row, Row3};
 
 /// One segment of constant reference force after contact.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -45,9 +45,9 @@
 //! ```
 //! let dir = std::env::temp_dir().join(format!("sim-record-doc-{}", std::process::id()));
 //! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();
-//! let mut rec = sim::record::Recorder::start(&dir.join("run.mcap"), &sc, 1, Default::default())
+//! let mut rec = sim::outputs::record::Recorder::start(&dir.join("run.mcap"), &sc, 1, Default::default())
 //!     .unwrap();
-//! let res = sim::run::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
+//! let res = sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
 //! let stats = rec.finish().unwrap();
 //! assert_eq!(stats.state_messages, res.variants[0].rows.len() as u64);
 //! # std::fs::remove_dir_all(&dir).ok();
@@ -64,7 +64,7 @@ use firmware::{Mode, StateRecord, flags};
 use serde_json::{Value, json};
 
 use crate::error::SimError;
-use crate::observe::CycleObserver;
+use crate::experiments::CycleObserver;
 use crate::scenario::{Scenario, Variant};
 
 /// Default uncompressed chunk size, bytes (see the module docs, "A killed run").
@@ -298,24 +298,25 @@ impl Recorder {
         let log_schema = w
             .add_schema("foxglove.Log", "jsonschema", LOG_SCHEMA.as_bytes())
             .map_err(|e| out_err(path, e))?;
-        let three_d = if sc.kind == crate::scenario::Kind::Chapter4 {
+        // 3-D channels for an experiment with an arm (not the chapter-4 model)
+        let three_d = if crate::experiments::of(sc.kind).start_pose_rad().is_none() {
             None
         } else {
             let tf = w
                 .add_schema(
                     "foxglove.FrameTransforms",
                     "jsonschema",
-                    crate::scene3d::frame_transforms_schema().as_bytes(),
+                    super::scene3d::frame_transforms_schema().as_bytes(),
                 )
                 .map_err(|e| out_err(path, e))?;
             let scene = w
                 .add_schema(
                     "foxglove.SceneUpdate",
                     "jsonschema",
-                    crate::scene3d::scene_update_schema().as_bytes(),
+                    super::scene3d::scene_update_schema().as_bytes(),
                 )
                 .map_err(|e| out_err(path, e))?;
-            let robot = crate::scene3d::firmware_robot();
+            let robot = super::scene3d::firmware_robot();
             Some(ThreeD {
                 tf_schema: tf,
                 scene_schema: scene,
@@ -323,11 +324,11 @@ impl Recorder {
                 seq: [0; 2],
                 robot,
                 origins: twin::urdf::joint_origins(&robot),
-                frames: crate::scene3d::frame_ids(0),
+                frames: super::scene3d::frame_ids(0),
                 buf: Vec::with_capacity(2048),
-                surface: crate::scene3d::surface_of(sc, &robot),
-                tf_every: crate::scene3d::decimation(sc.controller_dt_s),
-                scene_every: crate::scene3d::scene_every(sc.controller_dt_s),
+                surface: super::scene3d::surface_of(sc, &robot),
+                tf_every: super::scene3d::decimation(sc.controller_dt_s),
+                scene_every: super::scene3d::scene_every(sc.controller_dt_s),
                 index: 0,
             })
         };
@@ -637,7 +638,7 @@ impl Writer {
                 )
                 .map_err(|e| out_err(&self.path, e))?;
             td.channels = Some((tf, sc));
-            td.frames = crate::scene3d::frame_ids(index);
+            td.frames = super::scene3d::frame_ids(index);
             td.seq = [0; 2];
             td.index = 0;
         }
@@ -832,7 +833,7 @@ impl Writer {
         let mut scene = None;
         let tf = i % td.tf_every == 0;
         if tf {
-            crate::scene3d::write_frame_transforms(
+            super::scene3d::write_frame_transforms(
                 &mut td.buf,
                 t,
                 &td.frames,
@@ -841,7 +842,7 @@ impl Writer {
             );
         }
         if i % td.scene_every == 0 {
-            let v = crate::scene3d::scene_update_json(t, self.variant, &td.robot, td.surface);
+            let v = super::scene3d::scene_update_json(t, self.variant, &td.robot, td.surface);
             scene = Some(serde_json::to_vec(&v).unwrap_or_default());
         }
         let out = [

@@ -1,40 +1,16 @@
-//! Running a scenario and writing its outputs (metrics JSON, CSV traces, PNG plots).
+//! A run's folder: `metrics.json`, one CSV per variant (and the per-axis CSV of the 3-axis
+//! runs), the plots, and `run.mcap` recorded while the run goes ([`run_to_dir`], as `sim run`
+//! does); the run's text summary.
 
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::chapter4;
 use crate::error::SimError;
-use crate::metrics::{self, Metrics};
-use crate::observe::CycleObserver;
-use crate::scenario::{Kind, Scenario, Variant};
-use crate::trace::{self, Row, Row3};
-use twin::robot::RobotFile;
-
-/// One finished variant.
-#[derive(Debug, Clone, PartialEq)]
-pub struct VariantResult {
-    /// The variant.
-    pub variant: Variant,
-    /// Its trace (one row per controller cycle).
-    pub rows: Vec<Row>,
-    /// Its three-axis trace (`firmware_3axis` scenarios; empty otherwise).
-    pub axes: Vec<Row3>,
-    /// Its metrics.
-    pub metrics: Metrics,
-}
-
-/// A finished scenario run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunResult {
-    /// The scenario.
-    pub scenario: Scenario,
-    /// Seed used.
-    pub seed: u64,
-    /// Results per variant.
-    pub variants: Vec<VariantResult>,
-}
+use crate::experiments::metrics::Metrics;
+use crate::experiments::trace;
+use crate::experiments::{self, CycleObserver, RunResult, Tee};
+use crate::scenario::{Scenario, Variant};
 
 #[derive(Serialize)]
 struct JsonVariant<'a> {
@@ -61,14 +37,6 @@ struct JsonRun<'a> {
     variants: Vec<JsonVariant<'a>>,
 }
 
-/// Runs every variant of `sc` with `seed`; `progress(done_fraction)` for a progress bar.
-///
-/// # Errors
-/// Configuration or simulation errors of the variants.
-pub fn run(sc: &Scenario, seed: u64, progress: &mut dyn FnMut(f64)) -> Result<RunResult, SimError> {
-    run_observed(sc, seed, progress, &mut ())
-}
-
 /// What [`run_to_dir`] produced: the run, every file it wrote, and the recording's statistics.
 #[derive(Debug)]
 pub struct RecordedRun {
@@ -77,12 +45,12 @@ pub struct RecordedRun {
     /// Every file written into the output folder, `run.mcap` last.
     pub files: Vec<PathBuf>,
     /// The MCAP recording's message counts and writer back-pressure.
-    pub recording: crate::record::RecordStats,
+    pub recording: super::record::RecordStats,
 }
 
 /// Runs `sc` and writes everything a run produces into `dir`, as `sim run` does: `run.mcap`
 /// (recorded off the hot path while the run goes), `metrics.json`, CSV traces and PNG plots.
-/// `extra` (live publishing, pacing: an [`crate::observe::Tee`] of several, or `&mut ()`) sees
+/// `extra` (live publishing, pacing: a [`Tee`] of several, or `&mut ()`) sees
 /// every cycle after the recorder.
 ///
 /// The recording is closed (its summary written) whether the run succeeded or not, so a failed
@@ -97,15 +65,15 @@ pub fn run_to_dir(
     progress: &mut dyn FnMut(f64),
     extra: &mut dyn CycleObserver,
 ) -> Result<RecordedRun, SimError> {
-    let mut recorder = crate::record::Recorder::start(
+    let mut recorder = super::record::Recorder::start(
         &dir.join("run.mcap"),
         sc,
         seed,
-        crate::record::RecordConfig::default(),
+        super::record::RecordConfig::default(),
     )?;
     let res = {
-        let mut obs = crate::observe::Tee(vec![&mut recorder, extra]);
-        run_observed(sc, seed, progress, &mut obs)
+        let mut obs = Tee(vec![&mut recorder, extra]);
+        experiments::run_observed(sc, seed, progress, &mut obs)
     };
     let recording = recorder.finish();
     let result = res?;
@@ -116,54 +84,6 @@ pub fn run_to_dir(
         result,
         files,
         recording,
-    })
-}
-
-/// [`run`] with an observer that sees every controller cycle (recording, live publishing,
-/// pacing: [`crate::observe`]).
-///
-/// # Errors
-/// Configuration or simulation errors of the variants.
-pub fn run_observed(
-    sc: &Scenario,
-    seed: u64,
-    progress: &mut dyn FnMut(f64),
-    obs: &mut dyn CycleObserver,
-) -> Result<RunResult, SimError> {
-    let robot = RobotFile::irb6()?;
-    let n = sc.variants.len() as f64;
-    let mut out = Vec::new();
-    for (i, v) in sc.variants.iter().enumerate() {
-        let mut p = |f: f64| progress((i as f64 + f) / n);
-        let s = seed.wrapping_add(i as u64);
-        obs.begin_variant(i, v);
-        let res = match sc.kind {
-            Kind::Chapter4 => chapter4::run_variant_observed(sc, v, &robot, s, &mut p, obs)
-                .map(|r| (r, Vec::new())),
-            Kind::Firmware1dof => crate::fig5::run_variant_observed(sc, v, &robot, s, &mut p, obs)
-                .map(|r| (r, Vec::new())),
-            Kind::Firmware3axis => {
-                crate::fig52::run_variant_observed(sc, v, &robot, s, &mut p, obs)
-            }
-        };
-        obs.end_variant(i, res.as_ref().map(|(r, _)| r.len()));
-        let (rows, axes) = res?;
-        let mut metrics = metrics::compute(&rows);
-        if sc.kind == Kind::Firmware3axis {
-            metrics.three_axis = Some(metrics::compute3(&axes, sc));
-        }
-        out.push(VariantResult {
-            variant: v.clone(),
-            rows,
-            axes,
-            metrics,
-        });
-    }
-    progress(1.0);
-    Ok(RunResult {
-        scenario: sc.clone(),
-        seed,
-        variants: out,
     })
 }
 
@@ -249,7 +169,7 @@ impl RunResult {
                 files.push(p);
             }
         }
-        files.extend(crate::plot::draw_all(self, dir)?);
+        files.extend(super::plot::draw_all(self, dir)?);
         Ok(files)
     }
 
@@ -265,12 +185,7 @@ impl RunResult {
             sc.surface_mm,
             sc.surface_stiffness_n_per_mm,
             sc.expected_f_mm(),
-            match sc.kind {
-                crate::scenario::Kind::Chapter4 => " (f converges here, (3.7))",
-                crate::scenario::Kind::Firmware1dof | crate::scenario::Kind::Firmware3axis => {
-                    " (rigid-arm value; the arm's compliance and sag shift f)"
-                }
-            },
+            experiments::of(sc.kind).expected_f_note(),
             self.seed
         );
         for v in &self.variants {

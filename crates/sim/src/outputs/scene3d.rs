@@ -25,7 +25,7 @@
 use kinematics::Irb6;
 use serde_json::{Value, json};
 
-use crate::scenario::{Kind, Scenario};
+use crate::scenario::Scenario;
 use twin::urdf::{self, Iso, LINK_RADIUS_MM, LINKS};
 
 /// Target rate of the transforms, Hz.
@@ -62,23 +62,12 @@ pub fn firmware_robot() -> Irb6 {
     firmware::FirmwareConfig::thesis_5_1().robot
 }
 
-/// The table of a firmware scenario as (point, unit normal), mm: as the runners place it
-/// ([`crate::fig5`]: `surface_mm` below the home tool point; [`crate::fig52::table`]: below
-/// the tool-down start pose, tilted). `None` for chapter-4 scenarios.
+/// The table of a firmware scenario as (point, unit normal), mm, as its experiment places it
+/// for the start pose of `robot` ([`crate::experiments::table_pose`]). `None` for the
+/// chapter-4 model (no arm).
 #[must_use]
 pub fn surface_of(sc: &Scenario, robot: &Irb6) -> Option<([f64; 3], [f64; 3])> {
-    match sc.kind {
-        Kind::Chapter4 => None,
-        Kind::Firmware1dof => {
-            let h = robot.fk(&[0.0; 5]).ok()?.position_mm;
-            Some(([h[0], h[1], h[2] - sc.surface_mm], [0.0, 0.0, 1.0]))
-        }
-        Kind::Firmware3axis => {
-            let h = robot.fk(&crate::fig52::TOOL_DOWN_RAD).ok()?.position_mm;
-            let s = crate::fig52::table(sc, h);
-            Some((s.point_mm, s.normal))
-        }
-    }
+    crate::experiments::table_pose(sc, robot)
 }
 
 fn time(t_ns: u64) -> Value {

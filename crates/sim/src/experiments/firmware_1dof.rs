@@ -1,0 +1,206 @@
+//! §5.1 experiments (Figs. 5.2–5.4) through the **real firmware**: `firmware::Firmware` in
+//! mode `ForceZ1Dof` (joint 3 in LM628 position mode, 4.9 ms cycle, 5 Hz Butterworth (5.1))
+//! runs against the emulated PC and the full plant ([`twin::Twin`]): LM628s → DAC volts → power
+//! stages → motors → elastic transmissions → mechanism → the table → JR3 → A/D; resolver
+//! modules → encoder counts → LM628s. The simulator only starts the firmware, gives it the
+//! commands of the experiment (approach + force control, the Fr steps of Fig. 5.4) and
+//! records; all force control is the firmware's.
+//!
+//! Scenario kind `firmware_1dof` ([`Firmware1Dof`]); set-up by [`super::rig::start`] with
+//! [`RIG`] (home pose, table `surface_mm` below the home tool point, §5.1 preset).
+
+use firmware::{Command, FirmwareConfig, Force1Dof, Mode, StateRecord};
+use mrac::Iir;
+use twin::PlantState;
+use twin::environment::Surface;
+use twin::robot::RobotFile;
+
+use super::chapter4_model::axis_config;
+use super::rig::{self, RigSpec, fw_err};
+use super::trace::Row;
+use super::{CycleObserver, Experiment, Traces, between_cycles};
+use crate::error::SimError;
+use crate::scenario::{Kind, Scenario, Variant};
+
+/// The set-up of the §5.1 runs: the firmware starts at its home pose (no set-up move), the
+/// §5.1 preset, the flat table [`table`].
+pub const RIG: RigSpec = RigSpec {
+    start_pose_rad: [0.0; 5],
+    pose_name: "home pose",
+    preset: FirmwareConfig::thesis_5_1,
+    printed_filter: Iir::thesis_5_1,
+    table,
+    set_up_move: false,
+};
+
+/// The table of a `firmware_1dof` scenario: `surface_mm` below the home tool point
+/// `home_mm` (thesis X is downwards), horizontal, with the scenario's stiffness and damping,
+/// no friction.
+#[must_use]
+pub fn table(sc: &Scenario, home_mm: [f64; 3]) -> Surface {
+    let mut surface = Surface::new(
+        [home_mm[0], home_mm[1], home_mm[2] - sc.surface_mm],
+        [0.0, 0.0, 1.0],
+        sc.surface_stiffness_n_per_mm,
+    );
+    surface.damping_n_s_per_mm = sc.surface_damping_n_s_per_mm;
+    surface
+}
+
+/// The firmware command of a variant: `ForceZ1Dof` with the chapter-4 axis configuration in
+/// the thesis's §5 form (Euler integration), impact compensation if the scenario has it.
+///
+/// # Errors
+/// [`SimError::Config`] if `mrac` rejects the variant's values.
+pub fn command(sc: &Scenario, v: &Variant) -> Result<Command, SimError> {
+    let mut axis = axis_config(sc, v)?;
+    axis.impedance_method = mrac::Discretisation::Euler; // §5: Euler integration
+    axis.reference_method = mrac::Discretisation::Euler;
+    if let Some(ic) = sc.impact {
+        axis.impact = mrac::ImpactCompensation::On(ic); // beyond the thesis (sim::studies::impact)
+    }
+    Ok(Command::ForceZ1Dof(Force1Dof {
+        axis,
+        approach_speed_mm_s: v.speed_mm_s,
+    }))
+}
+
+/// Runs one variant of a `firmware_1dof` scenario.
+///
+/// # Errors
+/// Configuration errors of the firmware or the twin, start-up errors, plant errors, or a
+/// firmware fault (reported with the fault log's last entry).
+pub fn run_variant(
+    sc: &Scenario,
+    v: &Variant,
+    robot: &RobotFile,
+    seed: u64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Vec<Row>, SimError> {
+    run_variant_observed(sc, v, robot, seed, progress, &mut ())
+}
+
+/// [`run_variant`] with an observer that sees every cycle's state record.
+///
+/// # Errors
+/// As [`run_variant`].
+pub fn run_variant_observed(
+    sc: &Scenario,
+    v: &Variant,
+    robot: &RobotFile,
+    seed: u64,
+    progress: &mut dyn FnMut(f64),
+    obs: &mut dyn CycleObserver,
+) -> Result<Vec<Row>, SimError> {
+    let (mut rig, _) = rig::start(sc, robot, seed, &RIG, |_| {})?;
+    rig.fw.command(command(sc, v)?).map_err(fw_err)?;
+    // --- run: one firmware cycle per period, the plant in between
+    let n_cycles = (sc.duration_s / sc.controller_dt_s).round() as usize;
+    let mut rows = Vec::with_capacity(n_cycles);
+    let mut next_step = 0;
+    let report_every = (n_cycles / 100).max(1);
+    let z_home = rig.start_tool_mm[2];
+    let mut prev: Option<(f64, f64, f64)> = None;
+    for n in 0..n_cycles {
+        let t = n as f64 * sc.controller_dt_s;
+        while next_step < sc.force_steps.len() && t >= sc.force_steps[next_step].0 {
+            rig.fw
+                .set_force_reference_n([0.0, 0.0, -sc.force_steps[next_step].1])
+                .map_err(fw_err)?;
+            next_step += 1;
+        }
+        let rec = rig.cycle(n)?;
+        obs.cycle(&rec, rig.twin.state().contact.normal_n);
+        between_cycles(obs, &mut rig.fw, &rec);
+        if rec.mode == Mode::Fault.code() {
+            return Err(rig.fault_error(t));
+        }
+        rows.push(row(
+            t,
+            &rec,
+            &rig.twin.state(),
+            z_home,
+            sc.controller_dt_s,
+            &mut prev,
+        ));
+        if n % report_every == 0 {
+            progress(n as f64 / n_cycles as f64);
+        }
+    }
+    Ok(rows)
+}
+
+/// The trace row of one cycle (z axis, thesis X downwards from the home height); `prev` holds
+/// the last (F, em, Fr) for the derivatives.
+fn row(
+    t: f64,
+    rec: &StateRecord,
+    st: &PlantState,
+    z_home: f64,
+    dt: f64,
+    prev: &mut Option<(f64, f64, f64)>,
+) -> Row {
+    let (e, em) = (rec.e_n[2], rec.em_n[2]);
+    let (ff, fr) = (rec.force_filtered_n[2], rec.force_ref_n[2]);
+    // the record holds no derivatives: ė = −Ḟ (as the controller forms it, no kick at an
+    // Fr step) and ėm with the model's shift at an Fr step removed, by backward differences
+    let (e_dot, em_dot) = prev.map_or((0.0, 0.0), |(pf, pem, pfr)| {
+        (-(ff - pf) / dt, (em - pem - (fr - pfr)) / dt)
+    });
+    *prev = Some((ff, em, fr));
+    Row {
+        t_s: t,
+        fr_n: rec.force_ref_n[2],
+        force_n: st.contact.normal_n,
+        force_filtered_n: rec.force_filtered_n[2],
+        fr_minus_em_n: rec.force_ref_n[2] - em,
+        e_n: e,
+        em_n: em,
+        e_dot_n_s: e_dot,
+        em_dot_n_s: em_dot,
+        f_mm: rec.f_mm[2],
+        kp_mm_per_n: rec.kp_mm_per_n[2],
+        kd_mm_s_per_n: rec.kd_mm_s_per_n[2],
+        xr_mm: rec.x_ref_mm[2],
+        xc_mm: rec.xc_mm[2],
+        xm_mm: z_home - st.tool_mm[2],
+        in_contact: rec.flags & firmware::flags::CONTACT_Z != 0,
+    }
+}
+
+/// Kind `firmware_1dof`: the real firmware's §5.1 force control against the twin.
+#[derive(Debug, Clone, Copy)]
+pub struct Firmware1Dof;
+
+impl Experiment for Firmware1Dof {
+    fn kind(&self) -> Kind {
+        Kind::Firmware1dof
+    }
+
+    fn run_variant(
+        &self,
+        sc: &Scenario,
+        v: &Variant,
+        robot: &RobotFile,
+        seed: u64,
+        progress: &mut dyn FnMut(f64),
+        obs: &mut dyn CycleObserver,
+    ) -> Result<Traces, SimError> {
+        run_variant_observed(sc, v, robot, seed, progress, obs).map(|rows| Traces {
+            rows,
+            axes: Vec::new(),
+        })
+    }
+
+    fn start_pose_rad(&self) -> Option<[f64; 5]> {
+        Some(RIG.start_pose_rad)
+    }
+
+    fn table(&self, sc: &Scenario, start_tool_mm: [f64; 3]) -> Option<Surface> {
+        Some(table(sc, start_tool_mm))
+    }
+
+    fn expected_f_note(&self) -> &'static str {
+        " (rigid-arm value; the arm's compliance and sag shift f)"
+    }
+}
