@@ -1,11 +1,13 @@
 //! System identification from Python: `irb6.identify_arx` (ARX least squares of
-//! `sim::identify`, faer) and `irb6.excite_joint` (a step or chirp experiment on one LM628
+//! `sim::studies::identify`, faer) and `irb6.excite_joint` (a step or chirp experiment on one LM628
 //! channel of the twin, as `sim identify` runs it). No estimation math lives here.
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use sim::identify::{self, ArxOrders, Excitation, IdentifyError, IoData, LoopMode, Signal};
+use sim::studies::identify::{
+    self, ArxOrders, Excitation, IdentifyError, IoData, LoopMode, Signal,
+};
 
 use crate::errors::{IdentificationError, InputError};
 use crate::force::f64_vec;

@@ -21,7 +21,7 @@
 //! - [`simpy::Scenario`]: the simulator (`crates/sim`): load by name or path, change any
 //!   field (re-validated), `run()` with the GIL released → traces as numpy arrays, the CLI's
 //!   metrics JSON and the files the CLI writes (CSV traces, PNG plots, `metrics.json`).
-//! - [`ident`]: `identify_arx` (ARX least squares of `sim::identify`) and `excite_joint`
+//! - [`ident`]: `identify_arx` (ARX least squares of `sim::studies::identify`) and `excite_joint`
 //!   (a step or chirp experiment on one LM628 channel of the twin), as `sim identify` runs.
 //! - One exception class per error family ([`errors`]).
 //!

@@ -1,4 +1,4 @@
-//! Sweep throughput (runs per second) on all cores, through `sim::sweep` as `sim sweep` runs
+//! Sweep throughput (runs per second) on all cores, through `sim::studies::sweep` as `sim sweep` runs
 //! it (no recording, no traces written, no plots: metrics only).
 //!
 //! * `sweep_1dof_6s`: 8 runs of a 6 s §5.1 firmware run (fig5_2's first variant with the table
@@ -10,7 +10,7 @@
 //! Criterion reports `thrpt` in elements/s = runs/s.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sim::sweep::{ParamValues, SweepSpec};
+use sim::studies::sweep::{ParamValues, SweepSpec};
 
 fn jobs() -> usize {
     std::thread::available_parallelism().map_or(1, usize::from)

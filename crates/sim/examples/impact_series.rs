@@ -17,14 +17,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let gain: f64 = args.next().map_or(Ok(1.0), |s| s.parse())?;
     let robot = twin::robot::RobotFile::irb6()?;
-    let cal = sim::impact::calibrate(&sc, 10.0, 20.0, 0.5, &robot, 1)?;
+    let cal = sim::studies::impact::calibrate(&sc, 10.0, 20.0, 0.5, &robot, 1)?;
     println!(
         "impact model (N per mm/s): b = {:?}, a = {:?}",
         cal.model.b, cal.model.a
     );
     let cfg = mrac::ImpactConfig::new(cal.model, window_s, 0.4 * window_s, gain)?;
     let speeds = [15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0];
-    let series = sim::impact::speed_series(&sc, &speeds, cfg, &robot, 1)?;
+    let series = sim::studies::impact::speed_series(&sc, &speeds, cfg, &robot, 1)?;
     println!(
         "{:>8} | {:>9} {:>9} {:>8} | {:>9} {:>9} {:>8}",
         "v mm/s", "peak N", "lost s", "|e| N", "peak N", "lost s", "|e| N"
@@ -43,7 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let dir = Path::new("out/impact");
     std::fs::create_dir_all(dir)?;
-    sim::impact::plot_series(&series, &dir.join("impact_series.png"))?;
+    sim::studies::impact::plot_series(&series, &dir.join("impact_series.png"))?;
     std::fs::write(
         dir.join("impact_series.json"),
         serde_json::to_string_pretty(&series)?,

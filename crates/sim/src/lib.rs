@@ -32,20 +32,13 @@ pub mod command;
 
 pub mod error;
 pub mod experiments;
-pub mod faults;
 
 pub mod fuzz;
-pub mod identify;
-pub mod impact;
+
 pub mod live;
 pub mod outputs;
 
-pub mod report;
-
 pub mod scenario;
-
-pub mod soak;
-pub mod sweep;
-pub mod sweep_plot;
+pub mod studies;
 
 pub use error::SimError;

@@ -79,7 +79,7 @@ enum Command {
     /// ARX identification (least squares) of a joint's position/velocity loop from a twin
     /// step/chirp experiment or a CSV log (`time_s,input,output`); writes identify.json,
     /// identify.png and data.csv.
-    Identify(sim::identify::cli::IdentifyArgs),
+    Identify(sim::studies::identify::cli::IdentifyArgs),
     /// Send a command to a running `sim run --live` (iceoryx2 request-response on
     /// `<SERVICE>/cmd`): `set-force F_N`, `set-force-axes FX FY FZ`, `set-impedance AXIS M B K`,
     /// `set-gains AXIS a1 a2 b1 b2 c1 c2 wp wd zeta omega`, `stop [smooth|abrupt|motor-off]`.
@@ -325,8 +325,9 @@ fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
 fn faults(scenario: Option<&str>, out: Option<PathBuf>, seed: u64) -> Result<(), (SimError, u8)> {
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join("faults"));
     let exe = std::env::current_exe().ok();
-    let (outcomes, dt) = sim::faults::run_cli(scenario, seed, &dir, exe).map_err(|e| (e, 1))?;
-    print!("{}", sim::faults::report_markdown(&outcomes, dt));
+    let (outcomes, dt) =
+        sim::studies::faults::run_cli(scenario, seed, &dir, exe).map_err(|e| (e, 1))?;
+    print!("{}", sim::studies::faults::report_markdown(&outcomes, dt));
     let failed = outcomes.iter().filter(|o| !o.pass).count();
     println!(
         "{} faults, {failed} not as specified; table in {}",
@@ -391,7 +392,7 @@ fn main() -> ExitCode {
             idle_exit,
             all,
         }) => monitor(&service, count, idle_exit, all),
-        Some(Command::Identify(args)) => sim::identify::cli::run(&args),
+        Some(Command::Identify(args)) => sim::studies::identify::cli::run(&args),
         Some(Command::Cmd {
             service,
             timeout,

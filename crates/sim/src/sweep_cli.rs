@@ -1,11 +1,11 @@
-//! `sim sweep` and `sim report`: the command-line fronts of [`sim::sweep`] and
-//! [`sim::report`].
+//! `sim sweep` and `sim report`: the command-line fronts of [`sim::studies::sweep`] and
+//! [`sim::studies::report`].
 
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use sim::SimError;
-use sim::sweep::{Goal, Mode, SweepSpec, parse_param_flag};
+use sim::studies::sweep::{Goal, Mode, SweepSpec, parse_param_flag};
 
 /// Arguments of `sim sweep`.
 #[derive(clap::Args)]
@@ -140,10 +140,10 @@ pub fn sweep(a: SweepArgs) -> Result<(), (SimError, u8)> {
 pub fn report(root: &std::path::Path, check: bool) -> Result<(), (SimError, u8)> {
     let jobs = std::thread::available_parallelism().map_or(1, usize::from);
     let t0 = std::time::Instant::now();
-    let runs = sim::report::run_all(jobs).map_err(|e| (e, 1))?;
+    let runs = sim::studies::report::run_all(jobs).map_err(|e| (e, 1))?;
     let md_path = root.join("REPRODUCTION.md");
     if check {
-        let fresh = sim::report::markdown(&runs);
+        let fresh = sim::studies::report::markdown(&runs);
         let old = std::fs::read_to_string(&md_path).unwrap_or_default();
         if old != fresh {
             return Err((
@@ -157,7 +157,7 @@ pub fn report(root: &std::path::Path, check: bool) -> Result<(), (SimError, u8)>
         println!("{} is up to date", md_path.display());
         return Ok(());
     }
-    let files = sim::report::write(&runs, root).map_err(|e| (e, 1))?;
+    let files = sim::studies::report::write(&runs, root).map_err(|e| (e, 1))?;
     println!(
         "sim report: {} scenarios in {:.2} s; wrote {} files ({})",
         runs.len(),

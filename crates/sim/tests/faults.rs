@@ -7,12 +7,12 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use firmware::{FaultKind, Mode, Reaction};
-use sim::faults::{
+use sim::scenario::Scenario;
+use sim::scenario::faults::{Expected, Injection};
+use sim::studies::faults::{
     Base, CAMPAIGN_FAULT_S, CAMPAIGN_POST_S, FaultOutcome, RunOptions, STUCK_CYCLES, campaign,
     run_faults,
 };
-use sim::scenario::Scenario;
-use sim::scenario::faults::{Expected, Injection};
 
 fn base() -> &'static Base {
     static B: OnceLock<Base> = OnceLock::new();
@@ -292,7 +292,7 @@ fn sliding_off_the_table_edge_is_a_detected_contact_loss() {
     let o = run("surface_edge");
     // the Butterworth-filtered force decays first, then the 30-cycle window
     firmware_fault(&o, FaultKind::ContactLost, 60, None);
-    assert!(o.latency_cycles().unwrap() >= sim::faults::CONTACT_LOSS_CYCLES as usize);
+    assert!(o.latency_cycles().unwrap() >= sim::studies::faults::CONTACT_LOSS_CYCLES as usize);
     assert!(o.contact_lost_logged || o.fault_logged);
 }
 
@@ -463,7 +463,7 @@ fn the_command_service_and_the_firmware_agree_on_the_reference_force_range() {
         f64::NAN,
         f64::INFINITY,
     ] {
-        let req = sim::faults::setpoint_request(1, fz);
+        let req = sim::studies::faults::setpoint_request(1, fz);
         let service = sim::command::validate(&req, &limits).is_ok();
         let firmware = fw.set_force_reference_n([0.0, 0.0, fz]).is_ok();
         assert_eq!(

@@ -3,7 +3,7 @@
 //! twin's LM628 position loop against its analytic closed loop, typed errors, and the CLI.
 #![allow(clippy::needless_range_loop)] // the normal-equation reference mirrors the formula
 
-use sim::identify::{
+use sim::studies::identify::{
     ArxOrders, Excitation, IdentifyError, IoData, Signal, estimate, excite_twin, identify,
     nrmse_fit_percent, read_csv, write_csv,
 };

@@ -7,8 +7,8 @@
 //! decides the impact; `cargo run --release -p sim --example impact_series` runs the full
 //! 187 mm series).
 
-use sim::impact::{calibrate, run_at_speed};
 use sim::scenario::Scenario;
+use sim::studies::impact::{calibrate, run_at_speed};
 use twin::robot::RobotFile;
 
 fn scenario() -> Scenario {
@@ -102,7 +102,7 @@ fn calibrated_compensation_result_at_the_bounce_speed() {
     let (p25, _) = run_at_speed(&sc, 25.0, None, &robot, 1).unwrap();
     let (c25, _) = run_at_speed(&sc, 25.0, Some(cfg), &robot, 1).unwrap();
     let png = std::env::temp_dir().join(format!("irb6-impact-{}.png", std::process::id()));
-    sim::impact::plot_series(&[(p25, c25), (plain, comp)], &png).unwrap();
+    sim::studies::impact::plot_series(&[(p25, c25), (plain, comp)], &png).unwrap();
     let len = std::fs::metadata(&png).unwrap().len();
     assert!(len > 10_000, "{len} bytes");
     let _ = std::fs::remove_file(&png);

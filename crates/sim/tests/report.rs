@@ -3,12 +3,12 @@
 //! so it cannot go stale. Also pins that the verdicts are computed: the shipped scenarios give
 //! 14 of 16 reproduced, Fig. 4.10 not and Fig. 5.10 partly (docs/errata/sim.md §3, §8).
 
-use sim::report::{FIGURES, Status};
+use sim::studies::report::{FIGURES, Status};
 
 #[test]
 fn committed_reproduction_md_is_up_to_date_and_verdicts_are_computed() {
-    let runs = sim::report::run_all(2).unwrap();
-    let fresh = sim::report::markdown(&runs);
+    let runs = sim::studies::report::run_all(2).unwrap();
+    let fresh = sim::studies::report::markdown(&runs);
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../REPRODUCTION.md");
     let committed = std::fs::read_to_string(path).unwrap_or_default();
     if committed != fresh {

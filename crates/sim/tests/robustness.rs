@@ -100,14 +100,14 @@ fn bad_values_are_located_errors() {
     }
 }
 
-/// fig5_8 (9 s) with the soak's robust setting `sim::soak::ROBUST` (σ = 0.1 1/s on kp, kd):
+/// fig5_8 (9 s) with the soak's robust setting `sim::studies::soak::ROBUST` (σ = 0.1 1/s on kp, kd):
 /// the figure's metrics barely change (measured: rms(e−em) +0.0003 N, steady-state error
 /// +0.002 N, peak +0.004 N, settling one cycle, final f −0.0005 mm), while kp, kd end lower.
 #[test]
 fn fig5_8_metrics_barely_change_with_the_robust_setting() {
     let thesis = Scenario::load("fig5_8").unwrap();
     let mut robust = thesis.clone();
-    robust.robustness = sim::soak::ROBUST;
+    robust.robustness = sim::studies::soak::ROBUST;
     let a = sim::experiments::run(&thesis, 1, &mut |_| {}).unwrap();
     let b = sim::experiments::run(&robust, 1, &mut |_| {}).unwrap();
     let (ma, mb) = (&a.variants[0].metrics, &b.variants[0].metrics);

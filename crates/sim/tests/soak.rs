@@ -1,7 +1,7 @@
 //! Soak of the circle on the tilted table (fig5_8 repeated, JR3 noise on): no fault, no NaN,
 //! the force error and `f` bounded, memory flat (no allocation in the steady-state loop, RSS
 //! flat), each run twice: (a) the thesis law — the (unbounded, linear) drift of kp/kd pinned —
-//! and (b) the σ-modification `sim::soak::ROBUST` — kp/kd bounded (the last third of the
+//! and (b) the σ-modification `sim::studies::soak::ROBUST` — kp/kd bounded (the last third of the
 //! windows no higher than the middle third, and below `r̄/σ` plus the early value).
 //! 90 s simulated by default; the full hour:
 //! `cargo test --release -p sim --test soak -- --ignored --nocapture`.
@@ -10,7 +10,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use sim::scenario::AdaptiveRobustness;
-use sim::soak::{ROBUST, SoakReport, soak_with};
+use sim::studies::soak::{ROBUST, SoakReport, soak_with};
 
 /// Counts every allocation of the process (the soak runs on the test's thread only).
 struct Counting;
@@ -118,7 +118,10 @@ fn check_thesis_drift(rep: &SoakReport) {
     );
 }
 
-fn max_of(w: &[sim::soak::SoakWindow], f: impl Fn(&sim::soak::SoakWindow) -> f64) -> f64 {
+fn max_of(
+    w: &[sim::studies::soak::SoakWindow],
+    f: impl Fn(&sim::studies::soak::SoakWindow) -> f64,
+) -> f64 {
     w.iter().map(f).fold(0.0, f64::max)
 }
 
@@ -139,7 +142,7 @@ fn check_bounded(rep: &SoakReport, thesis: &SoakReport) {
     for (name, get, drift, sigma, early, thesis_last) in [
         (
             "kp",
-            (|x: &sim::soak::SoakWindow| x.kp_max_abs_mm_per_n) as fn(&_) -> f64,
+            (|x: &sim::studies::soak::SoakWindow| x.kp_max_abs_mm_per_n) as fn(&_) -> f64,
             KP_DRIFT_MAX,
             sigma_kp,
             t1.kp_max_abs_mm_per_n,
@@ -147,7 +150,7 @@ fn check_bounded(rep: &SoakReport, thesis: &SoakReport) {
         ),
         (
             "kd",
-            |x: &sim::soak::SoakWindow| x.kd_max_abs_mm_s_per_n,
+            |x: &sim::studies::soak::SoakWindow| x.kd_max_abs_mm_s_per_n,
             KD_DRIFT_MAX,
             sigma_kd,
             t1.kd_max_abs_mm_s_per_n,

@@ -1,9 +1,9 @@
-//! `sim::sweep` and `sim sweep`: reproducibility, parallel == serial, failed runs as rows, an
+//! `sim::studies::sweep` and `sim sweep`: reproducibility, parallel == serial, failed runs as rows, an
 //! analytic relation over a grid, and the CLI writing its files.
 
 use std::process::Command;
 
-use sim::sweep::{Goal, Mode, ParamValues, SweepSpec};
+use sim::studies::sweep::{Goal, Mode, ParamValues, SweepSpec};
 
 /// fig4_4 (chapter 4, ideal joint, 1.5 s): f → xE + Fr/kE (3.7), contact at (xE − start)/v.
 fn analytic_spec() -> SweepSpec {
@@ -107,7 +107,9 @@ fn random_firmware_sweep_is_reproducible_and_failed_runs_are_rows() {
         m.iter().map(|(n, x)| (n.clone(), x.to_bits())).collect()
     };
     assert_eq!(
-        bits(&sim::sweep::flatten_metrics(&full.variants[1].metrics)),
+        bits(&sim::studies::sweep::flatten_metrics(
+            &full.variants[1].metrics
+        )),
         bits(&a.rows[0].metrics)
     );
 

@@ -1,4 +1,4 @@
-//! Summary plots of a sweep (plotters, the font and colours of [`crate::plot`]): one numeric
+//! Summary plots of a sweep (plotters, the font and colours of [`crate::outputs::plot`]): one numeric
 //! parameter → the metric over it (one line per variant); two → a heat map of the metric over
 //! both (grid: cells; random: coloured dots), one per variant. Other sweeps get no plot.
 
@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::table::SweepResult;
 use crate::error::SimError;
 use crate::outputs::plot::{color, register_font};
-use crate::sweep::SweepResult;
 
 const W: u32 = 900;
 const H: u32 = 600;
@@ -192,7 +192,7 @@ fn heat(
             ))
         })
         .collect();
-    let grid = matches!(res.spec.mode, crate::sweep::Mode::Grid);
+    let grid = matches!(res.spec.mode, super::spec::Mode::Grid);
     let (zlo, zhi) = {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for z in rows.iter().map(|r| r.2).filter(|z| z.is_finite()) {
@@ -222,110 +222,144 @@ fn heat(
     );
     let (px, py) = (&res.spec.params[kx].path, &res.spec.params[ky].path);
     if grid {
-        // one cell per grid point, on the index lattice, labelled with the values
-        let mut xs: Vec<f64> = rows.iter().map(|r| r.0).collect();
-        let mut ys: Vec<f64> = rows.iter().map(|r| r.1).collect();
-        for v in [&mut xs, &mut ys] {
-            v.sort_by(f64::total_cmp);
-            v.dedup();
-        }
-        let (nx, ny) = (xs.len().max(1), ys.len().max(1));
-        let xl = xs.clone();
-        let yl = ys.clone();
-        let mut chart = ChartBuilder::on(&main)
-            .caption(title, ("sans-serif", 20))
-            .margin(14)
-            .x_label_area_size(44)
-            .y_label_area_size(80)
-            .build_cartesian_2d(-0.5..(nx as f64 - 0.5), -0.5..(ny as f64 - 0.5))
-            .map_err(|e| e.to_string())?;
+        heat_grid(&main, &rows, title, (px, py), &t)?;
+    } else {
+        heat_scatter(&main, &rows, title, (px, py), &t)?;
+    }
+    colour_bar(&bar, zlo, zhi)?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// A grid sweep's heat map: one cell per grid point, on the index lattice, labelled with the
+/// values; `t` maps the metric to the colour ramp.
+fn heat_grid<DB: DrawingBackend>(
+    main: &DrawingArea<DB, plotters::coord::Shift>,
+    rows: &[(f64, f64, f64)],
+    title: String,
+    (px, py): (&String, &String),
+    t: &dyn Fn(f64) -> f64,
+) -> Result<(), String> {
+    // one cell per grid point, on the index lattice, labelled with the values
+    let mut xs: Vec<f64> = rows.iter().map(|r| r.0).collect();
+    let mut ys: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    let (nx, ny) = (xs.len().max(1), ys.len().max(1));
+    let xl = xs.clone();
+    let yl = ys.clone();
+    let mut chart = ChartBuilder::on(main)
+        .caption(title, ("sans-serif", 20))
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(80)
+        .build_cartesian_2d(-0.5..(nx as f64 - 0.5), -0.5..(ny as f64 - 0.5))
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(px.as_str())
+        .y_desc(py.as_str())
+        .x_labels(nx)
+        .y_labels(ny)
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 {
+                xl.get(i as usize)
+                    .map_or_else(String::new, |v| format!("{v}"))
+            } else {
+                String::new()
+            }
+        })
+        .y_label_formatter(&|y| {
+            let i = y.round();
+            if (y - i).abs() < 1e-6 && i >= 0.0 {
+                yl.get(i as usize)
+                    .map_or_else(String::new, |v| format!("{v}"))
+            } else {
+                String::new()
+            }
+        })
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let pos = |v: &[f64], x: f64| v.iter().position(|a| *a == x).unwrap_or(0) as f64;
+    for &(x, y, z) in rows {
+        let (i, j) = (pos(&xs, x), pos(&ys, y));
+        let c = if z.is_finite() {
+            ramp(t(z))
+        } else {
+            RGBColor(200, 200, 200)
+        };
         chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc(px.as_str())
-            .y_desc(py.as_str())
-            .x_labels(nx)
-            .y_labels(ny)
-            .x_label_formatter(&|x| {
-                let i = x.round();
-                if (x - i).abs() < 1e-6 && i >= 0.0 {
-                    xl.get(i as usize)
-                        .map_or_else(String::new, |v| format!("{v}"))
-                } else {
-                    String::new()
-                }
-            })
-            .y_label_formatter(&|y| {
-                let i = y.round();
-                if (y - i).abs() < 1e-6 && i >= 0.0 {
-                    yl.get(i as usize)
-                        .map_or_else(String::new, |v| format!("{v}"))
-                } else {
-                    String::new()
-                }
-            })
-            .label_style(("sans-serif", 14))
-            .draw()
+            .draw_series(std::iter::once(Rectangle::new(
+                [(i - 0.5, j - 0.5), (i + 0.5, j + 0.5)],
+                c.filled(),
+            )))
             .map_err(|e| e.to_string())?;
-        let pos = |v: &[f64], x: f64| v.iter().position(|a| *a == x).unwrap_or(0) as f64;
-        for &(x, y, z) in &rows {
-            let (i, j) = (pos(&xs, x), pos(&ys, y));
+        let label = if z.is_finite() {
+            format!("{z:.3}")
+        } else {
+            "fail".into()
+        };
+        let tc = if t(z) > 0.6 { BLACK } else { WHITE };
+        chart
+            .draw_series(std::iter::once(Text::new(
+                label,
+                (i - 0.3, j),
+                ("sans-serif", 13).into_font().color(&tc),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// A random sweep's heat map: a coloured dot per sample.
+fn heat_scatter<DB: DrawingBackend>(
+    main: &DrawingArea<DB, plotters::coord::Shift>,
+    rows: &[(f64, f64, f64)],
+    title: String,
+    (px, py): (&String, &String),
+    t: &dyn Fn(f64) -> f64,
+) -> Result<(), String> {
+    let (x0, x1) = bounds(rows.iter().map(|r| r.0));
+    let (y0, y1) = bounds(rows.iter().map(|r| r.1));
+    let mut chart = ChartBuilder::on(main)
+        .caption(title, ("sans-serif", 20))
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(px.as_str())
+        .y_desc(py.as_str())
+        .label_style(("sans-serif", 14))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(rows.iter().map(|&(x, y, z)| {
             let c = if z.is_finite() {
                 ramp(t(z))
             } else {
                 RGBColor(200, 200, 200)
             };
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(i - 0.5, j - 0.5), (i + 0.5, j + 0.5)],
-                    c.filled(),
-                )))
-                .map_err(|e| e.to_string())?;
-            let label = if z.is_finite() {
-                format!("{z:.3}")
-            } else {
-                "fail".into()
-            };
-            let tc = if t(z) > 0.6 { BLACK } else { WHITE };
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    label,
-                    (i - 0.3, j),
-                    ("sans-serif", 13).into_font().color(&tc),
-                )))
-                .map_err(|e| e.to_string())?;
-        }
-    } else {
-        let (x0, x1) = bounds(rows.iter().map(|r| r.0));
-        let (y0, y1) = bounds(rows.iter().map(|r| r.1));
-        let mut chart = ChartBuilder::on(&main)
-            .caption(title, ("sans-serif", 20))
-            .margin(14)
-            .x_label_area_size(44)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc(px.as_str())
-            .y_desc(py.as_str())
-            .label_style(("sans-serif", 14))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(rows.iter().map(|&(x, y, z)| {
-                let c = if z.is_finite() {
-                    ramp(t(z))
-                } else {
-                    RGBColor(200, 200, 200)
-                };
-                Circle::new((x, y), 7, c.filled())
-            }))
-            .map_err(|e| e.to_string())?;
-    }
-    // colour bar
-    let mut cb = ChartBuilder::on(&bar)
+            Circle::new((x, y), 7, c.filled())
+        }))
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// The colour bar of the metric's range `zlo … zhi`.
+fn colour_bar<DB: DrawingBackend>(
+    bar: &DrawingArea<DB, plotters::coord::Shift>,
+    zlo: f64,
+    zhi: f64,
+) -> Result<(), String> {
+    let mut cb = ChartBuilder::on(bar)
         .margin_top(50)
         .margin_bottom(58)
         .margin_right(10)
@@ -349,5 +383,5 @@ fn heat(
         )
     }))
     .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    Ok(())
 }

@@ -20,8 +20,8 @@ use serde::Serialize;
 
 use crate::error::SimError;
 use crate::experiments::trace::Row;
-use crate::identify::{ArxOrders, estimate};
 use crate::scenario::Scenario;
+use crate::studies::identify::{ArxOrders, estimate};
 use twin::robot::RobotFile;
 
 /// One run of the approach-speed series.

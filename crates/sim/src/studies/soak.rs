@@ -13,8 +13,8 @@
 
 use crate::error::SimError;
 use crate::experiments::rig::fw_err;
-use crate::faults::Base;
 use crate::scenario::{AdaptiveRobustness, Scenario};
+use crate::studies::faults::Base;
 
 /// The robust setting of the soak: leakage σ = 0.1 1/s on the `kp`, `kd` integrals (none on
 /// `f`, so no steady force bias), no extra bounds. `1/σ = 10 s` is 100× the force
