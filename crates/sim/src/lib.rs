@@ -28,6 +28,7 @@
 // index loops mirror the matrix formulas (Jᵀ F, ∂p/∂M = J ∂q/∂M)
 #![allow(clippy::needless_range_loop)]
 
+pub mod cli;
 pub mod command;
 
 pub mod error;

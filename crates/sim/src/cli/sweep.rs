@@ -1,15 +1,14 @@
-//! `sim sweep` and `sim report`: the command-line fronts of [`sim::studies::sweep`] and
-//! [`sim::studies::report`].
+//! `sim sweep`: the command-line front of [`crate::studies::sweep`].
 
 use std::path::PathBuf;
 
+use crate::error::SimError;
+use crate::studies::sweep::{Goal, Mode, SweepSpec, parse_param_flag};
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::SimError;
-use sim::studies::sweep::{Goal, Mode, SweepSpec, parse_param_flag};
 
 /// Arguments of `sim sweep`.
 #[derive(clap::Args)]
-pub struct SweepArgs {
+pub(crate) struct SweepArgs {
     /// Base scenario (built-in name or TOML path); optional with `--spec`.
     scenario: Option<String>,
     /// A sweep spec TOML file (scenario, `[[param]]`, mode, metric, goal); flags add to /
@@ -65,7 +64,7 @@ fn usage(field: &str, reason: &str) -> (SimError, u8) {
 }
 
 /// Runs `sim sweep`.
-pub fn sweep(a: SweepArgs) -> Result<(), (SimError, u8)> {
+pub(super) fn sweep(a: SweepArgs) -> Result<(), (SimError, u8)> {
     let mut spec = match (&a.spec, &a.scenario) {
         (Some(p), _) => SweepSpec::load(p).map_err(|e| (e, 2))?,
         (None, Some(s)) => SweepSpec::new(s),
@@ -133,37 +132,5 @@ pub fn sweep(a: SweepArgs) -> Result<(), (SimError, u8)> {
     );
     println!("  {}", res.best_text());
     println!("  {} files in {}", files.len(), dir.display());
-    Ok(())
-}
-
-/// Runs `sim report`.
-pub fn report(root: &std::path::Path, check: bool) -> Result<(), (SimError, u8)> {
-    let jobs = std::thread::available_parallelism().map_or(1, usize::from);
-    let t0 = std::time::Instant::now();
-    let runs = sim::studies::report::run_all(jobs).map_err(|e| (e, 1))?;
-    let md_path = root.join("REPRODUCTION.md");
-    if check {
-        let fresh = sim::studies::report::markdown(&runs);
-        let old = std::fs::read_to_string(&md_path).unwrap_or_default();
-        if old != fresh {
-            return Err((
-                SimError::Output {
-                    path: md_path,
-                    message: "stale: regenerate with `sim report`".into(),
-                },
-                1,
-            ));
-        }
-        println!("{} is up to date", md_path.display());
-        return Ok(());
-    }
-    let files = sim::studies::report::write(&runs, root).map_err(|e| (e, 1))?;
-    println!(
-        "sim report: {} scenarios in {:.2} s; wrote {} files ({})",
-        runs.len(),
-        t0.elapsed().as_secs_f64(),
-        files.len(),
-        md_path.display()
-    );
     Ok(())
 }

@@ -1,0 +1,132 @@
+//! `sim run SCENARIO` (also `sim` alone: the default scenario) and `sim faults`.
+
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::error::SimError;
+use crate::scenario::Scenario;
+
+/// Options of `sim run` beyond the scenario.
+pub(super) struct RunOpts {
+    pub(super) out: Option<PathBuf>,
+    pub(super) seed: Option<u64>,
+    pub(super) quiet: bool,
+    pub(super) live: Option<String>,
+    pub(super) realtime: Option<f64>,
+}
+
+/// Runs scenario `name` into its folder with the live observers `o` asks for (a scenario with
+/// `[[faults]]` goes through the fault injector) and prints its summary.
+pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
+    let sc = Scenario::load(name).map_err(|e| (e, 2))?;
+    if !sc.faults.is_empty() {
+        // a scenario with `[[faults]]` runs through the fault injector
+        let out = o.out.or_else(|| Some(PathBuf::from("out").join(&sc.name)));
+        return faults(Some(name), out, o.seed.unwrap_or(sc.seed));
+    }
+    let seed = o.seed.unwrap_or(sc.seed);
+    let dir = o.out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
+    let mut pacer = o
+        .realtime
+        .map(crate::live::Pacer::new)
+        .transpose()
+        .map_err(|e| (e, 2))?;
+    let mut commands = None;
+    let mut live = match &o.live {
+        Some(s) => {
+            let name = if s.is_empty() {
+                crate::live::default_service_name(&sc.name)
+            } else {
+                s.clone()
+            };
+            let cmd = crate::live::command_service_name(&name);
+            commands = Some(crate::live::CommandServer::new(&cmd).map_err(|e| (e, 1))?);
+            eprintln!("sim: publishing live on iceoryx2 service `{name}`, commands on `{cmd}`");
+            Some(crate::live::LivePublisher::new(&name).map_err(|e| (e, 1))?)
+        }
+        None => None,
+    };
+    let bar = if o.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1000)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(sc.name.clone());
+    let t0 = std::time::Instant::now();
+    let mut extra = crate::experiments::Tee(Vec::new());
+    if let Some(l) = live.as_mut() {
+        extra.0.push(l);
+    }
+    if let Some(p) = pacer.as_mut() {
+        extra.0.push(p);
+    }
+    if let Some(c) = commands.as_mut() {
+        extra.0.push(c);
+    }
+    let recorded = crate::outputs::run_to_dir(
+        &sc,
+        seed,
+        &dir,
+        &mut |f| bar.set_position((f * 1000.0) as u64),
+        &mut extra,
+    );
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let crate::outputs::RecordedRun {
+        result: res,
+        files,
+        recording: rec_stats,
+    } = recorded.map_err(|e| (e, 1))?;
+    print!("{}", res.summary());
+    println!("  {rec_stats}");
+    if let Some(l) = &live {
+        println!("  {}", l.stats());
+    }
+    if let Some(c) = &commands {
+        println!("  {}", c.stats());
+    }
+    let sim_s = sc.duration_s * sc.variants.len() as f64;
+    println!(
+        "  simulated {sim_s:.1} s in {wall:.3} s ({:.0}× real time); {} files in {}",
+        sim_s / wall.max(1e-9),
+        files.len(),
+        dir.display()
+    );
+    Ok(())
+}
+
+/// Runs the fault campaign (or the `[[faults]]` of `scenario`) into `out` and prints the
+/// table; exit code 1 if a fault missed its specified reaction.
+pub(super) fn faults(
+    scenario: Option<&str>,
+    out: Option<PathBuf>,
+    seed: u64,
+) -> Result<(), (SimError, u8)> {
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("faults"));
+    let exe = std::env::current_exe().ok();
+    let (outcomes, dt) =
+        crate::studies::faults::run_cli(scenario, seed, &dir, exe).map_err(|e| (e, 1))?;
+    print!("{}", crate::studies::faults::report_markdown(&outcomes, dt));
+    let failed = outcomes.iter().filter(|o| !o.pass).count();
+    println!(
+        "{} faults, {failed} not as specified; table in {}",
+        outcomes.len(),
+        dir.display()
+    );
+    if failed > 0 {
+        return Err((
+            SimError::Diverged {
+                t_s: 0.0,
+                message: format!("{failed} fault(s) did not meet their specified reaction"),
+            },
+            1,
+        ));
+    }
+    Ok(())
+}
