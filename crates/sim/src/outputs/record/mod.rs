@@ -1,0 +1,323 @@
+//! MCAP recording of a run (`run.mcap` in the output folder), readable by Foxglove and the
+//! `mcap` readers (Rust crate, PyPI `mcap`).
+//!
+//! # File layout
+//! - Profile none; zstd-compressed chunks, message indexes, chunk indexes, statistics and the
+//!   summary section (written by [`Recorder::finish`]).
+//! - Schemas (Foxglove's JSON conventions: schema encoding `jsonschema`, message encoding
+//!   `json`): `irb6.State` ([`state_schema`]) and `foxglove.Log` ([`LOG_SCHEMA`]).
+//! - Channels, per variant `i` of the scenario (channel metadata `variant_label`):
+//!   `/irb6/v<i>/state` — one message per controller cycle, every [`StateRecord`] field by its
+//!   own name (units in the names: `_s`, `_rad`, `_deg`, `_mm`, `_n`, …; axis arrays
+//!   `[x, y, z]`, joint arrays `[q1 … q5]`, Foxglove plots them as `.f_mm[2]`), plus
+//!   `variant`, `run_seq` (cycle index over the whole run) and `contact_normal_n` (the
+//!   plant's true contact normal force, N); `/irb6/v<i>/log` — `foxglove.Log` for the start
+//!   and end of the variant, mode changes, contact made/lost (per axis), new fault bits and
+//!   the error that stopped a run, and one line per remote command;
+//!   `/irb6/v<i>/commands` (`irb6.Command`, [`command_schema`], created at the variant's
+//!   first remote command: [`crate::command`]) — every command handled, accepted or rejected
+//!   with its reason; firmware scenarios also `/irb6/v<i>/tf` (`foxglove.FrameTransforms`,
+//!   ≈ 30 Hz) and `/irb6/v<i>/scene` (`foxglove.SceneUpdate`, ≈ 1 Hz): [`super::scene3d`].
+//! - Metadata records: `irb6_run` at the start (scenario, title, kind, seed, crate version,
+//!   controller period, variant labels, chunk size, queue capacity) and `irb6_recording` at
+//!   the end (messages per channel kind, the times the loop had to wait for the writer).
+//! - Log time = publish time = the record's `time_s` in ns (each variant's clock starts near
+//!   0, so variants overlay in Foxglove; state times increase strictly; log times never
+//!   decrease, events of one cycle share its time).
+//!
+//! # Off the hot path
+//! [`Recorder`] is a [`CycleObserver`]: each cycle copies the [`StateRecord`] (no
+//! allocation) into a bounded [`std::sync::mpsc::sync_channel`] of
+//! [`RecordConfig::queue_capacity`] entries; a writer thread turns records into JSON,
+//! detects events and writes the MCAP file. If the queue is full the loop **waits** (no
+//! message is ever dropped) and counts the waits: [`RecordStats::queue_full_waits`], shown
+//! in the run summary (not in the file: it depends on the machine's timing, and the file must be
+//! byte-identical for the same scenario and seed).
+//!
+//! # A killed run
+//! A chunk is closed and handed to the OS once its uncompressed size reaches
+//! [`RecordConfig::chunk_size_bytes`] (default [`DEFAULT_CHUNK_SIZE_BYTES`] = 64 KiB ≈ 50
+//! cycles ≈ 0.25 s simulated of the 4.9 ms firmware cycle; ≈ 1.3 KB of JSON per cycle). A SIGKILLed run leaves every
+//! finished chunk readable by a streaming reader (no summary, no end magic: the reader
+//! reports the truncation after the last complete chunk); at most the open chunk and the
+//! 64 KiB write buffer are lost.
+//!
+//! ```
+//! let dir = std::env::temp_dir().join(format!("sim-record-doc-{}", std::process::id()));
+//! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();
+//! let path = dir.join("run.mcap");
+//! let mut rec = sim::outputs::record::Recorder::start(&path, &sc, 1, Default::default()).unwrap();
+//! let res = sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
+//! let stats = rec.finish().unwrap();
+//! assert_eq!(stats.state_messages, res.variants[0].rows.len() as u64);
+//! # std::fs::remove_dir_all(&dir).ok();
+//! ```
+//!
+//! | file | what |
+//! |---|---|
+//! | `mod.rs` | [`Recorder`] (the loop's side: copies records into batches), [`RecordConfig`] |
+//! | `writer.rs` | the writer thread: channels, events, the 3-D channels, the summary; [`RecordStats`] |
+//! | `schema.rs` | the JSON of the state, command and log messages and their schemas |
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
+use std::thread::JoinHandle;
+
+use firmware::StateRecord;
+
+use crate::error::SimError;
+use crate::experiments::CycleObserver;
+use crate::scenario::{Scenario, Variant};
+
+mod schema;
+mod writer;
+
+pub use schema::{
+    COMMAND_SCHEMA_NAME, LOG_SCHEMA, STATE_SCHEMA_NAME, command_json, command_schema, state_json,
+    state_schema, write_state_json,
+};
+pub use writer::{BATCH, RecordStats, Sink};
+use writer::{Batch, Level, Msg, Writer, out_err, writer_thread};
+
+/// Default uncompressed chunk size, bytes (see the module docs, "A killed run").
+pub const DEFAULT_CHUNK_SIZE_BYTES: u64 = 64 * 1024;
+/// Default queue capacity, records (≈ 20 s of 4.9 ms cycles).
+pub const DEFAULT_QUEUE_CAPACITY: usize = 4096;
+/// Recorder settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordConfig {
+    /// Target uncompressed chunk size, bytes (≥ 1024).
+    pub chunk_size_bytes: u64,
+    /// Capacity of the loop → writer queue, records (≥ 1; rounded up to whole batches of
+    /// [`BATCH`]).
+    pub queue_capacity: usize,
+}
+
+impl Default for RecordConfig {
+    fn default() -> Self {
+        Self {
+            chunk_size_bytes: DEFAULT_CHUNK_SIZE_BYTES,
+            queue_capacity: DEFAULT_QUEUE_CAPACITY,
+        }
+    }
+}
+
+/// Records a run into an MCAP file through a writer thread (module docs).
+#[derive(Debug)]
+pub struct Recorder {
+    tx: Option<SyncSender<Msg>>,
+    handle: Option<JoinHandle<Result<RecordStats, SimError>>>,
+    path: PathBuf,
+    queue_full_waits: u64,
+    writer_gone: bool,
+    batch: Batch,
+    n: usize,
+}
+
+impl Recorder {
+    /// Creates `path` (and its folder), writes the header, schemas and the `irb6_run`
+    /// metadata, and starts the writer thread.
+    ///
+    /// # Errors
+    /// [`SimError::Output`] if the file cannot be created or the configuration is invalid.
+    pub fn start(
+        path: &Path,
+        sc: &Scenario,
+        seed: u64,
+        cfg: RecordConfig,
+    ) -> Result<Self, SimError> {
+        if cfg.chunk_size_bytes < 1024 || cfg.queue_capacity == 0 {
+            return Err(out_err(
+                path,
+                format!(
+                    "invalid recorder config: chunk {} B (≥ 1024), queue {} (≥ 1)",
+                    cfg.chunk_size_bytes, cfg.queue_capacity
+                ),
+            ));
+        }
+        if let Some(d) = path.parent() {
+            std::fs::create_dir_all(d).map_err(|e| out_err(d, e))?;
+        }
+        let file = File::create(path).map_err(|e| out_err(path, e))?;
+        Self::start_with_sink(path, Box::new(file), sc, seed, cfg)
+    }
+
+    /// As [`Recorder::start`], writing into `sink` (e.g. a writer that fails like a full
+    /// disk, for fault injection); `path` only names the recording in errors and stats.
+    ///
+    /// # Errors
+    /// [`SimError::Output`] if the header cannot be written.
+    pub fn start_with_sink(
+        path: &Path,
+        sink: Box<dyn Sink>,
+        sc: &Scenario,
+        seed: u64,
+        cfg: RecordConfig,
+    ) -> Result<Self, SimError> {
+        if cfg.chunk_size_bytes < 1024 || cfg.queue_capacity == 0 {
+            return Err(out_err(path, "invalid recorder config"));
+        }
+        let writer = Writer::create(
+            path,
+            sink,
+            sc,
+            seed,
+            (cfg.chunk_size_bytes, cfg.queue_capacity),
+        )?;
+        let (tx, rx) = sync_channel(cfg.queue_capacity.div_ceil(BATCH));
+        let handle = std::thread::Builder::new()
+            .name("mcap-writer".to_owned())
+            .spawn(move || writer_thread(&rx, writer))
+            .map_err(|e| out_err(path, e))?;
+        Ok(Self {
+            tx: Some(tx),
+            handle: Some(handle),
+            path: path.to_path_buf(),
+            queue_full_waits: 0,
+            writer_gone: false,
+            batch: [(StateRecord::default(), 0.0); BATCH],
+            n: 0,
+        })
+    }
+
+    /// The file being written.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn flush_batch(&mut self) {
+        if self.n > 0 {
+            let (batch, n) = (self.batch, self.n);
+            self.n = 0;
+            self.send(Msg::Cycles { batch, n });
+        }
+    }
+
+    fn send(&mut self, m: Msg) {
+        let Some(tx) = &self.tx else { return };
+        let r = match tx.try_send(m) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Full(m)) => {
+                self.queue_full_waits += 1;
+                tx.send(m).map_err(|_| ())
+            }
+            Err(TrySendError::Disconnected(_)) => Err(()),
+        };
+        if r.is_err() {
+            // the writer thread stopped on an I/O error: `finish` reports it
+            self.writer_gone = true;
+            self.tx = None;
+        }
+    }
+
+    /// `true` once the writer thread has stopped on an error (a full disk, a write error):
+    /// nothing sent afterwards reaches the file; [`Recorder::finish`] reports the error.
+    #[must_use]
+    pub const fn writer_failed(&self) -> bool {
+        self.writer_gone
+    }
+
+    /// Writes an event of the simulator into the current variant's `foxglove.Log` channel,
+    /// after every cycle observed so far (`time_s`: the cycle's firmware time). Allocates
+    /// (events are rare); a no-op once the writer has failed.
+    pub fn log_event(&mut self, time_s: f64, error: bool, message: &str) {
+        self.flush_batch();
+        self.send(Msg::Event {
+            time_s,
+            level: if error { Level::Error } else { Level::Warning },
+            message: message.to_owned(),
+        });
+    }
+
+    /// Waits until the writer has written everything sent so far into the file (the open
+    /// chunk closed, the buffer flushed to the OS). `false` if the writer has failed.
+    pub fn sync(&mut self) -> bool {
+        self.flush_batch();
+        let (tx, rx) = sync_channel(1);
+        self.send(Msg::Sync(tx));
+        !self.writer_gone && rx.recv().unwrap_or(false)
+    }
+
+    /// Ends the recording: the writer drains the queue, writes the `irb6_recording`
+    /// metadata and the summary section, and closes the file.
+    ///
+    /// # Errors
+    /// [`SimError::Output`] for any write error of the writer thread.
+    pub fn finish(mut self) -> Result<RecordStats, SimError> {
+        self.flush_batch();
+        let waits = self.queue_full_waits;
+        self.send(Msg::Finish {
+            queue_full_waits: waits,
+        });
+        self.tx = None;
+        let h = self.handle.take();
+        match h.map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(out_err(&self.path, "the MCAP writer thread panicked")),
+            None => Err(out_err(&self.path, "recorder already finished")),
+        }
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        // not finished: let the writer close the file properly (summary included)
+        if self.tx.is_some() {
+            self.flush_batch();
+            let waits = self.queue_full_waits;
+            self.send(Msg::Finish {
+                queue_full_waits: waits,
+            });
+        }
+        self.tx = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl CycleObserver for Recorder {
+    fn begin_variant(&mut self, index: usize, variant: &Variant) {
+        self.send(Msg::Begin {
+            index,
+            label: variant.label.clone(),
+        });
+    }
+    fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
+        self.batch[self.n] = (*rec, contact_normal_n);
+        self.n += 1;
+        if self.n == BATCH {
+            self.flush_batch();
+        }
+    }
+    fn command(&mut self, event: &crate::command::CommandEvent) {
+        // after the cycles before it, so the log stays in time order
+        self.flush_batch();
+        self.send(Msg::Command(*event));
+    }
+    fn end_variant(&mut self, _index: usize, outcome: Result<usize, &SimError>) {
+        self.flush_batch();
+        self.send(Msg::End {
+            error: outcome.err().map(ToString::to_string),
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_config_is_rejected() {
+        let sc = Scenario::load("fig4_4").unwrap();
+        let p = std::env::temp_dir().join("never-created-bad-config.mcap");
+        let cfg = RecordConfig {
+            chunk_size_bytes: 10,
+            queue_capacity: 1,
+        };
+        assert!(Recorder::start(&p, &sc, 1, cfg).is_err());
+        assert!(!p.exists());
+    }
+}
