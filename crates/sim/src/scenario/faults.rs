@@ -12,31 +12,8 @@
 //! cycles = 1
 //! ```
 //!
-//! # Specified reactions
-//! | kind | injected as | detection (expected) | reaction |
-//! |---|---|---|---|
-//! | `sensor_nan` | the JR3 output is non-finite: the A/D emulator refuses it (a 12-bit code is always finite); the open input reads the positive rail | `SensorSaturated` | abrupt stop |
-//! | `sensor_spike` | `volts` added to one channel for `cycles` cycles (default 8 V = 176 N on Fz) | `ForceLimit` | abrupt (protective) stop |
-//! | `sensor_saturation` | one channel held at `volts` (default +10 V, the range end) | `SensorSaturated` | abrupt stop |
-//! | `sensor_stuck` | all four A/D inputs frozen | `SensorStuck` after `stuck_cycles` (campaign: 12) | abrupt stop |
-//! | `adc_busy_stuck` | the card's busy bit never clears | `SensorTimeout` | abrupt stop |
-//! | `sensor_bias_drift` | `volts_per_s` ramp on one channel | none (no redundant force measurement): continue, warning in the MCAP log | continue; bounded by `ForceLimit` |
-//! | `resolver_signal_loss` | the sine winding of one module lost (envelope gains 0, 1) | `LossOfTrack` | motor off |
-//! | `resolver_excitation_loss` | both stator envelopes 0 (no excitation) | `LossOfTrack` once the motor turns | motor off |
-//! | `resolver_amplitude_mismatch` | sine/cosine envelope gains `1 ± mismatch/2` | `LossOfTrack` | motor off |
-//! | `encoder_lost_edges` | `edges` counts removed from one LM628 counter | `PositionError` when `edges` > the LM628 error threshold (2000) | motor off |
-//! | `encoder_duplicated_edges` | `edges` counts added | none below the threshold: continue with a position offset | continue |
-//! | `joint_blocked` | the joint jams (motor and load held) | `PositionError` when the following error reaches 2000 counts | motor off |
-//! | `lm628_command_error` | a stray data byte with no command | `CommandError` | abrupt stop |
-//! | `lm628_reset` | the chip's RST pulsed mid-run | `UnexpectedMotorOff` | motor off |
-//! | `lm628_busy_stuck` | the chip's busy flag stays set (4.3 s per command) | `BusTimeout` | motor off; the hung chip keeps its last trajectory on its DAC, but the servo-power enable (not through the chip) de-energises every stage within one cycle |
-//! | `cycle_overrun` | the bus slowed to `io_cycle_ns` per access for `cycles` cycles | `CycleOverrun` | smooth stop |
-//! | `setpoint_nan` | command-service request `SET_FORCE_AXES (0, 0, NaN)` through `command::handle` | rejected at once (`NonFinite`), request + reason in `/irb6/v0/commands` and the log | continue with the old reference |
-//! | `setpoint_out_of_range` | `SET_FORCE_AXES (0, 0, force_n)` through `command::handle` | rejected at once (`OutOfRange`, beyond the firmware's force limit, the service's limit too) | continue with the old reference |
-//! | `surface_edge` | the table ends under the tool | contact lost (flag); the firmware re-approaches | continue (approach) |
-//! | `stiffness_change` | the table's stiffness × `factor` | none needed: the adaptive law re-converges | continue |
-//! | `recording_disk_full` / `recording_write_error` | the MCAP sink fails every write from the fault on | the recorder's writer thread stops (`Recorder::writer_failed`) | the robot continues; the run reports the recording error naming the file |
-//! | `subscriber_killed` | the iceoryx2 subscriber process is SIGKILLed | none needed | the publisher continues, nothing is recorded differently |
+//! Where each kind is injected on the machine and its specified detection → reaction are the
+//! table of the campaign (`sim::studies::faults`, module docs).
 
 use firmware::{FaultKind, Reaction};
 use serde::Deserialize;
