@@ -1,17 +1,26 @@
 //! # sim — the host simulator of the IRb 6 digital twin
 //!
-//! The plant (power stage, DC motors, transmission elasticity, surfaces with friction, the JR3
-//! sensor), the multi-rate clock, scenarios (TOML), the chapter-4 experiments of the thesis,
-//! metrics, CSV traces and PNG plots, and the `sim` command-line program
-//! (`cargo run --release` runs the default scenario and prints its summary).
+//! Scenarios (TOML), the experiments of the thesis run against the physical twin (the
+//! [`twin`] crate: plant, emulated PC, clock, robot file), their outputs (metrics JSON, CSV
+//! traces, PNG plots, `run.mcap`), live state and commands over iceoryx2, the studies (sweeps,
+//! identification, impact, fault campaign, soak, reproduction report) and the `sim` command
+//! line (`cargo run --release` runs the default scenario and prints its summary).
 //!
-//! Main types: [`robot::RobotFile`] (all plant parameters, `robots/irb6.toml`),
-//! [`plant::MotorAxis`] / [`plant::JointModel`], [`environment::Surface`], [`jr3::Jr3`],
-//! [`clock::Clock`], [`scenario::Scenario`], [`fig5`] (§5.1) and [`fig52`] (§5.2: the real
-//! firmware's 3-axis force control and the PID baseline), [`run::run`] → [`run::RunResult`]
-//! (`write`, `summary`, `metrics_json`), [`metrics::Metrics`] / [`metrics::Metrics3`]; [`run::run_observed`] with a
-//! [`observe::CycleObserver`]: [`record::Recorder`] (`run.mcap`), [`live::LivePublisher`]
-//! (iceoryx2), [`observe::Pacer`] (`--realtime`).
+//! # The wings, in import order (each imports only the ones before it)
+//!
+//! | wing | what | where a new … goes |
+//! |---|---|---|
+//! | [`twin`] (crate) | plant, environment, JR3, emulated PC, clock, robot file, drive, URDF, PRNG | plant model, device |
+//! | [`scenario`] | TOML parsing and validation, dotted-path edits, the `[[faults]]` specs | scenario field, fault kind (spec) |
+//! | [`command`] | what may change a running experiment between cycles: wire types, validation, apply | remote command |
+//! | [`experiments`] | one [`experiments::Experiment`] per scenario kind (chapter-4 model, firmware 1-DOF, firmware 3-axis + PID baseline), their shared set-up, the run loop, [`experiments::CycleObserver`], traces, metrics | experiment, metric |
+//! | [`outputs`] | a run's folder, plots, the MCAP recorder, the 3-D scene | output of every run, plot |
+//! | [`live`] | iceoryx2 state publisher/subscriber, command server/client, real-time pacing | live channel |
+//! | [`studies`] | sweep, identify, impact, fault campaign, soak, reproduction report | study |
+//! | [`cli`] | the `sim` commands | CLI command |
+//!
+//! [`outputs`] and [`live`] are siblings (neither imports the other); [`error`] ([`SimError`])
+//! is below every wing; [`fuzz`] (test support) uses the scenario parser and the firmware.
 //!
 //! ```
 //! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();
@@ -21,24 +30,25 @@
 //! assert!((m.final_f_mm - sc.expected_f_mm()).abs() < 0.05); // (3.7)
 //! ```
 //!
+//! [`experiments::run_observed`] with a [`experiments::CycleObserver`]:
+//! [`outputs::record::Recorder`] (`run.mcap`), [`live::LivePublisher`] (iceoryx2),
+//! [`live::Pacer`] (`--realtime`); [`outputs::run_to_dir`] does what `sim run` does.
+//!
 //! This is a host crate: it always links `std` (the `std` feature exists only for the workspace
 //! convention and changes nothing).
 #![deny(unsafe_code)]
-// `live` allows the `ZeroCopySend` derive's `unsafe impl`, nothing else
+// the `ZeroCopySend` derives of `live` (state payload) and `command` (request/reply payloads)
+// emit an `unsafe impl`; their modules allow exactly that, nothing else does
 // index loops mirror the matrix formulas (Jᵀ F, ∂p/∂M = J ∂q/∂M)
 #![allow(clippy::needless_range_loop)]
 
 pub mod cli;
 pub mod command;
-
 pub mod error;
 pub mod experiments;
-
 pub mod fuzz;
-
 pub mod live;
 pub mod outputs;
-
 pub mod scenario;
 pub mod studies;
 

@@ -19,8 +19,9 @@ use twin::plant::{JointModel, MotorAxis};
 use twin::prng::Prng;
 use twin::robot::RobotFile;
 
+use super::experiment::{Experiment, Traces};
+use super::observe::CycleObserver;
 use super::trace::Row;
-use super::{CycleObserver, Experiment, Traces};
 use crate::error::SimError;
 use crate::scenario::{Joint, Kind, Scenario, Variant};
 

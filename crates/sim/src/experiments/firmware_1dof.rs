@@ -16,9 +16,10 @@ use twin::environment::Surface;
 use twin::robot::RobotFile;
 
 use super::chapter4_model::axis_config;
+use super::experiment::{Experiment, Traces};
+use super::observe::{CycleObserver, between_cycles};
 use super::rig::{self, RigSpec, fw_err};
 use super::trace::Row;
-use super::{CycleObserver, Experiment, Traces, between_cycles};
 use crate::error::SimError;
 use crate::scenario::{Kind, Scenario, Variant};
 

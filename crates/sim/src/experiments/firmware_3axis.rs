@@ -16,10 +16,11 @@ use twin::PlantState;
 use twin::environment::Surface;
 use twin::robot::RobotFile;
 
+use super::experiment::{Experiment, Traces};
 use super::metrics::{self, Metrics};
+use super::observe::{CycleObserver, between_cycles};
 use super::rig::{self, RigSpec, SETUP_MAX_S, SetupMove, fw_err};
 use super::trace::{Row, Row3};
-use super::{CycleObserver, Experiment, Traces, between_cycles};
 use crate::error::SimError;
 use crate::scenario::{ForceLaw, Kind, Scenario, Task3, Variant};
 

@@ -55,7 +55,7 @@ pub fn run_observed(
     obs: &mut dyn CycleObserver,
 ) -> Result<RunResult, SimError> {
     let robot = RobotFile::irb6()?;
-    let experiment = super::of(sc.kind);
+    let experiment = super::kinds::of(sc.kind);
     let n = sc.variants.len() as f64;
     let mut out = Vec::new();
     for (i, v) in sc.variants.iter().enumerate() {

@@ -1,13 +1,14 @@
 //! Scenarios: TOML files in `crates/sim/scenarios/` (compiled in) or any path.
 //!
 //! Unknown fields are rejected, and every error names the file, the line, the field, the value
-//! and its unit ([`SimError::Parse`], [`SimError::Invalid`]).
+//! and its unit ([`crate::SimError::Parse`], [`crate::SimError::Invalid`]).
 //!
 //! | file | what |
 //! |---|---|
 //! | `mod.rs` | the validated types ([`Scenario`], [`Kind`], [`Variant`], …), [`BUILTIN`], [`Scenario::load`] |
 //! | `raw.rs` | the TOML schema as written (serde, spans) |
-//! | `parse.rs` | [`Scenario::parse`]: one check function per table |
+//! | `parse.rs` | [`Scenario::parse`] (one check function per table), [`Scenario::load`] |
+//! | `check.rs` | the located value checks |
 //! | `task.rs` | the §5.2 `[task]` table and the `[controller]` robustness settings |
 //! | [`faults`] | the `[[faults]]` tables: every fault kind, its parameters, its specified outcome |
 //! | [`edit`] | dotted-path changes of a scenario's TOML (`sim sweep`, Python `Scenario.set`) |
@@ -16,12 +17,9 @@
 //! validated form in [`Scenario`]. A new fault kind: [`faults::KINDS`], [`faults::Injection`]
 //! and its parser there, its injection in the campaign (`sim::studies::faults`).
 
-use std::path::Path;
-
 use serde::Deserialize;
 
-use crate::error::SimError;
-
+mod check;
 pub mod edit;
 pub mod faults;
 mod parse;
@@ -256,36 +254,6 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// A built-in scenario by name, or a file by path.
-    ///
-    /// # Errors
-    /// [`SimError::UnknownScenario`], [`SimError::Io`] or the parse/validation errors.
-    pub fn load(name_or_path: &str) -> Result<Self, SimError> {
-        if let Some((n, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
-            return Self::parse(text, &format!("scenarios/{n}.toml"), n);
-        }
-        let path = Path::new(name_or_path);
-        if path.exists() {
-            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
-            let name = path.file_stem().map_or_else(
-                || "scenario".to_owned(),
-                |s| s.to_string_lossy().into_owned(),
-            );
-            return Self::parse(&text, &path.display().to_string(), &name);
-        }
-        Err(SimError::UnknownScenario {
-            name: name_or_path.to_owned(),
-            available: BUILTIN
-                .iter()
-                .map(|(n, _)| *n)
-                .collect::<Vec<_>>()
-                .join(", "),
-        })
-    }
-
     /// The expected adaptive position (3.7): `xE + fR/kE` for the final reference, mm.
     #[must_use]
     pub fn expected_f_mm(&self) -> f64 {

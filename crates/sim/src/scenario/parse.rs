@@ -2,78 +2,18 @@
 //! every error located (file, line, field, value, unit, reason). One function per table, called
 //! in the order the tables are checked (the first error is the one reported).
 
-use std::ops::Range;
+use std::path::Path;
 
 use toml::Spanned;
 
+use super::check::{Ctx, pos};
 use super::raw::{RawController, RawScenario, RawSurface};
 use super::task::{parse_robustness, parse_task};
 use super::{
-    AdaptiveRobustness, FirmwareSettings, ForceFilter, ForceLaw, Joint, Kind, Plot, Scenario,
-    Variant,
+    AdaptiveRobustness, BUILTIN, FirmwareSettings, ForceFilter, ForceLaw, Joint, Kind, Plot,
+    Scenario, Variant,
 };
 use crate::error::SimError;
-
-/// Where the text came from (error locations).
-pub(super) struct Ctx<'a> {
-    pub(super) file: &'a str,
-    pub(super) text: &'a str,
-}
-
-impl Ctx<'_> {
-    pub(super) fn line(&self, span: &Range<usize>) -> usize {
-        let end = span.start.min(self.text.len());
-        self.text.as_bytes()[..end]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1
-    }
-
-    pub(super) fn check(
-        &self,
-        v: &Spanned<f64>,
-        field: &str,
-        unit: &'static str,
-        ok: impl Fn(f64) -> bool,
-        reason: &'static str,
-    ) -> Result<f64, SimError> {
-        let x = *v.get_ref();
-        if x.is_finite() && ok(x) {
-            Ok(x)
-        } else {
-            Err(SimError::Invalid {
-                file: self.file.to_owned(),
-                line: self.line(&v.span()),
-                field: field.to_owned(),
-                value: format!("{x}"),
-                unit,
-                reason,
-            })
-        }
-    }
-
-    pub(super) fn check3(&self, v: &Spanned<[f64; 3]>, field: &str) -> Result<[f64; 3], SimError> {
-        let x = *v.get_ref();
-        if x.iter().all(|a| a.is_finite() && *a > 0.0) {
-            Ok(x)
-        } else {
-            Err(SimError::Invalid {
-                file: self.file.to_owned(),
-                line: self.line(&v.span()),
-                field: field.to_owned(),
-                value: format!("{x:?}"),
-                unit: "[N·s²/mm, N·s/mm, N/mm]",
-                reason: "impedance m, b, k must all be finite and > 0",
-            })
-        }
-    }
-}
-
-/// `x > 0` (the common range check).
-pub(super) fn pos(x: f64) -> bool {
-    x > 0.0
-}
 
 /// The validated `[controller]` table.
 struct Controller {
@@ -596,6 +536,36 @@ impl Scenario {
             task,
             impact,
             faults,
+        })
+    }
+
+    /// A built-in scenario by name, or a file by path.
+    ///
+    /// # Errors
+    /// [`SimError::UnknownScenario`], [`SimError::Io`] or the parse/validation errors.
+    pub fn load(name_or_path: &str) -> Result<Self, SimError> {
+        if let Some((n, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::parse(text, &format!("scenarios/{n}.toml"), n);
+        }
+        let path = Path::new(name_or_path);
+        if path.exists() {
+            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            let name = path.file_stem().map_or_else(
+                || "scenario".to_owned(),
+                |s| s.to_string_lossy().into_owned(),
+            );
+            return Self::parse(&text, &path.display().to_string(), &name);
+        }
+        Err(SimError::UnknownScenario {
+            name: name_or_path.to_owned(),
+            available: BUILTIN
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", "),
         })
     }
 }

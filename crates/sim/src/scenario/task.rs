@@ -3,7 +3,7 @@
 
 use std::ops::Range;
 
-use super::parse::{Ctx, pos};
+use super::check::{Ctx, pos};
 use super::raw::{RawController, RawTask};
 use super::{AdaptiveRobustness, Task3};
 use crate::error::SimError;

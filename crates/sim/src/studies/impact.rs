@@ -6,7 +6,7 @@
 //! aligned at the contact sample of each run; the difference divided by `v_hi − v_lo` is the
 //! speed-proportional part of the impact transient, per mm/s (the course to `fR` common to both
 //! runs cancels). An ARX(2, 3, 0) model driven by a unit impulse at the sample after contact is
-//! fitted to it by least squares ([`crate::identify::estimate`]) → [`mrac::ImpactModel`].
+//! fitted to it by least squares ([`crate::studies::identify::estimate`]) → [`mrac::ImpactModel`].
 //!
 //! **Series** ([`speed_series`]): for each approach speed, the first variant of a
 //! `firmware_1dof` scenario runs until 3 s after contact, plain and with the calibrated
@@ -58,7 +58,7 @@ pub const AFTER_CONTACT_S: f64 = 3.0;
 /// `impact` compensation (or plain), until [`AFTER_CONTACT_S`] after the nominal contact.
 ///
 /// # Errors
-/// Configuration or run errors of [`crate::fig5::run_variant`].
+/// Configuration or run errors of [`crate::experiments::firmware_1dof::run_variant`].
 pub fn run_at_speed(
     sc: &Scenario,
     speed_mm_s: f64,

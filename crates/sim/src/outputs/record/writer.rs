@@ -88,7 +88,7 @@ pub(super) enum Msg {
     Sync(SyncSender<bool>),
 }
 
-/// Where a recording goes: a file, or (fault injection, [`Recorder::start_with_sink`]) any
+/// Where a recording goes: a file, or (fault injection, `Recorder::start_with_sink`) any
 /// seekable writer.
 pub trait Sink: Write + Seek + Send {}
 impl<T: Write + Seek + Send> Sink for T {}

@@ -13,7 +13,7 @@ pub struct SweepRow {
     pub values: Vec<toml::Value>,
     /// The variant's label (empty if the run failed before any variant).
     pub variant: String,
-    /// Its metrics ([`flatten_metrics`]; empty if the run failed).
+    /// Its metrics (`flatten_metrics`; empty if the run failed).
     pub metrics: Vec<(String, f64)>,
     /// Why the run failed.
     pub error: Option<String>,

@@ -1,0 +1,69 @@
+//! Located checks of scenario values: the text a value came from, its line, and the
+//! [`SimError::Invalid`] naming file, line, field, value, unit and reason.
+
+use std::ops::Range;
+
+use toml::Spanned;
+
+use crate::error::SimError;
+
+/// Where the text came from (error locations).
+pub(super) struct Ctx<'a> {
+    pub(super) file: &'a str,
+    pub(super) text: &'a str,
+}
+
+impl Ctx<'_> {
+    pub(super) fn line(&self, span: &Range<usize>) -> usize {
+        let end = span.start.min(self.text.len());
+        self.text.as_bytes()[..end]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1
+    }
+
+    pub(super) fn check(
+        &self,
+        v: &Spanned<f64>,
+        field: &str,
+        unit: &'static str,
+        ok: impl Fn(f64) -> bool,
+        reason: &'static str,
+    ) -> Result<f64, SimError> {
+        let x = *v.get_ref();
+        if x.is_finite() && ok(x) {
+            Ok(x)
+        } else {
+            Err(SimError::Invalid {
+                file: self.file.to_owned(),
+                line: self.line(&v.span()),
+                field: field.to_owned(),
+                value: format!("{x}"),
+                unit,
+                reason,
+            })
+        }
+    }
+
+    pub(super) fn check3(&self, v: &Spanned<[f64; 3]>, field: &str) -> Result<[f64; 3], SimError> {
+        let x = *v.get_ref();
+        if x.iter().all(|a| a.is_finite() && *a > 0.0) {
+            Ok(x)
+        } else {
+            Err(SimError::Invalid {
+                file: self.file.to_owned(),
+                line: self.line(&v.span()),
+                field: field.to_owned(),
+                value: format!("{x:?}"),
+                unit: "[N·s²/mm, N·s/mm, N/mm]",
+                reason: "impedance m, b, k must all be finite and > 0",
+            })
+        }
+    }
+}
+
+/// `x > 0` (the common range check).
+pub(super) fn pos(x: f64) -> bool {
+    x > 0.0
+}
