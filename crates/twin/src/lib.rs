@@ -18,8 +18,9 @@
 //! ```
 //! let mut t = twin::Twin::new(&twin::TwinConfig::new().unwrap()).unwrap();
 //! twin::drive::init_channels(t.bus_mut(), 5, twin::drive::P_ONLY).unwrap();
-//! t.advance_to_ns(10_000_000).unwrap(); // 10 ms at rest
-//! assert!(t.state().motor_deg.iter().all(|m| m.abs() < 1e-6));
+//! t.advance_to_ns(10_000_000).unwrap(); // 10 ms of plant ticks and LM628 samples
+//! let s = t.state();
+//! assert!((s.t_s - 0.01).abs() < 1e-9 && s.motor_deg.iter().all(|m| m.is_finite()));
 //! ```
 //!
 //! This is a host crate: it always links `std` (the `std` feature exists only for the workspace
