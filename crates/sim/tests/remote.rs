@@ -1,6 +1,6 @@
-//! Remote commands (`sim::remote`): sent from another process (`sim command`) to a running
-//! `sim run --live`, applied at a cycle boundary and visible in the very next cycle; invalid
-//! ones rejected with their reason and without effect. Unique service names per test.
+//! Remote commands (`sim::command`, `sim::live`): sent from another process (`sim command`) to
+//! a running `sim run --live`, applied at a cycle boundary and visible in the very next cycle;
+//! invalid ones rejected with their reason and without effect. Unique service names per test.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

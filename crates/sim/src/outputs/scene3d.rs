@@ -24,9 +24,9 @@
 
 use kinematics::Irb6;
 use serde_json::{Value, json};
+use twin::urdf::{self, Iso, LINK_RADIUS_MM, LINKS};
 
 use crate::scenario::Scenario;
-use twin::urdf::{self, Iso, LINK_RADIUS_MM, LINKS};
 
 /// Target rate of the transforms, Hz.
 pub const TF_RATE_HZ: f64 = 30.0;

@@ -17,12 +17,12 @@ use std::path::Path;
 
 use mrac::{ImpactConfig, ImpactModel};
 use serde::Serialize;
+use twin::robot::RobotFile;
 
 use crate::error::SimError;
 use crate::experiments::trace::Row;
 use crate::scenario::Scenario;
 use crate::studies::identify::{ArxOrders, estimate};
-use twin::robot::RobotFile;
 
 /// One run of the approach-speed series.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -140,7 +140,7 @@ pub(super) struct Writer {
 }
 
 /// State of the `foxglove.FrameTransforms` / `foxglove.SceneUpdate` channels
-/// ([`crate::scene3d`]).
+/// ([`crate::outputs::scene3d`]).
 struct ThreeD {
     tf_schema: u16,
     scene_schema: u16,
@@ -510,7 +510,7 @@ impl Writer {
     }
 
     /// The decimated transforms and the ~1 Hz scene of this cycle (module docs of
-    /// [`crate::scene3d`]).
+    /// [`crate::outputs::scene3d`]).
     fn three_d(&mut self, t: u64, rec: &StateRecord) -> Result<(), SimError> {
         let Some(td) = &mut self.three_d else {
             return Ok(());
