@@ -4,10 +4,10 @@
 
 use std::time::Instant;
 
-use sim::drive::{P_ONLY, init_channels, move_to};
-use sim::robot::RobotFile;
 use sim::scenario::Scenario;
-use sim::twin::{Twin, TwinConfig};
+use twin::drive::{P_ONLY, init_channels, move_to};
+use twin::robot::RobotFile;
+use twin::{Twin, TwinConfig};
 
 fn min_of(n: usize, mut f: impl FnMut()) -> f64 {
     (0..n)
@@ -40,7 +40,7 @@ fn main() {
     let sc = Scenario::load("fig4_5").unwrap();
     let v = sc.variants[1].clone();
     let w = min_of(7, || {
-        sim::chapter4::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap();
+        sim::experiments::chapter4_model::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap();
     });
     println!(
         "chapter-4 1-DOF (joint model), 2 s: {:.1} ms → {:.0}× real time",
@@ -50,7 +50,7 @@ fn main() {
     let sc = Scenario::load("fig5_4").unwrap();
     let v = sc.variants[1].clone();
     let w = min_of(5, || {
-        sim::fig5::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap();
+        sim::experiments::firmware_1dof::run_variant(&sc, &v, &robot, 1, &mut |_| {}).unwrap();
     });
     println!(
         "§5.1 firmware + twin 1-DOF, 20 s: {:.1} ms → {:.0}× real time",

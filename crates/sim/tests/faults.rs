@@ -7,11 +7,12 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use firmware::{FaultKind, Mode, Reaction};
-use sim::faults::{
-    Base, CAMPAIGN_FAULT_S, CAMPAIGN_POST_S, Expected, FaultOutcome, Injection, RunOptions,
-    STUCK_CYCLES, campaign, run_faults,
-};
 use sim::scenario::Scenario;
+use sim::scenario::faults::{Expected, Injection};
+use sim::studies::faults::{
+    Base, CAMPAIGN_FAULT_S, CAMPAIGN_POST_S, FaultOutcome, RunOptions, STUCK_CYCLES, campaign,
+    run_faults,
+};
 
 fn base() -> &'static Base {
     static B: OnceLock<Base> = OnceLock::new();
@@ -291,7 +292,7 @@ fn sliding_off_the_table_edge_is_a_detected_contact_loss() {
     let o = run("surface_edge");
     // the Butterworth-filtered force decays first, then the 30-cycle window
     firmware_fault(&o, FaultKind::ContactLost, 60, None);
-    assert!(o.latency_cycles().unwrap() >= sim::faults::CONTACT_LOSS_CYCLES as usize);
+    assert!(o.latency_cycles().unwrap() >= sim::studies::faults::CONTACT_LOSS_CYCLES as usize);
     assert!(o.contact_lost_logged || o.fault_logged);
 }
 
@@ -325,8 +326,8 @@ fn a_killed_subscriber_does_not_disturb_the_run() {
 #[test]
 fn every_kind_is_in_the_campaign_once() {
     let c = campaign();
-    assert_eq!(c.len(), sim::faults::KINDS.len());
-    for (k, _) in sim::faults::KINDS {
+    assert_eq!(c.len(), sim::scenario::faults::KINDS.len());
+    for (k, _) in sim::scenario::faults::KINDS {
         assert_eq!(
             c.iter().filter(|s| s.injection.name() == *k).count(),
             1,
@@ -443,12 +444,12 @@ fn the_command_service_and_the_firmware_agree_on_the_reference_force_range() {
     // one source of truth: the service's default limit is the firmware supervisor's
     let fw_default = firmware::SupervisorLimits::default().force_limit_n;
     assert_eq!(
-        sim::remote::CommandLimits::default().force_limit_n,
+        sim::command::CommandLimits::default().force_limit_n,
         fw_default
     );
     let mut fw = base().firmware().clone();
     assert_eq!(fw.mode(), Mode::Force3Axis);
-    let limits = sim::remote::CommandLimits::from_firmware(fw.config());
+    let limits = sim::command::CommandLimits::from_firmware(fw.config());
     assert_eq!(limits.force_limit_n, fw.config().limits.force_limit_n);
     let lim = limits.force_limit_n;
     for fz in [
@@ -462,8 +463,8 @@ fn the_command_service_and_the_firmware_agree_on_the_reference_force_range() {
         f64::NAN,
         f64::INFINITY,
     ] {
-        let req = sim::faults::setpoint_request(1, fz);
-        let service = sim::remote::validate(&req, &limits).is_ok();
+        let req = sim::studies::faults::setpoint_request(1, fz);
+        let service = sim::command::validate(&req, &limits).is_ok();
         let firmware = fw.set_force_reference_n([0.0, 0.0, fz]).is_ok();
         assert_eq!(
             service, firmware,

@@ -1,6 +1,6 @@
-//! Remote commands (`sim::remote`): sent from another process (`sim command`) to a running
-//! `sim run --live`, applied at a cycle boundary and visible in the very next cycle; invalid
-//! ones rejected with their reason and without effect. Unique service names per test.
+//! Remote commands (`sim::command`, `sim::live`): sent from another process (`sim command`) to
+//! a running `sim run --live`, applied at a cycle boundary and visible in the very next cycle;
+//! invalid ones rejected with their reason and without effect. Unique service names per test.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -8,8 +8,9 @@ use std::time::{Duration, Instant};
 
 use firmware::StateRecord;
 use serde_json::Value;
-use sim::observe::CycleObserver;
-use sim::remote::{self, CommandEvents, Irb6CommandV1, kind, reason};
+use sim::command::{self, CommandEvents, Irb6CommandV1, kind, reason};
+use sim::experiments::CycleObserver;
+use sim::live;
 use sim::scenario::{BUILTIN, Scenario};
 
 fn unique(tag: &str) -> String {
@@ -78,9 +79,9 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
         .spawn()
         .unwrap();
     // the run creates its command service before the first cycle
-    let name = remote::command_service_name(&service);
+    let name = live::command_service_name(&service);
     let t0 = Instant::now();
-    while remote::CommandClient::new(&name).is_err() {
+    while live::CommandClient::new(&name).is_err() {
         assert!(t0.elapsed() < Duration::from_secs(60), "no command service");
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -194,7 +195,7 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
 struct Inject {
     at: Vec<(u64, Irb6CommandV1)>,
     n: u64,
-    results: Vec<Result<(), remote::Rejection>>,
+    results: Vec<Result<(), command::Rejection>>,
 }
 
 impl CycleObserver for Inject {
@@ -209,9 +210,9 @@ impl CycleObserver for Inject {
     ) {
         for (at, c) in &self.at {
             if *at == self.n {
-                let l = remote::CommandLimits::from_firmware(fw.config());
+                let l = command::CommandLimits::from_firmware(fw.config());
                 self.results
-                    .push(remote::handle(fw, rec, &l, c).map(|_| ()));
+                    .push(command::handle(fw, rec, &l, c).map(|_| ()));
             }
         }
     }
@@ -238,7 +239,7 @@ fn rejected_commands_leave_the_run_bit_identical_valid_ones_change_it() {
             n: 0,
             results: Vec::new(),
         };
-        let r = sim::run::run_observed(&sc, 3, &mut |_| {}, &mut o).unwrap();
+        let r = sim::experiments::run_observed(&sc, 3, &mut |_| {}, &mut o).unwrap();
         (r.variants[0].rows.clone(), o.results)
     };
     let (base, _) = run(Vec::new());
@@ -261,7 +262,7 @@ fn rejected_commands_leave_the_run_bit_identical_valid_ones_change_it() {
     assert_eq!(res.len(), 7);
     assert_eq!(
         res[6],
-        Err(remote::Rejection::Firmware(
+        Err(command::Rejection::Firmware(
             firmware::CommandError::WrongMode
         ))
     );
@@ -306,11 +307,11 @@ fn three_axis_force_references_and_a_stop_apply_at_the_next_cycle() {
         }
     }
     let mut modes = Modes(Vec::new());
-    let r = sim::run::run_observed(
+    let r = sim::experiments::run_observed(
         &sc,
         1,
         &mut |_| {},
-        &mut sim::observe::Tee(vec![&mut o, &mut modes]),
+        &mut sim::experiments::Tee(vec![&mut o, &mut modes]),
     )
     .unwrap();
     assert!(o.results.iter().all(Result::is_ok), "{:?}", o.results);

@@ -3,12 +3,12 @@
 //! so it cannot go stale. Also pins that the verdicts are computed: the shipped scenarios give
 //! 14 of 16 reproduced, Fig. 4.10 not and Fig. 5.10 partly (docs/errata/sim.md §3, §8).
 
-use sim::report::{FIGURES, Status};
+use sim::studies::report::{FIGURES, Status};
 
 #[test]
 fn committed_reproduction_md_is_up_to_date_and_verdicts_are_computed() {
-    let runs = sim::report::run_all(2).unwrap();
-    let fresh = sim::report::markdown(&runs);
+    let runs = sim::studies::report::run_all(2).unwrap();
+    let fresh = sim::studies::report::markdown(&runs);
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../REPRODUCTION.md");
     let committed = std::fs::read_to_string(path).unwrap_or_default();
     if committed != fresh {
@@ -45,11 +45,11 @@ fn committed_reproduction_md_is_up_to_date_and_verdicts_are_computed() {
     assert_eq!(status("5.4"), Status::Reproduced);
     // a check does fail on a run that contradicts its statement: fig5_4 with both approaches at
     // 20 mm/s has no larger impulse at "40 mm/s"
-    let src = sim::edit::ScenarioSource::load("fig5_4").unwrap();
+    let src = sim::scenario::edit::ScenarioSource::load("fig5_4").unwrap();
     let (sc, _) = src
         .with_changes(&[("variant.1.speed_mm_s".into(), toml::Value::Float(20.0))])
         .unwrap();
-    let r = sim::run::run(&sc, sc.seed, &mut |_| {}).unwrap();
+    let r = sim::experiments::run(&sc, sc.seed, &mut |_| {}).unwrap();
     let f54 = FIGURES.iter().find(|f| f.figure == "5.4").unwrap();
     assert_eq!((f54.check)(&r).status, Status::NotReproduced);
 }

@@ -1,9 +1,9 @@
-//! `sim::sweep` and `sim sweep`: reproducibility, parallel == serial, failed runs as rows, an
+//! `sim::studies::sweep` and `sim sweep`: reproducibility, parallel == serial, failed runs as rows, an
 //! analytic relation over a grid, and the CLI writing its files.
 
 use std::process::Command;
 
-use sim::sweep::{Goal, Mode, ParamValues, SweepSpec};
+use sim::studies::sweep::{Goal, Mode, ParamValues, SweepSpec};
 
 /// fig4_4 (chapter 4, ideal joint, 1.5 s): f → xE + Fr/kE (3.7), contact at (xE − start)/v.
 fn analytic_spec() -> SweepSpec {
@@ -94,7 +94,7 @@ fn random_firmware_sweep_is_reproducible_and_failed_runs_are_rows() {
         assert!(tc > 0.5 && tc < 2.0, "contact {tc}");
     }
     // the selected variant keeps its `sim run` seed (seed + index)
-    let (sc, _) = sim::edit::ScenarioSource::load("fig5_2")
+    let (sc, _) = sim::scenario::edit::ScenarioSource::load("fig5_2")
         .unwrap()
         .with_changes(&[
             ("duration_s".into(), toml::Value::Float(2.0)),
@@ -102,12 +102,14 @@ fn random_firmware_sweep_is_reproducible_and_failed_runs_are_rows() {
             ("approach.speed_mm_s".into(), a.rows[0].values[2].clone()),
         ])
         .unwrap();
-    let full = sim::run::run(&sc, sc.seed, &mut |_| {}).unwrap();
+    let full = sim::experiments::run(&sc, sc.seed, &mut |_| {}).unwrap();
     let bits = |m: &[(String, f64)]| -> Vec<(String, u64)> {
         m.iter().map(|(n, x)| (n.clone(), x.to_bits())).collect()
     };
     assert_eq!(
-        bits(&sim::sweep::flatten_metrics(&full.variants[1].metrics)),
+        bits(&sim::studies::sweep::flatten_metrics(
+            &full.variants[1].metrics
+        )),
         bits(&a.rows[0].metrics)
     );
 

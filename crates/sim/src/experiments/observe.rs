@@ -1,0 +1,110 @@
+//! Per-cycle observers of a run: the hook through which the MCAP recorder
+//! (`crate::outputs::record`), the iceoryx2 publisher, the command server and real-time pacing
+//! (`crate::live`) see every controller cycle without the run loops knowing about them.
+//!
+//! The run loops call [`CycleObserver::cycle`] once per controller cycle with the cycle's
+//! [`StateRecord`] (for the firmware experiments the firmware's own record; for the chapter-4
+//! model, which runs `mrac::AxisController` without the firmware, a record built by
+//! [`super::chapter4_model::chapter4_record`] with the 1-DOF axis in index 2).
+//! [`super::run_observed`] brackets each variant with [`CycleObserver::begin_variant`] /
+//! [`CycleObserver::end_variant`].
+//!
+//! ```
+//! use sim::experiments::CycleObserver;
+//! struct Count(usize);
+//! impl CycleObserver for Count {
+//!     fn cycle(&mut self, _rec: &firmware::StateRecord, _contact_normal_n: f64) {
+//!         self.0 += 1;
+//!     }
+//! }
+//! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();
+//! let mut c = Count(0);
+//! let res = sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut c).unwrap();
+//! assert_eq!(c.0, res.variants[0].rows.len());
+//! ```
+
+use firmware::StateRecord;
+
+use crate::error::SimError;
+use crate::scenario::Variant;
+
+/// Sees every cycle of a run. Implementations must not allocate or block in
+/// [`CycleObserver::cycle`] unless documented (it runs in the simulation loop).
+pub trait CycleObserver {
+    /// A variant starts (`index` in the scenario's variant list).
+    fn begin_variant(&mut self, index: usize, variant: &Variant) {
+        let _ = (index, variant);
+    }
+    /// One controller cycle: its state record and the plant's true contact normal force, N.
+    fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64);
+    /// The variant ended: `Ok(cycles)` or the error that stopped it.
+    fn end_variant(&mut self, index: usize, outcome: Result<usize, &SimError>) {
+        let _ = (index, outcome);
+    }
+    /// Between two firmware cycles (after [`Self::cycle`] saw `rec`): a command source
+    /// (the live command server) may change the firmware here and reports what it
+    /// handled into `out`. Must not block. Firmware scenarios only.
+    fn between_cycles(
+        &mut self,
+        fw: &mut firmware::Firmware,
+        rec: &StateRecord,
+        out: &mut crate::command::CommandEvents,
+    ) {
+        let _ = (fw, rec, out);
+    }
+    /// A command was handled between cycles (recording).
+    fn command(&mut self, event: &crate::command::CommandEvent) {
+        let _ = event;
+    }
+}
+
+/// The run loops' cycle-boundary hook: lets `obs` change the firmware between cycles, then
+/// shows every handled command to every observer (the recorder records it).
+pub fn between_cycles(obs: &mut dyn CycleObserver, fw: &mut firmware::Firmware, rec: &StateRecord) {
+    let mut events = crate::command::CommandEvents::default();
+    obs.between_cycles(fw, rec, &mut events);
+    for ev in events.iter() {
+        obs.command(ev);
+    }
+}
+
+/// The no-op observer (plain [`super::run`]).
+impl CycleObserver for () {
+    fn cycle(&mut self, _rec: &StateRecord, _contact_normal_n: f64) {}
+}
+
+/// Several observers, called in order.
+pub struct Tee<'a>(pub Vec<&'a mut dyn CycleObserver>);
+
+impl CycleObserver for Tee<'_> {
+    fn begin_variant(&mut self, index: usize, variant: &Variant) {
+        for o in &mut self.0 {
+            o.begin_variant(index, variant);
+        }
+    }
+    fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
+        for o in &mut self.0 {
+            o.cycle(rec, contact_normal_n);
+        }
+    }
+    fn end_variant(&mut self, index: usize, outcome: Result<usize, &SimError>) {
+        for o in &mut self.0 {
+            o.end_variant(index, outcome);
+        }
+    }
+    fn between_cycles(
+        &mut self,
+        fw: &mut firmware::Firmware,
+        rec: &StateRecord,
+        out: &mut crate::command::CommandEvents,
+    ) {
+        for o in &mut self.0 {
+            o.between_cycles(fw, rec, out);
+        }
+    }
+    fn command(&mut self, event: &crate::command::CommandEvent) {
+        for o in &mut self.0 {
+            o.command(event);
+        }
+    }
+}

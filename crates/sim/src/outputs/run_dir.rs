@@ -1,0 +1,216 @@
+//! A run's folder: `metrics.json`, one CSV per variant (and the per-axis CSV of the 3-axis
+//! runs), the plots, and `run.mcap` recorded while the run goes ([`run_to_dir`], as `sim run`
+//! does); the run's text summary.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::experiments::metrics::Metrics;
+use crate::experiments::trace;
+use crate::experiments::{self, CycleObserver, RunResult, Tee};
+use crate::scenario::{Scenario, Variant};
+
+#[derive(Serialize)]
+struct JsonVariant<'a> {
+    label: &'a str,
+    joint: String,
+    speed_mm_s: f64,
+    impedance: [f64; 3],
+    zeta: f64,
+    omega_rad_s: f64,
+    law: String,
+    csv: String,
+    metrics: &'a Metrics,
+}
+
+#[derive(Serialize)]
+struct JsonRun<'a> {
+    scenario: &'a str,
+    title: &'a str,
+    seed: u64,
+    duration_s: f64,
+    controller_dt_s: f64,
+    plant_dt_s: f64,
+    expected_f_mm: f64,
+    variants: Vec<JsonVariant<'a>>,
+}
+
+/// What [`run_to_dir`] produced: the run, every file it wrote, and the recording's statistics.
+#[derive(Debug)]
+pub struct RecordedRun {
+    /// The simulated run (traces, metrics).
+    pub result: RunResult,
+    /// Every file written into the output folder, `run.mcap` last.
+    pub files: Vec<PathBuf>,
+    /// The MCAP recording's message counts and writer back-pressure.
+    pub recording: super::record::RecordStats,
+}
+
+/// Runs `sc` and writes everything a run produces into `dir`, as `sim run` does: `run.mcap`
+/// (recorded off the hot path while the run goes), `metrics.json`, CSV traces and PNG plots.
+/// `extra` (live publishing, pacing: a [`Tee`] of several, or `&mut ()`) sees
+/// every cycle after the recorder.
+///
+/// The recording is closed (its summary written) whether the run succeeded or not, so a failed
+/// run still leaves a readable `run.mcap` up to its last cycle.
+///
+/// # Errors
+/// Configuration or simulation errors of the variants, or an I/O error writing the outputs.
+pub fn run_to_dir(
+    sc: &Scenario,
+    seed: u64,
+    dir: &Path,
+    progress: &mut dyn FnMut(f64),
+    extra: &mut dyn CycleObserver,
+) -> Result<RecordedRun, SimError> {
+    let mut recorder = super::record::Recorder::start(
+        &dir.join("run.mcap"),
+        sc,
+        seed,
+        super::record::RecordConfig::default(),
+    )?;
+    let res = {
+        let mut obs = Tee(vec![&mut recorder, extra]);
+        experiments::run_observed(sc, seed, progress, &mut obs)
+    };
+    let recording = recorder.finish();
+    let result = res?;
+    let recording = recording?;
+    let mut files = result.write(dir)?;
+    files.push(recording.path.clone());
+    Ok(RecordedRun {
+        result,
+        files,
+        recording,
+    })
+}
+
+fn slug(s: &str) -> String {
+    let mut o: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    while o.contains("__") {
+        o = o.replace("__", "_");
+    }
+    o.trim_matches('_').to_owned()
+}
+
+impl RunResult {
+    /// The metrics JSON text.
+    #[must_use]
+    pub fn metrics_json(&self) -> String {
+        let sc = &self.scenario;
+        let j = JsonRun {
+            scenario: &sc.name,
+            title: &sc.title,
+            seed: self.seed,
+            duration_s: sc.duration_s,
+            controller_dt_s: sc.controller_dt_s,
+            plant_dt_s: sc.plant_dt_s,
+            expected_f_mm: sc.expected_f_mm(),
+            variants: self
+                .variants
+                .iter()
+                .enumerate()
+                .map(|(i, v)| JsonVariant {
+                    label: &v.variant.label,
+                    joint: format!("{:?}", v.variant.joint).to_lowercase(),
+                    speed_mm_s: v.variant.speed_mm_s,
+                    impedance: v.variant.impedance,
+                    zeta: v.variant.zeta,
+                    omega_rad_s: v.variant.omega_rad_s,
+                    law: format!("{:?}", v.variant.law).to_lowercase(),
+                    csv: Self::csv_name(i, &v.variant),
+                    metrics: &v.metrics,
+                })
+                .collect(),
+        };
+        serde_json::to_string_pretty(&j).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    fn csv_name(i: usize, v: &Variant) -> String {
+        format!("trace_{i}_{}.csv", slug(&v.label))
+    }
+
+    fn csv3_name(i: usize, v: &Variant) -> String {
+        format!("axes_{i}_{}.csv", slug(&v.label))
+    }
+
+    /// Writes `metrics.json`, one CSV per variant and the plots into `dir` (created).
+    ///
+    /// # Errors
+    /// [`SimError::Output`] on I/O or plotting failures.
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+        let werr = |p: &Path, e: &dyn std::fmt::Display| SimError::Output {
+            path: p.to_path_buf(),
+            message: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|e| werr(dir, &e))?;
+        let mut files = Vec::new();
+        let p = dir.join("metrics.json");
+        std::fs::write(&p, self.metrics_json()).map_err(|e| werr(&p, &e))?;
+        files.push(p);
+        for (i, v) in self.variants.iter().enumerate() {
+            let p = dir.join(Self::csv_name(i, &v.variant));
+            std::fs::write(&p, trace::to_csv(&v.rows)).map_err(|e| werr(&p, &e))?;
+            files.push(p);
+            if !v.axes.is_empty() {
+                let p = dir.join(Self::csv3_name(i, &v.variant));
+                std::fs::write(&p, trace::to_csv3(&v.axes)).map_err(|e| werr(&p, &e))?;
+                files.push(p);
+            }
+        }
+        files.extend(super::plot::draw_all(self, dir)?);
+        Ok(files)
+    }
+
+    /// A short human-readable summary.
+    #[must_use]
+    pub fn summary(&self) -> String {
+        use std::fmt::Write as _;
+        let sc = &self.scenario;
+        let mut s = format!("{} — {}\n", sc.name, sc.title);
+        let _ = writeln!(
+            s,
+            "  surface {} mm, kE {} N/mm; xE + Fr/kE = {:.3} mm{}; seed {}",
+            sc.surface_mm,
+            sc.surface_stiffness_n_per_mm,
+            sc.expected_f_mm(),
+            experiments::of(sc.kind).expected_f_note(),
+            self.seed
+        );
+        for v in &self.variants {
+            let m = &v.metrics;
+            let opt = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |t| format!("{t:.3} s"));
+            let _ = writeln!(
+                s,
+                "  [{}] contact {}, peak {:.2} N (impact +{:.2} N over Fr−em), overshoot {:.1} %, settling {}, e_ss {:+.3} N, rms(e−em) {:.3} N, f {:.3} mm, kp {:.2e}, kd {:.2e}{}",
+                v.variant.label,
+                opt(m.contact_time_s),
+                m.peak_force_n,
+                m.impact_peak_n.max(0.0),
+                m.overshoot_pct,
+                opt(m.settling_time_s),
+                m.steady_state_error_n,
+                m.rms_e_minus_em_n,
+                m.final_f_mm,
+                m.final_kp_mm_per_n,
+                m.final_kd_mm_s_per_n,
+                if m.contact_lost { ", CONTACT LOST" } else { "" }
+            );
+            if let Some(a) = &m.three_axis {
+                let _ = writeln!(s, "      {}", a.summary());
+            }
+        }
+        s
+    }
+}
