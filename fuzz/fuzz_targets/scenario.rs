@@ -1,3 +1,6 @@
 #![no_main]
-//! `cargo +nightly fuzz run scenario`: see `sim::fuzz::scenario_text` for the invariants.
-libfuzzer_sys::fuzz_target!(|data: &[u8]| sim::fuzz::scenario_text(data));
+//! `cargo +nightly fuzz run scenario`: see `crates/sim/tests/support/scenario_fuzz.rs` for the
+//! invariants (the same file the bounded CI runs include).
+#[path = "../../crates/sim/tests/support/scenario_fuzz.rs"]
+mod scenario_fuzz;
+libfuzzer_sys::fuzz_target!(|data: &[u8]| scenario_fuzz::scenario_text(data));

@@ -1,47 +1,12 @@
 //! A counting (per-thread) global allocator proves that start-up, commands and the control cycle allocate
 //! nothing, in every mode (PTP, Cartesian path, 1-DOF and 3-axis force control, PID, faults).
 
-mod common;
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-use common::Plant;
 use firmware::{Command, Firmware, FirmwareConfig, Force1Dof, Force3Axis, Path, StopKind};
-
-struct Counting;
-
-thread_local! {
-    // Per thread: the test harness's own threads (bookkeeping while the test body runs) must
-    // not be counted; on a loaded CI machine they were.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-/// Allocations made so far by the calling thread.
-fn allocs_here() -> usize {
-    ALLOCS.with(Cell::get)
-}
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.with(|a| a.set(a.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.with(|a| a.set(a.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use testkit::Plant;
+use testkit::alloc::{allocations_here as allocs_here, count as counted};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: testkit::alloc::Counting = testkit::alloc::Counting;
 
 fn cycles(fw: &mut Firmware, plant: &mut Plant, n: usize) -> usize {
     let mut allocs = 0;
@@ -54,12 +19,6 @@ fn cycles(fw: &mut Firmware, plant: &mut Plant, n: usize) -> usize {
     allocs
 }
 
-fn counted<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let before = allocs_here();
-    let r = f();
-    (r, allocs_here() - before)
-}
-
 #[test]
 fn the_cycle_allocates_nothing_in_any_mode() {
     let mut plant = Plant::new();
@@ -68,7 +27,7 @@ fn the_cycle_allocates_nothing_in_any_mode() {
     let (r, a) = counted(|| fw.startup(&mut plant.bus));
     r.unwrap();
     assert_eq!(a, 0, "startup");
-    plant.advance(common::SAMPLE_NS);
+    plant.advance(testkit::plant::SAMPLE_NS);
 
     let tool_down = [0.0, 0.1, 0.1, std::f64::consts::FRAC_PI_2 - 0.2, 0.0];
     let (r, a) = counted(|| {

@@ -1,11 +1,10 @@
 //! Whatever the sensor and the DIO lines read, the cycle never panics, never sends a
 //! non-finite value, and every fault it raises is logged with its defined reaction.
 
-mod common;
-
-use common::{Plant, SAMPLE_NS};
 use firmware::{Command, FaultKind, Firmware, FirmwareConfig, Force3Axis, Mode, Path};
 use proptest::prelude::*;
+use testkit::Plant;
+use testkit::plant::SAMPLE_NS;
 
 fn force_mode_firmware() -> (Firmware, Plant) {
     let mut plant = Plant::new();

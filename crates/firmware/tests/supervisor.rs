@@ -1,9 +1,6 @@
 //! Every supervisor fault kind triggers its defined reaction within the cycle that detects it
-//! and is logged — on the emulated bus with the ideal plant (`common`).
+//! and is logged — on the emulated bus with the ideal plant (`testkit::Plant`).
 
-mod common;
-
-use common::{Plant, SAMPLE_NS, started};
 use firmware::{
     Command, FaultKind, Firmware, FirmwareConfig, Force3Axis, Mode, Path, Reaction, StateRecord,
     flags,
@@ -12,6 +9,8 @@ use hal_isreg::IoBus;
 use hal_isreg::lm628::driver::{Lm628Driver, Trajectory};
 use hal_isreg::lm628::emu::LogEvent;
 use hal_isreg::lm628::{StopKind, TrajMode};
+use testkit::Plant;
+use testkit::plant::SAMPLE_NS;
 
 const TOOL_DOWN: [f64; 5] = [0.0, 0.1, 0.1, std::f64::consts::FRAC_PI_2 - 0.2, 0.0];
 
@@ -139,7 +138,7 @@ fn trigger_at(
     inject: impl FnOnce(&mut Plant),
     pre_cycle: bool,
 ) -> (Firmware, Plant) {
-    let (mut fw, mut plant) = started(cfg);
+    let (mut fw, mut plant) = Plant::started_after(cfg, 10);
     if pre_cycle {
         plant.step(&mut fw); // one normal cycle first
     }
@@ -184,7 +183,7 @@ fn joint_limit_measured() {
 #[test]
 fn joint_limit_predicted_before_the_step_is_sent() {
     // a line whose next step would push joint 3 past its limit is stopped before it is sent
-    let (mut fw, mut plant) = started(FirmwareConfig::thesis_5_2());
+    let (mut fw, mut plant) = Plant::started_after(FirmwareConfig::thesis_5_2(), 10);
     let near = [0.0, 0.0, 40.0f64.to_radians() - 1e-4, 0.0, 0.0];
     goto(&mut fw, &mut plant, near);
     fw.command(Command::Path(Path::Line {
@@ -276,7 +275,7 @@ fn sensor_saturated() {
 fn sensor_stuck_in_force_control() {
     let mut cfg = FirmwareConfig::thesis_5_2();
     cfg.limits.stuck_cycles = 5;
-    let (mut fw, mut plant) = started(cfg);
+    let (mut fw, mut plant) = Plant::started_after(cfg, 10);
     let mut cmd = Force3Axis::thesis_5_2([0.0, 0.0, -40.0]);
     cmd.approach_velocity_mm_s = [0.0, 0.0, -1.0];
     fw.command(Command::Force3Axis(cmd)).unwrap();
@@ -297,7 +296,7 @@ fn sensor_stuck_in_force_control() {
 
 #[test]
 fn sensor_timeout() {
-    let (mut fw, mut plant) = started(FirmwareConfig::thesis_5_2());
+    let (mut fw, mut plant) = Plant::started_after(FirmwareConfig::thesis_5_2(), 10);
     clear_logs(&mut plant);
     let rec = {
         let mut b = Failing {
@@ -381,7 +380,7 @@ fn resolver_loss_of_track_turns_the_motors_off() {
 
 #[test]
 fn lm628_busy_timeout() {
-    let (mut fw, mut plant) = started(FirmwareConfig::thesis_5_2());
+    let (mut fw, mut plant) = Plant::started_after(FirmwareConfig::thesis_5_2(), 10);
     clear_logs(&mut plant);
     let port = plant.bus.channel_ports(1).unwrap().command;
     let rec = {
@@ -418,7 +417,7 @@ fn kinematics_fault_on_an_impossible_read_back() {
 
 #[test]
 fn controller_fault_when_the_force_law_blows_up() {
-    let (mut fw, mut plant) = started(FirmwareConfig::thesis_5_2());
+    let (mut fw, mut plant) = Plant::started_after(FirmwareConfig::thesis_5_2(), 10);
     goto(&mut fw, &mut plant, TOOL_DOWN);
     plant.surface_z_mm = Some(plant.tool_mm()[2] - 2.0);
     let mut cmd = Force3Axis::thesis_5_2([0.0, 0.0, -40.0]);
@@ -495,7 +494,7 @@ fn every_fault_kind_has_a_test_above() {
 fn lose_the_table(contact_loss_cycles: u32, hold_cycles: usize) -> Option<(usize, Firmware)> {
     let mut cfg = FirmwareConfig::thesis_5_2();
     cfg.limits.contact_loss_cycles = contact_loss_cycles;
-    let (mut fw, mut plant) = started(cfg);
+    let (mut fw, mut plant) = Plant::started_after(cfg, 10);
     goto(&mut fw, &mut plant, TOOL_DOWN);
     plant.surface_z_mm = Some(plant.tool_mm()[2] - 5.0);
     fw.command(Command::Force3Axis(Force3Axis::thesis_5_2([
@@ -540,7 +539,7 @@ fn losing_the_surface_in_3axis_force_control_is_a_smooth_stop() {
 fn the_compute_time_is_measured_with_the_8253() {
     // the emulated bus advances 1 µs per port access and the LM628 busy handshakes are polled:
     // the PIT difference must equal the bus time the cycle took (to a few accesses and one tick)
-    let (mut fw, mut plant) = started(FirmwareConfig::thesis_5_2());
+    let (mut fw, mut plant) = Plant::started_after(FirmwareConfig::thesis_5_2(), 10);
     goto(&mut fw, &mut plant, TOOL_DOWN);
     fw.command(Command::Path(Path::Line {
         delta_mm: [0.0, 20.0, 0.0],
@@ -593,7 +592,7 @@ fn the_servo_power_enable_is_raised_only_by_a_finished_start_up_and_validated() 
     assert!(!fw.servo_power_enabled());
     assert!(!empty.dio().output_line(line));
     // a finished one raises it
-    let (fw, plant) = started(FirmwareConfig::thesis_5_2());
+    let (fw, plant) = Plant::started_after(FirmwareConfig::thesis_5_2(), 10);
     assert!(fw.servo_power_enabled());
     assert!(plant.bus.dio().output_line(line));
     // a line that collides with a loss-of-track input, or without the DIO card: rejected
@@ -614,7 +613,7 @@ fn the_servo_power_enable_is_raised_only_by_a_finished_start_up_and_validated() 
     // not fitted: nothing is written, the flag is never set
     let mut cfg = FirmwareConfig::thesis_5_2();
     cfg.ports.servo_enable_line = None;
-    let (mut fw, mut plant) = started(cfg);
+    let (mut fw, mut plant) = Plant::started_after(cfg, 10);
     assert!(!plant.bus.dio().output_line(line));
     assert_eq!(plant.step(&mut fw).flags & flags::SERVO_POWER_OFF, 0);
 }

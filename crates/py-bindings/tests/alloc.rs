@@ -3,51 +3,17 @@
 //! all, and a multi-thread batch allocates the same fixed amount (chunk table, thread spawn)
 //! for 10^3 and 10^5 rows. (The Python layer then allocates only the result arrays.)
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
 use irb6_py::kin::{fk_jacobian_row, velocity_row};
 use irb6_py::par::{arr, par_rows_with};
 use kinematics::{Irb6, VelocityConfig};
 
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-// Global (not thread-local): the worker threads' allocations must count too. Only one test
-// in this file, so no other test thread allocates while it is set.
-static ACTIVE: AtomicBool = AtomicBool::new(false);
-
-// SAFETY: forwards to `System`; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ACTIVE.load(Ordering::SeqCst) {
-            ALLOCS.fetch_add(1, Ordering::SeqCst);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ACTIVE.load(Ordering::SeqCst) {
-            ALLOCS.fetch_add(1, Ordering::SeqCst);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// Process-wide (not per thread): the worker threads' allocations must count too. Only one
+// test in this file, so no other test thread allocates meanwhile.
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: testkit::alloc::Counting = testkit::alloc::Counting;
 
 fn count<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    let before = ALLOCS.load(Ordering::SeqCst);
-    ACTIVE.store(true, Ordering::SeqCst);
-    let r = f();
-    ACTIVE.store(false, Ordering::SeqCst);
-    (r, ALLOCS.load(Ordering::SeqCst) - before)
+    testkit::alloc::count_process(f)
 }
 
 struct Batch {

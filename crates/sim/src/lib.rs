@@ -20,7 +20,8 @@
 //! | [`cli`] | the `sim` commands | CLI command |
 //!
 //! [`outputs`] and [`live`] are siblings (neither imports the other); [`error`] ([`SimError`])
-//! is below every wing; [`fuzz`] (test support) uses the scenario parser and the firmware.
+//! is below every wing. The fuzz invariants are test support and live outside the library
+//! (`tests/support/scenario_fuzz.rs`, `testkit::fuzz`).
 //!
 //! ```
 //! let sc = sim::scenario::Scenario::load("fig4_4").unwrap();
@@ -46,7 +47,6 @@ pub mod cli;
 pub mod command;
 pub mod error;
 pub mod experiments;
-pub mod fuzz;
 pub mod live;
 pub mod outputs;
 pub mod scenario;

@@ -1,9 +1,6 @@
 //! The hot paths allocate nothing: plant steps, contact, JR3, the clock, and the whole
 //! emulated PC + plant tick loop (counting global allocator, per thread).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use twin::clock::Clock;
 use twin::drive::{P_ONLY, init_channels, move_to};
 use twin::environment::Surface;
@@ -12,32 +9,11 @@ use twin::plant::MotorAxis;
 use twin::robot::RobotFile;
 use twin::{Twin, TwinConfig};
 
-thread_local! {
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-// Forwards to the system allocator and counts allocations made on this thread.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(p, l) }
-    }
-}
-
 #[global_allocator]
-static A: Counting = Counting;
+static GLOBAL: testkit::alloc::Counting = testkit::alloc::Counting;
 
-fn allocations(f: impl FnOnce()) -> u64 {
-    let before = COUNT.with(Cell::get);
-    f();
-    COUNT.with(Cell::get) - before
+fn allocations(f: impl FnOnce()) -> usize {
+    testkit::alloc::count(f).1
 }
 
 #[test]

@@ -1,42 +1,29 @@
-//! Bounded runs of the fuzz targets (`sim::fuzz`) on stable: the committed seed corpus
+//! Bounded runs of the fuzz targets (`support/scenario_fuzz.rs`, `testkit::fuzz`) on stable: the committed seed corpus
 //! (`fuzz/corpus/<target>/`), mutated built-in scenarios and deterministic pseudo-random
 //! command streams (proptest). Long runs: `cargo +nightly fuzz run scenario` /
 //! `firmware_commands` (see `fuzz/README.md`).
 
+#[path = "support/scenario_fuzz.rs"]
+mod scenario_fuzz;
+
 use proptest::prelude::*;
 use sim::scenario::BUILTIN;
 
-fn corpus(target: &str) -> Vec<Vec<u8>> {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fuzz/corpus")
-        .join(target);
-    let mut v: Vec<Vec<u8>> = std::fs::read_dir(&dir)
-        .map(|d| {
-            d.flatten()
-                .map(|e| std::fs::read(e.path()).unwrap())
-                .collect()
-        })
-        .unwrap_or_default();
-    assert!(!v.is_empty(), "seed corpus {} is empty", dir.display());
-    v.sort();
-    v
-}
-
 #[test]
 fn scenario_seed_corpus_and_every_builtin() {
-    for input in corpus("scenario") {
-        sim::fuzz::scenario_text(&input);
+    for input in testkit::corpus::seeds("scenario") {
+        scenario_fuzz::scenario_text(&input);
     }
     for (_, text) in BUILTIN {
-        sim::fuzz::scenario_text(text.as_bytes());
+        scenario_fuzz::scenario_text(text.as_bytes());
         assert!(sim::scenario::Scenario::parse(text, "b", "b").is_ok());
     }
 }
 
 #[test]
 fn firmware_commands_seed_corpus() {
-    for input in corpus("firmware_commands") {
-        sim::fuzz::firmware_commands(&input);
+    for input in testkit::corpus::seeds("firmware_commands") {
+        testkit::fuzz::firmware_commands(&input);
     }
 }
 
@@ -123,12 +110,12 @@ proptest! {
         for (op, pos, tok, kind, x) in ops {
             text = mutate(&text, op, pos, tok, kind, x);
         }
-        sim::fuzz::scenario_text(text.as_bytes());
+        scenario_fuzz::scenario_text(text.as_bytes());
     }
 
     #[test]
     fn random_bytes_are_not_a_scenario_but_no_panic(data in proptest::collection::vec(any::<u8>(), 0..256)) {
-        sim::fuzz::scenario_text(&data);
+        scenario_fuzz::scenario_text(&data);
     }
 }
 
@@ -139,6 +126,6 @@ proptest! {
     fn random_commands_are_applied_or_rejected_and_nothing_is_nan(
         data in proptest::collection::vec(any::<u8>(), 0..400),
     ) {
-        sim::fuzz::firmware_commands(&data);
+        testkit::fuzz::firmware_commands(&data);
     }
 }

@@ -6,40 +6,21 @@
 //! 90 s simulated by default; the full hour:
 //! `cargo test --release -p sim --test soak -- --ignored --nocapture`.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use sim::scenario::AdaptiveRobustness;
 use sim::studies::soak::{ROBUST, SoakReport, soak_with};
 
-/// Counts every allocation of the process (the soak runs on the test's thread only).
-struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-
-// Forwards to the system allocator and counts allocations.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(p, l) }
-    }
-}
-
+// counts every allocation of the process (the soak runs on the test's thread only)
 #[global_allocator]
-static A: Counting = Counting;
+static GLOBAL: testkit::alloc::Counting = testkit::alloc::Counting;
 
 /// Runs the soak; returns the report and the allocations counted in each window (from the
 /// window's start to its end, the window callback's own work excluded).
-fn run(duration_s: f64, window_s: f64, robust: AdaptiveRobustness) -> (SoakReport, Vec<u64>) {
+fn run(duration_s: f64, window_s: f64, robust: AdaptiveRobustness) -> (SoakReport, Vec<usize>) {
     let mut allocs = Vec::with_capacity(200);
-    let mut last = ALLOCS.load(Ordering::Relaxed);
+    let mut last = testkit::alloc::allocations_in_process();
     println!("leakage {:?}", robust.leakage);
     let rep = soak_with(duration_s, window_s, 7, robust, &mut |w| {
-        let now = ALLOCS.load(Ordering::Relaxed);
+        let now = testkit::alloc::allocations_in_process();
         allocs.push(now - last);
         println!(
             "t {:7.1} s  kp {:.3e}  kd {:.3e}  f [{:.2}, {:.2}] mm  e_rms {:.3} N  e_max {:.2} N  dac {:.2} V  rss {:?} KiB",
@@ -53,7 +34,7 @@ fn run(duration_s: f64, window_s: f64, robust: AdaptiveRobustness) -> (SoakRepor
             w.dac_max_abs_v,
             w.rss_kib
         );
-        last = ALLOCS.load(Ordering::Relaxed);
+        last = testkit::alloc::allocations_in_process();
     })
     .unwrap();
     (rep, allocs)
@@ -63,7 +44,7 @@ fn run(duration_s: f64, window_s: f64, robust: AdaptiveRobustness) -> (SoakRepor
 const KP_DRIFT_MAX: f64 = 1.1e-6;
 const KD_DRIFT_MAX: f64 = 1.5e-8;
 
-fn check(rep: &SoakReport, allocs: &[u64]) {
+fn check(rep: &SoakReport, allocs: &[usize]) {
     assert_eq!(rep.faults, 0, "no fault");
     assert_eq!(rep.nan_cycles, 0, "no NaN");
     let w = &rep.windows;
