@@ -5,7 +5,7 @@ use hal_isreg::lm628::driver::Lm628Driver;
 use kinematics::Irb6;
 use kinematics::one_dof::OneDof;
 
-use crate::boundary::Pending;
+use crate::boundary::state::Pending;
 use crate::clock::{CycleClock, PitClock};
 use crate::command::Axis;
 use crate::config::FirmwareConfig;
@@ -13,12 +13,12 @@ use crate::error::ConfigError;
 use crate::fault::FaultLog;
 use crate::io::Io;
 use crate::modes::Motion;
-use crate::output::OutputHistory;
-use crate::publish::Shown;
-use crate::readback::Measured;
+use crate::output::state::OutputHistory;
+use crate::publish::state::Shown;
+use crate::readback::state::Measured;
 use crate::record::{Mode, StateRecord};
 use crate::sense::Sensor;
-use crate::supervisor::Supervisor;
+use crate::supervisor::state::Supervisor;
 
 /// Where the program is: started, mode, the running motion, the cycle counter.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -16,7 +16,7 @@ use hal_isreg::units::{SamplePeriod, velocity_word_from_deg_s};
 
 use crate::config::{FirmwareConfig, MOTORS};
 use crate::error::ConfigError;
-use crate::supervisor::Fault;
+use crate::supervisor::state::Fault;
 
 /// The boards and what the program knows about their state.
 #[derive(Debug, Clone)]

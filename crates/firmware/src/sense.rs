@@ -13,8 +13,8 @@ use mrac::Iir;
 use crate::config::{FirmwareConfig, SensorConfig, SensorFrame};
 use crate::error::StartupError;
 use crate::fault::FaultKind;
-use crate::readback::{IDENTITY, Rot};
-use crate::supervisor::Fault;
+use crate::readback::state::{IDENTITY, Rot};
+use crate::supervisor::state::Fault;
 
 /// The force sample of one cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,10 +10,10 @@ use crate::config::MOTORS;
 use crate::error::StartupError;
 use crate::firmware::Firmware;
 use crate::modes::Motion;
-use crate::readback::loss_of_track;
+use crate::readback::state::loss_of_track;
 use crate::record::Mode;
 use crate::sense::tare;
-use crate::supervisor::Supervisor;
+use crate::supervisor::state::Supervisor;
 
 impl<K: CycleClock> Firmware<K> {
     /// Start-up, exactly the bytes a real program sends through the drivers:

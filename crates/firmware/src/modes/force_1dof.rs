@@ -9,7 +9,7 @@ use mrac::AxisController;
 use crate::fault::FaultKind;
 use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Ramp, Setpoint};
 use crate::record::flags;
-use crate::supervisor::Fault;
+use crate::supervisor::state::Fault;
 
 /// Motor index of joint 3's motor (the 1-DOF axis of §5.1).
 pub(crate) const MOTOR3: usize = 2;

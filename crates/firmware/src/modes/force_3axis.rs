@@ -14,7 +14,7 @@ use crate::fault::FaultKind;
 use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Ramp, Setpoint};
 use crate::path::{Path, PathRun};
 use crate::record::flags;
-use crate::supervisor::Fault;
+use crate::supervisor::state::Fault;
 
 /// Time a 3-axis contact must have lasted before the contact-loss detection
 /// ([`FaultKind::ContactLost`]) is armed, s: the impact transient may bounce.

@@ -20,8 +20,8 @@ pub(crate) mod ptp;
 use mrac::AxisState;
 
 use crate::config::FirmwareConfig;
-use crate::readback::Measured;
-use crate::supervisor::Fault;
+use crate::readback::state::Measured;
+use crate::supervisor::state::Fault;
 
 /// A linear approach ramp `x0 + v t` (the desired position before contact of the force
 /// modes; `N` axes).

@@ -8,7 +8,7 @@ use crate::command::PidForce as PidTask;
 use crate::fault::FaultKind;
 use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Ramp, Setpoint};
 use crate::record::flags;
-use crate::supervisor::Fault;
+use crate::supervisor::state::Fault;
 
 /// A running PID force-control task.
 #[derive(Debug, Clone, Copy, PartialEq)]

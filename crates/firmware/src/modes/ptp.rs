@@ -9,7 +9,7 @@ use kinematics::Irb6;
 use crate::config::{MOTORS, ServoConfig};
 use crate::fault::FaultKind;
 use crate::modes::{ModeInputs, ModeOutput, Setpoint};
-use crate::supervisor::Fault;
+use crate::supervisor::state::Fault;
 
 /// A running point-to-point move.
 #[derive(Debug, Clone, Copy, PartialEq)]

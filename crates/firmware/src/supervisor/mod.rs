@@ -14,97 +14,18 @@
 //! same cycle sees its effect (e.g. a motor turned off by a position-error fault is no longer an
 //! *unexpected* motor off).
 
-use hal_isreg::IoBus;
-use hal_isreg::lm628::{StopKind, TrajMode};
-
 use crate::clock::CycleClock;
-use crate::cycle::CycleValues;
-use crate::fault::{FaultEntry, FaultKind, FaultLog, Reaction};
+use crate::cycle::values::CycleValues;
+use crate::fault::Reaction;
 use crate::firmware::Firmware;
 use crate::modes::Motion;
 use crate::record::{Mode, flags};
+use hal_isreg::IoBus;
+use hal_isreg::lm628::{StopKind, TrajMode};
 
-/// A detected fault: its kind and the offending value (unit per [`FaultKind`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Fault {
-    /// What.
-    pub(crate) kind: FaultKind,
-    /// The offending value.
-    pub(crate) value: f64,
-}
+pub(crate) mod state;
 
-impl Fault {
-    /// A fault of `kind` with `value`.
-    pub(crate) const fn new(kind: FaultKind, value: f64) -> Self {
-        Self { kind, value }
-    }
-
-    /// An LM628 on `channel` stayed busy ([`FaultKind::BusTimeout`]).
-    pub(crate) fn bus_timeout(channel: u8) -> Self {
-        Self::new(FaultKind::BusTimeout, f64::from(channel))
-    }
-}
-
-/// The latched faults, the log and the reaction in effect.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Supervisor {
-    /// The most severe reaction applied since the last clearing.
-    pub(crate) reaction: Option<Reaction>,
-    /// Latched fault bits (bit = [`FaultKind`] discriminant).
-    pub(crate) fault_bits: u32,
-    /// The fault log.
-    pub(crate) log: FaultLog,
-}
-
-impl Supervisor {
-    /// No fault.
-    pub(crate) const fn new() -> Self {
-        Self {
-            reaction: None,
-            fault_bits: 0,
-            log: FaultLog::new(),
-        }
-    }
-
-    /// Forgets the latched faults and the reaction (the log is kept).
-    pub(crate) fn clear(&mut self) {
-        self.fault_bits = 0;
-        self.reaction = None;
-    }
-
-    /// Latches and logs `f` (once while latched); returns the reaction to apply now: the
-    /// fault's, when more severe than the one in effect.
-    fn latch(&mut self, f: Fault, time_s: f64, cycle: u64) -> Option<Reaction> {
-        let bit = f.kind.bit();
-        let reaction = f.kind.reaction();
-        if self.fault_bits & bit == 0 {
-            self.log.push(FaultEntry {
-                time_s,
-                cycle,
-                kind: f.kind,
-                value: f.value,
-                reaction,
-            });
-        }
-        self.fault_bits |= bit;
-        if self.reaction.is_none_or(|r| reaction > r) {
-            self.reaction = Some(reaction);
-            Some(reaction)
-        } else {
-            None
-        }
-    }
-}
-
-/// The LM628 trajectory mode a stop is written in: that of the motion being stopped.
-pub(crate) fn stop_mode(motion: &Motion) -> TrajMode {
-    match motion {
-        Motion::Path(_) | Motion::Force3(_) | Motion::Pid(_) => {
-            TrajMode::Velocity { forward: true }
-        }
-        _ => TrajMode::Position,
-    }
-}
+use self::state::Fault;
 
 impl<K: CycleClock> Firmware<K> {
     /// Applies fault `f` found in this cycle: log, latch, reaction (see the module docs).
@@ -157,5 +78,15 @@ impl<K: CycleClock> Firmware<K> {
                 false
             }
         }
+    }
+}
+
+/// The LM628 trajectory mode a stop is written in: that of the motion being stopped.
+fn stop_mode(motion: &Motion) -> TrajMode {
+    match motion {
+        Motion::Path(_) | Motion::Force3(_) | Motion::Pid(_) => {
+            TrajMode::Velocity { forward: true }
+        }
+        _ => TrajMode::Position,
     }
 }

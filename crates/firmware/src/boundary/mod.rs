@@ -3,16 +3,9 @@
 //! stop, start the new command (gains, LM628 loads, the mode's state), online changes of the
 //! running force controller (reference force, impedance, MRAC gains).
 
-use hal_isreg::IoBus;
-use hal_isreg::lm628::StopKind;
-use mrac::{
-    AdaptationMode, AxisController, CartesianContact, CartesianForceController, Discretisation,
-    Iir, ImpedanceParams, LateralLaw, MracConfig,
-};
-
 use crate::clock::CycleClock;
-use crate::command::{Axis, Command, Force1Dof, Force3Axis};
-use crate::cycle::CycleValues;
+use crate::command::{Command, Force1Dof, Force3Axis};
+use crate::cycle::values::CycleValues;
 use crate::fault::FaultKind;
 use crate::firmware::Firmware;
 use crate::modes::cartesian_path::CartesianPath;
@@ -22,33 +15,13 @@ use crate::modes::pid_force::PidForce as PidRun;
 use crate::modes::ptp::{self, Ptp};
 use crate::modes::{Motion, Ramp};
 use crate::record::Mode;
-use crate::supervisor::Fault;
+use crate::supervisor::state::Fault;
+use hal_isreg::IoBus;
+use mrac::{AxisController, Iir};
 
-/// What waits for the next cycle boundary.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub(crate) struct Pending {
-    /// A validated command and the mode it runs in.
-    pub(crate) cmd: Option<(Command, Mode)>,
-    /// A new reference force, N.
-    pub(crate) force_ref: Option<[f64; 3]>,
-    /// New impedances per axis.
-    pub(crate) impedance: [Option<ImpedanceParams>; 3],
-    /// New MRAC configurations per axis.
-    pub(crate) gains: [Option<MracConfig>; 3],
-    /// A requested stop.
-    pub(crate) stop: Option<StopKind>,
-    /// Clear latched faults.
-    pub(crate) clear_faults: bool,
-    /// Something other than `cmd` is set (saves looking at every slot each cycle).
-    pub(crate) any: bool,
-}
+pub(crate) mod state;
 
-/// The online changes taken at one boundary.
-struct Changes {
-    force_ref: Option<[f64; 3]>,
-    impedance: [Option<ImpedanceParams>; 3],
-    gains: [Option<MracConfig>; 3],
-}
+use self::state::{Changes, apply_changes, force3_controller};
 
 impl<K: CycleClock> Firmware<K> {
     /// Applies what is pending, in order: clear faults, stop, the new command, online changes.
@@ -216,68 +189,5 @@ impl<K: CycleClock> Firmware<K> {
         self.program.motion = Motion::Force3(run);
         self.shown.force_ref_n = f.reference_n;
         self.program.mode = Mode::Force3Axis;
-    }
-}
-
-/// The §5.2 law of task `f` at the tool point `x_mm`: the firmware filters the force itself
-/// (identity filters), `fR` per axis from `reference_n`; along a path x, y are
-/// impedance-only around the path point (`LateralLaw::PathImpedance`, Euler), else adaptive
-/// with z's contact decision.
-pub(crate) fn force3_controller(
-    f: &Force3Axis,
-    x_mm: [f64; 3],
-) -> Option<CartesianForceController> {
-    let mut axes_cfg = f.axes;
-    for (k, c) in axes_cfg.iter_mut().enumerate() {
-        c.force_filter = Iir::identity();
-        c.reference_force_n = f.reference_n[k];
-        if f.path.is_some() && k < 2 {
-            c.adaptation = AdaptationMode::Off;
-        }
-    }
-    let lateral = match f.path {
-        None => LateralLaw::Adaptive,
-        Some(_) => LateralLaw::PathImpedance {
-            impedance: f.lateral_impedance,
-            method: Discretisation::Euler,
-        },
-    };
-    CartesianForceController::with_lateral_law(axes_cfg, x_mm, CartesianContact::CommonZ, lateral)
-        .ok()
-}
-
-/// The online changes on the running force controller (per axis: reference, impedance, gains).
-fn apply_changes(motion: &mut Motion, c: &Changes) {
-    match motion {
-        Motion::Force1(m) => {
-            if let Some(fr) = c.force_ref {
-                let _ = m.axis.set_reference_force_n(-fr[2]);
-            }
-            if let Some(p) = c.impedance[2] {
-                m.axis.set_impedance(p);
-            }
-            if let Some(g) = c.gains[2] {
-                m.axis.set_mrac(g);
-            }
-        }
-        Motion::Force3(m) => {
-            for (k, axis) in [Axis::X, Axis::Y, Axis::Z].into_iter().enumerate() {
-                if let Some(fr) = c.force_ref {
-                    let _ = m.ctl.axis_mut(axis).set_reference_force_n(fr[k]);
-                }
-                if let Some(p) = c.impedance[k] {
-                    m.ctl.set_impedance(axis, p);
-                }
-                if let Some(g) = c.gains[k] {
-                    m.ctl.axis_mut(axis).set_mrac(g);
-                }
-            }
-        }
-        Motion::Pid(m) => {
-            if let Some(fr) = c.force_ref {
-                m.task.reference_z_n = fr[2];
-            }
-        }
-        _ => {}
     }
 }
