@@ -288,7 +288,7 @@ pub fn file_graph(src: &Path) -> Graph {
         let text = std::fs::read_to_string(path).unwrap_or_default();
         let me = if m.starts_with("bin:") { "crate" } else { m };
         let mut set = BTreeSet::new();
-        for p in referenced_paths(me, &code_only(&text)) {
+        for p in referenced_paths(me, &without_test_modules(&code_only(&text))) {
             if let Some(t) = deepest_module(&files, &p) {
                 let inside = t == *m || t.starts_with(&format!("{m}::"));
                 if !inside && !m.starts_with("bin:") || m.starts_with("bin:") && t != "crate" {
@@ -299,6 +299,48 @@ pub fn file_graph(src: &Path) -> Graph {
         g.insert(m.clone(), set);
     }
     g
+}
+
+/// `code` without its `#[cfg(test)] mod … { … }` blocks: a unit-test module may reach anywhere
+/// in its crate (and its `super` is not the file's parent), so it draws no arrow.
+#[must_use]
+pub fn without_test_modules(code: &str) -> String {
+    let mut out = String::with_capacity(code.len());
+    let mut rest = code;
+    while let Some(at) = rest.find("#[cfg(test)]") {
+        out.push_str(&rest[..at]);
+        let after = &rest[at + "#[cfg(test)]".len()..];
+        // an inline module only (`mod x;` is a file of its own, scanned as such)
+        let inline = after
+            .trim_start()
+            .strip_prefix("mod ")
+            .and_then(|m| m.find(['{', ';']).map(|b| (m, b)))
+            .filter(|&(m, b)| m[b..].starts_with('{'));
+        let Some(body) = inline else {
+            out.push_str("#[cfg(test)]");
+            rest = after;
+            continue;
+        };
+        let (m, open) = body;
+        let mut depth = 0usize;
+        let mut end = m.len();
+        for (i, c) in m[open..].char_indices() {
+            match c {
+                '{' => depth += 1,
+                '}' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        end = open + i + 1;
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        rest = &m[end..];
+    }
+    out.push_str(rest);
+    out
 }
 
 fn deepest_module(files: &BTreeMap<String, PathBuf>, p: &[String]) -> Option<String> {
@@ -396,6 +438,21 @@ mod tests {
                 "crate::m::n::g::h"
             ]
         );
+    }
+
+    #[test]
+    fn test_modules_draw_no_arrow() {
+        let code = "use crate::a::X;\n#[cfg(test)]\nmod tests {\n    use super::*;\n    fn f() { crate::b::g(); }\n}\nuse crate::c::Y;";
+        let kept = without_test_modules(code);
+        assert!(kept.contains("crate::a::X") && kept.contains("crate::c::Y"));
+        assert!(
+            !kept.contains("crate::b") && !kept.contains("super"),
+            "{kept}"
+        );
+        // a `#[cfg(test)]` on anything else stays
+        assert!(without_test_modules("#[cfg(test)]\nfn t() {}").contains("fn t()"));
+        let file_module = "#[cfg(test)]\nmod tests;\nfn f() { crate::d::h(); }";
+        assert!(without_test_modules(file_module).contains("crate::d::h"));
     }
 
     #[test]

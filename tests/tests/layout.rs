@@ -12,6 +12,47 @@ fn root() -> PathBuf {
 /// The core crates: `no_std`, below every host crate.
 const CORE: &[&str] = &["kinematics", "mrac", "hal-isreg", "resolver", "firmware"];
 
+/// The floor of each crate (docs/architecture.md): a crate depends only on lower floors.
+const CRATE_FLOORS: &[(&str, u8)] = &[
+    ("kinematics", 0),
+    ("mrac", 0),
+    ("hal-isreg", 0),
+    ("resolver", 0),
+    ("firmware", 1),
+    ("testkit", 2),
+    ("twin", 2),
+    ("sim", 3),
+    ("py-bindings", 4),
+];
+
+/// What the physical twin must never need: recording, plotting, live transport, the simulator.
+const NOT_IN_TWIN: &[&str] = &[
+    "sim",
+    "mcap",
+    "iceoryx2",
+    "plotters",
+    "png",
+    "foxglove",
+    "serde_json",
+];
+
+/// The floor of each wing of `crates/sim/src` (docs/architecture.md): a wing imports only
+/// wings on lower floors (siblings on one floor do not import each other).
+const SIM_WINGS: &[(&str, u8)] = &[
+    ("error", 0),
+    ("scenario", 1),
+    ("command", 1),
+    ("experiments", 2),
+    ("outputs", 3),
+    ("live", 3),
+    ("studies", 4),
+    ("cli", 5),
+];
+
+fn floor(table: &[(&str, u8)], name: &str) -> Option<u8> {
+    table.iter().find(|(n, _)| *n == name).map(|&(_, f)| f)
+}
+
 #[test]
 fn no_crate_depends_on_a_crate_above_it() {
     let g = crate_graph(&root());
@@ -28,7 +69,55 @@ fn no_crate_depends_on_a_crate_above_it() {
             !deps.contains("testkit"),
             "{c} depends on testkit outside its tests"
         );
+        let Some(fc) = floor(CRATE_FLOORS, c) else {
+            panic!("crate {c} has no floor in CRATE_FLOORS (add it, see docs/architecture.md)");
+        };
+        for d in deps {
+            let fd = floor(CRATE_FLOORS, d).unwrap_or(u8::MAX);
+            assert!(fd < fc, "{c} (floor {fc}) depends on {d} (floor {fd})");
+        }
     }
+}
+
+#[test]
+fn the_twin_needs_no_recorder_plotter_or_live_transport() {
+    let text = std::fs::read_to_string(root().join("crates/twin/Cargo.toml")).unwrap();
+    let doc: toml::Table = text.parse().unwrap();
+    let deps = doc["dependencies"].as_table().unwrap();
+    assert!(deps.contains_key("kinematics"), "read the wrong table");
+    for name in deps.keys() {
+        assert!(
+            !NOT_IN_TWIN.contains(&name.as_str()),
+            "twin depends on {name}"
+        );
+    }
+}
+
+#[test]
+fn sim_wings_import_downwards_only() {
+    let g = file_graph(&root().join("crates/sim/src"));
+    let wing = |m: &str| m.split("::").nth(1).map(str::to_owned);
+    let mut wrong = Vec::new();
+    for (m, targets) in &g {
+        let Some(w) = wing(m) else { continue }; // the crate root and bin:main see every wing
+        let Some(fw) = floor(SIM_WINGS, &w) else {
+            wrong.push(format!("{m}: wing {w} has no floor in SIM_WINGS"));
+            continue;
+        };
+        for t in targets {
+            let Some(tw) = wing(t).filter(|tw| *tw != w) else {
+                continue;
+            };
+            let ft = floor(SIM_WINGS, &tw).unwrap_or(u8::MAX);
+            if ft >= fw {
+                wrong.push(format!(
+                    "{m} (wing {w}, floor {fw}) imports {t} (floor {ft})"
+                ));
+            }
+        }
+    }
+    assert!(g.len() > 50, "only {} files read", g.len());
+    assert!(wrong.is_empty(), "wrong directions:\n{}", wrong.join("\n"));
 }
 
 #[test]
