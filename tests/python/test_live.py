@@ -41,6 +41,22 @@ def unique_service(tag):
     return f"irb6/pytest-{tag}/{os.getpid()}/{uuid.uuid4().hex[:12]}"
 
 
+def test_the_ctypes_mirror_is_the_rust_field_table():
+    # the record schema's drift test: a field added to firmware::StateRecord (one edit) shows
+    # here, and the example's mirror must follow
+    from irb6 import sim
+
+    kinds = {"f64": ctypes.c_double, "u64": ctypes.c_uint64, "u32": ctypes.c_uint32}
+    want = [(name, kinds[elem], n) for name, elem, n, _ in sim.live_state_fields()]
+    got = []
+    for name, ty in live_plot.Irb6StateRecordV1._fields_:
+        n = getattr(ty, "_length_", 1)
+        got.append((name, getattr(ty, "_type_", ty), n))
+    assert got == want
+    size = sum(ctypes.sizeof(k) * n for _, k, n in want)
+    assert ctypes.sizeof(live_plot.Irb6StateRecordV1) == size
+
+
 def test_the_ctypes_mirror_has_the_documented_layout():
     t = live_plot.Irb6StateRecordV1
     assert ctypes.sizeof(t) == 648 and ctypes.alignment(t) == 8

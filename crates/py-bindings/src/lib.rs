@@ -47,6 +47,7 @@ pub mod force;
 pub mod ident;
 pub mod kin;
 pub mod par;
+pub mod record;
 pub mod simpy;
 
 use pyo3::prelude::*;
@@ -65,6 +66,7 @@ fn _irb6(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kin::rotation_to_rpy, m)?)?;
     force::register(m)?;
     simpy::register(m)?;
+    record::register(m)?;
     ident::register(m)?;
     Ok(())
 }

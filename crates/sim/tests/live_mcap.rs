@@ -204,7 +204,8 @@ fn a_subscriber_in_another_process_receives_every_cycle_in_order() {
     assert!(
         got.windows(2)
             .filter(|w| w[0].variant == w[1].variant)
-            .all(|w| w[1].time_s > w[0].time_s && w[1].cycle == w[0].cycle + 1)
+            .all(|w| w[1].record.time_s > w[0].record.time_s
+                && w[1].record.cycle == w[0].record.cycle + 1)
     );
     // the same values as the recording of the same run
     let (msgs, err) = read_stream(&dir.join("run.mcap"));
@@ -213,8 +214,11 @@ fn a_subscriber_in_another_process_receives_every_cycle_in_order() {
     assert_eq!(state.len(), expected);
     for m in state.iter().step_by(97) {
         let r = &got[m.3["run_seq"].as_u64().unwrap() as usize];
-        assert!(close(&m.3["f_mm"][2], r.f_mm[2]));
-        assert!(close(&m.3["force_filtered_n"][2], r.force_filtered_n[2]));
+        assert!(close(&m.3["f_mm"][2], r.record.f_mm[2]));
+        assert!(close(
+            &m.3["force_filtered_n"][2],
+            r.record.force_filtered_n[2]
+        ));
         assert!(close(&m.3["contact_normal_n"], r.contact_normal_n));
     }
     std::fs::remove_dir_all(&dir).ok();

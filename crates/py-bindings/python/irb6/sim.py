@@ -14,9 +14,16 @@ scenario, serially or on a ``dask.distributed`` client (scenarios and results pi
 
 import json
 
-from ._irb6 import Scenario, ScenarioError, SimError
+from ._irb6 import Scenario, ScenarioError, SimError, _live_state_fields
 
-__all__ = ["Scenario", "ScenarioError", "SimError", "run", "sweep", "builtins"]
+__all__ = ["Scenario", "ScenarioError", "SimError", "run", "sweep", "builtins", "live_state_fields"]
+
+
+def live_state_fields():
+    """The fields of the live state payload ``Irb6StateRecordV1`` in layout order (C layout,
+    no padding): ``(name, "f64" | "u64" | "u32", count, description)`` — the firmware's record
+    table (``firmware::StateRecord::FIELDS``) then the payload's own fields."""
+    return _live_state_fields()
 
 
 def builtins():

@@ -43,16 +43,16 @@ pub(super) fn monitor(
             println!(
                 "{:>6} {:>9.4} {:>2} {:>4} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>10.3e} {:>10.3e}",
                 r.variant,
-                r.time_s,
-                r.mode,
-                u8::from(r.flags & firmware::flags::CONTACT_Z != 0),
-                r.force_filtered_n[2],
-                r.force_ref_n[2],
-                r.e_n[2],
-                r.em_n[2],
-                r.f_mm[2],
-                r.kp_mm_per_n[2],
-                r.kd_mm_s_per_n[2]
+                r.record.time_s,
+                r.record.mode,
+                u8::from(r.record.flags & firmware::flags::CONTACT_Z != 0),
+                r.record.force_filtered_n[2],
+                r.record.force_ref_n[2],
+                r.record.e_n[2],
+                r.record.em_n[2],
+                r.record.f_mm[2],
+                r.record.kp_mm_per_n[2],
+                r.record.kd_mm_s_per_n[2]
             );
         }
         count.is_some_and(|c| n >= c)

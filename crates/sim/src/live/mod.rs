@@ -26,6 +26,6 @@ pub use server::{
     command_service_name, open_command_service,
 };
 pub use state::{
-    Irb6StateRecordV1, LivePublisher, LiveService, LiveStats, LiveSubscriber, MAX_SUBSCRIBERS,
-    SUBSCRIBER_MAX_BUFFER, default_service_name, node, open_service,
+    Irb6StateRecordV1, LIVE_FIELDS, LivePublisher, LiveService, LiveStats, LiveSubscriber,
+    MAX_SUBSCRIBERS, SUBSCRIBER_MAX_BUFFER, default_service_name, node, open_service,
 };

@@ -21,16 +21,18 @@
 //! time. Failed loans or sends are counted ([`LiveStats`]) and reported, never fatal.
 //!
 //! # Payload layout
-//! [`Irb6StateRecordV1`] is `#[repr(C)]`: the fields of `firmware::StateRecord` in the same
-//! order and types (f64 block, then u64, then u32), followed by `run_seq: u64` (cycle index
+//! [`Irb6StateRecordV1`] is `#[repr(C)]`: the `firmware::StateRecord` itself (its fields in
+//! order: f64 block, then u64, then u32; `StateRecord::FIELDS`), followed by `run_seq: u64` (cycle index
 //! over the whole run, from 0), `contact_normal_n: f64` (the plant's true contact normal
 //! force, N), `variant: u32` (index in the scenario) and `reserved: u32` (0). Size =
 //! `size_of::<StateRecord>() + 24` bytes, alignment 8, no padding (pinned by a test).
-//! A Python `ctypes.Structure` with the same fields reads it.
+//! The fields in order are `StateRecord::FIELDS` then [`LIVE_FIELDS`]; a Python
+//! `ctypes.Structure` with the same fields reads it (`examples/python/live_plot.py`, checked
+//! against `irb6.sim.live_state_fields()` by `tests/python/test_live.py`).
 
 use std::time::{Duration, Instant};
 
-use firmware::StateRecord;
+use firmware::{Elem, FieldInfo, StateRecord};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -47,81 +49,52 @@ pub const SUBSCRIBER_MAX_BUFFER: usize = 512;
 /// Subscribers the service is created for.
 pub const MAX_SUBSCRIBERS: usize = 8;
 
-#[allow(unsafe_code)] // the `ZeroCopySend` derive emits an `unsafe impl` (plain-data check)
+/// The payload's fields after the record's, in layout order ([`Irb6StateRecordV1`]).
+pub const LIVE_FIELDS: &[FieldInfo] = &[
+    FieldInfo {
+        name: "run_seq",
+        elem: Elem::U64,
+        len: 1,
+        scalar: true,
+        description: "cycle index over the whole run (all variants), from 0",
+    },
+    FieldInfo {
+        name: "contact_normal_n",
+        elem: Elem::F64,
+        len: 1,
+        scalar: true,
+        description: "the plant's true contact normal force, N",
+    },
+    FieldInfo {
+        name: "variant",
+        elem: Elem::U32,
+        len: 1,
+        scalar: true,
+        description: "variant index in the scenario",
+    },
+    FieldInfo {
+        name: "reserved",
+        elem: Elem::U32,
+        len: 1,
+        scalar: true,
+        description: "always 0",
+    },
+];
+
+#[allow(unsafe_code)] // `ZeroCopySend` is an `unsafe` trait (plain-data promise)
 mod payload {
     use firmware::StateRecord;
     use iceoryx2::prelude::ZeroCopySend;
 
-    /// The live payload: a field-by-field mirror of `firmware::StateRecord` plus the run's
-    /// sequence, the true contact force and the variant (module docs: layout).
+    /// The live payload: the firmware's [`StateRecord`] itself (so a new record field reaches
+    /// the payload with no edit here) plus the run's sequence, the true contact force and the
+    /// variant (module docs: layout). Field table: `StateRecord::FIELDS` then
+    /// [`super::LIVE_FIELDS`].
     #[repr(C)]
-    #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-    #[type_name("Irb6StateRecordV1")]
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
     pub struct Irb6StateRecordV1 {
-        /// Firmware time at the start of this cycle, s.
-        pub time_s: f64,
-        /// Joint angles `q`, rad.
-        pub q_rad: [f64; 5],
-        /// Motor angles read back, motor degrees.
-        pub motor_deg: [f64; 5],
-        /// Tool-point position `X`, mm, base axes.
-        pub x_mm: [f64; 3],
-        /// Tool roll–pitch–yaw (2.30), rad.
-        pub rpy_rad: [f64; 3],
-        /// Desired trajectory, mm.
-        pub x_desired_mm: [f64; 3],
-        /// Control trajectory `XC`, mm.
-        pub xc_mm: [f64; 3],
-        /// Adaptive reference `xR` (3.8), mm.
-        pub x_ref_mm: [f64; 3],
-        /// JR3 Fx, Fy, Fz (N), Mz (N·m), untared.
-        pub force_raw_n: [f64; 4],
-        /// Tared, gravity-compensated Fx, Fy, Fz (N), Mz (N·m).
-        pub force_n: [f64; 4],
-        /// Filtered force `F`, N.
-        pub force_filtered_n: [f64; 3],
-        /// Reference force `fR`, N.
-        pub force_ref_n: [f64; 3],
-        /// Force error `e` (3.3), N.
-        pub e_n: [f64; 3],
-        /// Reference-model output `em` (3.10), N.
-        pub em_n: [f64; 3],
-        /// Adaptive `f` (3.38), mm.
-        pub f_mm: [f64; 3],
-        /// Adaptive `kp`, mm/N.
-        pub kp_mm_per_n: [f64; 3],
-        /// Adaptive `kd`, mm·s/N.
-        pub kd_mm_s_per_n: [f64; 3],
-        /// Commanded motor rates, motor deg/s.
-        pub motor_rate_cmd_deg_s: [f64; 5],
-        /// Commanded motor positions, motor degrees.
-        pub motor_target_deg: [f64; 5],
-        /// Normalised manipulability (0…1).
-        pub manipulability: f64,
-        /// Cycle compute time (8253), s.
-        pub compute_time_s: f64,
-        /// Measured cycle period (8253), s.
-        pub period_measured_s: f64,
-        /// Firmware cycle number.
-        pub cycle: u64,
-        /// Faults logged since start-up.
-        pub faults_total: u64,
-        /// `firmware::Mode` code.
-        pub mode: u32,
-        /// Latched fault bits.
-        pub fault_bits: u32,
-        /// Faults new in this cycle.
-        pub new_fault_bits: u32,
-        /// `firmware::flags` bits.
-        pub flags: u32,
-        /// LM628 velocity words (16.16 counts/sample).
-        pub velocity_word: [u32; 5],
-        /// LM628 status bytes.
-        pub lm628_status: [u32; 5],
-        /// DIO input lines.
-        pub dio_inputs: u32,
-        /// Compute time, 8253 ticks.
-        pub compute_ticks: u32,
+        /// The firmware's record of the cycle.
+        pub record: StateRecord,
         /// Cycle index over the whole run (all variants), from 0.
         pub run_seq: u64,
         /// The plant's true contact normal force, N.
@@ -132,43 +105,22 @@ mod payload {
         pub reserved: u32,
     }
 
+    // SAFETY: `#[repr(C)]` plain data — `StateRecord` is `#[repr(C)]` with `f64`, `u64`,
+    // `u32` fields and arrays of them only (no pointers, no references, no padding-sensitive
+    // invariants), as are the four fields after it; every bit pattern is a valid value, so the
+    // type can be shared across processes. The type name is the one the Python mirror uses.
+    unsafe impl ZeroCopySend for Irb6StateRecordV1 {
+        unsafe fn type_name() -> &'static str {
+            "Irb6StateRecordV1"
+        }
+    }
+
     impl Irb6StateRecordV1 {
         /// Copies `r` and appends the live fields.
         #[must_use]
         pub fn new(r: &StateRecord, run_seq: u64, contact_normal_n: f64, variant: u32) -> Self {
             Self {
-                time_s: r.time_s,
-                q_rad: r.q_rad,
-                motor_deg: r.motor_deg,
-                x_mm: r.x_mm,
-                rpy_rad: r.rpy_rad,
-                x_desired_mm: r.x_desired_mm,
-                xc_mm: r.xc_mm,
-                x_ref_mm: r.x_ref_mm,
-                force_raw_n: r.force_raw_n,
-                force_n: r.force_n,
-                force_filtered_n: r.force_filtered_n,
-                force_ref_n: r.force_ref_n,
-                e_n: r.e_n,
-                em_n: r.em_n,
-                f_mm: r.f_mm,
-                kp_mm_per_n: r.kp_mm_per_n,
-                kd_mm_s_per_n: r.kd_mm_s_per_n,
-                motor_rate_cmd_deg_s: r.motor_rate_cmd_deg_s,
-                motor_target_deg: r.motor_target_deg,
-                manipulability: r.manipulability,
-                compute_time_s: r.compute_time_s,
-                period_measured_s: r.period_measured_s,
-                cycle: r.cycle,
-                faults_total: r.faults_total,
-                mode: r.mode,
-                fault_bits: r.fault_bits,
-                new_fault_bits: r.new_fault_bits,
-                flags: r.flags,
-                velocity_word: r.velocity_word,
-                lm628_status: r.lm628_status,
-                dio_inputs: r.dio_inputs,
-                compute_ticks: r.compute_ticks,
+                record: *r,
                 run_seq,
                 contact_normal_n,
                 variant,
@@ -392,23 +344,26 @@ mod tests {
         assert_eq!(offset_of!(Irb6StateRecordV1, run_seq), n);
         assert_eq!(offset_of!(Irb6StateRecordV1, contact_normal_n), n + 8);
         assert_eq!(offset_of!(Irb6StateRecordV1, variant), n + 16);
-        // same offsets as the firmware record for the mirrored fields
-        assert_eq!(
-            offset_of!(Irb6StateRecordV1, f_mm),
-            offset_of!(StateRecord, f_mm)
-        );
-        assert_eq!(
-            offset_of!(Irb6StateRecordV1, compute_ticks),
-            offset_of!(StateRecord, compute_ticks)
-        );
-        assert_eq!(
-            offset_of!(Irb6StateRecordV1, mode),
-            offset_of!(StateRecord, mode)
-        );
+        assert_eq!(offset_of!(Irb6StateRecordV1, record), 0);
     }
 
     #[test]
-    fn mirror_copies_every_field() {
+    fn the_field_tables_add_up_to_the_payload_without_padding() {
+        let bytes = |f: &FieldInfo| {
+            f.len
+                * match f.elem {
+                    Elem::F64 | Elem::U64 => 8,
+                    Elem::U32 => 4,
+                }
+        };
+        let record: usize = StateRecord::FIELDS.iter().map(bytes).sum();
+        let live: usize = LIVE_FIELDS.iter().map(bytes).sum();
+        assert_eq!(record, size_of::<StateRecord>());
+        assert_eq!(record + live, size_of::<Irb6StateRecordV1>());
+    }
+
+    #[test]
+    fn the_payload_carries_the_record_and_the_live_fields() {
         let mut r = StateRecord {
             time_s: 1.25,
             cycle: 9,
@@ -420,14 +375,7 @@ mod tests {
         r.lm628_status[4] = 7;
         r.motor_target_deg[1] = -3.0;
         let m = Irb6StateRecordV1::new(&r, 42, 10.5, 1);
-        assert_eq!(
-            (m.time_s, m.cycle, m.mode, m.dio_inputs),
-            (1.25, 9, 5, 0xdead)
-        );
-        assert_eq!(
-            (m.f_mm[2], m.lm628_status[4], m.motor_target_deg[1]),
-            (30.1, 7, -3.0)
-        );
+        assert_eq!(m.record, r);
         assert_eq!(
             (m.run_seq, m.contact_normal_n, m.variant, m.reserved),
             (42, 10.5, 1, 0)

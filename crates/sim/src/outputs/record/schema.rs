@@ -2,7 +2,7 @@
 //! [`StateRecord`] field by name, in order, with its unit), a handled command, the
 //! `foxglove.Log` schema, and the text of a firmware mode.
 
-use firmware::{Mode, StateRecord, flags};
+use firmware::{Elem, FieldInfo, FieldValue, FieldVisitor, Mode, StateRecord, flags};
 use serde_json::{Value, json};
 
 /// Name of the state schema.
@@ -126,144 +126,49 @@ pub fn command_schema() -> String {
     serde_json::to_string_pretty(&s).unwrap_or_default()
 }
 
-/// A numeric field of the state message.
-enum Field<'a> {
-    F(&'a [f64]),
-    F1(f64),
-    U(&'a [u32]),
-    U1(u64),
+/// A field the recorder adds after the record's: a count/flag or a float.
+#[derive(Clone, Copy)]
+enum Extra {
+    /// An integer (written as is).
+    U(u64),
+    /// A float (`null` if non-finite).
+    F(f64),
 }
 
-/// Every field of the state message, in [`StateRecord`] order, then the recorder's own
-/// (`variant`, `run_seq`, `contact_normal_n`), with a description (units).
-fn fields<'a>(
-    r: &'a StateRecord,
+/// The fields after [`StateRecord::FIELDS`] in a state message: flags decoded from the record,
+/// then the recorder's own (`variant`, `run_seq`, `contact_normal_n`), with a description.
+fn extra_fields(
+    r: &StateRecord,
     variant: usize,
     run_seq: u64,
     contact_n: f64,
-) -> [(&'static str, Field<'a>, &'static str); 38] {
-    use Field::{F, F1, U, U1};
+) -> [(&'static str, Extra, &'static str); 6] {
+    use Extra::{F, U};
     [
         (
-            "time_s",
-            F1(r.time_s),
-            "firmware time of the cycle start, s",
-        ),
-        ("q_rad", F(&r.q_rad), "joint angles q1..q5, rad"),
-        (
-            "motor_deg",
-            F(&r.motor_deg),
-            "motor angles read back, motor degrees",
-        ),
-        ("x_mm", F(&r.x_mm), "tool point X (x, y, z), mm"),
-        ("rpy_rad", F(&r.rpy_rad), "tool roll-pitch-yaw (2.30), rad"),
-        ("x_desired_mm", F(&r.x_desired_mm), "desired trajectory, mm"),
-        ("xc_mm", F(&r.xc_mm), "control trajectory XC, mm"),
-        (
-            "x_ref_mm",
-            F(&r.x_ref_mm),
-            "adaptive reference xR (3.8), mm",
-        ),
-        (
-            "force_raw_n",
-            F(&r.force_raw_n),
-            "JR3 Fx, Fy, Fz (N), Mz (N m), untared",
-        ),
-        (
-            "force_n",
-            F(&r.force_n),
-            "tared, gravity-compensated Fx, Fy, Fz (N), Mz (N m)",
-        ),
-        (
-            "force_filtered_n",
-            F(&r.force_filtered_n),
-            "filtered force F, N",
-        ),
-        ("force_ref_n", F(&r.force_ref_n), "reference force fR, N"),
-        ("e_n", F(&r.e_n), "force error e = fR - F (3.3), N"),
-        ("em_n", F(&r.em_n), "reference-model output em (3.10), N"),
-        ("f_mm", F(&r.f_mm), "adaptive f (3.38), mm"),
-        ("kp_mm_per_n", F(&r.kp_mm_per_n), "adaptive kp, mm/N"),
-        ("kd_mm_s_per_n", F(&r.kd_mm_s_per_n), "adaptive kd, mm s/N"),
-        (
-            "motor_rate_cmd_deg_s",
-            F(&r.motor_rate_cmd_deg_s),
-            "commanded motor rates, deg/s",
-        ),
-        (
-            "motor_target_deg",
-            F(&r.motor_target_deg),
-            "commanded motor positions, deg",
-        ),
-        (
-            "manipulability",
-            F1(r.manipulability),
-            "normalised manipulability (0..1)",
-        ),
-        (
-            "compute_time_s",
-            F1(r.compute_time_s),
-            "cycle compute time (8253), s",
-        ),
-        (
-            "period_measured_s",
-            F1(r.period_measured_s),
-            "measured cycle period (8253), s",
-        ),
-        ("cycle", U1(r.cycle), "firmware cycle number"),
-        (
-            "faults_total",
-            U1(r.faults_total),
-            "faults logged since start-up",
-        ),
-        ("mode", U1(u64::from(r.mode)), "firmware mode code"),
-        (
-            "fault_bits",
-            U1(u64::from(r.fault_bits)),
-            "latched fault bits",
-        ),
-        (
-            "new_fault_bits",
-            U1(u64::from(r.new_fault_bits)),
-            "faults new in this cycle",
-        ),
-        (
-            "flags",
-            U1(u64::from(r.flags)),
-            "flag bits (firmware::flags)",
-        ),
-        ("velocity_word", U(&r.velocity_word), "LM628 velocity words"),
-        ("lm628_status", U(&r.lm628_status), "LM628 status bytes"),
-        ("dio_inputs", U1(u64::from(r.dio_inputs)), "DIO input lines"),
-        (
-            "compute_ticks",
-            U1(u64::from(r.compute_ticks)),
-            "compute time, 8253 ticks",
-        ),
-        (
             "contact_z",
-            U1(u64::from(r.flags & flags::CONTACT_Z != 0)),
+            U(u64::from(r.flags & flags::CONTACT_Z != 0)),
             "CONTACT_Z flag (0/1)",
         ),
         (
             "in_fault",
-            U1(u64::from(r.mode == Mode::Fault.code())),
+            U(u64::from(r.mode == Mode::Fault.code())),
             "mode is Fault (0/1)",
         ),
         (
             "motors_off",
-            U1(u64::from(r.flags & flags::MOTORS_OFF != 0)),
+            U(u64::from(r.flags & flags::MOTORS_OFF != 0)),
             "MOTORS_OFF flag (0/1)",
         ),
         (
             "variant",
-            U1(variant as u64),
+            U(variant as u64),
             "variant index in the scenario",
         ),
-        ("run_seq", U1(run_seq), "cycle index over the whole run"),
+        ("run_seq", U(run_seq), "cycle index over the whole run"),
         (
             "contact_normal_n",
-            F1(contact_n),
+            F(contact_n),
             "plant's true contact normal force, N",
         ),
     ]
@@ -276,8 +181,56 @@ fn push_f64(buf: &mut Vec<u8>, x: f64) {
     let _ = serde_json::to_writer(&mut *buf, &x);
 }
 
-/// Writes the JSON message of one cycle (see [`state_schema`]) into `buf` (cleared first);
-/// no allocation once `buf` has grown to a message's size.
+fn push_u64(buf: &mut Vec<u8>, x: u64) {
+    use std::io::Write as _;
+    let _ = write!(buf, "{x}");
+}
+
+/// Writes `"name":` (with a leading comma after the first field).
+fn push_key(buf: &mut Vec<u8>, name: &str) {
+    if buf.len() > 1 {
+        buf.push(b',');
+    }
+    buf.push(b'"');
+    buf.extend_from_slice(name.as_bytes());
+    buf.extend_from_slice(b"\":");
+}
+
+/// Writes `[a,b,…]` or, for a scalar field, the one value.
+fn push_values<T: Copy>(buf: &mut Vec<u8>, scalar: bool, xs: &[T], push: fn(&mut Vec<u8>, T)) {
+    if scalar {
+        xs.iter().for_each(|&x| push(buf, x));
+        return;
+    }
+    buf.push(b'[');
+    for (k, &x) in xs.iter().enumerate() {
+        if k > 0 {
+            buf.push(b',');
+        }
+        push(buf, x);
+    }
+    buf.push(b']');
+}
+
+/// Writes each record field as it is visited (the field table is the one source).
+struct JsonFields<'a>(&'a mut Vec<u8>);
+
+impl FieldVisitor for JsonFields<'_> {
+    fn field(&mut self, info: &FieldInfo, value: FieldValue<'_>) {
+        push_key(self.0, info.name);
+        match value {
+            FieldValue::F64(v) => push_values(self.0, info.scalar, v, push_f64),
+            FieldValue::U64(v) => push_values(self.0, info.scalar, v, push_u64),
+            FieldValue::U32(v) => push_values(self.0, info.scalar, v, |b, x| {
+                push_u64(b, u64::from(x));
+            }),
+        }
+    }
+}
+
+/// Writes the JSON message of one cycle (see [`state_schema`]) into `buf` (cleared first):
+/// every [`StateRecord`] field in order, then the [`extra_fields`]; no allocation once `buf`
+/// has grown to a message's size.
 pub fn write_state_json(
     buf: &mut Vec<u8>,
     rec: &StateRecord,
@@ -285,41 +238,14 @@ pub fn write_state_json(
     run_seq: u64,
     contact_n: f64,
 ) {
-    use std::io::Write as _;
     buf.clear();
     buf.push(b'{');
-    for (i, (name, f, _)) in fields(rec, variant, run_seq, contact_n).iter().enumerate() {
-        if i > 0 {
-            buf.push(b',');
-        }
-        buf.push(b'"');
-        buf.extend_from_slice(name.as_bytes());
-        buf.extend_from_slice(b"\":");
-        match f {
-            Field::F(a) => {
-                buf.push(b'[');
-                for (k, &x) in a.iter().enumerate() {
-                    if k > 0 {
-                        buf.push(b',');
-                    }
-                    push_f64(buf, x);
-                }
-                buf.push(b']');
-            }
-            Field::F1(x) => push_f64(buf, *x),
-            Field::U(a) => {
-                buf.push(b'[');
-                for (k, x) in a.iter().enumerate() {
-                    if k > 0 {
-                        buf.push(b',');
-                    }
-                    let _ = write!(buf, "{x}");
-                }
-                buf.push(b']');
-            }
-            Field::U1(x) => {
-                let _ = write!(buf, "{x}");
-            }
+    rec.visit(&mut JsonFields(buf));
+    for (name, value, _) in extra_fields(rec, variant, run_seq, contact_n) {
+        push_key(buf, name);
+        match value {
+            Extra::U(x) => push_u64(buf, x),
+            Extra::F(x) => push_f64(buf, x),
         }
     }
     buf.push(b'}');
@@ -338,21 +264,21 @@ pub fn state_json(rec: &StateRecord, variant: usize, run_seq: u64, contact_n: f6
 /// integer fields `integer` ≥ 0, arrays of fixed length.
 #[must_use]
 pub fn state_schema() -> String {
-    let r = StateRecord::default();
     let mut props = serde_json::Map::new();
     let mut required = Vec::new();
-    let fnum = json!({"type": ["number", "null"]});
-    let fint = json!({"type": "integer", "minimum": 0});
-    for (name, f, desc) in fields(&r, 0, 0, 0.0) {
-        let v = match f {
-            Field::F(a) => json!({"type": "array", "items": fnum, "minItems": a.len(),
-                                  "maxItems": a.len(), "description": desc}),
-            Field::U(a) => json!({"type": "array", "items": fint, "minItems": a.len(),
-                                  "maxItems": a.len(), "description": desc}),
-            Field::F1(_) => json!({"type": ["number", "null"], "description": desc}),
-            Field::U1(_) => json!({"type": "integer", "minimum": 0, "description": desc}),
+    for f in StateRecord::FIELDS {
+        props.insert(
+            f.name.to_owned(),
+            field_schema(f.elem, f.scalar, f.len, f.description),
+        );
+        required.push(Value::from(f.name));
+    }
+    for (name, value, desc) in extra_fields(&StateRecord::default(), 0, 0, 0.0) {
+        let elem = match value {
+            Extra::U(_) => Elem::U64,
+            Extra::F(_) => Elem::F64,
         };
-        props.insert(name.to_owned(), v);
+        props.insert(name.to_owned(), field_schema(elem, true, 1, desc));
         required.push(Value::from(name));
     }
     let s = json!({
@@ -364,6 +290,21 @@ pub fn state_schema() -> String {
         "additionalProperties": false,
     });
     serde_json::to_string_pretty(&s).unwrap_or_default()
+}
+
+/// The schema of one field: a float (`number` or `null`) or an integer ≥ 0, or a fixed-length
+/// array of them.
+fn field_schema(elem: Elem, scalar: bool, len: usize, desc: &str) -> Value {
+    let item = match elem {
+        Elem::F64 => json!({"type": ["number", "null"]}),
+        Elem::U64 | Elem::U32 => json!({"type": "integer", "minimum": 0}),
+    };
+    if scalar {
+        let mut v = item;
+        v["description"] = Value::from(desc);
+        return v;
+    }
+    json!({"type": "array", "items": item, "minItems": len, "maxItems": len, "description": desc})
 }
 
 #[cfg(test)]
