@@ -41,12 +41,12 @@ const NOT_IN_TWIN: &[&str] = &[
 const SIM_WINGS: &[(&str, u8)] = &[
     ("error", 0),
     ("scenario", 1),
-    ("command", 1),
-    ("experiments", 2),
-    ("outputs", 3),
-    ("live", 3),
-    ("studies", 4),
-    ("cli", 5),
+    ("command", 2),
+    ("experiments", 3),
+    ("outputs", 4),
+    ("live", 4),
+    ("studies", 5),
+    ("cli", 6),
 ];
 
 fn floor(table: &[(&str, u8)], name: &str) -> Option<u8> {

@@ -1,5 +1,5 @@
 //! The cycle clock: a free-running hardware counter read over the bus, as the thesis timed its
-//! loop with the 8253 (8.38 µs resolution, SPEC §1 "Timing").
+//! loop with the 8253 (8.38 µs resolution, docs/reference/spec.md §1 "Timing").
 
 use hal_isreg::IoBus;
 use hal_isreg::pit::{PIT_CLOCK_HZ, PitDriver, PitMode, ticks_between};

@@ -83,7 +83,7 @@ pub struct ServoConfig {
     pub ptp_speed_deg_s: [f64; MOTORS],
     /// A point-to-point move is done when every motor is within this many counts of its target.
     pub ptp_done_tolerance_counts: u32,
-    /// LM628 sample period, s (HARDWARE.md §5.1: default 1/640 s). Scales the 16.16 words.
+    /// LM628 sample period, s (docs/reference/hardware.md §5.1: default 1/640 s). Scales the 16.16 words.
     pub lm628_sample_period_s: f64,
 }
 
@@ -218,9 +218,9 @@ pub struct SupervisorLimits {
     pub workspace_min_mm: [f64; 3],
     /// Workspace box, upper corner, mm.
     pub workspace_max_mm: [f64; 3],
-    /// Largest commanded motor speed, motor deg/s (default 18 000 = 50 rev/s, HARDWARE.md §3).
+    /// Largest commanded motor speed, motor deg/s (default 18 000 = 50 rev/s, docs/reference/hardware.md §3).
     pub max_motor_speed_deg_s: [f64; MOTORS],
-    /// Largest commanded tool speed, mm/s (default 1000, HARDWARE.md §3).
+    /// Largest commanded tool speed, mm/s (default 1000, docs/reference/hardware.md §3).
     pub max_tcp_speed_mm_s: f64,
     /// Protective stop when any tared force component exceeds this, N (default 150).
     pub force_limit_n: f64,

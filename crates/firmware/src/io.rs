@@ -1,4 +1,4 @@
-//! The I/O boards as the program drives them (HARDWARE.md §2–§5): the five LM628 drivers of the
+//! The I/O boards as the program drives them (docs/reference/hardware.md §2–§5): the five LM628 drivers of the
 //! ISREG-2 boards, the Burr-Brown A/D and DIO, the servo-power enable line, and the LM628
 //! commands every stage shares — gains (LFIL + UDF), start (STT, or one broadcast STT), stop
 //! (LTRJ stop bit + STT) and hold.

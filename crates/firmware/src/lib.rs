@@ -8,7 +8,7 @@
 //!
 //! The program that ran on the 486: start-up of the I/O boards, the modes (idle, joint and
 //! Cartesian point-to-point, Cartesian path, 1-DOF and 3-axis adaptive force control, the PID
-//! baseline), **one control cycle** exactly as ARCHITECTURE.md's data flow, and the safety
+//! baseline), **one control cycle** exactly as docs/architecture.md's data flow, and the safety
 //! supervisor. It composes [`kinematics`], [`mrac`] and the [`hal_isreg`] drivers and sees the
 //! world only through the bytes it reads and writes on an [`hal_isreg::IoBus`] — the emulated
 //! XT bus of `hal-isreg` or a real one. `no_std`, no allocation, no panic on input.
@@ -26,18 +26,18 @@
 //! ## Where things are: one file per stage of the cycle and per mode
 //! | file | what | thesis |
 //! |---|---|---|
-//! | `cycle.rs` | the sequence of one cycle (read it first) | ARCHITECTURE.md "One control cycle" |
-//! | `boundary.rs` | pending commands and online changes, applied at the cycle boundary | — |
+//! | `cycle/` | the sequence of one cycle (read it first) | docs/architecture.md "One control cycle" |
+//! | `boundary/` | pending commands and online changes, applied at the cycle boundary | — |
 //! | `sense.rs` | JR3 → tare, sign, tool gravity → sanity → Butterworth: a force sample | (5.1), (5.2) |
 //! | `modes/ptp.rs` | joint / Cartesian point-to-point | (2.33)–(2.62) |
 //! | `modes/cartesian_path.rs` | line and circle by velocity control | (2.69) |
 //! | `modes/force_1dof.rs` | §5.1, 1-DOF along z (one `mrac::AxisController`) | (3.1), (3.8), (3.10), (3.38), (4.1) |
 //! | `modes/force_3axis.rs` | §5.2, 3 axes (`mrac::CartesianForceController`), path, contact loss | (3.1), (3.8), (3.38), Figs. 5.5–5.9 |
 //! | `modes/pid_force.rs` | the PID baseline (`mrac::PidForceController`) | Fig. 5.10 |
-//! | `output.rs` | setpoint → `du` → LU velocity resolution → words → LTRJ/STT; §5.1 position output | (2.69)–(2.76), (4.1)–(4.2) |
-//! | `readback.rs` | RDRP → joints → FK; status bytes, loss of track, limits | (2.5)–(2.19), (2.28), (2.30) |
-//! | `supervisor.rs` | the one place a fault becomes its reaction | — |
-//! | `publish.rs` | the [`StateRecord`] from the stages' values | — |
+//! | `output/` | setpoint → `du` → LU velocity resolution → words → LTRJ/STT; §5.1 position output | (2.69)–(2.76), (4.1)–(4.2) |
+//! | `readback/` | RDRP → joints → FK; status bytes, loss of track, limits | (2.5)–(2.19), (2.28), (2.30) |
+//! | `supervisor/` | the one place a fault becomes its reaction | — |
+//! | `publish/` | the [`StateRecord`] from the stages' values | — |
 //! | `startup.rs`, `accept.rs`, `io.rs` | start-up and taring; command validation; the boards (stops, gains, servo power) | — |
 //!
 //! ## Conventions

@@ -1,4 +1,4 @@
-//! The per-cycle state record (ARCHITECTURE.md "Processes and data"): `#[repr(C)]`, `Copy`,
+//! The per-cycle state record (docs/architecture.md "Processes and data"): `#[repr(C)]`, `Copy`,
 //! fixed-size numeric fields only, so it can be published zero-copy.
 
 /// Operating mode, integer-coded in [`StateRecord::mode`].

@@ -1,4 +1,4 @@
-//! Start-up of the I/O boards (HARDWARE.md §2–§5) and the taring: exactly the bytes a real
+//! Start-up of the I/O boards (docs/reference/hardware.md §2–§5) and the taring: exactly the bytes a real
 //! program sends through the drivers.
 
 use hal_isreg::IoBus;

@@ -86,7 +86,7 @@ fn startup_sends_exactly_the_documented_bytes() {
     let mut bus = Fake::default();
     let mut fw = Firmware::new(FirmwareConfig::thesis_5_2()).unwrap();
     fw.startup(&mut bus).unwrap();
-    // (command byte?, value) for channel 0; derived by hand from HARDWARE.md §1.2:
+    // (command byte?, value) for channel 0; derived by hand from docs/reference/hardware.md §1.2:
     let c = |v| (true, v);
     let d = |v| (false, v);
     let expected = vec![

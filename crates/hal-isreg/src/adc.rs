@@ -1,7 +1,7 @@
 //! Burr-Brown A/D card (8 channels, 12-bit two's complement, ±10 V) and the JR3 scaling.
 //!
 //! The register map of the real card (a Burr-Brown / Intelligent Instrumentation PCI-20000
-//! family carrier, HARDWARE.md §4) is not known; this crate uses an invented, documented map of
+//! family carrier, docs/reference/hardware.md §4) is not known; this crate uses an invented, documented map of
 //! [`ADC_PORTS`] ports at a configurable base (default [`DEFAULT_ADC_BASE`]):
 //!
 //! | offset | write | read |
@@ -12,10 +12,10 @@
 //! | 3 | — | reads 0x00 (reserved) |
 //!
 //! Conversion: the input is sampled at the start (track-and-hold), the result is ready after the
-//! conversion time (default 20 µs, UNVERIFIED; HARDWARE.md §4 suggests 30–100 kS/s aggregate).
+//! conversion time (default 20 µs, UNVERIFIED; docs/reference/hardware.md §4 suggests 30–100 kS/s aggregate).
 //! `code = clamp(round(v / LSB), −2048, 2047)`, LSB = 20 V / 4096 = 4.8828 mV.
 //!
-//! JR3 scaling (thesis §5, HARDWARE.md §4): Fz 22 N/V, Fx/Fy 11 N/V, Mz 1 N·m/V.
+//! JR3 scaling (thesis §5, docs/reference/hardware.md §4): Fz 22 N/V, Fx/Fy 11 N/V, Mz 1 N·m/V.
 //!
 //! ```
 //! # #[cfg(feature = "emulator")] {

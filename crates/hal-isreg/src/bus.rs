@@ -17,7 +17,7 @@ pub trait IoBus {
     fn write_u8(&mut self, port: u16, value: u8);
 
     /// Writes a 16-bit word to one port as two bytes, **high byte first** (the LM628 data-port
-    /// order, HARDWARE.md §1.1).
+    /// order, docs/reference/hardware.md §1.1).
     fn write_word_msb_first(&mut self, port: u16, value: u16) {
         self.write_u8(port, (value >> 8) as u8);
         self.write_u8(port, value as u8);

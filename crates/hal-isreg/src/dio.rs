@@ -1,9 +1,9 @@
-//! The Burr-Brown card's 32 digital I/O lines (HARDWARE.md §4: "8 A/D channels, 32 digital
+//! The Burr-Brown card's 32 digital I/O lines (docs/reference/hardware.md §4: "8 A/D channels, 32 digital
 //! I/O"), used here as **inputs** carrying the five resolver modules' loss-of-track / servo-off
 //! signals to the firmware.
 //!
 //! **Wiring choice (UNVERIFIED).** The thesis says the protective circuit of each converter
-//! module switches the servo amplifier off when the AD2S90 loses track (SPEC §1) but not how the
+//! module switches the servo amplifier off when the AD2S90 loses track (docs/reference/spec.md §1) but not how the
 //! PC learnt about it. This crate assumes the comparator outputs were also wired to the card's
 //! digital inputs, motor `i` on line `i` (active high), so the program could see which module
 //! tripped. The register map of the real card is unknown; the invented map is four read-only
@@ -22,7 +22,7 @@
 //! ([`DEFAULT_SERVO_ENABLE_LINE`] = line 8, port `base + 1` bit 0, so it never reads back on the
 //! loss-of-track inputs 0–4) drives the servo amplifiers' enable relay: high = power stages
 //! may be energised. The thesis describes only the external comparator that cuts servo power
-//! on loss of track (HARDWARE.md §2, LOS/DOS row); a PC-driven enable in series with it is the
+//! on loss of track (docs/reference/hardware.md §2, LOS/DOS row); a PC-driven enable in series with it is the
 //! path that stops a motor whose LM628 no longer takes commands. [`DioDriver::set_output_line`]
 //! changes one line with **one** port write (the port that holds it), keeping the other
 //! seven lines of that port from the caller's shadow of the latch (the latch is write-only on

@@ -1,7 +1,7 @@
 //! The ISREG-2 motion board (IJS, 1993): two LM628 channels with 12-bit DACs on the 8-bit XT bus.
 //!
 //! **The real I/O addresses, the chip-select decoding and the DAC span are unknown**
-//! (HARDWARE.md §1.7: the board documentation could not be obtained). This crate assumes
+//! (docs/reference/hardware.md §1.7: the board documentation could not be obtained). This crate assumes
 //! 4 consecutive ports per board — chip 0 command, chip 0 data, chip 1 command, chip 1 data —
 //! and three boards at the invented, configurable bases [`DEFAULT_BOARD_BASES`]. Channel `n`
 //! (0…5) is chip `n % 2` of board `n / 2`; the robot uses channels 0…4.
@@ -16,7 +16,7 @@ pub const BOARDS: usize = 3;
 pub const CHANNELS: usize = 2 * BOARDS;
 /// Default (invented) board base addresses; switch-selectable on the real board.
 pub const DEFAULT_BOARD_BASES: [u16; BOARDS] = [0x300, 0x304, 0x308];
-/// Default DAC span: ±10 V (UNVERIFIED, HARDWARE.md §1.7).
+/// Default DAC span: ±10 V (UNVERIFIED, docs/reference/hardware.md §1.7).
 pub const DEFAULT_DAC_SPAN_V: f64 = 10.0;
 
 /// Ports of `chip` (0 or 1) on a board at `board_base`; `None` for another chip number.

@@ -15,7 +15,7 @@
 //! | 8253 PIT | [`pit::PitDriver`] | [`pit::Pit8253`] |
 //! | unit conversions | [`units`] (4096 counts/rev, 16.16 per sample) | — |
 //!
-//! Facts and their sources are in `shared/HARDWARE.md` §1, §4, §5; every UNVERIFIED datasheet
+//! Facts and their sources are in `docs/reference/hardware.md` §1, §4, §5; every UNVERIFIED datasheet
 //! point is a parameter with a documented default (see `docs/errata/hardware.md`). The real
 //! ISREG-2 and A/D port addresses are unknown: the defaults here are invented and configurable.
 //!

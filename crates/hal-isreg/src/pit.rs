@@ -1,5 +1,5 @@
 //! Intel 8253 programmable interval timer: the free-running 1.19318 MHz counter the thesis read
-//! for loop timing (thesis, chapter 5 introduction: "PIT 8253 ... 1.19318 MHz"; SPEC §1 "Timing").
+//! for loop timing (thesis, chapter 5 introduction: "PIT 8253 ... 1.19318 MHz"; docs/reference/spec.md §1 "Timing").
 //!
 //! Ports (the standard PC map, base 0x40): counters 0–2 at base+0…2, control word at base+3.
 //! Reading a counter consistently uses the **counter-latch command** (control word with RW = 00)

@@ -1,11 +1,11 @@
 //! Conversions between physical motor units and LM628 words.
 //!
 //! * Position: **4096 counts per motor revolution** (1024-line encoder emulation × 4,
-//!   HARDWARE.md §2, §3), i.e. 4096/360 = 11.378 counts per motor degree.
+//!   docs/reference/hardware.md §2, §3), i.e. 4096/360 = 11.378 counts per motor degree.
 //! * Velocity: 16.16 fixed point, counts per sample: `word = v[deg/s] · 4096/360 · T_s · 2^16`.
 //! * Acceleration: 16.16, counts per sample²: `word = a[deg/s²] · 4096/360 · T_s² · 2^16`.
 //!
-//! Every conversion checks finiteness and the LM628 data ranges (HARDWARE.md §1.4) and returns a
+//! Every conversion checks finiteness and the LM628 data ranges (docs/reference/hardware.md §1.4) and returns a
 //! typed [`UnitError`] instead of saturating silently.
 
 use core::fmt;
@@ -105,7 +105,7 @@ pub struct SamplePeriod {
 }
 
 impl SamplePeriod {
-    /// The project default, 1/640 s (SPEC "values"; HARDWARE.md §5.1).
+    /// The project default, 1/640 s (SPEC "values"; docs/reference/hardware.md §5.1).
     pub const DEFAULT: Self = Self { s: 1.0 / 640.0 };
 
     /// Validates a period in seconds.
@@ -127,7 +127,7 @@ impl SamplePeriod {
         Ok(Self { s })
     }
 
-    /// The period from the chip clock, T_s = 2048/f_clk (HARDWARE.md §1.4).
+    /// The period from the chip clock, T_s = 2048/f_clk (docs/reference/hardware.md §1.4).
     ///
     /// # Errors
     /// As [`SamplePeriod::from_s`].

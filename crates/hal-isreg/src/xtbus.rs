@@ -111,7 +111,7 @@ pub struct XtBusConfig {
     /// [`crate::dio`]).
     pub dio_base: Option<u16>,
     /// Optional write-only port whose command byte reaches the command port of **every** fitted
-    /// LM628 at once (the "shared CS" of HARDWARE.md §1.2, STT row). Whether ISREG-2 decoded such
+    /// LM628 at once (the "shared CS" of docs/reference/hardware.md §1.2, STT row). Whether ISREG-2 decoded such
     /// a port is unknown (§1.7), so the default is `None`.
     pub broadcast_command_port: Option<u16>,
     /// Configuration of every LM628.

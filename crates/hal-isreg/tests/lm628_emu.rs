@@ -1,5 +1,5 @@
 //! LM628 emulator + driver: every command's effect, the status/signals values of the public
-//! driver sequences (HARDWARE.md C1–C3), PID formula, trajectory generator, stops, flags.
+//! driver sequences (docs/reference/hardware.md C1–C3), PID formula, trajectory generator, stops, flags.
 
 mod common;
 
@@ -290,7 +290,7 @@ fn command_byte_counts_and_log() {
     }
 }
 
-/// Independent reference of the PID law of HARDWARE.md §1.5 (saturating variant).
+/// Independent reference of the PID law of docs/reference/hardware.md §1.5 (saturating variant).
 struct RefPid {
     f: FilterParams,
     integ: i64,
@@ -1107,7 +1107,7 @@ fn stt_synchronises_channels() {
     assert_eq!(v, vec![1000, -3000, 500], "all started in the same sample");
 }
 
-/// The sequences of the public LM629 drivers (HARDWARE.md C1–C3) and their status values.
+/// The sequences of the public LM629 drivers (docs/reference/hardware.md C1–C3) and their status values.
 #[test]
 fn public_driver_sequences() {
     let (mut bus, drv) = bus_and_driver(0);
@@ -1207,7 +1207,7 @@ fn hardware_reset_pin() {
 }
 
 /// A 1024-line encoder (4096 counts/rev) with one index per revolution: successive captures
-/// differ by an integer multiple of 4 × lines (HARDWARE.md §1.4).
+/// differ by an integer multiple of 4 × lines (docs/reference/hardware.md §1.4).
 #[test]
 fn index_captures_are_one_revolution_apart() {
     let (mut bus, drv) = bus_and_driver(0);

@@ -357,7 +357,7 @@ pub struct JointLimits {
 }
 
 impl JointLimits {
-    /// HARDWARE.md §3 placeholders (UNVERIFIED): J1 ±170°, J2 ±40°, J3 −25°/+40°, J4 ±90°,
+    /// docs/reference/hardware.md §3 placeholders (UNVERIFIED): J1 ±170°, J2 ±40°, J3 −25°/+40°, J4 ±90°,
     /// J5 ±180°.
     pub const PLACEHOLDER: Self = Self {
         min_rad: [

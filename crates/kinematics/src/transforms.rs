@@ -228,7 +228,7 @@ impl Irb6 {
     }
 
     /// Checks `q_rad` against the joint ranges and the linkage dead points (the placeholder
-    /// ranges of HARDWARE.md allow `q2 + q3 < −50.54°`, where joint 3's linkage folds over).
+    /// ranges of docs/reference/hardware.md allow `q2 + q3 < −50.54°`, where joint 3's linkage folds over).
     pub fn check_joint_limits(&self, q_rad: &[f64; 5]) -> Result<(), KinematicsError> {
         check_finite("q_rad", q_rad)?;
         let l = &self.p.limits;

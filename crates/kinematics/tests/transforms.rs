@@ -341,7 +341,7 @@ fn out_of_domain_inputs_are_typed_errors() {
 
 #[test]
 fn placeholder_ranges_contain_a_linkage_dead_point_and_limits_catch_it() {
-    // New finding: J2 −40° with J3 −25° is inside the HARDWARE.md placeholder box, but puts
+    // New finding: J2 −40° with J3 −25° is inside the docs/reference/hardware.md placeholder box, but puts
     // joint 3's linkage past its dead point (q2 + q3 = −65° < −ψ30 = −50.54°).
     let r = Irb6::DEFAULT;
     let q = [0.0, -40.0 * RAD, -25.0 * RAD, 0.0, 0.0];

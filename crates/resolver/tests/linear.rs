@@ -146,7 +146,7 @@ fn small_steps_settle_within_7_ms() {
 
 #[test]
 fn step_overshoot_is_that_of_2_4() {
-    // Rev D: ≈ 22 % overshoot (HARDWARE.md §2, computed from (2.4)).
+    // Rev D: ≈ 22 % overshoot (docs/reference/hardware.md §2, computed from (2.4)).
     let ys = step_response(Ad2s90Params::ideal(), 10.0, 5e-6, 0.01);
     let (_, peak) = first_peak(&ys, 5e-6);
     let os = peak / 10.0 - 1.0;

@@ -1,4 +1,4 @@
-//! One control cycle, as a pipeline of stages (ARCHITECTURE.md "One control cycle"):
+//! One control cycle, as a pipeline of stages (docs/architecture.md "One control cycle"):
 //!
 //! | # | stage | file |
 //! |---|---|---|
@@ -27,7 +27,7 @@ pub(crate) mod values;
 use self::values::CycleValues;
 
 impl<K: CycleClock> Firmware<K> {
-    /// One control cycle, exactly ARCHITECTURE.md's data flow:
+    /// One control cycle, exactly docs/architecture.md's data flow:
     /// 1. latch the 8253; apply pending commands at the cycle boundary;
     /// 2. read the JR3 through the A/D driver → tare, sign, tool gravity compensation
     ///    (sensor sanity: saturation, non-finite, stuck; force limit);

@@ -1,4 +1,4 @@
-//! Cycle stages 4–5 (ARCHITECTURE.md), the output: a mode's [`Setpoint`] → the LM628 commands.
+//! Cycle stages 4–5 (docs/architecture.md), the output: a mode's [`Setpoint`] → the LM628 commands.
 //!
 //! - Velocity modes (path, 3-axis, PID): `du = ΔXC/Δt + kx (XC₋₂ − X)` plus the orientation
 //!   hold → `dq = (JᵀJ)⁻¹Jᵀ du` by LU ((2.69)–(2.71), `kinematics::Irb6::resolve_velocity`) →

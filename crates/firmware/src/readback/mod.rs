@@ -1,4 +1,4 @@
-//! Cycle stage 6 (ARCHITECTURE.md), the read-back: RDRP → motor angles → joint angles
+//! Cycle stage 6 (docs/architecture.md), the read-back: RDRP → motor angles → joint angles
 //! ((2.5)–(2.19)) → forward kinematics (2.28) for the next cycle; the LM628 status bytes
 //! (position error, command error, motor off), the resolver modules' loss-of-track lines (DIO),
 //! joint limits and workspace.

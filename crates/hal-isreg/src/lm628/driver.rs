@@ -2,7 +2,7 @@
 //!
 //! The driver holds only the chip's two port addresses and a retry budget; every method borrows
 //! the bus, so several channels share one bus. Each word transfer waits for the busy bit first
-//! (HARDWARE.md §1.1); the wait is bounded by [`Lm628Driver::retry_budget`] status polls and
+//! (docs/reference/hardware.md §1.1); the wait is bounded by [`Lm628Driver::retry_budget`] status polls and
 //! fails with [`DriverError::BusyTimeout`] — it never hangs.
 
 use core::fmt;
@@ -338,7 +338,7 @@ impl Lm628Driver {
     }
 
     /// RESET, then waits for status 0x84/0xC4, then `RSTI 0` and checks for 0x80/0xC0
-    /// (the sequence of public LM629 drivers, HARDWARE.md §1.1, C3).
+    /// (the sequence of public LM629 drivers, docs/reference/hardware.md §1.1, C3).
     ///
     /// # Errors
     /// [`DriverError::BusyTimeout`], [`DriverError::ResetTimeout`],

@@ -1,7 +1,7 @@
 //! National Semiconductor LM628 precision motion controller: register map, command set,
 //! host driver and (feature `emulator`) a sample-accurate chip emulator.
 //!
-//! Every fact here comes from `shared/HARDWARE.md` §1; points marked **UNVERIFIED** there are
+//! Every fact here comes from `docs/reference/hardware.md` §1; points marked **UNVERIFIED** there are
 //! parameters or documented choices (see `docs/errata/hardware.md`).
 
 pub mod driver;
@@ -10,7 +10,7 @@ pub mod emu;
 #[cfg(feature = "emulator")]
 mod profile;
 
-/// LM628 opcodes (HARDWARE.md §1.2). There are no others.
+/// LM628 opcodes (docs/reference/hardware.md §1.2). There are no others.
 pub mod opcode {
     /// Reset the chip (0 data bytes).
     pub const RESET: u8 = 0x00;
@@ -58,7 +58,7 @@ pub mod opcode {
     pub const SBPR: u8 = 0x21;
 }
 
-/// Status byte bits (HARDWARE.md §1.3).
+/// Status byte bits (docs/reference/hardware.md §1.3).
 pub mod status {
     /// Busy handshake bit.
     pub const BUSY: u8 = 1 << 0;
@@ -78,13 +78,13 @@ pub mod status {
     pub const MOTOR_OFF: u8 = 1 << 7;
     /// The six interrupt flags (bits 1–6).
     pub const INTERRUPT_FLAGS: u8 = 0x7E;
-    /// Status after a completed reset (HARDWARE.md §1.1; 0xC4 is also accepted from real chips).
+    /// Status after a completed reset (docs/reference/hardware.md §1.1; 0xC4 is also accepted from real chips).
     pub const AFTER_RESET: u8 = 0x84;
     /// Status after `RSTI 0x0000` following a reset (0xC0 also accepted).
     pub const AFTER_RESET_RSTI: u8 = 0x80;
 }
 
-/// Signals register bits (RDSIGS, HARDWARE.md §1.3).
+/// Signals register bits (RDSIGS, docs/reference/hardware.md §1.3).
 pub mod signals {
     /// Acquire next index (set by SIP, cleared at the index).
     pub const ACQUIRE_INDEX: u16 = 1 << 0;
@@ -106,7 +106,7 @@ pub mod signals {
     pub const HOST_INTERRUPT: u16 = 1 << 15;
 }
 
-/// Filter control word bits (LFIL first word, HARDWARE.md §1.5).
+/// Filter control word bits (LFIL first word, docs/reference/hardware.md §1.5).
 pub mod filter_ctl {
     /// Load kp.
     pub const LOAD_KP: u16 = 1 << 3;
@@ -120,7 +120,7 @@ pub mod filter_ctl {
     pub const DS_SHIFT: u16 = 8;
 }
 
-/// Trajectory control word bits (LTRJ first word, HARDWARE.md §1.6).
+/// Trajectory control word bits (LTRJ first word, docs/reference/hardware.md §1.6).
 pub mod traj_ctl {
     /// Forward direction (velocity mode only).
     pub const FORWARD: u16 = 1 << 12;
@@ -148,7 +148,7 @@ pub mod traj_ctl {
     pub const STOP_BITS: u16 = STOP_SMOOTH | STOP_ABRUPT | MOTOR_OFF;
 }
 
-/// Interrupt source bits for MSKI / RSTI (low byte bits 1–6, HARDWARE.md §1.2).
+/// Interrupt source bits for MSKI / RSTI (low byte bits 1–6, docs/reference/hardware.md §1.2).
 pub mod irq {
     /// Command error.
     pub const COMMAND_ERROR: u16 = 1 << 1;

@@ -1,4 +1,4 @@
-//! The LM628 trajectory generator in 16.16 fixed point (HARDWARE.md §1.4, §1.6).
+//! The LM628 trajectory generator in 16.16 fixed point (docs/reference/hardware.md §1.4, §1.6).
 //!
 //! Positions are held as 32.16 fixed point (48 bits, wrapping like the 32-bit counter),
 //! velocities and accelerations as 16.16 counts/sample and counts/sample².

@@ -1,4 +1,4 @@
-//! The host interface (HARDWARE.md §1.1): the command port (command byte / status byte), the
+//! The host interface (docs/reference/hardware.md §1.1): the command port (command byte / status byte), the
 //! data port (16-bit words, high byte first), the busy handshake, and the execution of every
 //! command once its words are in.
 

@@ -1,7 +1,7 @@
 //! Sample-accurate emulator of one LM628 (feature `emulator`, no_std, no allocation).
 //!
 //! # Model
-//! * **Host interface** (HARDWARE.md §1.1): command port (write = command byte, read = status
+//! * **Host interface** (docs/reference/hardware.md §1.1): command port (write = command byte, read = status
 //!   byte) and data port (16-bit words, high byte first). After a command byte and after the
 //!   second byte of every data word the chip is busy for [`Lm628Config::busy_ns`] of *bus time*;
 //!   a write while busy is ignored, a read while busy returns the stale port latch. Reading the
@@ -43,7 +43,7 @@
 //! * Busy lasts 20 µs (datasheet: "normally 15–25 µs"), RESET 1.5 ms (the "< 1.5 ms" bound);
 //!   during a reset the status reads 0x00 and every write is ignored.
 //! * After RESET all interrupt masks are 0 (HI never asserted), the breakpoint is disarmed
-//!   (HARDWARE.md §5.5); the status reads 0x84 (not 0xC4).
+//!   (docs/reference/hardware.md §5.5); the status reads 0x84 (not 0xC4).
 //! * The excessive-error threshold after RESET is 0x7FFF ([`Lm628Config::reset_error_threshold`]);
 //!   the check compares the *unsaturated* 32-bit error.
 //! * Products and the sum of the PID law saturate to 16 bits (`Arithmetic::Saturating`, default)
@@ -75,18 +75,18 @@ use super::{
 use crate::bus::PortDevice;
 use crate::log::Ring;
 
-/// Default busy time after a command byte or data word, ns (HARDWARE.md §1.1: 15–25 µs typical).
+/// Default busy time after a command byte or data word, ns (docs/reference/hardware.md §1.1: 15–25 µs typical).
 pub const DEFAULT_BUSY_NS: u32 = 20_000;
-/// Default reset duration, ns (HARDWARE.md §1.1: "< 1.5 ms").
+/// Default reset duration, ns (docs/reference/hardware.md §1.1: "< 1.5 ms").
 pub const DEFAULT_RESET_NS: u32 = 1_500_000;
-/// Default LM628 sample period, ns: 1/640 s (SPEC "values"; see HARDWARE.md §5.1).
+/// Default LM628 sample period, ns: 1/640 s (SPEC "values"; see docs/reference/hardware.md §5.1).
 pub const DEFAULT_SAMPLE_PERIOD_NS: u32 = 1_562_500;
 /// Capacity of the command log.
 pub const LOG_CAPACITY: usize = 64;
 /// Capacity of the violation log (strict mode).
 pub const VIOLATION_CAPACITY: usize = 32;
 
-/// Arithmetic of the 16-bit PID products and sum (HARDWARE.md §1.5, UNVERIFIED).
+/// Arithmetic of the 16-bit PID products and sum (docs/reference/hardware.md §1.5, UNVERIFIED).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Arithmetic {
     /// Saturate each product and the sum to the 16-bit range (default).
@@ -95,7 +95,7 @@ pub enum Arithmetic {
     Wrapping,
 }
 
-/// Width at which the position counter wraps (HARDWARE.md §1.3 bit 4, UNVERIFIED).
+/// Width at which the position counter wraps (docs/reference/hardware.md §1.3 bit 4, UNVERIFIED).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CounterWrap {
     /// Wraps from 0x7FFFFFFF to 0x80000000 (a plain 32-bit counter, default).
@@ -165,7 +165,7 @@ impl Default for Lm628Config {
 }
 
 impl Lm628Config {
-    /// Sample period from the chip clock: T_s = 2048 / f_clk (HARDWARE.md §1.4), in ns.
+    /// Sample period from the chip clock: T_s = 2048 / f_clk (docs/reference/hardware.md §1.4), in ns.
     /// Returns `None` for a clock outside 1 kHz … 100 MHz.
     #[must_use]
     pub fn sample_period_ns_from_clock_hz(f_clk_hz: u32) -> Option<u32> {
@@ -464,7 +464,7 @@ impl Lm628Emu {
         self.accel_loaded_sig = false;
         self.on_target = false;
         self.motor_off = true;
-        // 0x84: motor off + trajectory complete (HARDWARE.md §1.1, §5.6)
+        // 0x84: motor off + trajectory complete (docs/reference/hardware.md §1.1, §5.6)
         self.flags = status::TRAJECTORY_COMPLETE;
         self.output = self.zero_code();
     }

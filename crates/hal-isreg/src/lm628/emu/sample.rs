@@ -1,5 +1,5 @@
 //! The chip's sample clock: encoder input between samples, and per sample the pending
-//! UDF/STT, the trajectory generator, the PID filter (HARDWARE.md §1.5) with the DAC code, and
+//! UDF/STT, the trajectory generator, the PID filter (docs/reference/hardware.md §1.5) with the DAC code, and
 //! the excessive-error and breakpoint checks.
 
 use super::*;
@@ -36,7 +36,7 @@ impl Lm628Emu {
     /// Presents the encoder inputs A, B and IN (index) at bus time `now_ns`. Each change of A or B
     /// is one count (4× decoding; +1 when A leads B, i.e. 00→10→11→01). A transition that changes
     /// both A and B is illegal: no count, the encoder-error counter increments. The index is
-    /// recognised on the rising edge of (IN and A low and B low) (HARDWARE.md §1.4).
+    /// recognised on the rising edge of (IN and A low and B low) (docs/reference/hardware.md §1.4).
     pub fn encoder_input(&mut self, a: bool, b: bool, index: bool, now_ns: u64) {
         // gray-code phase: 00→0, 10→1, 11→2, 01→3
         let phase = |a: bool, b: bool| -> u8 {

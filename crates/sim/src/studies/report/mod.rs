@@ -4,7 +4,7 @@
 //! in). A test regenerates the Markdown and fails if the committed file differs, so the report
 //! cannot go stale.
 //!
-//! The statements are those of SPEC §4–§5 / the thesis text (Slovenian, paraphrased); where a
+//! The statements are those of docs/reference/spec.md §4–§5 / the thesis text (Slovenian, paraphrased); where a
 //! verdict is not "reproduced", [`Figure::why_not`] explains it with the errata evidence.
 //!
 //! | file | what |
