@@ -50,8 +50,10 @@ def test_the_ctypes_mirror_is_the_rust_field_table():
     want = [(name, kinds[elem], n) for name, elem, n, _ in sim.live_state_fields()]
     got = []
     for name, ty in live_plot.Irb6StateRecordV1._fields_:
-        n = getattr(ty, "_length_", 1)
-        got.append((name, getattr(ty, "_type_", ty), n))
+        if hasattr(ty, "_length_"):  # an array: its element type and length
+            got.append((name, ty._type_, ty._length_))
+        else:
+            got.append((name, ty, 1))
     assert got == want
     size = sum(ctypes.sizeof(k) * n for _, k, n in want)
     assert ctypes.sizeof(live_plot.Irb6StateRecordV1) == size
