@@ -4,9 +4,9 @@
     python examples/python/live_plot.py irb6/demo            # a matplotlib window
     python examples/python/live_plot.py irb6/demo --headless --count 500 --out live.png
 
-The payload is `Irb6StateRecordV1` (crates/sim/src/live.rs, crates/sim/README.md): a
+The payload is `Irb6StateRecordV1` (crates/sim/src/live/state.rs, crates/sim/README.md): a
 `#[repr(C)]` struct mirrored field by field by the `ctypes.Structure` below, with the same
-type name. The QoS must be the one the run created the service with (safe overflow, subscriber
+type name (`tests/python/test_live.py` checks the mirror against `irb6.sim.live_state_fields()`). The QoS must be the one the run created the service with (safe overflow, subscriber
 buffer 512, history 0, 8 subscribers, 1 publisher): iceoryx2 refuses a mismatch.
 """
 
@@ -19,7 +19,7 @@ import iceoryx2 as iox2
 
 F64, U64, U32 = ctypes.c_double, ctypes.c_uint64, ctypes.c_uint32
 
-# the service's QoS (crates/sim/src/live.rs)
+# the service's QoS (crates/sim/src/live/state.rs)
 SUBSCRIBER_MAX_BUFFER = 512
 MAX_SUBSCRIBERS = 8
 

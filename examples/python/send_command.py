@@ -5,7 +5,7 @@
     python examples/python/send_command.py irb6/demo stop abrupt
 
 The request/response types mirror `Irb6CommandV1` / `Irb6CommandReplyV1` of
-crates/sim/src/remote.rs (layout in crates/sim/README.md); the service is `SERVICE/cmd`
+crates/sim/src/command/protocol.rs (layout in crates/sim/README.md); the service is `SERVICE/cmd`
 (request-response) with the run's QoS. Exit code 0 accepted, 3 rejected, 1 no reply.
 """
 

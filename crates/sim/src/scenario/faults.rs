@@ -615,7 +615,7 @@ fn parse_fault(loc: Loc<'_>, r: &RawFault, duration_s: f64) -> Result<FaultSpec,
             "kind",
             format!("\"{kind}\""),
             "name",
-            "unknown fault kind (see `sim faults --list` / crates/sim/src/faults.rs)",
+            "unknown fault kind (see `sim faults --list` / crates/sim/src/scenario/faults.rs)",
         ));
     };
     let p = Params { raw: r, loc };
