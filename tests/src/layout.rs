@@ -418,6 +418,41 @@ pub fn circles(g: &Graph) -> Vec<Vec<String>> {
     t.out
 }
 
+/// The floors of `g`: the number of nodes on its longest import chain, the nodes of a circle
+/// counted as one (a graph without arrows has one floor per node, i.e. 1).
+#[must_use]
+pub fn floors(g: &Graph) -> usize {
+    let mut rep: BTreeMap<&str, String> = BTreeMap::new();
+    for c in circles(g) {
+        for n in &c {
+            if let Some((k, _)) = g.get_key_value(n) {
+                rep.insert(k.as_str(), c[0].clone());
+            }
+        }
+    }
+    let of = |n: &str| rep.get(n).cloned().unwrap_or_else(|| n.to_owned());
+    let mut dag = Graph::new();
+    for (a, bs) in g {
+        let e = dag.entry(of(a)).or_default();
+        e.extend(bs.iter().map(|b| of(b)).filter(|b| *b != of(a)));
+    }
+    fn height(dag: &Graph, n: &str, memo: &mut BTreeMap<String, usize>) -> usize {
+        if let Some(&h) = memo.get(n) {
+            return h;
+        }
+        let below = dag.get(n).map_or(0, |bs| {
+            bs.iter().map(|b| height(dag, b, memo)).max().unwrap_or(0)
+        });
+        memo.insert(n.to_owned(), below + 1);
+        below + 1
+    }
+    let mut memo = BTreeMap::new();
+    dag.keys()
+        .map(|n| height(&dag, n, &mut memo))
+        .max()
+        .unwrap_or(0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -453,6 +488,27 @@ mod tests {
         assert!(without_test_modules("#[cfg(test)]\nfn t() {}").contains("fn t()"));
         let file_module = "#[cfg(test)]\nmod tests;\nfn f() { crate::d::h(); }";
         assert!(without_test_modules(file_module).contains("crate::d::h"));
+    }
+
+    fn graph(edges: &[(&str, &[&str])]) -> Graph {
+        edges
+            .iter()
+            .map(|(a, bs)| {
+                (
+                    (*a).to_owned(),
+                    bs.iter().map(|b| (*b).to_owned()).collect(),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn floors_count_the_longest_chain_and_a_circle_as_one() {
+        let g = graph(&[("a", &["b"]), ("b", &["c"]), ("c", &[]), ("d", &[])]);
+        assert_eq!(floors(&g), 3);
+        let g = graph(&[("a", &["b"]), ("b", &["a", "c"]), ("c", &[])]);
+        assert_eq!(floors(&g), 2);
+        assert_eq!(floors(&Graph::new()), 0);
     }
 
     #[test]
