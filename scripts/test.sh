@@ -49,8 +49,11 @@ step "Rust doc tests"
 cargo test --workspace --locked --doc
 
 if [ -z "${FAST:-}" ]; then
-  step "benchmarks compile and run once (criterion --test mode; figures come from cargo bench)"
-  cargo test --workspace --locked --benches --release
+  # In the test profile: the bench targets link the libraries the Rust tests already built, so
+  # this costs their own compile only (the release build of every bench took ~11 min of CI).
+  # Speed figures come from `cargo bench`, never from this smoke run.
+  step "benchmarks compile and run once (criterion --test mode, test profile)"
+  cargo test --workspace --locked --benches
 fi
 
 if [ -d crates/py-bindings ]; then
