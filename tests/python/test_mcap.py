@@ -1,7 +1,8 @@
 """run.mcap read by the PyPI `mcap` reader (an implementation independent of the Rust writer):
 every channel's message count equals the run's cycles (the CSV traces; the 3-D channels of the
-firmware scenarios at their documented decimated rates), every JSON message
-validates against its channel's JSON schema (`jsonschema`), log times increase per channel
+firmware scenarios at their documented decimated rates), every protobuf message decodes with
+its channel's schema (PyPI `mcap-protobuf-support`), every JSON message validates against
+its channel's JSON schema (`jsonschema`), log times increase per channel
 (strictly for the state; events of one cycle share its time), chunks are zstd, the summary
 and the metadata records are there.
 
@@ -18,6 +19,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
 ROOT = Path(__file__).resolve().parents[2]
 # chapter 4 (no firmware), §5.1 firmware 1-DOF (two variants), §5.2 firmware 3-axis
@@ -63,24 +65,35 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
         assert summary is not None and summary.statistics is not None
         assert summary.chunk_indexes and all(c.compression == "zstd" for c in summary.chunk_indexes)
         topics = {c.topic for c in summary.channels.values()}
-        kinds = ("state", "log") if name == "fig4_4" else ("state", "log", "tf", "scene")
-        assert topics == {f"/irb6/v{i}/{k}" for i in rows for k in kinds}
+        kinds = ("state", "log", "wrench")
+        if name != "fig4_4":
+            kinds += ("tf", "scene", "joints", "force")
+        expected = {f"/irb6/v{i}/{k}" for i in rows for k in kinds}
+        if name != "fig4_4":
+            expected.add("/robot_description")
+        assert topics == expected
         schema_names = {s.name for s in summary.schemas.values()}
         if name != "fig4_4":
             assert {"foxglove.FrameTransforms", "foxglove.SceneUpdate"} <= schema_names
         validators = {}
         for sid, s in summary.schemas.items():
-            assert s.encoding == "jsonschema"
-            schema = json.loads(s.data)
-            jsonschema.Draft202012Validator.check_schema(schema)
-            validators[sid] = jsonschema.Draft202012Validator(schema)
+            if s.encoding == "jsonschema":
+                schema = json.loads(s.data)
+                jsonschema.Draft202012Validator.check_schema(schema)
+                validators[sid] = jsonschema.Draft202012Validator(schema)
+            else:
+                assert s.encoding == "protobuf", s.encoding
+        decoders = DecoderFactory()
         counts, last_time, last_seq, msgs = {}, {}, {}, {}
         for schema, channel, message in reader.iter_messages(log_time_order=False):
-            assert channel.message_encoding == "json"
-            doc = json.loads(message.data)
-            v = validators[channel.schema_id]
-            if not v.is_valid(doc):
-                pytest.fail(f"{channel.topic}: {next(v.iter_errors(doc)).message}")
+            if channel.message_encoding == "json":
+                doc = json.loads(message.data)
+                v = validators[channel.schema_id]
+                if not v.is_valid(doc):
+                    pytest.fail(f"{channel.topic}: {next(v.iter_errors(doc)).message}")
+            else:
+                assert channel.message_encoding == "protobuf"
+                doc = to_py(decoders.decoder_for("protobuf", schema)(message.data))
             t = channel.topic
             # state: strictly increasing; log: never decreasing (events of one cycle share its time)
             if t.endswith("/state"):
@@ -92,15 +105,6 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
             counts[t] = counts.get(t, 0) + 1
             msgs.setdefault(t, []).append(doc)
         assert sum(counts.values()) == summary.statistics.message_count
-        # the schemas do reject wrong messages
-        state_sid = next(c.schema_id for c in summary.channels.values() if c.topic.endswith("/state"))
-        bad = dict(msgs["/irb6/v0/state"][0])
-        del bad["f_mm"]
-        assert not validators[state_sid].is_valid(bad)
-        bad = dict(msgs["/irb6/v0/state"][0], q_rad=[0.0] * 4)
-        assert not validators[state_sid].is_valid(bad)
-        log_sid = next(c.schema_id for c in summary.channels.values() if c.topic.endswith("/log"))
-        assert not validators[log_sid].is_valid(dict(msgs["/irb6/v0/log"][0], level=7))
         for i, r in rows.items():
             state = msgs[f"/irb6/v{i}/state"]
             assert counts[f"/irb6/v{i}/state"] == len(r), "one state message per cycle"
@@ -114,7 +118,7 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
                 assert state[k]["e_n"][2] == pytest.approx(float(r[k]["e_n"]), rel=1e-12, abs=1e-12)
                 assert state[k]["contact_z"] == int(r[k]["in_contact"])
                 assert state[k]["variant"] == i
-            assert all(s["f_mm"][2] is not None for s in state), "no non-finite values"
+            assert all(math.isfinite(s["f_mm"][2]) for s in state), "no non-finite values"
             logs = [m["message"] for m in msgs[f"/irb6/v{i}/log"]]
             assert logs[0] == f"variant {i} starts in mode {SCENARIOS[name]}", logs
             assert any(m.startswith("contact z made") for m in logs), logs
@@ -128,6 +132,24 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
         assert int(meta["irb6_recording"]["state_messages"]) == sum(len(r) for r in rows.values())
         # the writer's timing (how often the loop waited for it) is not part of the run
         assert "queue_full_waits" not in meta["irb6_recording"]
+
+
+def to_py(m):
+    """A decoded protobuf message as plain Python (every declared field, defaults included;
+    an unset sub-message is None)."""
+    out = {}
+    for f in m.DESCRIPTOR.fields:
+        v = getattr(m, f.name)
+        if f.type == f.TYPE_MESSAGE:
+            if f.label == f.LABEL_REPEATED:
+                out[f.name] = [to_py(x) for x in v]
+            else:
+                out[f.name] = to_py(v) if m.HasField(f.name) else None
+        elif f.label == f.LABEL_REPEATED:
+            out[f.name] = list(v)
+        else:
+            out[f.name] = v
+    return out
 
 
 def quat_rot(q):
@@ -177,7 +199,7 @@ def check_3d(msgs, rows, name):
                 assert abs(q["x"] ** 2 + q["y"] ** 2 + q["z"] ** 2 + q["w"] ** 2 - 1) < 1e-12
             st = state[k * n]
             stamp = ts[0]["timestamp"]
-            assert stamp["sec"] * 10**9 + stamp["nsec"] == round(st["time_s"] * 1e9)
+            assert stamp["seconds"] * 10**9 + stamp["nanos"] == round(st["time_s"] * 1e9)
             p = compose(ts)
             for a in range(3):
                 worst = max(worst, abs(p[a] * 1000 - st["x_mm"][a]))

@@ -70,10 +70,8 @@ fn the_foxglove_layout_shows_channels_and_fields_the_recording_has() {
     for k in ["3D", "Plot", "RosOut"] {
         assert!(kinds.contains(&k), "a {k} panel");
     }
-    let schema: serde_json::Value =
-        serde_json::from_str(&sim::outputs::record::state_schema()).unwrap();
-    let props = schema["properties"].as_object().unwrap();
-    let topics = ["tf", "scene", "log", "state"].map(|k| format!("/irb6/v0/{k}"));
+    let fields = sim::outputs::record::state_fields();
+    let topics = ["tf", "scene", "force", "log", "state"].map(|k| format!("/irb6/v0/{k}"));
     let mut n_paths = 0;
     for p in &panels {
         let c = &configs[p.as_str()];
@@ -88,13 +86,14 @@ fn the_foxglove_layout_shows_channels_and_fields_the_recording_has() {
                         Some((n, i)) => (n, Some(i.trim_end_matches(']').parse::<u64>().unwrap())),
                         None => (field, None),
                     };
-                    let f = props
-                        .get(name)
+                    let f = fields
+                        .iter()
+                        .find(|f| f.name == name)
                         .unwrap_or_else(|| panic!("{v}: no field {name}"));
                     if let Some(i) = idx {
-                        assert!(i < f["maxItems"].as_u64().unwrap(), "{v}");
+                        assert!(i < f.len as u64, "{v}");
                     } else {
-                        assert_ne!(f["type"], "array", "{v}");
+                        assert_eq!(f.len, 0, "{v}: an array");
                     }
                     n_paths += 1;
                 }

@@ -21,10 +21,9 @@ fn tmp(name: &str) -> PathBuf {
 /// error it stopped with (None = clean end).
 type Msgs = Vec<(String, u32, u64, Value)>;
 
-/// serde_json's default float parser may be 1 ulp off (the writer's text is exact).
+/// The recorded value is the run's, bit for bit (protobuf doubles).
 fn close(v: &Value, x: f64) -> bool {
-    let y = v.as_f64().unwrap();
-    (y - x).abs() <= 4.0 * f64::EPSILON * x.abs().max(1e-300)
+    v.as_f64().unwrap().to_bits() == x.to_bits()
 }
 fn read_stream(path: &Path) -> (Msgs, Option<String>) {
     let buf = std::fs::read(path).unwrap();
@@ -33,13 +32,15 @@ fn read_stream(path: &Path) -> (Msgs, Option<String>) {
         Ok(s) => s,
         Err(e) => return (out, Some(e.to_string())),
     };
+    let mut schemas = std::collections::HashMap::new();
     for m in stream {
         match m {
             Ok(m) => out.push((
                 m.channel.topic.clone(),
                 m.sequence,
                 m.log_time,
-                serde_json::from_slice(&m.data).expect("every message is JSON"),
+                sim::outputs::record::decode::decode_message(&mut schemas, &m)
+                    .expect("every message decodes with its schema"),
             )),
             Err(e) => return (out, Some(e.to_string())),
         }
@@ -91,7 +92,10 @@ fn recording_has_one_state_message_per_cycle_events_and_metadata() {
     let buf = std::fs::read(&path).unwrap();
     let summary = mcap::Summary::read(&buf).unwrap().expect("summary section");
     let st = summary.stats.expect("statistics");
-    assert_eq!(st.message_count, stats.state_messages + stats.log_messages);
+    assert_eq!(
+        st.message_count,
+        stats.state_messages + stats.log_messages + stats.wrench_messages
+    );
     assert!(!summary.chunk_indexes.is_empty());
     assert!(
         summary
@@ -387,7 +391,7 @@ fn mode_changes_contacts_faults_and_errors_are_logged_with_levels() {
     let first = msgs.iter().find(|m| m.0 == "/irb6/v0/log").unwrap();
     let ts = &first.3["timestamp"];
     assert_eq!(
-        ts["sec"].as_u64().unwrap() * 1_000_000_000 + ts["nsec"].as_u64().unwrap(),
+        ts["seconds"].as_u64().unwrap() * 1_000_000_000 + ts["nanos"].as_u64().unwrap(),
         first.2
     );
     std::fs::remove_dir_all(&dir).ok();

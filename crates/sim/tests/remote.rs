@@ -155,9 +155,10 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
     let mut cmds = Vec::new();
     let mut state_fr = std::collections::BTreeMap::new();
     let mut logs = Vec::new();
+    let mut schemas = std::collections::HashMap::new();
     for m in mcap::MessageStream::new(&buf).unwrap() {
         let m = m.unwrap();
-        let v: Value = serde_json::from_slice(&m.data).unwrap();
+        let v: Value = sim::outputs::record::decode::decode_message(&mut schemas, &m).unwrap();
         match m.channel.topic.as_str() {
             "/irb6/v0/commands" => cmds.push(v),
             "/irb6/v0/state" => {

@@ -67,6 +67,10 @@ pub(crate) enum Command {
         /// fast as possible).
         #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1")]
         realtime: Option<f64>,
+        /// Serve the run live to Foxglove over WebSocket on HOST:PORT (default
+        /// 127.0.0.1:8765): channels, simulation time, command services, parameters.
+        #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = "")]
+        foxglove: Option<String>,
     },
     /// Sweep scenario fields over a grid or a random sample, in parallel; writes `sweep.csv`,
     /// `sweep.json`, `best.txt` and summary plots (see `sim::sweep`).
@@ -149,6 +153,7 @@ pub fn main() -> ExitCode {
                 quiet: false,
                 live: None,
                 realtime: None,
+                foxglove: None,
             },
         ),
         Some(Command::List) => {
@@ -166,6 +171,7 @@ pub fn main() -> ExitCode {
             quiet,
             live,
             realtime,
+            foxglove,
         }) => run::run(
             &scenario,
             run::RunOpts {
@@ -174,6 +180,7 @@ pub fn main() -> ExitCode {
                 quiet,
                 live,
                 realtime,
+                foxglove,
             },
         ),
         Some(Command::Sweep(a)) => sweep::sweep(a),

@@ -14,6 +14,8 @@ pub(super) struct RunOpts {
     pub(super) quiet: bool,
     pub(super) live: Option<String>,
     pub(super) realtime: Option<f64>,
+    /// `--foxglove [HOST:PORT]` (empty: the default address)
+    pub(super) foxglove: Option<String>,
 }
 
 /// Runs scenario `name` into its folder with the live observers `o` asks for (a scenario with
@@ -47,6 +49,8 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         }
         None => None,
     };
+    #[allow(unused_mut)]
+    let mut fox = foxglove_server(o.foxglove.as_deref(), &sc)?;
     let bar = if o.quiet {
         ProgressBar::hidden()
     } else {
@@ -68,6 +72,10 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     }
     if let Some(c) = commands.as_mut() {
         extra.0.push(c);
+    }
+    #[cfg(feature = "foxglove-live")]
+    if let Some(f) = fox.as_mut() {
+        extra.0.push(f);
     }
     let recorded = crate::outputs::run_to_dir(
         &sc,
@@ -91,6 +99,17 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     if let Some(c) = &commands {
         println!("  {}", c.stats());
     }
+    #[cfg(feature = "foxglove-live")]
+    if let Some(f) = &fox {
+        let s = f.stats();
+        println!(
+            "  foxglove on port {}: {} state messages; commands {} accepted, {} rejected",
+            f.port(),
+            s.state_messages,
+            s.accepted,
+            s.rejected
+        );
+    }
     let sim_s = sc.duration_s * sc.variants.len() as f64;
     println!(
         "  simulated {sim_s:.1} s in {wall:.3} s ({:.0}× real time); {} files in {}",
@@ -99,6 +118,35 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         dir.display()
     );
     Ok(())
+}
+
+#[cfg(feature = "foxglove-live")]
+type Fox = crate::outputs::foxglove_live::FoxgloveLive;
+#[cfg(not(feature = "foxglove-live"))]
+type Fox = ();
+
+/// The live Foxglove server of `--foxglove [HOST:PORT]` (module `outputs::foxglove_live`).
+fn foxglove_server(addr: Option<&str>, sc: &Scenario) -> Result<Option<Fox>, (SimError, u8)> {
+    let Some(addr) = addr else { return Ok(None) };
+    #[cfg(feature = "foxglove-live")]
+    {
+        use crate::outputs::foxglove_live::{FoxgloveLive, parse_addr};
+        let (host, port) = parse_addr(addr).map_err(|e| (e, 2))?;
+        let f = FoxgloveLive::start(&host, port, sc).map_err(|e| (e, 1))?;
+        eprintln!("sim: serving Foxglove on ws://{host}:{}", f.port());
+        Ok(Some(f))
+    }
+    #[cfg(not(feature = "foxglove-live"))]
+    {
+        let _ = sc;
+        Err((
+            SimError::Config {
+                component: "foxglove",
+                message: format!("--foxglove {addr}: this sim was built without `foxglove-live`"),
+            },
+            2,
+        ))
+    }
 }
 
 /// Runs the fault campaign (or the `[[faults]]` of `scenario`) into `out` and prints the

@@ -1,13 +1,16 @@
 //! What a run leaves behind: its folder ([`run_to_dir`]: `metrics.json`, CSV traces, PNG
 //! plots, `run.mcap`), the plots ([`plot`]), the MCAP recording ([`record`], a
 //! [`crate::experiments::CycleObserver`] with its writer thread) and its Foxglove 3-D channels
-//! ([`scene3d`]), and the run's text summary (`RunResult::summary`).
+//! ([`scene3d`]), the live Foxglove server (`foxglove_live`, feature `foxglove-live`), and
+//! the run's text summary (`RunResult::summary`).
 //!
 //! A new output of every run: a file written in `RunResult::write` (`run_dir.rs`), or a
 //! channel of the recorder. Kind-specific behaviour (3-D channels, table pose, summary note)
 //! comes from the experiment ([`crate::experiments::Experiment`]), not from a `match` on the
 //! kind.
 
+#[cfg(feature = "foxglove-live")]
+pub mod foxglove_live;
 pub mod plot;
 pub mod record;
 mod run_dir;

@@ -1,6 +1,8 @@
-//! Foxglove 3-D channels of `run.mcap`: `foxglove.FrameTransforms` (the link frames from the
-//! measured joint angles) and `foxglove.SceneUpdate` (the arm's links, the tool and the
-//! table), so Foxglove's 3-D panel shows the robot moving.
+//! Foxglove 3-D channels of `run.mcap`, built from the official schemas of the `foxglove`
+//! SDK (`foxglove::schemas`, protobuf): `foxglove.FrameTransforms` (the link frames from the
+//! measured joint angles), `foxglove.JointStates` (the joint angles of every cycle),
+//! `foxglove.SceneUpdate` (the arm's links, the tool and the table; and the JR3 force
+//! arrows), so Foxglove's 3-D panel shows the robot moving and pushing.
 //!
 //! # Channels (firmware scenarios; the chapter-4 model has no joints)
 //! - `/irb6/v<i>/tf` (`foxglove.FrameTransforms`): `world → v<i>/base_link` (identity) and
@@ -9,6 +11,13 @@
 //!   [`decimation`]-th cycle of the variant (≈ [`TF_RATE_HZ`]: every 7th 4.9 ms cycle = 29.2
 //!   Hz, every 4th 8.3 ms cycle = 30 Hz), starting with its first cycle, at that cycle's
 //!   time. The frame prefix `v<i>/` keeps variants apart (they overlay in time).
+//! - `/irb6/v<i>/joints` (`foxglove.JointStates`): `joint1 … joint5` (the URDF's joint
+//!   names) at every cycle, rad.
+//! - `/irb6/v<i>/force` (`foxglove.SceneUpdate`, with the transforms): two arrows at the tool
+//!   point in `v<i>/base_link`, the measured JR3 force (`force_n`, red) and the reference
+//!   (`force_ref_n`, green), [`FORCE_ARROW_M_PER_N`] long per newton, pointing the way the
+//!   tool pushes on the environment (in the 1-DOF mode the record's axis is positive
+//!   pressing down: drawn as −z).
 //! - `/irb6/v<i>/scene` (`foxglove.SceneUpdate`): one cylinder per link (from its frame to
 //!   the next joint, [`twin::urdf::link_segments_mm`]; a cube for the zero-length wrist
 //!   link), a cube at the tool, all `frame_locked` to their link frames; and the table, a
@@ -16,20 +25,23 @@
 //!   Written at the variant's first cycle and then once per simulated second
 //!   ([`scene_every`]), so a viewer that seeks still finds it.
 //!
-//! The schemas ([`frame_transforms_schema`], [`scene_update_schema`]) follow Foxglove's
-//! published JSON schemas field by field (names, types, nesting); the scene schema lists the
-//! primitive kinds written here (cubes, cylinders) and the deletions.
-//!
 //! Written by the recorder's writer thread (off the hot path): the loop only queues records.
 
+use foxglove::schemas::{
+    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, Duration, FrameTransform,
+    FrameTransforms, JointState, JointStates, Pose, Quaternion, SceneEntity, SceneUpdate,
+    Timestamp, Vector3,
+};
 use kinematics::Irb6;
-use serde_json::{Value, json};
 use twin::urdf::{self, Iso, LINK_RADIUS_MM, LINKS};
 
 use crate::scenario::Scenario;
 
 /// Target rate of the transforms, Hz.
 pub const TF_RATE_HZ: f64 = 30.0;
+
+/// Length of a force arrow per newton, m (10 N = 0.1 m).
+pub const FORCE_ARROW_M_PER_N: f64 = 0.01;
 
 /// Transforms every `n`-th cycle: `max(1, round(1 / (TF_RATE_HZ · dt)))`.
 #[must_use]
@@ -56,7 +68,7 @@ pub fn scene_every(controller_dt_s: f64) -> u64 {
 }
 
 /// The robot description the firmware computes `x_mm` with (the thesis presets'), so the
-/// tool frame of [`frame_transforms_json`] lands on the recorded tool position.
+/// tool frame of [`frame_transforms`] lands on the recorded tool position.
 #[must_use]
 pub fn firmware_robot() -> Irb6 {
     firmware::FirmwareConfig::thesis_5_1().robot
@@ -70,16 +82,28 @@ pub fn surface_of(sc: &Scenario, robot: &Irb6) -> Option<([f64; 3], [f64; 3])> {
     crate::experiments::table_pose(sc, robot)
 }
 
-fn time(t_ns: u64) -> Value {
-    json!({"sec": t_ns / 1_000_000_000, "nsec": t_ns % 1_000_000_000})
+/// The SDK timestamp of `t_ns` (a run's time: far below `u32::MAX` s).
+#[must_use]
+pub fn timestamp(t_ns: u64) -> Timestamp {
+    let sec = u32::try_from(t_ns / 1_000_000_000).unwrap_or(u32::MAX);
+    Timestamp::new(sec, (t_ns % 1_000_000_000) as u32)
 }
 
-fn v3(v: [f64; 3]) -> Value {
-    json!({"x": v[0], "y": v[1], "z": v[2]})
+const fn v3(v: [f64; 3]) -> Vector3 {
+    Vector3 {
+        x: v[0],
+        y: v[1],
+        z: v[2],
+    }
 }
 
-fn quat(q: [f64; 4]) -> Value {
-    json!({"x": q[0], "y": q[1], "z": q[2], "w": q[3]})
+const fn quat(q: [f64; 4]) -> Quaternion {
+    Quaternion {
+        x: q[0],
+        y: q[1],
+        z: q[2],
+        w: q[3],
+    }
 }
 
 /// Frame id of link `name` in variant `variant`.
@@ -88,102 +112,80 @@ pub fn frame_id(variant: usize, name: &str) -> String {
     format!("v{variant}/{name}")
 }
 
-/// The `foxglove.FrameTransforms` message of one cycle (translations in m).
-#[must_use]
-pub fn frame_transforms_json(t_ns: u64, variant: usize, robot: &Irb6, q_rad: &[f64; 5]) -> Value {
-    let mut tfs = vec![json!({
-        "timestamp": time(t_ns),
-        "parent_frame_id": "world",
-        "child_frame_id": frame_id(variant, LINKS[0]),
-        "translation": v3([0.0; 3]),
-        "rotation": quat([0.0, 0.0, 0.0, 1.0]),
-    })];
-    // a non-finite angle (a fault) must not reach the viewer: hold the joints at 0
-    let q = if q_rad.iter().all(|x| x.is_finite()) {
-        *q_rad
-    } else {
-        [0.0; 5]
-    };
-    for (k, t) in urdf::link_transforms(robot, &q).iter().enumerate() {
-        tfs.push(json!({
-            "timestamp": time(t_ns),
-            "parent_frame_id": frame_id(variant, LINKS[k]),
-            "child_frame_id": frame_id(variant, LINKS[k + 1]),
-            "translation": v3(t.t_mm.map(|x| x / 1e3)),
-            "rotation": quat(t.quaternion_xyzw()),
-        }));
-    }
-    json!({ "transforms": tfs })
-}
-
-/// [`frame_transforms_json`] written straight into `buf` (cleared first; the same JSON
-/// text as serialising the value, up to float formatting): the recorder's per-message path,
-/// no intermediate `Value`. `frames` are the 7 frame ids of the variant ([`frame_ids`]).
-pub fn write_frame_transforms(
-    buf: &mut Vec<u8>,
-    t_ns: u64,
-    frames: &[String; 7],
-    origins: &[Iso; 6],
-    q_rad: &[f64; 5],
-) {
-    use std::io::Write as _;
-    let q = if q_rad.iter().all(|x| x.is_finite()) {
-        *q_rad
-    } else {
-        [0.0; 5]
-    };
-    let (sec, nsec) = (t_ns / 1_000_000_000, t_ns % 1_000_000_000);
-    let num = |buf: &mut Vec<u8>, x: f64| {
-        let _ = serde_json::to_writer(&mut *buf, &x);
-    };
-    buf.clear();
-    buf.extend_from_slice(b"{\"transforms\":[");
-    for k in 0..7 {
-        let (parent, child, t) = if k == 0 {
-            ("world", frames[0].as_str(), Iso::IDENTITY)
-        } else {
-            let t = if k <= 5 {
-                origins[k - 1].mul(&Iso::rz(q[k - 1]))
-            } else {
-                origins[5]
-            };
-            (frames[k - 1].as_str(), frames[k].as_str(), t)
-        };
-        if k > 0 {
-            buf.push(b',');
-        }
-        let _ = write!(
-            buf,
-            "{{\"timestamp\":{{\"sec\":{sec},\"nsec\":{nsec}}},\"parent_frame_id\":\"{parent}\",\"child_frame_id\":\"{child}\",\"translation\":{{"
-        );
-        for (i, (key, v)) in ["x", "y", "z"].iter().zip(t.t_mm).enumerate() {
-            if i > 0 {
-                buf.push(b',');
-            }
-            let _ = write!(buf, "\"{key}\":");
-            num(buf, v / 1e3);
-        }
-        buf.extend_from_slice(b"},\"rotation\":{");
-        for (i, (key, v)) in ["x", "y", "z", "w"]
-            .iter()
-            .zip(t.quaternion_xyzw())
-            .enumerate()
-        {
-            if i > 0 {
-                buf.push(b',');
-            }
-            let _ = write!(buf, "\"{key}\":");
-            num(buf, v);
-        }
-        buf.extend_from_slice(b"}}");
-    }
-    buf.extend_from_slice(b"]}");
-}
-
 /// The 7 frame ids of variant `variant` (`v<i>/base_link` … `v<i>/tool`).
 #[must_use]
 pub fn frame_ids(variant: usize) -> [String; 7] {
     LINKS.map(|n| frame_id(variant, n))
+}
+
+/// A non-finite angle (a fault) must not reach the viewer: the joints are then held at 0.
+fn finite_q(q_rad: &[f64; 5]) -> [f64; 5] {
+    if q_rad.iter().all(|x| x.is_finite()) {
+        *q_rad
+    } else {
+        [0.0; 5]
+    }
+}
+
+/// The 7 transforms `world → base_link → link1 … link5 → tool` of `q_rad` (`origins`: the
+/// chain's fixed joint origins, [`twin::urdf::joint_origins`]), mm.
+#[must_use]
+pub fn chain(origins: &[Iso; 6], q_rad: &[f64; 5]) -> [Iso; 7] {
+    let q = finite_q(q_rad);
+    let mut out = [Iso::IDENTITY; 7];
+    for k in 1..7 {
+        out[k] = if k <= 5 {
+            origins[k - 1].mul(&Iso::rz(q[k - 1]))
+        } else {
+            origins[5]
+        };
+    }
+    out
+}
+
+/// The `foxglove.FrameTransforms` message of one cycle (translations in m); `frames` are the
+/// 7 frame ids of the variant ([`frame_ids`]).
+#[must_use]
+pub fn frame_transforms(
+    t_ns: u64,
+    frames: &[String; 7],
+    origins: &[Iso; 6],
+    q_rad: &[f64; 5],
+) -> FrameTransforms {
+    let transforms = chain(origins, q_rad)
+        .iter()
+        .enumerate()
+        .map(|(k, t)| FrameTransform {
+            timestamp: Some(timestamp(t_ns)),
+            parent_frame_id: if k == 0 {
+                "world".to_owned()
+            } else {
+                frames[k - 1].clone()
+            },
+            child_frame_id: frames[k].clone(),
+            translation: Some(v3(t.t_mm.map(|x| x / 1e3))),
+            rotation: Some(quat(t.quaternion_xyzw())),
+        })
+        .collect();
+    FrameTransforms { transforms }
+}
+
+/// The `foxglove.JointStates` message of one cycle: `joint1 … joint5`, rad (the URDF's
+/// names; non-finite angles are recorded as they are).
+#[must_use]
+pub fn joint_states(t_ns: u64, q_rad: &[f64; 5]) -> JointStates {
+    JointStates {
+        timestamp: Some(timestamp(t_ns)),
+        joints: q_rad
+            .iter()
+            .enumerate()
+            .map(|(k, &q)| JointState {
+                name: format!("joint{}", k + 1),
+                position: Some(q),
+                ..Default::default()
+            })
+            .collect(),
+    }
 }
 
 /// Rotation taking +z to the unit vector `d`.
@@ -194,44 +196,48 @@ fn z_to(d: [f64; 3]) -> Iso {
     } else {
         d[1].atan2(d[0])
     };
-    let (sp, cp) = pitch.sin_cos();
-    let ry = Iso {
+    Iso::rz(yaw).mul(&ry(pitch))
+}
+
+fn ry(a: f64) -> Iso {
+    let (sp, cp) = a.sin_cos();
+    Iso {
         r: [[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]],
         t_mm: [0.0; 3],
-    };
-    Iso::rz(yaw).mul(&ry)
+    }
 }
 
-fn pose(p_m: [f64; 3], r: &Iso) -> Value {
-    json!({"position": v3(p_m), "orientation": quat(r.quaternion_xyzw())})
-}
-
-fn color(r: f64, g: f64, b: f64, a: f64) -> Value {
-    json!({"r": r, "g": g, "b": b, "a": a})
-}
-
-fn entity(t_ns: u64, frame: String, id: &str, locked: bool) -> Value {
-    json!({
-        "timestamp": time(t_ns),
-        "frame_id": frame,
-        "id": id,
-        "lifetime": {"sec": 0, "nsec": 0},
-        "frame_locked": locked,
-        "metadata": [],
-        "cubes": [],
-        "cylinders": [],
+fn pose(p_m: [f64; 3], r: &Iso) -> Option<Pose> {
+    Some(Pose {
+        position: Some(v3(p_m)),
+        orientation: Some(quat(r.quaternion_xyzw())),
     })
+}
+
+const fn color(r: f64, g: f64, b: f64, a: f64) -> Option<Color> {
+    Some(Color { r, g, b, a })
+}
+
+fn entity(t_ns: u64, frame_id: String, id: &str, frame_locked: bool) -> SceneEntity {
+    SceneEntity {
+        timestamp: Some(timestamp(t_ns)),
+        frame_id,
+        id: id.to_owned(),
+        lifetime: Some(Duration::new(0, 0)),
+        frame_locked,
+        ..Default::default()
+    }
 }
 
 /// The `foxglove.SceneUpdate` message: the links, the tool and the table (module docs).
 #[must_use]
-pub fn scene_update_json(
+pub fn scene_update(
     t_ns: u64,
     variant: usize,
     robot: &Irb6,
     surface: Option<([f64; 3], [f64; 3])>,
-) -> Value {
-    let mut ents = Vec::new();
+) -> SceneUpdate {
+    let mut entities = Vec::new();
     let orange = color(1.0, 0.55, 0.1, 1.0);
     let d_m = 2.0 * LINK_RADIUS_MM / 1e3;
     for (k, seg) in urdf::link_segments_mm(robot).iter().enumerate() {
@@ -239,159 +245,140 @@ pub fn scene_update_json(
         let mut e = entity(t_ns, frame_id(variant, name), name, true);
         let len = (seg[0] * seg[0] + seg[1] * seg[1] + seg[2] * seg[2]).sqrt();
         if len > 1e-9 {
-            let r = z_to(seg.map(|x| x / len));
-            e["cylinders"] = json!([{
-                "pose": pose(seg.map(|x| x / 2e3), &r),
-                "size": v3([d_m, d_m, len / 1e3]),
-                "bottom_scale": 1.0,
-                "top_scale": 1.0,
-                "color": orange,
-            }]);
+            e.cylinders.push(CylinderPrimitive {
+                pose: pose(seg.map(|x| x / 2e3), &z_to(seg.map(|x| x / len))),
+                size: Some(v3([d_m, d_m, len / 1e3])),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: orange,
+            });
         } else {
-            e["cubes"] = json!([{
-                "pose": pose([0.0; 3], &Iso::IDENTITY),
-                "size": v3([d_m, d_m, d_m]),
-                "color": orange,
-            }]);
+            e.cubes.push(CubePrimitive {
+                pose: pose([0.0; 3], &Iso::IDENTITY),
+                size: Some(v3([d_m, d_m, d_m])),
+                color: orange,
+            });
         }
-        ents.push(e);
+        entities.push(e);
     }
     let mut tool = entity(t_ns, frame_id(variant, LINKS[6]), "tool", true);
-    tool["cubes"] = json!([{
-        "pose": pose([0.0; 3], &Iso::IDENTITY),
-        "size": v3([0.04, 0.04, 0.04]),
-        "color": color(0.2, 0.6, 1.0, 1.0),
-    }]);
-    ents.push(tool);
+    tool.cubes.push(CubePrimitive {
+        pose: pose([0.0; 3], &Iso::IDENTITY),
+        size: Some(v3([0.04, 0.04, 0.04])),
+        color: color(0.2, 0.6, 1.0, 1.0),
+    });
+    entities.push(tool);
     if let Some((p, n)) = surface {
         let thick_m = 0.02;
-        let r = z_to(n);
         // top face on the plane
         let c = [0, 1, 2].map(|i| p[i] / 1e3 - n[i] * thick_m / 2.0);
         let mut e = entity(t_ns, "world".to_owned(), "surface", false);
-        e["cubes"] = json!([{
-            "pose": pose(c, &r),
-            "size": v3([0.8, 0.8, thick_m]),
-            "color": color(0.6, 0.45, 0.3, 0.8),
-        }]);
-        ents.push(e);
+        e.cubes.push(CubePrimitive {
+            pose: pose(c, &z_to(n)),
+            size: Some(v3([0.8, 0.8, thick_m])),
+            color: color(0.6, 0.45, 0.3, 0.8),
+        });
+        entities.push(e);
     }
-    json!({"deletions": [], "entities": ents})
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
 }
 
-fn s_time(desc: &str) -> Value {
-    json!({"type": "object", "title": "time", "properties": {
-        "sec": {"type": "integer", "minimum": 0},
-        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}},
-        "description": desc})
-}
-
-fn s_v3(desc: &str) -> Value {
-    json!({"title": "foxglove.Vector3", "description": desc, "type": "object", "properties": {
-        "x": {"type": "number", "description": "x coordinate length"},
-        "y": {"type": "number", "description": "y coordinate length"},
-        "z": {"type": "number", "description": "z coordinate length"}}})
-}
-
-fn s_quat(desc: &str) -> Value {
-    json!({"title": "foxglove.Quaternion", "description": desc, "type": "object", "properties": {
-        "x": {"type": "number", "description": "x value"},
-        "y": {"type": "number", "description": "y value"},
-        "z": {"type": "number", "description": "z value"},
-        "w": {"type": "number", "description": "w value"}}})
-}
-
-fn s_pose(desc: &str) -> Value {
-    json!({"title": "foxglove.Pose", "description": desc, "type": "object", "properties": {
-        "position": s_v3("Point denoting position in 3D space"),
-        "orientation": s_quat("Quaternion denoting orientation in 3D space")}})
-}
-
-fn s_color(desc: &str) -> Value {
-    json!({"title": "foxglove.Color", "description": desc, "type": "object", "properties": {
-        "r": {"type": "number", "description": "Red value between 0 and 1"},
-        "g": {"type": "number", "description": "Green value between 0 and 1"},
-        "b": {"type": "number", "description": "Blue value between 0 and 1"},
-        "a": {"type": "number", "description": "Alpha value between 0 and 1"}}})
-}
-
-/// Foxglove's `foxglove.FrameTransforms` JSON schema.
+/// A force of the record in base axes, the way the tool pushes on the environment: as
+/// recorded, except in the 1-DOF mode (its axis is positive pressing down: −z).
 #[must_use]
-pub fn frame_transforms_schema() -> String {
-    let s = json!({
-        "title": "foxglove.FrameTransforms",
-        "description": "An array of FrameTransform messages",
-        "type": "object",
-        "properties": {"transforms": {"type": "array", "description": "Array of transforms",
-            "items": {"title": "foxglove.FrameTransform",
-                "description": "A transform between two reference frames in 3D space",
-                "type": "object", "properties": {
-                    "timestamp": s_time("Timestamp of transform"),
-                    "parent_frame_id": {"type": "string", "description": "Name of the parent frame"},
-                    "child_frame_id": {"type": "string", "description": "Name of the child frame"},
-                    "translation": s_v3("Translation component of the transform"),
-                    "rotation": s_quat("Rotation component of the transform")}}}}
-    });
-    serde_json::to_string_pretty(&s).unwrap_or_default()
+pub fn force_in_base_n(mode: u32, f_n: [f64; 3]) -> [f64; 3] {
+    if mode == firmware::Mode::ForceZ1Dof.code() {
+        [0.0, 0.0, -f_n[2]]
+    } else {
+        f_n
+    }
 }
 
-/// Foxglove's `foxglove.SceneUpdate` JSON schema (the deletions and the entity fields, with
-/// the cube and cylinder primitives written here).
+/// An arrow from `from_m` along `f_n` ([`FORCE_ARROW_M_PER_N`]); `None` for a zero or
+/// non-finite force.
+fn arrow(from_m: [f64; 3], f_n: [f64; 3], rgba: [f64; 4]) -> Option<ArrowPrimitive> {
+    let len_n = (f_n[0] * f_n[0] + f_n[1] * f_n[1] + f_n[2] * f_n[2]).sqrt();
+    if !(len_n.is_finite() && len_n > 1e-9) {
+        return None;
+    }
+    let len_m = len_n * FORCE_ARROW_M_PER_N;
+    let head_m = (0.25 * len_m).min(0.03);
+    // the arrow points along its +x: +x → +z (ry(−π/2)), then +z → the force
+    let r = z_to(f_n.map(|x| x / len_n)).mul(&ry(-std::f64::consts::FRAC_PI_2));
+    Some(ArrowPrimitive {
+        pose: pose(from_m, &r),
+        shaft_length: len_m - head_m,
+        shaft_diameter: 0.008,
+        head_length: head_m,
+        head_diameter: 0.02,
+        color: color(rgba[0], rgba[1], rgba[2], rgba[3]),
+    })
+}
+
+/// The `foxglove.SceneUpdate` of the force arrows at the tool point `tool_mm` (base axes):
+/// the measured force (red, id `force`) and the reference (green, id `force_ref`), both as
+/// pushed on the environment ([`force_in_base_n`]).
 #[must_use]
-pub fn scene_update_schema() -> String {
-    let cube = json!({"title": "foxglove.CubePrimitive",
-        "description": "A primitive representing a cube or rectangular prism", "type": "object",
-        "properties": {
-            "pose": s_pose("Position of the center of the cube and orientation of the cube"),
-            "size": s_v3("Size of the cube along each axis"),
-            "color": s_color("Color of the cube")}});
-    let cylinder = json!({"title": "foxglove.CylinderPrimitive",
-        "description": "A primitive representing a cylinder, elliptic cylinder, or truncated cone",
-        "type": "object", "properties": {
-            "pose": s_pose("Position of the center of the cylinder and orientation of the cylinder. The flat face(s) are perpendicular to the z-axis."),
-            "size": s_v3("Size of the cylinder's bounding box"),
-            "bottom_scale": {"type": "number", "description": "0-1, ratio of the diameter of the cylinder's bottom face (min z) to the bottom of the bounding box"},
-            "top_scale": {"type": "number", "description": "0-1, ratio of the diameter of the cylinder's top face (max z) to the top of the bounding box"},
-            "color": s_color("Color of the cylinder")}});
-    let s = json!({
-        "title": "foxglove.SceneUpdate",
-        "description": "An update to the entities displayed in a 3D scene",
-        "type": "object",
-        "properties": {
-            "deletions": {"type": "array", "description": "Scene entities to delete",
-                "items": {"title": "foxglove.SceneEntityDeletion",
-                    "description": "Command to remove previously published entities",
-                    "type": "object", "properties": {
-                        "timestamp": s_time("Timestamp of the deletion. Only matching entities earlier than this timestamp will be deleted."),
-                        "type": {"title": "foxglove.SceneEntityDeletionType",
-                            "description": "Type of deletion action to perform",
-                            "oneOf": [{"title": "MATCHING_ID", "const": 0}, {"title": "ALL", "const": 1}]},
-                        "id": {"type": "string", "description": "Identifier which must match if `type` is `MATCHING_ID`."}}}},
-            "entities": {"type": "array", "description": "Scene entities to add or replace",
-                "items": {"title": "foxglove.SceneEntity",
-                    "description": "A visual element in a 3D scene. An entity may be composed of multiple primitives which all share the same frame of reference.",
-                    "type": "object", "properties": {
-                        "timestamp": s_time("Timestamp of the entity"),
-                        "frame_id": {"type": "string", "description": "Frame of reference"},
-                        "id": {"type": "string", "description": "Identifier for the entity. A entity will replace any prior entity on the same topic with the same `id`."},
-                        "lifetime": {"type": "object", "title": "duration", "properties": {
-                            "sec": {"type": "integer"},
-                            "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}},
-                            "description": "Length of time (relative to `timestamp`) after which the entity should be automatically removed. Zero value indicates the entity should remain visible until it is replaced or deleted."},
-                        "frame_locked": {"type": "boolean", "description": "Whether the entity should keep its location in the fixed frame (false) or follow the frame specified in `frame_id` as it moves relative to the fixed frame (true)"},
-                        "metadata": {"type": "array", "description": "Additional user-provided metadata associated with the entity. Keys must be unique.",
-                            "items": {"title": "foxglove.KeyValuePair", "type": "object", "properties": {
-                                "key": {"type": "string"}, "value": {"type": "string"}}}},
-                        "cubes": {"type": "array", "items": cube, "description": "Cube primitives"},
-                        "cylinders": {"type": "array", "items": cylinder, "description": "Cylinder primitives"}}}}
-        }
-    });
-    serde_json::to_string_pretty(&s).unwrap_or_default()
+pub fn force_arrows(
+    t_ns: u64,
+    variant: usize,
+    tool_mm: [f64; 3],
+    mode: u32,
+    measured_n: [f64; 3],
+    reference_n: [f64; 3],
+) -> SceneUpdate {
+    let from = tool_mm.map(|x| x / 1e3);
+    let base = frame_id(variant, LINKS[0]);
+    let mut m = entity(t_ns, base.clone(), "force", false);
+    m.arrows.extend(arrow(
+        from,
+        force_in_base_n(mode, measured_n),
+        [0.9, 0.1, 0.1, 1.0],
+    ));
+    let mut r = entity(t_ns, base, "force_ref", false);
+    r.arrows.extend(arrow(
+        from,
+        force_in_base_n(mode, reference_n),
+        [0.1, 0.8, 0.2, 0.7],
+    ));
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![m, r],
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn iso_of(t: &FrameTransform) -> Iso {
+        let tr = t.translation.clone().unwrap();
+        let q = t.rotation.clone().unwrap();
+        let (x, y, z, w) = (q.x, q.y, q.z, q.w);
+        Iso {
+            r: [
+                [
+                    1.0 - 2.0 * (y * y + z * z),
+                    2.0 * (x * y - z * w),
+                    2.0 * (x * z + y * w),
+                ],
+                [
+                    2.0 * (x * y + z * w),
+                    1.0 - 2.0 * (x * x + z * z),
+                    2.0 * (y * z - x * w),
+                ],
+                [
+                    2.0 * (x * z - y * w),
+                    2.0 * (y * z + x * w),
+                    1.0 - 2.0 * (x * x + y * y),
+                ],
+            ],
+            t_mm: [tr.x * 1e3, tr.y * 1e3, tr.z * 1e3],
+        }
+    }
 
     #[test]
     fn rates_are_about_30_hz_and_the_scene_about_1_hz() {
@@ -406,40 +393,12 @@ mod tests {
     fn composed_transforms_land_on_the_fk_tool_point_and_z_to_maps_z() {
         let robot = firmware_robot();
         let q = [0.3, 0.1, -0.2, 0.4, 0.5];
-        let v = frame_transforms_json(5, 0, &robot, &q);
-        let tfs = v["transforms"].as_array().unwrap();
-        assert_eq!(tfs.len(), 7);
+        let o = urdf::joint_origins(&robot);
+        let v = frame_transforms(5, &frame_ids(0), &o, &q);
+        assert_eq!(v.transforms.len(), 7);
         let mut acc = Iso::IDENTITY;
-        for t in tfs {
-            let tr = &t["translation"];
-            let r = &t["rotation"];
-            let (x, y, z, w) = (
-                r["x"].as_f64().unwrap(),
-                r["y"].as_f64().unwrap(),
-                r["z"].as_f64().unwrap(),
-                r["w"].as_f64().unwrap(),
-            );
-            let m = Iso {
-                r: [
-                    [
-                        1.0 - 2.0 * (y * y + z * z),
-                        2.0 * (x * y - z * w),
-                        2.0 * (x * z + y * w),
-                    ],
-                    [
-                        2.0 * (x * y + z * w),
-                        1.0 - 2.0 * (x * x + z * z),
-                        2.0 * (y * z - x * w),
-                    ],
-                    [
-                        2.0 * (x * z - y * w),
-                        2.0 * (y * z + x * w),
-                        1.0 - 2.0 * (x * x + y * y),
-                    ],
-                ],
-                t_mm: ["x", "y", "z"].map(|k| tr[k].as_f64().unwrap() * 1e3),
-            };
-            acc = acc.mul(&m);
+        for t in &v.transforms {
+            acc = acc.mul(&iso_of(t));
         }
         let p = robot.fk(&q).unwrap().position_mm;
         for i in 0..3 {
@@ -456,39 +415,43 @@ mod tests {
                 assert!((r.r[i][2] - d[i]).abs() < 1e-12, "{d:?}");
             }
         }
-        assert_eq!(tfs[1]["child_frame_id"], "v0/link1");
-        // the recorder's writer gives the same message
-        let mut buf = Vec::new();
-        let o = urdf::joint_origins(&robot);
-        write_frame_transforms(&mut buf, 5, &frame_ids(0), &o, &q);
-        let w: Value = serde_json::from_slice(&buf).unwrap();
-        assert_eq!(w["transforms"].as_array().unwrap().len(), 7);
-        for (a, b) in w["transforms"].as_array().unwrap().iter().zip(tfs) {
-            assert_eq!(a["parent_frame_id"], b["parent_frame_id"]);
-            assert_eq!(a["child_frame_id"], b["child_frame_id"]);
-            assert_eq!(a["timestamp"], b["timestamp"]);
-            for k in ["x", "y", "z"] {
-                let d =
-                    a["translation"][k].as_f64().unwrap() - b["translation"][k].as_f64().unwrap();
-                assert!(d.abs() < 1e-15);
-            }
-            for k in ["x", "y", "z", "w"] {
-                let d = a["rotation"][k].as_f64().unwrap() - b["rotation"][k].as_f64().unwrap();
-                assert!(d.abs() < 1e-15);
-            }
-        }
+        assert_eq!(v.transforms[1].child_frame_id, "v0/link1");
+        assert_eq!(v.transforms[0].parent_frame_id, "world");
+        let j = joint_states(5, &q);
+        assert_eq!(j.joints[4].name, "joint5");
+        assert_eq!(j.joints[4].position, Some(0.5));
     }
 
     #[test]
-    fn the_scene_has_links_tool_and_surface() {
+    fn the_scene_has_links_tool_and_surface_and_arrows_point_along_the_force() {
         let sc = Scenario::load("fig5_5").unwrap();
         let robot = firmware_robot();
         let s = surface_of(&sc, &robot).unwrap();
-        let v = scene_update_json(0, 1, &robot, Some(s));
-        let e = v["entities"].as_array().unwrap();
-        assert_eq!(e.len(), 7);
-        assert_eq!(e[3]["cubes"].as_array().unwrap().len(), 1); // the wrist (link 4)
-        assert_eq!(e[6]["id"], "surface");
+        let v = scene_update(0, 1, &robot, Some(s));
+        assert_eq!(v.entities.len(), 7);
+        assert_eq!(v.entities[3].cubes.len(), 1); // the wrist (link 4)
+        assert_eq!(v.entities[6].id, "surface");
         assert!(surface_of(&Scenario::load("fig4_4").unwrap(), &robot).is_none());
+        let a = force_arrows(0, 0, [100.0, 0.0, 500.0], 0, [0.0, -3.0, -4.0], [0.0; 3]);
+        let m = &a.entities[0].arrows[0];
+        let p = m.pose.clone().unwrap();
+        let q = p.orientation.unwrap();
+        let r = iso_of(&FrameTransform {
+            translation: Some(v3([0.0; 3])),
+            rotation: Some(q),
+            ..Default::default()
+        });
+        // the arrow's +x is the force direction; its length 5 N · 0.01 m/N
+        for (i, d) in [0.0, -0.6, -0.8].iter().enumerate() {
+            assert!((r.r[i][0] - d).abs() < 1e-12);
+        }
+        assert!((m.shaft_length + m.head_length - 0.05).abs() < 1e-12);
+        assert_eq!(p.position.unwrap().x, 0.1);
+        assert!(
+            a.entities[1].arrows.is_empty(),
+            "a zero reference draws nothing"
+        );
+        let one_dof = force_in_base_n(firmware::Mode::ForceZ1Dof.code(), [0.0, 0.0, 10.0]);
+        assert_eq!(one_dof, [0.0, 0.0, -10.0]);
     }
 }

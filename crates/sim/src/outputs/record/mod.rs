@@ -4,20 +4,31 @@
 //! # File layout
 //! - Profile none; zstd-compressed chunks, message indexes, chunk indexes, statistics and the
 //!   summary section (written by [`Recorder::finish`]).
-//! - Schemas (Foxglove's JSON conventions: schema encoding `jsonschema`, message encoding
-//!   `json`): `irb6.State` ([`state_schema`]) and `foxglove.Log` ([`LOG_SCHEMA`]).
-//! - Channels, per variant `i` of the scenario (channel metadata `variant_label`):
+//! - Schemas: the project's own messages in protobuf (schema encoding `protobuf`, the
+//!   `FileDescriptorSet` built from the field list: [`proto`]) — `irb6.State`
+//!   ([`state_fields`]), `irb6.Wrench` ([`wrench_fields`]), `irb6.Command`
+//!   ([`command_fields`]); Foxglove's messages from the official SDK types
+//!   (`foxglove::schemas`: `foxglove.Log`, `foxglove.FrameTransforms`,
+//!   `foxglove.SceneUpdate`, `foxglove.JointStates`); and `/robot_description`
+//!   (`std_msgs/String` in JSON). No JSON schema has a type array; a non-finite float is a
+//!   protobuf `double` like any other.
+//! - Channels, per variant `i` of the scenario (channel metadata `variant_label` on the
+//!   state, log and wrench channels):
 //!   `/irb6/v<i>/state` — one message per controller cycle, every [`StateRecord`] field by its
 //!   own name (units in the names: `_s`, `_rad`, `_deg`, `_mm`, `_n`, …; axis arrays
 //!   `[x, y, z]`, joint arrays `[q1 … q5]`, Foxglove plots them as `.f_mm[2]`), plus
 //!   `variant`, `run_seq` (cycle index over the whole run) and `contact_normal_n` (the
-//!   plant's true contact normal force, N); `/irb6/v<i>/log` — `foxglove.Log` for the start
-//!   and end of the variant, mode changes, contact made/lost (per axis), new fault bits and
-//!   the error that stopped a run, and one line per remote command;
-//!   `/irb6/v<i>/commands` (`irb6.Command`, [`command_schema`], created at the variant's
-//!   first remote command: [`crate::command`]) — every command handled, accepted or rejected
-//!   with its reason; firmware scenarios also `/irb6/v<i>/tf` (`foxglove.FrameTransforms`,
-//!   ≈ 30 Hz) and `/irb6/v<i>/scene` (`foxglove.SceneUpdate`, ≈ 1 Hz): [`super::scene3d`].
+//!   plant's true contact normal force, N); `/irb6/v<i>/wrench` — the JR3 force of every
+//!   cycle as scalars (`fz_n`, `fz_ref_n`, …); `/irb6/v<i>/log` — `foxglove.Log` for the
+//!   start and end of the variant, mode changes, contact made/lost (per axis), new fault
+//!   bits and the error that stopped a run, and one line per remote command;
+//!   `/irb6/v<i>/commands` (`irb6.Command`, created at the variant's first remote command:
+//!   [`crate::command`]) — every command handled, accepted or rejected with its reason;
+//!   firmware scenarios also `/irb6/v<i>/tf` (`foxglove.FrameTransforms`, ≈ 30 Hz),
+//!   `/irb6/v<i>/joints` (`foxglove.JointStates`, every cycle), `/irb6/v<i>/force` (the
+//!   force arrows, ≈ 30 Hz) and `/irb6/v<i>/scene` (`foxglove.SceneUpdate`, ≈ 1 Hz):
+//!   [`super::scene3d`]; and once, at time 0, the URDF as the attachment
+//!   [`URDF_ATTACHMENT`] and on [`ROBOT_DESCRIPTION_TOPIC`].
 //! - Metadata records: `irb6_run` at the start (scenario, title, kind, seed, crate version,
 //!   controller period, variant labels, chunk size, queue capacity) and `irb6_recording` at
 //!   the end (messages per channel kind, the times the loop had to wait for the writer).
@@ -28,7 +39,7 @@
 //! # Off the hot path
 //! [`Recorder`] is a [`CycleObserver`]: each cycle copies the [`StateRecord`] (no
 //! allocation) into a bounded [`std::sync::mpsc::sync_channel`] of
-//! [`RecordConfig::queue_capacity`] entries; a writer thread turns records into JSON,
+//! [`RecordConfig::queue_capacity`] entries; a writer thread turns records into protobuf,
 //! detects events and writes the MCAP file. If the queue is full the loop **waits** (no
 //! message is ever dropped) and counts the waits: [`RecordStats::queue_full_waits`], shown
 //! in the run summary (not in the file: it depends on the machine's timing, and the file must be
@@ -37,7 +48,7 @@
 //! # A killed run
 //! A chunk is closed and handed to the OS once its uncompressed size reaches
 //! [`RecordConfig::chunk_size_bytes`] (default [`DEFAULT_CHUNK_SIZE_BYTES`] = 64 KiB ≈ 50
-//! cycles ≈ 0.25 s simulated of the 4.9 ms firmware cycle; ≈ 1.3 KB of JSON per cycle). A SIGKILLed run leaves every
+//! cycles ≈ 0.25 s simulated of the 4.9 ms firmware cycle). A SIGKILLed run leaves every
 //! finished chunk readable by a streaming reader (no summary, no end magic: the reader
 //! reports the truncation after the last complete chunk); at most the open chunk and the
 //! 64 KiB write buffer are lost.
@@ -57,7 +68,10 @@
 //! |---|---|
 //! | `mod.rs` | [`Recorder`] (the loop's side: copies records into batches), [`RecordConfig`] |
 //! | `writer.rs` | the writer thread: channels, events, the 3-D channels, the summary; [`RecordStats`] |
-//! | `schema.rs` | the JSON of the state, command and log messages and their schemas |
+//! | `schema.rs` | the state, wrench and command messages (protobuf) and their field lists |
+//! | `proto.rs` | protobuf wire helpers and the `FileDescriptorSet` of a field list |
+//! | `three_d.rs` | the 3-D channels, the URDF attachment and `/robot_description` |
+//! | `decode.rs` | any message of the file back to JSON by its schema (tests, tools) |
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -70,13 +84,18 @@ use crate::error::SimError;
 use crate::experiments::CycleObserver;
 use crate::scenario::{Scenario, Variant};
 
+pub mod decode;
+pub mod proto;
 mod schema;
+mod three_d;
 mod writer;
 
 pub use schema::{
-    COMMAND_SCHEMA_NAME, LOG_SCHEMA, STATE_SCHEMA_NAME, command_json, command_schema, state_json,
-    state_schema, write_state_json,
+    COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, command_descriptor, command_fields,
+    state_descriptor, state_fields, wrench_descriptor, wrench_fields, write_command_proto,
+    write_state_proto, write_wrench_proto,
 };
+pub use three_d::{ROBOT_DESCRIPTION_TOPIC, URDF_ATTACHMENT};
 pub use writer::{BATCH, RecordStats, Sink};
 use writer::{Batch, Level, Msg, Writer, out_err, writer_thread};
 

@@ -1,46 +1,15 @@
-//! The JSON of the recorded messages and their schemas: the state of a cycle (every
-//! [`StateRecord`] field by name, in order, with its unit), a handled command, the
-//! `foxglove.Log` schema, and the text of a firmware mode.
+//! The project's own recorded messages and their protobuf schemas ([`super::proto`]): the
+//! state of a cycle (`irb6.State`: every [`StateRecord`] field by name, in order, with its
+//! unit), a handled command (`irb6.Command`), and the text of a firmware mode.
 
 use firmware::{Elem, FieldInfo, FieldValue, FieldVisitor, Mode, StateRecord, flags};
-use serde_json::{Value, json};
 
-/// Name of the state schema.
+use super::proto::{
+    ProtoField, ProtoType, descriptor_set, put_double, put_doubles, put_string, put_uint, put_uints,
+};
+
+/// Name of the state schema (protobuf message `irb6.State`).
 pub const STATE_SCHEMA_NAME: &str = "irb6.State";
-
-/// Foxglove's `foxglove.Log` JSON schema (as published in foxglove/schemas).
-pub const LOG_SCHEMA: &str = r#"{
-  "title": "foxglove.Log",
-  "description": "A log message",
-  "type": "object",
-  "properties": {
-    "timestamp": {
-      "type": "object",
-      "title": "time",
-      "properties": {
-        "sec": {"type": "integer", "minimum": 0},
-        "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}
-      },
-      "description": "Timestamp of log message"
-    },
-    "level": {
-      "title": "foxglove.LogLevel",
-      "description": "Log level",
-      "oneOf": [
-        {"title": "UNKNOWN", "const": 0},
-        {"title": "DEBUG", "const": 1},
-        {"title": "INFO", "const": 2},
-        {"title": "WARNING", "const": 3},
-        {"title": "ERROR", "const": 4},
-        {"title": "FATAL", "const": 5}
-      ]
-    },
-    "message": {"type": "string", "description": "Log message"},
-    "name": {"type": "string", "description": "Process or node name"},
-    "file": {"type": "string", "description": "Filename"},
-    "line": {"type": "integer", "minimum": 0, "description": "Line number in the file"}
-  }
-}"#;
 
 /// The name of a `firmware::Mode` code (`unknown` for another code).
 pub(super) fn mode_name(code: u32) -> &'static str {
@@ -62,14 +31,55 @@ pub(super) fn mode_name(code: u32) -> &'static str {
         .map_or("unknown", |(_, n)| n)
 }
 
-/// Name of the command schema.
+/// Name of the command schema (protobuf message `irb6.Command`).
 pub const COMMAND_SCHEMA_NAME: &str = "irb6.Command";
 
-/// The JSON message of one handled command (see [`command_schema`]).
+/// The fields of an `irb6.Command` message (one handled remote command).
 #[must_use]
-pub fn command_json(ev: &crate::command::CommandEvent) -> Value {
+pub fn command_fields() -> [ProtoField; 11] {
+    use ProtoType::{Bool, Double, String as Str, Uint32, Uint64};
+    let one = ProtoField::one;
+    [
+        one("seq", Uint64, "sender's sequence number"),
+        one("kind", Uint32, "sim::command kind code"),
+        one("arg", Uint32, "argument (axis index, …)"),
+        ProtoField {
+            name: "values",
+            ty: Double,
+            len: 10,
+            description: "raw parameters as received (non-finite kept as is)",
+        },
+        one(
+            "received_run_seq",
+            Uint64,
+            "run_seq of the last cycle before the command was read",
+        ),
+        one(
+            "effective_run_seq",
+            Uint64,
+            "run_seq of the first cycle that shows it (accepted)",
+        ),
+        one("time_s", Double, "time of the received_run_seq cycle, s"),
+        one("accepted", Bool, "the command passed validation"),
+        one(
+            "reason_code",
+            Uint32,
+            "sim::command rejection code (0 = accepted)",
+        ),
+        one("reason", Str, "why it was rejected (empty if accepted)"),
+        one("command", Str, "the validated command (empty if rejected)"),
+    ]
+}
+
+/// The `FileDescriptorSet` of `irb6.Command` ([`command_fields`]).
+#[must_use]
+pub fn command_descriptor() -> Vec<u8> {
+    descriptor_set("irb6", "Command", &command_fields())
+}
+
+/// Writes the `irb6.Command` message of one handled command into `buf` (cleared first).
+pub fn write_command_proto(buf: &mut Vec<u8>, ev: &crate::command::CommandEvent) {
     let r = &ev.request;
-    let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
     let (accepted, reason, reason_code, describe) = match &ev.outcome {
         Ok(c) => (
             true,
@@ -79,51 +89,78 @@ pub fn command_json(ev: &crate::command::CommandEvent) -> Value {
         ),
         Err(e) => (false, e.to_string(), e.code(), String::new()),
     };
-    json!({
-        "seq": r.seq,
-        "kind": r.kind,
-        "arg": r.arg,
-        "values": r.values.iter().map(|&x| num(x)).collect::<Vec<_>>(),
-        "received_run_seq": ev.received_run_seq,
-        "effective_run_seq": ev.received_run_seq + 1,
-        "time_s": num(ev.time_s),
-        "accepted": accepted,
-        "reason_code": reason_code,
-        "reason": reason,
-        "command": describe,
-    })
+    buf.clear();
+    put_uint(buf, 1, r.seq);
+    put_uint(buf, 2, u64::from(r.kind));
+    put_uint(buf, 3, u64::from(r.arg));
+    put_doubles(buf, 4, &r.values);
+    put_uint(buf, 5, ev.received_run_seq);
+    put_uint(buf, 6, ev.received_run_seq + 1);
+    put_double(buf, 7, ev.time_s);
+    put_uint(buf, 8, u64::from(accepted));
+    put_uint(buf, 9, u64::from(reason_code));
+    put_string(buf, 10, &reason);
+    put_string(buf, 11, &describe);
 }
 
-/// The JSON schema of the `/irb6/v<i>/commands` messages.
+/// Name of the wrench schema (protobuf message `irb6.Wrench`).
+pub const WRENCH_SCHEMA_NAME: &str = "irb6.Wrench";
+
+/// The fields of an `irb6.Wrench` message: the JR3 force of one cycle as plot-friendly
+/// scalars (base axes; in the 1-DOF mode the z entries are the 1-DOF axis, positive =
+/// pressing, as in [`StateRecord`]).
 #[must_use]
-pub fn command_schema() -> String {
-    let int = json!({"type": "integer", "minimum": 0});
-    let s = json!({
-        "title": COMMAND_SCHEMA_NAME,
-        "description": "A remote command handled between two firmware cycles (sim::remote)",
-        "type": "object",
-        "properties": {
-            "seq": {"type": "integer", "minimum": 0, "description": "sender's sequence number"},
-            "kind": {"type": "integer", "minimum": 0, "description": "sim::remote::kind code"},
-            "arg": int,
-            "values": {"type": "array", "items": {"type": ["number", "null"]},
-                       "minItems": 10, "maxItems": 10,
-                       "description": "raw parameters (null = non-finite)"},
-            "received_run_seq": {"type": "integer", "minimum": 0,
-                                 "description": "run_seq of the last cycle before the command was read"},
-            "effective_run_seq": {"type": "integer", "minimum": 0,
-                                  "description": "run_seq of the first cycle that shows it (accepted)"},
-            "time_s": {"type": ["number", "null"], "description": "time of the received_run_seq cycle, s"},
-            "accepted": {"type": "boolean"},
-            "reason_code": {"type": "integer", "minimum": 0, "description": "sim::remote::reason code"},
-            "reason": {"type": "string", "description": "why it was rejected (empty if accepted)"},
-            "command": {"type": "string", "description": "the validated command (empty if rejected)"},
-        },
-        "required": ["seq", "kind", "arg", "values", "received_run_seq", "effective_run_seq",
-                     "time_s", "accepted", "reason_code", "reason", "command"],
-        "additionalProperties": false,
-    });
-    serde_json::to_string_pretty(&s).unwrap_or_default()
+pub fn wrench_fields() -> [ProtoField; 11] {
+    use ProtoType::{Double, String as Str};
+    let one = ProtoField::one;
+    [
+        one("frame_id", Str, "frame of the force axes"),
+        one(
+            "fx_n",
+            Double,
+            "measured Fx (tared, gravity-compensated), N",
+        ),
+        one("fy_n", Double, "measured Fy, N"),
+        one("fz_n", Double, "measured Fz, N"),
+        one("mz_n_m", Double, "measured Mz, N m"),
+        one(
+            "fx_filtered_n",
+            Double,
+            "filtered Fx (controller input F), N",
+        ),
+        one("fy_filtered_n", Double, "filtered Fy, N"),
+        one("fz_filtered_n", Double, "filtered Fz, N"),
+        one("fx_ref_n", Double, "reference Fx (fR), N"),
+        one("fy_ref_n", Double, "reference Fy, N"),
+        one("fz_ref_n", Double, "reference Fz, N"),
+    ]
+}
+
+/// The `FileDescriptorSet` of `irb6.Wrench` ([`wrench_fields`]).
+#[must_use]
+pub fn wrench_descriptor() -> Vec<u8> {
+    descriptor_set("irb6", "Wrench", &wrench_fields())
+}
+
+/// Writes the `irb6.Wrench` message of one cycle into `buf` (cleared first).
+pub fn write_wrench_proto(buf: &mut Vec<u8>, frame_id: &str, rec: &StateRecord) {
+    buf.clear();
+    put_string(buf, 1, frame_id);
+    let values = [
+        rec.force_n[0],
+        rec.force_n[1],
+        rec.force_n[2],
+        rec.force_n[3],
+        rec.force_filtered_n[0],
+        rec.force_filtered_n[1],
+        rec.force_filtered_n[2],
+        rec.force_ref_n[0],
+        rec.force_ref_n[1],
+        rec.force_ref_n[2],
+    ];
+    for (k, x) in values.into_iter().enumerate() {
+        put_double(buf, k as u32 + 2, x);
+    }
 }
 
 /// A field the recorder adds after the record's: a count/flag or a float.
@@ -131,7 +168,7 @@ pub fn command_schema() -> String {
 enum Extra {
     /// An integer (written as is).
     U(u64),
-    /// A float (`null` if non-finite).
+    /// A float (any bit pattern).
     F(f64),
 }
 
@@ -174,64 +211,66 @@ fn extra_fields(
     ]
 }
 
-fn push_f64(buf: &mut Vec<u8>, x: f64) {
-    // serde_json writes the shortest text that reads back to the same f64 (ryu: "1e-7",
-    // "0.5", "3.0") and `null` for a non-finite value (JSON has no NaN; the schema allows
-    // null for floats)
-    let _ = serde_json::to_writer(&mut *buf, &x);
+/// The fields of an `irb6.State` message: every [`StateRecord`] field in order (field
+/// `k + 1` = `StateRecord::FIELDS[k]`), then the recorder's fields (`contact_z`, `in_fault`,
+/// `motors_off`, `variant`, `run_seq`, `contact_normal_n`).
+#[must_use]
+pub fn state_fields() -> Vec<ProtoField> {
+    let mut out: Vec<ProtoField> = StateRecord::FIELDS
+        .iter()
+        .map(|f| ProtoField {
+            name: f.name,
+            ty: match f.elem {
+                Elem::F64 => ProtoType::Double,
+                Elem::U64 => ProtoType::Uint64,
+                Elem::U32 => ProtoType::Uint32,
+            },
+            len: if f.scalar { 0 } else { f.len },
+            description: f.description,
+        })
+        .collect();
+    for (name, value, description) in extra_fields(&StateRecord::default(), 0, 0, 0.0) {
+        let ty = match value {
+            Extra::U(_) => ProtoType::Uint64,
+            Extra::F(_) => ProtoType::Double,
+        };
+        out.push(ProtoField::one(name, ty, description));
+    }
+    out
 }
 
-fn push_u64(buf: &mut Vec<u8>, x: u64) {
-    use std::io::Write as _;
-    let _ = write!(buf, "{x}");
-}
-
-/// Writes `"name":` (with a leading comma after the first field).
-fn push_key(buf: &mut Vec<u8>, name: &str) {
-    if buf.len() > 1 {
-        buf.push(b',');
-    }
-    buf.push(b'"');
-    buf.extend_from_slice(name.as_bytes());
-    buf.extend_from_slice(b"\":");
-}
-
-/// Writes `[a,b,…]` or, for a scalar field, the one value.
-fn push_values<T: Copy>(buf: &mut Vec<u8>, scalar: bool, xs: &[T], push: fn(&mut Vec<u8>, T)) {
-    if scalar {
-        xs.iter().for_each(|&x| push(buf, x));
-        return;
-    }
-    buf.push(b'[');
-    for (k, &x) in xs.iter().enumerate() {
-        if k > 0 {
-            buf.push(b',');
-        }
-        push(buf, x);
-    }
-    buf.push(b']');
+/// The `FileDescriptorSet` of `irb6.State` ([`state_fields`]): the schema data of the
+/// `/irb6/v<i>/state` channels.
+#[must_use]
+pub fn state_descriptor() -> Vec<u8> {
+    descriptor_set("irb6", "State", &state_fields())
 }
 
 /// Writes each record field as it is visited (the field table is the one source).
-struct JsonFields<'a>(&'a mut Vec<u8>);
+struct ProtoFields<'a> {
+    buf: &'a mut Vec<u8>,
+    number: u32,
+}
 
-impl FieldVisitor for JsonFields<'_> {
+impl FieldVisitor for ProtoFields<'_> {
     fn field(&mut self, info: &FieldInfo, value: FieldValue<'_>) {
-        push_key(self.0, info.name);
-        match value {
-            FieldValue::F64(v) => push_values(self.0, info.scalar, v, push_f64),
-            FieldValue::U64(v) => push_values(self.0, info.scalar, v, push_u64),
-            FieldValue::U32(v) => push_values(self.0, info.scalar, v, |b, x| {
-                push_u64(b, u64::from(x));
-            }),
+        self.number += 1;
+        let (b, n) = (&mut *self.buf, self.number);
+        match (value, info.scalar) {
+            (FieldValue::F64(v), true) => v.iter().for_each(|&x| put_double(b, n, x)),
+            (FieldValue::F64(v), false) => put_doubles(b, n, v),
+            (FieldValue::U64(v), true) => v.iter().for_each(|&x| put_uint(b, n, x)),
+            (FieldValue::U64(v), false) => put_uints(b, n, v.iter().copied()),
+            (FieldValue::U32(v), true) => v.iter().for_each(|&x| put_uint(b, n, u64::from(x))),
+            (FieldValue::U32(v), false) => put_uints(b, n, v.iter().map(|&x| u64::from(x))),
         }
     }
 }
 
-/// Writes the JSON message of one cycle (see [`state_schema`]) into `buf` (cleared first):
-/// every [`StateRecord`] field in order, then the [`extra_fields`]; no allocation once `buf`
-/// has grown to a message's size.
-pub fn write_state_json(
+/// Writes the `irb6.State` message of one cycle into `buf` (cleared first): every
+/// [`StateRecord`] field in order, then the recorder's fields; no allocation once `buf` has
+/// grown to a message's size.
+pub fn write_state_proto(
     buf: &mut Vec<u8>,
     rec: &StateRecord,
     variant: usize,
@@ -239,114 +278,59 @@ pub fn write_state_json(
     contact_n: f64,
 ) {
     buf.clear();
-    buf.push(b'{');
-    rec.visit(&mut JsonFields(buf));
-    for (name, value, _) in extra_fields(rec, variant, run_seq, contact_n) {
-        push_key(buf, name);
+    let mut v = ProtoFields { buf, number: 0 };
+    rec.visit(&mut v);
+    let mut n = v.number;
+    for (_, value, _) in extra_fields(rec, variant, run_seq, contact_n) {
+        n += 1;
         match value {
-            Extra::U(x) => push_u64(buf, x),
-            Extra::F(x) => push_f64(buf, x),
+            Extra::U(x) => put_uint(buf, n, x),
+            Extra::F(x) => put_double(buf, n, x),
         }
     }
-    buf.push(b'}');
-}
-
-/// The JSON message of one cycle as a [`Value`] (parsed back from [`write_state_json`]).
-#[must_use]
-pub fn state_json(rec: &StateRecord, variant: usize, run_seq: u64, contact_n: f64) -> Value {
-    let mut buf = Vec::new();
-    write_state_json(&mut buf, rec, variant, run_seq, contact_n);
-    serde_json::from_slice(&buf).unwrap_or(Value::Null)
-}
-
-/// The JSON schema (draft 2020-12 keywords, Foxglove `jsonschema` encoding) of the state
-/// messages: every field required, float fields `number` or `null` (= a non-finite value),
-/// integer fields `integer` ≥ 0, arrays of fixed length.
-#[must_use]
-pub fn state_schema() -> String {
-    let mut props = serde_json::Map::new();
-    let mut required = Vec::new();
-    for f in StateRecord::FIELDS {
-        props.insert(
-            f.name.to_owned(),
-            field_schema(f.elem, f.scalar, f.len, f.description),
-        );
-        required.push(Value::from(f.name));
-    }
-    for (name, value, desc) in extra_fields(&StateRecord::default(), 0, 0, 0.0) {
-        let elem = match value {
-            Extra::U(_) => Elem::U64,
-            Extra::F(_) => Elem::F64,
-        };
-        props.insert(name.to_owned(), field_schema(elem, true, 1, desc));
-        required.push(Value::from(name));
-    }
-    let s = json!({
-        "title": STATE_SCHEMA_NAME,
-        "description": "One controller cycle of the IRb 6 twin (firmware::StateRecord + recorder fields)",
-        "type": "object",
-        "properties": props,
-        "required": required,
-        "additionalProperties": false,
-    });
-    serde_json::to_string_pretty(&s).unwrap_or_default()
-}
-
-/// The schema of one field: a float (`number` or `null`) or an integer ≥ 0, or a fixed-length
-/// array of them.
-fn field_schema(elem: Elem, scalar: bool, len: usize, desc: &str) -> Value {
-    let item = match elem {
-        Elem::F64 => json!({"type": ["number", "null"]}),
-        Elem::U64 | Elem::U32 => json!({"type": "integer", "minimum": 0}),
-    };
-    if scalar {
-        let mut v = item;
-        v["description"] = Value::from(desc);
-        return v;
-    }
-    json!({"type": "array", "items": item, "minItems": len, "maxItems": len, "description": desc})
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::decode::Descriptors;
     use super::*;
 
     #[test]
-    fn state_json_has_every_schema_field_and_nan_is_null() {
+    fn the_state_message_decodes_with_its_schema_and_keeps_nan() {
         let mut r = StateRecord {
             time_s: 1.5,
             ..StateRecord::default()
         };
         r.f_mm[2] = f64::NAN;
-        let v = state_json(&r, 1, 7, 2.0);
-        let schema: Value = serde_json::from_str(&state_schema()).unwrap();
-        let req = schema["required"].as_array().unwrap();
-        let obj = v.as_object().unwrap();
-        assert_eq!(req.len(), obj.len());
-        for k in req {
-            assert!(obj.contains_key(k.as_str().unwrap()), "{k}");
-        }
-        assert_eq!(v["f_mm"][2], Value::Null);
-        let mut r2 = r;
-        r2.f_mm[2] = 1e-7;
-        r2.e_n[1] = -123.456_789_012_345_67;
-        r2.kd_mm_s_per_n[0] = 3.0;
-        r2.velocity_word[3] = u32::MAX;
-        let v2 = state_json(&r2, 0, u64::MAX, 0.1);
-        assert_eq!(v2["f_mm"][2].as_f64(), Some(1e-7));
-        // exact text (Rust's shortest round-trip form; serde_json's parser may be 1 ulp off)
+        r.e_n[1] = -123.456_789_012_345_67;
+        r.velocity_word[3] = u32::MAX;
         let mut buf = Vec::new();
-        write_state_json(&mut buf, &r2, 0, 0, 0.1);
-        let text = String::from_utf8(buf).unwrap();
-        let e = "\"e_n\":[0.0,-123.45678901234567,0.0]";
-        assert!(text.contains(e), "{text}");
-        assert_eq!("-123.45678901234567".parse::<f64>(), Ok(r2.e_n[1]));
-        assert_eq!(v2["kd_mm_s_per_n"][0].as_f64(), Some(3.0));
-        assert_eq!(v2["velocity_word"][3].as_u64(), Some(u64::from(u32::MAX)));
-        assert_eq!(v2["run_seq"].as_u64(), Some(u64::MAX));
-        assert_eq!(v["run_seq"], 7);
-        assert_eq!(v["q_rad"].as_array().unwrap().len(), 5);
-        assert_eq!(schema["properties"]["q_rad"]["maxItems"], 5);
+        write_state_proto(&mut buf, &r, 1, u64::MAX, 2.0);
+        let d = Descriptors::new(&state_descriptor()).unwrap();
+        let v = d.decode(STATE_SCHEMA_NAME, &buf).unwrap();
+        let obj = v.as_object().unwrap();
+        let fields = state_fields();
+        assert_eq!(obj.len(), fields.len());
+        for f in &fields {
+            if f.len > 0 {
+                assert_eq!(obj[f.name].as_array().unwrap().len(), f.len, "{}", f.name);
+            }
+        }
+        assert_eq!(v["time_s"], 1.5);
+        assert_eq!(v["f_mm"][2], serde_json::Value::Null); // NaN: no JSON number
+        assert_eq!(v["e_n"][1].as_f64(), Some(r.e_n[1])); // exact bits
+        assert_eq!(v["velocity_word"][3].as_u64(), Some(u64::from(u32::MAX)));
+        assert_eq!(v["run_seq"].as_u64(), Some(u64::MAX));
+        assert_eq!(v["variant"], 1);
+        assert_eq!(v["contact_normal_n"], 2.0);
+        // the NaN itself is in the bytes (protobuf double keeps every bit pattern)
+        let k = fields.iter().position(|f| f.name == "f_mm").unwrap() as u8 + 1;
+        let at = buf
+            .windows(2)
+            .position(|w| w == [(k << 3) | 2, 24])
+            .unwrap();
+        let z = f64::from_le_bytes(buf[at + 18..at + 26].try_into().unwrap());
+        assert!(z.is_nan());
         assert_eq!(mode_name(Mode::Fault.code()), "Fault");
         assert_eq!(mode_name(99), "unknown");
     }

@@ -1,4 +1,4 @@
-//! The recorder's writer thread: turns the queued records into JSON, detects events (mode
+//! The recorder's writer thread: turns the queued records into protobuf messages, detects events (mode
 //! changes, contact made/lost, new fault bits), writes the channels, the 3-D channels and
 //! the summary of `run.mcap`. The queue's messages ([`Msg`]) are its protocol with the loop.
 
@@ -8,12 +8,14 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender};
 
 use firmware::{Mode, StateRecord, flags};
-use serde_json::json;
+use foxglove::schemas::Log;
 
 use super::schema::{
-    COMMAND_SCHEMA_NAME, LOG_SCHEMA, STATE_SCHEMA_NAME, command_json, command_schema, mode_name,
-    state_schema, write_state_json,
+    COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, command_descriptor, mode_name,
+    state_descriptor, wrench_descriptor, write_command_proto, write_state_proto,
+    write_wrench_proto,
 };
+use super::three_d::ThreeD;
 use crate::error::SimError;
 use crate::outputs::scene3d;
 use crate::scenario::Scenario;
@@ -33,6 +35,12 @@ pub struct RecordStats {
     pub transform_messages: u64,
     /// `foxglove.SceneUpdate` messages (`/irb6/v<i>/scene`).
     pub scene_messages: u64,
+    /// `irb6.Wrench` messages (`/irb6/v<i>/wrench`, one per cycle).
+    pub wrench_messages: u64,
+    /// `foxglove.JointStates` messages (`/irb6/v<i>/joints`, one per cycle of an arm).
+    pub joint_messages: u64,
+    /// Force-arrow `foxglove.SceneUpdate` messages (`/irb6/v<i>/force`).
+    pub force_messages: u64,
     /// Times the loop found the queue full and waited for the writer (one per batch of
     /// [`BATCH`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
@@ -116,92 +124,76 @@ pub(super) fn out_err(path: &Path, e: impl std::fmt::Display) -> SimError {
     }
 }
 
+pub(super) type McapW = mcap::Writer<BufWriter<Box<dyn Sink>>>;
+
+/// A channel of the file and its next sequence number.
+#[derive(Clone, Copy)]
+pub(super) struct Chan {
+    pub(super) id: u16,
+    pub(super) seq: u32,
+}
+
+impl Chan {
+    pub(super) const fn new(id: u16) -> Self {
+        Self { id, seq: 0 }
+    }
+
+    /// Writes one message at `t_ns` (log time = publish time) and counts it.
+    pub(super) fn put(&mut self, w: &mut McapW, t_ns: u64, data: &[u8]) -> mcap::McapResult<()> {
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: self.id,
+                sequence: self.seq,
+                log_time: t_ns,
+                publish_time: t_ns,
+            },
+            data,
+        )?;
+        self.seq = self.seq.wrapping_add(1);
+        Ok(())
+    }
+}
+
+/// Adds the schema of an SDK message type (`foxglove::schemas`, protobuf).
+pub(super) fn add_sdk_schema<T: foxglove::Encode>(w: &mut McapW) -> mcap::McapResult<u16> {
+    let s = T::get_schema().unwrap_or_else(|| foxglove::Schema::new("", "", Vec::new()));
+    w.add_schema(&s.name, &s.encoding, &s.data)
+}
+
+/// Encodes an SDK message into `buf` (cleared first).
+pub(super) fn encode_sdk<T: foxglove::Encode>(buf: &mut Vec<u8>, m: &T) {
+    buf.clear();
+    let _ = m.encode(buf);
+}
+
+/// The channels of the current variant.
+struct VariantChannels {
+    state: Chan,
+    log: Chan,
+    wrench: Chan,
+}
+
 pub(super) struct Writer {
-    w: mcap::Writer<BufWriter<Box<dyn Sink>>>,
+    w: McapW,
     path: PathBuf,
     state_schema: u16,
     log_schema: u16,
-    /// (state, log) channel ids of the current variant
-    channels: Option<(u16, u16)>,
-    /// `/irb6/v<i>/commands` of the current variant (created at its first command), its
-    /// sequence and last time
-    commands: Option<(u16, u32, u64)>,
+    wrench_schema: u16,
+    channels: Option<VariantChannels>,
+    /// `/irb6/v<i>/commands` of the current variant (created at its first command) and its
+    /// last time
+    commands: Option<(Chan, u64)>,
     /// The 3-D channels (firmware scenarios)
     three_d: Option<ThreeD>,
-    /// per-channel sequence numbers (state, log) of the current variant
-    seq: [u32; 2],
     prev: Option<StateRecord>,
     last_time_ns: u64,
     run_seq: u64,
     variant: usize,
+    /// frame of the wrench's axes (`v<i>/base_link`)
+    wrench_frame: String,
     stats: RecordStats,
-    /// reused JSON buffer
+    /// reused message buffer
     buf: Vec<u8>,
-}
-
-/// State of the `foxglove.FrameTransforms` / `foxglove.SceneUpdate` channels
-/// ([`crate::outputs::scene3d`]).
-struct ThreeD {
-    tf_schema: u16,
-    scene_schema: u16,
-    /// (tf, scene) channel ids of the current variant
-    channels: Option<(u16, u16)>,
-    seq: [u32; 2],
-    robot: kinematics::Irb6,
-    /// the chain's fixed joint origins
-    origins: [twin::urdf::Iso; 6],
-    /// frame ids of the current variant
-    frames: [String; 7],
-    /// reused JSON buffer of the transforms
-    buf: Vec<u8>,
-    surface: Option<([f64; 3], [f64; 3])>,
-    tf_every: u64,
-    scene_every: u64,
-    /// cycle index in the variant
-    index: u64,
-}
-
-impl ThreeD {
-    /// The 3-D schemas of an experiment with an arm (`None`: the chapter-4 model, whose
-    /// experiment has no start pose, records no 3-D channels).
-    fn add_schemas(
-        w: &mut mcap::Writer<BufWriter<Box<dyn Sink>>>,
-        path: &Path,
-        sc: &Scenario,
-    ) -> Result<Option<Self>, SimError> {
-        if crate::experiments::of(sc.kind).start_pose_rad().is_none() {
-            return Ok(None);
-        }
-        let tf = w
-            .add_schema(
-                "foxglove.FrameTransforms",
-                "jsonschema",
-                scene3d::frame_transforms_schema().as_bytes(),
-            )
-            .map_err(|e| out_err(path, e))?;
-        let scene = w
-            .add_schema(
-                "foxglove.SceneUpdate",
-                "jsonschema",
-                scene3d::scene_update_schema().as_bytes(),
-            )
-            .map_err(|e| out_err(path, e))?;
-        let robot = scene3d::firmware_robot();
-        Ok(Some(Self {
-            tf_schema: tf,
-            scene_schema: scene,
-            channels: None,
-            seq: [0; 2],
-            robot,
-            origins: twin::urdf::joint_origins(&robot),
-            frames: scene3d::frame_ids(0),
-            buf: Vec::with_capacity(2048),
-            surface: scene3d::surface_of(sc, &robot),
-            tf_every: scene3d::decimation(sc.controller_dt_s),
-            scene_every: scene3d::scene_every(sc.controller_dt_s),
-            index: 0,
-        }))
-    }
 }
 
 /// Log levels of `foxglove.Log`.
@@ -221,9 +213,9 @@ fn time_ns(t_s: f64) -> u64 {
 }
 
 impl Writer {
-    /// Creates the MCAP writer on `sink`: header, the state and log schemas, the 3-D schemas
-    /// of an experiment with an arm, the `irb6_run` metadata (`queue`: the recorder's chunk
-    /// size and queue capacity).
+    /// Creates the MCAP writer on `sink`: header, the state, log and wrench schemas, the 3-D
+    /// schemas and the robot of an experiment with an arm, the `irb6_run` metadata (`queue`:
+    /// the recorder's chunk size and queue capacity).
     pub(super) fn create(
         path: &Path,
         sink: Box<dyn Sink>,
@@ -231,6 +223,7 @@ impl Writer {
         seed: u64,
         (chunk_size_bytes, queue_capacity): (u64, usize),
     ) -> Result<Self, SimError> {
+        let e = |e: mcap::McapError| out_err(path, chain(&e));
         let mut w = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(chunk_size_bytes))
@@ -241,50 +234,34 @@ impl Writer {
             .compression_threads(0)
             .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(64 * 1024, sink))
-            .map_err(|e| out_err(path, e))?;
+            .map_err(e)?;
         let state_schema = w
-            .add_schema(STATE_SCHEMA_NAME, "jsonschema", state_schema().as_bytes())
-            .map_err(|e| out_err(path, e))?;
-        let log_schema = w
-            .add_schema("foxglove.Log", "jsonschema", LOG_SCHEMA.as_bytes())
-            .map_err(|e| out_err(path, e))?;
-        let three_d = ThreeD::add_schemas(&mut w, path, sc)?;
-        let mut meta = BTreeMap::new();
-        meta.insert("scenario".to_owned(), sc.name.clone());
-        meta.insert("title".to_owned(), sc.title.clone());
-        meta.insert("kind".to_owned(), format!("{:?}", sc.kind));
-        meta.insert("seed".to_owned(), seed.to_string());
-        meta.insert(
-            "sim_version".to_owned(),
-            env!("CARGO_PKG_VERSION").to_owned(),
-        );
-        meta.insert("controller_dt_s".to_owned(), sc.controller_dt_s.to_string());
-        meta.insert("duration_s".to_owned(), sc.duration_s.to_string());
-        meta.insert(
-            "variants".to_owned(),
-            serde_json::to_string(&sc.variants.iter().map(|v| &v.label).collect::<Vec<_>>())
-                .unwrap_or_default(),
-        );
-        meta.insert("chunk_size_bytes".to_owned(), chunk_size_bytes.to_string());
-        meta.insert("queue_capacity".to_owned(), queue_capacity.to_string());
+            .add_schema(STATE_SCHEMA_NAME, "protobuf", &state_descriptor())
+            .map_err(e)?;
+        let log_schema = add_sdk_schema::<Log>(&mut w).map_err(e)?;
+        let wrench_schema = w
+            .add_schema(WRENCH_SCHEMA_NAME, "protobuf", &wrench_descriptor())
+            .map_err(e)?;
+        let three_d = ThreeD::add(&mut w, sc).map_err(e)?;
         w.write_metadata(&mcap::records::Metadata {
             name: "irb6_run".to_owned(),
-            metadata: meta,
+            metadata: run_metadata(sc, seed, chunk_size_bytes, queue_capacity),
         })
-        .map_err(|e| out_err(path, e))?;
+        .map_err(e)?;
         Ok(Self {
             w,
             path: path.to_path_buf(),
             state_schema,
             log_schema,
+            wrench_schema,
             channels: None,
             commands: None,
             three_d,
-            seq: [0; 2],
             prev: None,
             last_time_ns: 0,
             run_seq: 0,
             variant: 0,
+            wrench_frame: String::new(),
             stats: RecordStats::default(),
             buf: Vec::with_capacity(4096),
         })
@@ -294,104 +271,90 @@ impl Writer {
         out_err(&self.path, e)
     }
 
+    fn mcap_err(&self, e: &mcap::McapError) -> SimError {
+        out_err(&self.path, chain(e))
+    }
+
     fn begin(&mut self, index: usize, label: &str) -> Result<(), SimError> {
         let mut md = BTreeMap::new();
         md.insert("variant_label".to_owned(), label.to_owned());
-        let s = self
-            .w
-            .add_channel(
-                self.state_schema,
-                &format!("/irb6/v{index}/state"),
-                "json",
-                &md,
-            )
-            .map_err(|e| self.err(chain(&e)))?;
-        let l = self
-            .w
-            .add_channel(self.log_schema, &format!("/irb6/v{index}/log"), "json", &md)
-            .map_err(|e| self.err(chain(&e)))?;
-        self.channels = Some((s, l));
+        let mut add = |schema, kind: &str| {
+            self.w
+                .add_channel(schema, &format!("/irb6/v{index}/{kind}"), "protobuf", &md)
+                .map(Chan::new)
+        };
+        let r = (|| {
+            Ok::<_, mcap::McapError>(VariantChannels {
+                state: add(self.state_schema, "state")?,
+                log: add(self.log_schema, "log")?,
+                wrench: add(self.wrench_schema, "wrench")?,
+            })
+        })();
+        let chs = r.map_err(|e| self.mcap_err(&e))?;
+        self.channels = Some(chs);
         self.commands = None;
         if let Some(td) = &mut self.three_d {
-            let md = BTreeMap::new();
-            let tf = self
-                .w
-                .add_channel(td.tf_schema, &format!("/irb6/v{index}/tf"), "json", &md)
-                .map_err(|e| out_err(&self.path, e))?;
-            let sc = self
-                .w
-                .add_channel(
-                    td.scene_schema,
-                    &format!("/irb6/v{index}/scene"),
-                    "json",
-                    &md,
-                )
-                .map_err(|e| out_err(&self.path, e))?;
-            td.channels = Some((tf, sc));
-            td.frames = scene3d::frame_ids(index);
-            td.seq = [0; 2];
-            td.index = 0;
+            td.begin(&mut self.w, index)
+                .map_err(|e| out_err(&self.path, chain(&e)))?;
         }
-        self.seq = [0; 2];
+        self.wrench_frame = scene3d::frame_id(index, twin::urdf::LINKS[0]);
         self.prev = None;
         self.last_time_ns = 0;
         self.variant = index;
         Ok(())
     }
 
-    fn write(&mut self, log: bool, time_ns: u64, data: &[u8]) -> Result<(), SimError> {
-        let Some((s, l)) = self.channels else {
-            return Err(self.err("a cycle arrived before its variant began"));
+    fn log(&mut self, time_ns: u64, level: Level, message: &str) -> Result<(), SimError> {
+        let Some(chs) = &mut self.channels else {
+            return Err(self.err("a log message arrived before its variant began"));
         };
-        let (ch, k) = if log { (l, 1) } else { (s, 0) };
-        self.w
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: ch,
-                    sequence: self.seq[k],
-                    log_time: time_ns,
-                    publish_time: time_ns,
-                },
-                data,
-            )
-            .map_err(|e| self.err(chain(&e)))?;
-        self.seq[k] = self.seq[k].wrapping_add(1);
-        if log {
-            self.stats.log_messages += 1;
-        } else {
-            self.stats.state_messages += 1;
-        }
+        let m = Log {
+            timestamp: Some(scene3d::timestamp(time_ns)),
+            level: level as i32,
+            message: message.to_owned(),
+            name: format!("sim/v{}", self.variant),
+            file: String::new(),
+            line: 0,
+        };
+        encode_sdk(&mut self.buf, &m);
+        let r = chs.log.put(&mut self.w, time_ns, &self.buf);
+        r.map_err(|e| self.mcap_err(&e))?;
+        self.stats.log_messages += 1;
         Ok(())
     }
 
-    fn log(&mut self, time_ns: u64, level: Level, message: &str) -> Result<(), SimError> {
-        let v = json!({
-            "timestamp": {"sec": time_ns / 1_000_000_000, "nsec": time_ns % 1_000_000_000},
-            "level": level as u8,
-            "message": message,
-            "name": format!("sim/v{}", self.variant),
-            "file": "",
-            "line": 0,
-        });
-        let data = serde_json::to_vec(&v).map_err(|e| self.err(chain(&e)))?;
-        self.write(true, time_ns, &data)
-    }
-
     fn cycle(&mut self, rec: &StateRecord, contact_n: f64) -> Result<(), SimError> {
+        let Some(chs) = &mut self.channels else {
+            return Err(self.err("a cycle arrived before its variant began"));
+        };
         // strictly increasing per channel even if a record repeats a time
-        let t = time_ns(rec.time_s).max(if self.seq[0] == 0 {
+        let t = time_ns(rec.time_s).max(if chs.state.seq == 0 {
             0
         } else {
             self.last_time_ns + 1
         });
         self.last_time_ns = t;
-        let mut buf = std::mem::take(&mut self.buf);
-        write_state_json(&mut buf, rec, self.variant, self.run_seq, contact_n);
-        let r = self.write(false, t, &buf);
-        self.buf = buf;
-        r?;
+        write_state_proto(&mut self.buf, rec, self.variant, self.run_seq, contact_n);
+        let r = chs.state.put(&mut self.w, t, &self.buf);
+        r.map_err(|e| out_err(&self.path, chain(&e)))?;
+        write_wrench_proto(&mut self.buf, &self.wrench_frame, rec);
+        let r = chs.wrench.put(&mut self.w, t, &self.buf);
+        r.map_err(|e| out_err(&self.path, chain(&e)))?;
+        self.stats.state_messages += 1;
+        self.stats.wrench_messages += 1;
         self.run_seq += 1;
-        self.three_d(t, rec)?;
+        if let Some(td) = &mut self.three_d {
+            td.cycle(&mut self.w, t, rec)
+                .map_err(|e| out_err(&self.path, chain(&e)))?;
+        }
+        self.events(t, rec, contact_n)?;
+        self.prev = Some(*rec);
+        Ok(())
+    }
+
+    /// The log lines of a cycle: the variant's start, mode changes, contact made/lost, new
+    /// fault bits.
+    fn events(&mut self, t: u64, rec: &StateRecord, contact_n: f64) -> Result<(), SimError> {
         match self.prev {
             None => {
                 let m = format!(
@@ -440,10 +403,9 @@ impl Writer {
             // (a crash or kill right after the fault loses nothing before it)
             let was = self.prev.map_or(0, |p| p.fault_bits);
             if rec.new_fault_bits & !was != 0 {
-                self.w.flush().map_err(|e| self.err(chain(&e)))?;
+                self.w.flush().map_err(|e| self.mcap_err(&e))?;
             }
         }
-        self.prev = Some(*rec);
         Ok(())
     }
 
@@ -453,43 +415,28 @@ impl Writer {
         }
         // the cycle the command followed (log times never decrease)
         let t = time_ns(ev.time_s).max(self.last_time_ns);
-        let (ch, seq, last) = match self.commands {
+        let (mut ch, last) = match self.commands {
             Some(c) => c,
             None => {
-                let schema = self
+                let r = self
                     .w
-                    .add_schema(
-                        COMMAND_SCHEMA_NAME,
-                        "jsonschema",
-                        command_schema().as_bytes(),
-                    )
-                    .map_err(|e| self.err(e))?;
-                let ch = self
-                    .w
-                    .add_channel(
-                        schema,
-                        &format!("/irb6/v{}/commands", self.variant),
-                        "json",
-                        &BTreeMap::new(),
-                    )
-                    .map_err(|e| self.err(e))?;
-                (ch, 0, 0)
+                    .add_schema(COMMAND_SCHEMA_NAME, "protobuf", &command_descriptor())
+                    .and_then(|schema| {
+                        self.w.add_channel(
+                            schema,
+                            &format!("/irb6/v{}/commands", self.variant),
+                            "protobuf",
+                            &BTreeMap::new(),
+                        )
+                    });
+                (Chan::new(r.map_err(|e| self.mcap_err(&e))?), 0)
             }
         };
         let t = t.max(last);
-        let data = serde_json::to_vec(&command_json(ev)).map_err(|e| self.err(e))?;
-        self.w
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: ch,
-                    sequence: seq,
-                    log_time: t,
-                    publish_time: t,
-                },
-                &data,
-            )
-            .map_err(|e| self.err(e))?;
-        self.commands = Some((ch, seq.wrapping_add(1), t));
+        write_command_proto(&mut self.buf, ev);
+        let r = ch.put(&mut self.w, t, &self.buf);
+        r.map_err(|e| self.mcap_err(&e))?;
+        self.commands = Some((ch, t));
         self.stats.command_messages += 1;
         let (lvl, m) = match &ev.outcome {
             Ok(c) => (
@@ -509,58 +456,11 @@ impl Writer {
         self.log(t, lvl, &m)
     }
 
-    /// The decimated transforms and the ~1 Hz scene of this cycle (module docs of
-    /// [`crate::outputs::scene3d`]).
-    fn three_d(&mut self, t: u64, rec: &StateRecord) -> Result<(), SimError> {
-        let Some(td) = &mut self.three_d else {
-            return Ok(());
-        };
-        let Some((tf_ch, scene_ch)) = td.channels else {
-            return Ok(());
-        };
-        let i = td.index;
-        td.index += 1;
-        let mut scene = None;
-        let tf = i % td.tf_every == 0;
-        if tf {
-            scene3d::write_frame_transforms(&mut td.buf, t, &td.frames, &td.origins, &rec.q_rad);
-        }
-        if i % td.scene_every == 0 {
-            let v = scene3d::scene_update_json(t, self.variant, &td.robot, td.surface);
-            scene = Some(serde_json::to_vec(&v).unwrap_or_default());
-        }
-        let out = [
-            tf.then_some((tf_ch, 0, td.buf.as_slice())),
-            scene.as_deref().map(|d| (scene_ch, 1, d)),
-        ];
-        for (ch, k, data) in out.into_iter().flatten() {
-            let seq = td.seq[k];
-            td.seq[k] = seq.wrapping_add(1);
-            self.w
-                .write_to_known_channel(
-                    &mcap::records::MessageHeader {
-                        channel_id: ch,
-                        sequence: seq,
-                        log_time: t,
-                        publish_time: t,
-                    },
-                    data,
-                )
-                .map_err(|e| out_err(&self.path, e))?;
-            if k == 0 {
-                self.stats.transform_messages += 1;
-            } else {
-                self.stats.scene_messages += 1;
-            }
-        }
-        Ok(())
-    }
-
     fn end(&mut self, error: Option<&str>) -> Result<(), SimError> {
-        if self.channels.is_none() {
+        let Some(chs) = &self.channels else {
             return Ok(());
-        }
-        let t = self.last_time_ns + u64::from(self.seq[0] > 0);
+        };
+        let t = self.last_time_ns + u64::from(chs.state.seq > 0);
         self.last_time_ns = t;
         match error {
             None => self.log(
@@ -577,41 +477,69 @@ impl Writer {
     }
 
     fn finish(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
+        if let Some(td) = &self.three_d {
+            let c = td.counts;
+            self.stats.transform_messages = c.transforms;
+            self.stats.scene_messages = c.scenes;
+            self.stats.joint_messages = c.joints;
+            self.stats.force_messages = c.forces;
+        }
         self.stats.queue_full_waits = queue_full_waits;
         self.stats.path = self.path.clone();
-        let mut meta = BTreeMap::new();
-        meta.insert(
-            "state_messages".to_owned(),
-            self.stats.state_messages.to_string(),
-        );
-        meta.insert(
-            "log_messages".to_owned(),
-            self.stats.log_messages.to_string(),
-        );
         // `queue_full_waits` depends on the machine's timing, not on the run: it is reported
         // (RecordStats, the run's summary line) but never written into the file, which must be
         // byte-identical for the same scenario and seed.
-        meta.insert(
-            "command_messages".to_owned(),
-            self.stats.command_messages.to_string(),
-        );
-        meta.insert(
-            "transform_messages".to_owned(),
-            self.stats.transform_messages.to_string(),
-        );
-        meta.insert(
-            "scene_messages".to_owned(),
-            self.stats.scene_messages.to_string(),
-        );
+        let s = &self.stats;
+        let meta: BTreeMap<String, String> = [
+            ("state_messages", s.state_messages),
+            ("log_messages", s.log_messages),
+            ("command_messages", s.command_messages),
+            ("transform_messages", s.transform_messages),
+            ("scene_messages", s.scene_messages),
+            ("wrench_messages", s.wrench_messages),
+            ("joint_messages", s.joint_messages),
+            ("force_messages", s.force_messages),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v.to_string()))
+        .collect();
         self.w
             .write_metadata(&mcap::records::Metadata {
                 name: "irb6_recording".to_owned(),
                 metadata: meta,
             })
-            .map_err(|e| self.err(chain(&e)))?;
-        self.w.finish().map_err(|e| self.err(chain(&e)))?;
+            .map_err(|e| self.mcap_err(&e))?;
+        self.w.finish().map_err(|e| self.mcap_err(&e))?;
         Ok(self.stats.clone())
     }
+}
+
+/// The `irb6_run` metadata record.
+fn run_metadata(
+    sc: &Scenario,
+    seed: u64,
+    chunk_size_bytes: u64,
+    queue_capacity: usize,
+) -> BTreeMap<String, String> {
+    let mut meta = BTreeMap::new();
+    meta.insert("scenario".to_owned(), sc.name.clone());
+    meta.insert("title".to_owned(), sc.title.clone());
+    meta.insert("kind".to_owned(), format!("{:?}", sc.kind));
+    meta.insert("seed".to_owned(), seed.to_string());
+    meta.insert(
+        "sim_version".to_owned(),
+        env!("CARGO_PKG_VERSION").to_owned(),
+    );
+    meta.insert("controller_dt_s".to_owned(), sc.controller_dt_s.to_string());
+    meta.insert("duration_s".to_owned(), sc.duration_s.to_string());
+    meta.insert(
+        "variants".to_owned(),
+        serde_json::to_string(&sc.variants.iter().map(|v| &v.label).collect::<Vec<_>>())
+            .unwrap_or_default(),
+    );
+    meta.insert("chunk_size_bytes".to_owned(), chunk_size_bytes.to_string());
+    meta.insert("queue_capacity".to_owned(), queue_capacity.to_string());
+    meta
 }
 
 pub(super) fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordStats, SimError> {

@@ -43,9 +43,10 @@ fn read_back(path: &Path) -> ReadBack {
     let Ok(stream) = mcap::MessageStream::new(&buf) else {
         return (seqs, logs, commands);
     };
+    let mut schemas = std::collections::HashMap::new();
     for m in stream {
         let Ok(m) = m else { break };
-        let Ok(v) = serde_json::from_slice::<serde_json::Value>(&m.data) else {
+        let Ok(v) = crate::outputs::record::decode::decode_message(&mut schemas, &m) else {
             continue;
         };
         if m.channel.topic.ends_with("/state") {

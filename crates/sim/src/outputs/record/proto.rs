@@ -1,0 +1,225 @@
+//! Protobuf encoding of the project's own channels (`irb6.State`, `irb6.Command`,
+//! `irb6.Wrench`): a message is a list of [`ProtoField`]s, its schema is the
+//! `FileDescriptorSet` built from that list ([`descriptor_set`], MCAP schema encoding
+//! `protobuf`), and its bytes are written field by field with the wire helpers here. The state
+//! message's field list is [`firmware::StateRecord::FIELDS`] (one source) plus the recorder's
+//! fields, so field `k + 1` is the record's `k`-th field.
+//!
+//! Protobuf `double` carries every `f64` bit pattern: a non-finite value (a failed sensor read,
+//! a rejected NaN command) is recorded as it is, and Foxglove, Lichtblick and
+//! `mcap-protobuf-support` decode it (JSON could not: it has no NaN).
+//!
+//! Every field is always written (also zeros), in field-number order: the bytes depend only on
+//! the values (the file stays byte-identical for the same run).
+
+use prost::Message as _;
+use prost_types::field_descriptor_proto::{Label, Type};
+use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet};
+
+/// Element type of a field of the project's messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProtoType {
+    /// `double` (f64, any bit pattern).
+    Double,
+    /// `uint64` (varint).
+    Uint64,
+    /// `uint32` (varint).
+    Uint32,
+    /// `bool`.
+    Bool,
+    /// `string` (UTF-8).
+    String,
+}
+
+/// One field of a project message: its number is its position in the list + 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProtoField {
+    /// Field name (units in the name: `_s`, `_mm`, `_n`, …).
+    pub name: &'static str,
+    /// Element type.
+    pub ty: ProtoType,
+    /// `repeated` (packed for numbers) with this many elements, or 0 for a single value.
+    pub len: usize,
+    /// What it is, with its unit.
+    pub description: &'static str,
+}
+
+impl ProtoField {
+    /// A single value.
+    #[must_use]
+    pub const fn one(name: &'static str, ty: ProtoType, description: &'static str) -> Self {
+        Self {
+            name,
+            ty,
+            len: 0,
+            description,
+        }
+    }
+}
+
+/// The `FileDescriptorSet` (protobuf-encoded) of message `package.message` with `fields`, in
+/// file `package/message.proto` (proto3, no imports): the MCAP schema data of a `protobuf`
+/// channel whose schema name is `package.message`.
+#[must_use]
+pub fn descriptor_set(package: &str, message: &str, fields: &[ProtoField]) -> Vec<u8> {
+    let field = fields
+        .iter()
+        .enumerate()
+        .map(|(k, f)| FieldDescriptorProto {
+            name: Some(f.name.to_owned()),
+            number: Some(k as i32 + 1),
+            label: Some(if f.len > 0 {
+                Label::Repeated
+            } else {
+                Label::Optional
+            } as i32),
+            r#type: Some(match f.ty {
+                ProtoType::Double => Type::Double,
+                ProtoType::Uint64 => Type::Uint64,
+                ProtoType::Uint32 => Type::Uint32,
+                ProtoType::Bool => Type::Bool,
+                ProtoType::String => Type::String,
+            } as i32),
+            json_name: Some(f.name.to_owned()),
+            ..Default::default()
+        })
+        .collect();
+    let file = FileDescriptorProto {
+        name: Some(format!("{package}/{message}.proto")),
+        package: Some(package.to_owned()),
+        message_type: vec![DescriptorProto {
+            name: Some(message.to_owned()),
+            field,
+            ..Default::default()
+        }],
+        syntax: Some("proto3".to_owned()),
+        ..Default::default()
+    };
+    FileDescriptorSet { file: vec![file] }.encode_to_vec()
+}
+
+/// Appends a base-128 varint.
+pub fn put_varint(buf: &mut Vec<u8>, mut x: u64) {
+    while x >= 0x80 {
+        buf.push((x as u8) | 0x80);
+        x >>= 7;
+    }
+    buf.push(x as u8);
+}
+
+fn key(buf: &mut Vec<u8>, number: u32, wire: u8) {
+    put_varint(buf, (u64::from(number) << 3) | u64::from(wire));
+}
+
+/// Field `number`: one `double` (wire type 1, 8 bytes little-endian).
+pub fn put_double(buf: &mut Vec<u8>, number: u32, x: f64) {
+    key(buf, number, 1);
+    buf.extend_from_slice(&x.to_le_bytes());
+}
+
+/// Field `number`: one varint (`uint64`, `uint32`, `bool`).
+pub fn put_uint(buf: &mut Vec<u8>, number: u32, x: u64) {
+    key(buf, number, 0);
+    put_varint(buf, x);
+}
+
+/// Field `number`: packed repeated `double`.
+pub fn put_doubles(buf: &mut Vec<u8>, number: u32, xs: &[f64]) {
+    key(buf, number, 2);
+    put_varint(buf, 8 * xs.len() as u64);
+    for x in xs {
+        buf.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+/// Field `number`: packed repeated varints.
+pub fn put_uints(buf: &mut Vec<u8>, number: u32, xs: impl Iterator<Item = u64> + Clone) {
+    let mut len = 0u64;
+    for x in xs.clone() {
+        len += varint_len(x);
+    }
+    key(buf, number, 2);
+    put_varint(buf, len);
+    for x in xs {
+        put_varint(buf, x);
+    }
+}
+
+/// Field `number`: a string (length-delimited).
+pub fn put_string(buf: &mut Vec<u8>, number: u32, s: &str) {
+    key(buf, number, 2);
+    put_varint(buf, s.len() as u64);
+    buf.extend_from_slice(s.as_bytes());
+}
+
+const fn varint_len(mut x: u64) -> u64 {
+    let mut n = 1;
+    while x >= 0x80 {
+        x >>= 7;
+        n += 1;
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wire_helpers_match_prost() {
+        #[derive(Clone, PartialEq, prost::Message)]
+        struct M {
+            #[prost(double, tag = "1")]
+            a: f64,
+            #[prost(uint64, tag = "2")]
+            b: u64,
+            #[prost(double, repeated, tag = "3")]
+            c: Vec<f64>,
+            #[prost(uint32, repeated, tag = "4")]
+            d: Vec<u32>,
+            #[prost(string, tag = "5")]
+            e: String,
+            #[prost(bool, tag = "6")]
+            f: bool,
+        }
+        let m = M {
+            a: -1.25,
+            b: 300,
+            c: vec![1.0, f64::NAN, -0.0],
+            d: vec![0, 127, 128, u32::MAX],
+            e: "set-force".to_owned(),
+            f: true,
+        };
+        let mut buf = Vec::new();
+        put_double(&mut buf, 1, m.a);
+        put_uint(&mut buf, 2, m.b);
+        put_doubles(&mut buf, 3, &m.c);
+        put_uints(&mut buf, 4, m.d.iter().map(|&x| u64::from(x)));
+        put_string(&mut buf, 5, &m.e);
+        put_uint(&mut buf, 6, 1);
+        let back = M::decode(buf.as_slice()).unwrap();
+        assert_eq!(back.a, m.a);
+        assert_eq!(back.b, 300);
+        assert!(back.c[1].is_nan() && back.c[2].to_bits() == (-0.0f64).to_bits());
+        assert_eq!(back.d, m.d);
+        assert_eq!(back.e, m.e);
+        assert!(back.f);
+        // the descriptor names the message and numbers fields from 1
+        let fields = [
+            ProtoField::one("time_s", ProtoType::Double, "s"),
+            ProtoField {
+                name: "q_rad",
+                ty: ProtoType::Double,
+                len: 5,
+                description: "rad",
+            },
+        ];
+        let set =
+            FileDescriptorSet::decode(descriptor_set("irb6", "T", &fields).as_slice()).unwrap();
+        let msg = &set.file[0].message_type[0];
+        assert_eq!(set.file[0].package.as_deref(), Some("irb6"));
+        assert_eq!(msg.field[1].name.as_deref(), Some("q_rad"));
+        assert_eq!(msg.field[1].number, Some(2));
+        assert_eq!(msg.field[1].label, Some(Label::Repeated as i32));
+    }
+}

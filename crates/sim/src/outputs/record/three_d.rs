@@ -1,0 +1,161 @@
+//! The recorder's 3-D channels of a firmware scenario ([`crate::outputs::scene3d`]): the
+//! transforms, the joint states, the force arrows and the scene of each variant; and the
+//! robot itself — the URDF as the attachment `irb6.urdf` and on `/robot_description`
+//! (`std_msgs/String` in JSON: `{"data": "<robot …>"}`, once at time 0), the chain the
+//! transforms are computed with ([`scene3d::firmware_robot`]).
+
+use std::collections::BTreeMap;
+
+use firmware::StateRecord;
+use foxglove::schemas::{FrameTransforms, JointStates, SceneUpdate};
+use serde_json::json;
+
+use super::writer::{Chan, McapW, add_sdk_schema, encode_sdk};
+use crate::outputs::scene3d;
+use crate::scenario::Scenario;
+
+/// Name of the URDF attachment.
+pub const URDF_ATTACHMENT: &str = "irb6.urdf";
+/// The robot-description channel (the whole file, all variants).
+pub const ROBOT_DESCRIPTION_TOPIC: &str = "/robot_description";
+
+/// The JSON schema of `/robot_description` (one string property: no type arrays).
+const STRING_SCHEMA: &str = r#"{"title":"std_msgs/String","type":"object","properties":{"data":{"type":"string","description":"the URDF (XML) of the IRb 6 chain"}},"required":["data"]}"#;
+
+/// Messages written on the 3-D channels.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(super) struct Counts {
+    pub(super) transforms: u64,
+    pub(super) scenes: u64,
+    pub(super) joints: u64,
+    pub(super) forces: u64,
+}
+
+/// The 3-D channels of the current variant.
+struct Channels {
+    tf: Chan,
+    scene: Chan,
+    joints: Chan,
+    force: Chan,
+}
+
+/// State of the 3-D channels.
+pub(super) struct ThreeD {
+    schemas: [u16; 3],
+    channels: Option<Channels>,
+    robot: kinematics::Irb6,
+    /// the chain's fixed joint origins
+    origins: [twin::urdf::Iso; 6],
+    /// frame ids of the current variant
+    frames: [String; 7],
+    buf: Vec<u8>,
+    surface: Option<([f64; 3], [f64; 3])>,
+    tf_every: u64,
+    scene_every: u64,
+    /// cycle index in the variant
+    index: u64,
+    variant: usize,
+    pub(super) counts: Counts,
+}
+
+impl ThreeD {
+    /// The 3-D schemas, the URDF attachment and `/robot_description` of an experiment with an
+    /// arm (`None`: the chapter-4 model, whose experiment has no start pose, has no arm).
+    pub(super) fn add(w: &mut McapW, sc: &Scenario) -> mcap::McapResult<Option<Self>> {
+        if crate::experiments::of(sc.kind).start_pose_rad().is_none() {
+            return Ok(None);
+        }
+        let robot = scene3d::firmware_robot();
+        let urdf = twin::urdf::urdf(&robot);
+        w.attach(&mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: URDF_ATTACHMENT.to_owned(),
+            media_type: "application/xml".to_owned(),
+            data: std::borrow::Cow::Borrowed(urdf.as_bytes()),
+        })?;
+        let s = w.add_schema("std_msgs/String", "jsonschema", STRING_SCHEMA.as_bytes())?;
+        let ch = w.add_channel(s, ROBOT_DESCRIPTION_TOPIC, "json", &BTreeMap::new())?;
+        let data = serde_json::to_vec(&json!({ "data": urdf })).unwrap_or_default();
+        Chan::new(ch).put(w, 0, &data)?;
+        let schemas = [
+            add_sdk_schema::<FrameTransforms>(w)?,
+            add_sdk_schema::<SceneUpdate>(w)?,
+            add_sdk_schema::<JointStates>(w)?,
+        ];
+        Ok(Some(Self {
+            schemas,
+            channels: None,
+            robot,
+            origins: twin::urdf::joint_origins(&robot),
+            frames: scene3d::frame_ids(0),
+            buf: Vec::with_capacity(2048),
+            surface: scene3d::surface_of(sc, &robot),
+            tf_every: scene3d::decimation(sc.controller_dt_s),
+            scene_every: scene3d::scene_every(sc.controller_dt_s),
+            index: 0,
+            variant: 0,
+            counts: Counts::default(),
+        }))
+    }
+
+    /// The channels of variant `index`.
+    pub(super) fn begin(&mut self, w: &mut McapW, index: usize) -> mcap::McapResult<()> {
+        let md = BTreeMap::new();
+        let [tf_s, scene_s, joints_s] = self.schemas;
+        let mut ch = |schema, kind: &str| {
+            w.add_channel(schema, &format!("/irb6/v{index}/{kind}"), "protobuf", &md)
+                .map(Chan::new)
+        };
+        self.channels = Some(Channels {
+            tf: ch(tf_s, "tf")?,
+            scene: ch(scene_s, "scene")?,
+            joints: ch(joints_s, "joints")?,
+            force: ch(scene_s, "force")?,
+        });
+        self.frames = scene3d::frame_ids(index);
+        self.index = 0;
+        self.variant = index;
+        Ok(())
+    }
+
+    /// The joint states of this cycle; the decimated transforms and force arrows; the ~1 Hz
+    /// scene ([`crate::outputs::scene3d`]).
+    pub(super) fn cycle(
+        &mut self,
+        w: &mut McapW,
+        t: u64,
+        rec: &StateRecord,
+    ) -> mcap::McapResult<()> {
+        let Some(ch) = &mut self.channels else {
+            return Ok(());
+        };
+        let i = self.index;
+        self.index += 1;
+        encode_sdk(&mut self.buf, &scene3d::joint_states(t, &rec.q_rad));
+        ch.joints.put(w, t, &self.buf)?;
+        self.counts.joints += 1;
+        if i % self.tf_every == 0 {
+            let tf = scene3d::frame_transforms(t, &self.frames, &self.origins, &rec.q_rad);
+            encode_sdk(&mut self.buf, &tf);
+            ch.tf.put(w, t, &self.buf)?;
+            self.counts.transforms += 1;
+            let tool = scene3d::chain(&self.origins, &rec.q_rad)
+                .iter()
+                .fold(twin::urdf::Iso::IDENTITY, |a, b| a.mul(b))
+                .t_mm;
+            let f = [0, 1, 2].map(|k| rec.force_n[k]);
+            let arrows = scene3d::force_arrows(t, self.variant, tool, rec.mode, f, rec.force_ref_n);
+            encode_sdk(&mut self.buf, &arrows);
+            ch.force.put(w, t, &self.buf)?;
+            self.counts.forces += 1;
+        }
+        if i % self.scene_every == 0 {
+            let s = scene3d::scene_update(t, self.variant, &self.robot, self.surface);
+            encode_sdk(&mut self.buf, &s);
+            ch.scene.put(w, t, &self.buf)?;
+            self.counts.scenes += 1;
+        }
+        Ok(())
+    }
+}
