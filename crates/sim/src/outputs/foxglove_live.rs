@@ -41,6 +41,7 @@ use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema, WebSocketS
 use crate::command::{CommandEvent, CommandEvents, CommandLimits, Describe, handle};
 use crate::error::SimError;
 use crate::experiments::CycleObserver;
+use crate::outputs::record::time_ns;
 use crate::outputs::record::{
     STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, state_descriptor, wrench_descriptor, write_state_proto,
     write_wrench_proto,
@@ -401,7 +402,7 @@ impl FoxgloveLive {
                 (r, Some(req))
             }
         };
-        let t_ns = (rec.time_s.max(0.0) * 1e9) as u64;
+        let t_ns = time_ns(rec.time_s);
         match &result {
             Ok(_) => self.stats.accepted += 1,
             Err(_) => self.stats.rejected += 1,
@@ -477,7 +478,7 @@ impl CycleObserver for FoxgloveLive {
     }
 
     fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
-        let t_ns = (rec.time_s.max(0.0) * 1e9) as u64;
+        let t_ns = time_ns(rec.time_s);
         let Some(ch) = &self.channels else { return };
         write_state_proto(
             &mut self.buf,

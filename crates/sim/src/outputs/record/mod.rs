@@ -96,7 +96,7 @@ pub use schema::{
     write_state_proto, write_wrench_proto,
 };
 pub use three_d::{ROBOT_DESCRIPTION_TOPIC, URDF_ATTACHMENT};
-pub use writer::{BATCH, RecordStats, Sink};
+pub use writer::{BATCH, RecordStats, Sink, time_ns};
 use writer::{Batch, Level, Msg, Writer, out_err, writer_thread};
 
 /// Default uncompressed chunk size, bytes (see the module docs, "A killed run").

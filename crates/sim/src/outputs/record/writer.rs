@@ -204,7 +204,9 @@ pub(super) enum Level {
     Error = 4,
 }
 
-fn time_ns(t_s: f64) -> u64 {
+/// A record's time as the file's log time, ns (rounded; 0 for a negative or non-finite time).
+#[must_use]
+pub fn time_ns(t_s: f64) -> u64 {
     if t_s.is_finite() && t_s > 0.0 {
         (t_s * 1e9).round() as u64
     } else {
