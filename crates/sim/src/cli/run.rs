@@ -49,7 +49,7 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         }
         None => None,
     };
-    #[allow(unused_mut)]
+    #[allow(unused_mut, unused_variables)]
     let mut fox = foxglove_server(o.foxglove.as_deref(), &sc)?;
     let bar = if o.quiet {
         ProgressBar::hidden()

@@ -199,17 +199,26 @@ fn parameter_words(p: &Parameter) -> Result<Vec<String>, String> {
     }
 }
 
+/// The 3-D channels of a variant: joints, transforms, force arrows, scene.
+type ArmChannels = (
+    Channel<JointStates>,
+    Channel<FrameTransforms>,
+    Channel<SceneUpdate>,
+    Channel<SceneUpdate>,
+);
+/// The arm of a firmware scenario: its chain, joint origins and table.
+type Arm = (
+    kinematics::Irb6,
+    [twin::urdf::Iso; 6],
+    Option<([f64; 3], [f64; 3])>,
+);
+
 /// The channels of the current variant.
 struct LiveChannels {
     state: Arc<RawChannel>,
     wrench: Arc<RawChannel>,
     log: Channel<Log>,
-    three_d: Option<(
-        Channel<JointStates>,
-        Channel<FrameTransforms>,
-        Channel<SceneUpdate>,
-        Channel<SceneUpdate>,
-    )>,
+    three_d: Option<ArmChannels>,
 }
 
 /// Counts of a live Foxglove run.
@@ -231,11 +240,7 @@ pub struct FoxgloveLive {
     rx: Receiver<Call>,
     current: Arc<Mutex<Vec<Parameter>>>,
     channels: Option<LiveChannels>,
-    arm: Option<(
-        kinematics::Irb6,
-        [twin::urdf::Iso; 6],
-        Option<([f64; 3], [f64; 3])>,
-    )>,
+    arm: Option<Arm>,
     frames: [String; 7],
     tf_every: u64,
     scene_every: u64,
@@ -496,7 +501,7 @@ impl CycleObserver for FoxgloveLive {
             (&ch.three_d, &self.arm)
         {
             joints.log_with_meta(&scene3d::joint_states(t_ns, &rec.q_rad), meta(t_ns));
-            if i % self.tf_every == 0 {
+            if i.is_multiple_of(self.tf_every) {
                 let m = scene3d::frame_transforms(t_ns, &self.frames, origins, &rec.q_rad);
                 tf.log_with_meta(&m, meta(t_ns));
                 let tool = scene3d::chain(origins, &rec.q_rad)
@@ -508,20 +513,20 @@ impl CycleObserver for FoxgloveLive {
                     scene3d::force_arrows(t_ns, self.variant, tool, rec.mode, f, rec.force_ref_n);
                 force.log_with_meta(&a, meta(t_ns));
             }
-            if i % self.scene_every == 0 {
+            if i.is_multiple_of(self.scene_every) {
                 let s = scene3d::scene_update(t_ns, self.variant, robot, *surface);
                 scene.log_with_meta(&s, meta(t_ns));
             }
         }
-        if i % self.tf_every == 0 {
-            if let Some(s) = &self.server {
-                s.broadcast_time(t_ns);
-                let p = parameters_of(rec);
-                if let Ok(mut c) = self.current.lock() {
-                    *c = p.clone();
-                }
-                s.publish_parameter_values(p);
+        if i.is_multiple_of(self.tf_every)
+            && let Some(s) = &self.server
+        {
+            s.broadcast_time(t_ns);
+            let p = parameters_of(rec);
+            if let Ok(mut c) = self.current.lock() {
+                *c = p.clone();
             }
+            s.publish_parameter_values(p);
         }
         if i == 0 {
             self.log(t_ns, 2, format!("variant {} starts", self.variant));

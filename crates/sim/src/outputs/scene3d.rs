@@ -355,8 +355,8 @@ mod tests {
     use super::*;
 
     fn iso_of(t: &FrameTransform) -> Iso {
-        let tr = t.translation.clone().unwrap();
-        let q = t.rotation.clone().unwrap();
+        let tr = t.translation.unwrap();
+        let q = t.rotation.unwrap();
         let (x, y, z, w) = (q.x, q.y, q.z, q.w);
         Iso {
             r: [
@@ -434,7 +434,7 @@ mod tests {
         assert!(surface_of(&Scenario::load("fig4_4").unwrap(), &robot).is_none());
         let a = force_arrows(0, 0, [100.0, 0.0, 500.0], 0, [0.0, -3.0, -4.0], [0.0; 3]);
         let m = &a.entities[0].arrows[0];
-        let p = m.pose.clone().unwrap();
+        let p = m.pose.unwrap();
         let q = p.orientation.unwrap();
         let r = iso_of(&FrameTransform {
             translation: Some(v3([0.0; 3])),

@@ -443,16 +443,16 @@ impl Params<'_> {
             ("factor", r.factor.as_ref().map(Spanned::span)),
         ];
         for (name, span) in &given {
-            if let Some(s) = span {
-                if !allowed.contains(name) {
-                    return Err(self.loc.bad(
-                        s,
-                        name,
-                        "(given)".to_owned(),
-                        "-",
-                        "this fault kind does not take this parameter",
-                    ));
-                }
+            if let Some(s) = span
+                && !allowed.contains(name)
+            {
+                return Err(self.loc.bad(
+                    s,
+                    name,
+                    "(given)".to_owned(),
+                    "-",
+                    "this fault kind does not take this parameter",
+                ));
             }
         }
         Ok(())

@@ -268,10 +268,13 @@ pub fn decode_message(
     match m.channel.message_encoding.as_str() {
         "json" => serde_json::from_slice(&m.data).map_err(|e| derr(&schema.name, e.to_string())),
         "protobuf" => {
-            if !cache.contains_key(&schema.id) {
-                cache.insert(schema.id, Descriptors::new(&schema.data)?);
-            }
-            cache[&schema.id].decode(&schema.name, &m.data)
+            let d = match cache.entry(schema.id) {
+                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(Descriptors::new(&schema.data)?)
+                }
+            };
+            d.decode(&schema.name, &m.data)
         }
         other => Err(derr(&schema.name, format!("message encoding {other:?}"))),
     }

@@ -47,8 +47,9 @@
 //!
 //! # A killed run
 //! A chunk is closed and handed to the OS once its uncompressed size reaches
-//! [`RecordConfig::chunk_size_bytes`] (default [`DEFAULT_CHUNK_SIZE_BYTES`] = 64 KiB ≈ 50
-//! cycles ≈ 0.25 s simulated of the 4.9 ms firmware cycle). A SIGKILLed run leaves every
+//! [`RecordConfig::chunk_size_bytes`] (default [`DEFAULT_CHUNK_SIZE_BYTES`] = 64 KiB ≈ 65
+//! cycles ≈ 0.3 s simulated of the 4.9 ms firmware cycle: ≈ 1 KB of protobuf per cycle with
+//! the state, wrench and joint states). A SIGKILLed run leaves every
 //! finished chunk readable by a streaming reader (no summary, no end magic: the reader
 //! reports the truncation after the last complete chunk); at most the open chunk and the
 //! 64 KiB write buffer are lost.
@@ -70,6 +71,7 @@
 //! | `writer.rs` | the writer thread: channels, events, the 3-D channels, the summary; [`RecordStats`] |
 //! | `schema.rs` | the state, wrench and command messages (protobuf) and their field lists |
 //! | `proto.rs` | protobuf wire helpers and the `FileDescriptorSet` of a field list |
+//! | `chan.rs` | a channel and its sequence numbers; SDK schema and encoding helpers |
 //! | `three_d.rs` | the 3-D channels, the URDF attachment and `/robot_description` |
 //! | `decode.rs` | any message of the file back to JSON by its schema (tests, tools) |
 
@@ -84,19 +86,21 @@ use crate::error::SimError;
 use crate::experiments::CycleObserver;
 use crate::scenario::{Scenario, Variant};
 
+mod chan;
 pub mod decode;
 pub mod proto;
 mod schema;
 mod three_d;
 mod writer;
 
+pub use chan::Sink;
 pub use schema::{
     COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, command_descriptor, command_fields,
     state_descriptor, state_fields, wrench_descriptor, wrench_fields, write_command_proto,
     write_state_proto, write_wrench_proto,
 };
 pub use three_d::{ROBOT_DESCRIPTION_TOPIC, URDF_ATTACHMENT};
-pub use writer::{BATCH, RecordStats, Sink, time_ns};
+pub use writer::{BATCH, RecordStats, time_ns};
 use writer::{Batch, Level, Msg, Writer, out_err, writer_thread};
 
 /// Default uncompressed chunk size, bytes (see the module docs, "A killed run").

@@ -10,7 +10,7 @@ use firmware::StateRecord;
 use foxglove::schemas::{FrameTransforms, JointStates, SceneUpdate};
 use serde_json::json;
 
-use super::writer::{Chan, McapW, add_sdk_schema, encode_sdk};
+use super::chan::{Chan, McapW, add_sdk_schema, encode_sdk};
 use crate::outputs::scene3d;
 use crate::scenario::Scenario;
 
@@ -135,7 +135,7 @@ impl ThreeD {
         encode_sdk(&mut self.buf, &scene3d::joint_states(t, &rec.q_rad));
         ch.joints.put(w, t, &self.buf)?;
         self.counts.joints += 1;
-        if i % self.tf_every == 0 {
+        if i.is_multiple_of(self.tf_every) {
             let tf = scene3d::frame_transforms(t, &self.frames, &self.origins, &rec.q_rad);
             encode_sdk(&mut self.buf, &tf);
             ch.tf.put(w, t, &self.buf)?;
@@ -150,7 +150,7 @@ impl ThreeD {
             ch.force.put(w, t, &self.buf)?;
             self.counts.forces += 1;
         }
-        if i % self.scene_every == 0 {
+        if i.is_multiple_of(self.scene_every) {
             let s = scene3d::scene_update(t, self.variant, &self.robot, self.surface);
             encode_sdk(&mut self.buf, &s);
             ch.scene.put(w, t, &self.buf)?;

@@ -3,13 +3,14 @@
 //! the summary of `run.mcap`. The queue's messages ([`Msg`]) are its protocol with the loop.
 
 use std::collections::BTreeMap;
-use std::io::{BufWriter, Seek, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender};
 
 use firmware::{Mode, StateRecord, flags};
 use foxglove::schemas::Log;
 
+use super::chan::{Chan, McapW, Sink, add_sdk_schema, encode_sdk};
 use super::schema::{
     COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, command_descriptor, mode_name,
     state_descriptor, wrench_descriptor, write_command_proto, write_state_proto,
@@ -96,11 +97,6 @@ pub(super) enum Msg {
     Sync(SyncSender<bool>),
 }
 
-/// Where a recording goes: a file, or (fault injection, `Recorder::start_with_sink`) any
-/// seekable writer.
-pub trait Sink: Write + Seek + Send {}
-impl<T: Write + Seek + Send> Sink for T {}
-
 /// Records per queue entry: batching spares the writer a wake-up per cycle.
 pub const BATCH: usize = 32;
 pub(super) type Batch = [(StateRecord, f64); BATCH];
@@ -122,48 +118,6 @@ pub(super) fn out_err(path: &Path, e: impl std::fmt::Display) -> SimError {
         path: path.to_path_buf(),
         message: e.to_string(),
     }
-}
-
-pub(super) type McapW = mcap::Writer<BufWriter<Box<dyn Sink>>>;
-
-/// A channel of the file and its next sequence number.
-#[derive(Clone, Copy)]
-pub(super) struct Chan {
-    pub(super) id: u16,
-    pub(super) seq: u32,
-}
-
-impl Chan {
-    pub(super) const fn new(id: u16) -> Self {
-        Self { id, seq: 0 }
-    }
-
-    /// Writes one message at `t_ns` (log time = publish time) and counts it.
-    pub(super) fn put(&mut self, w: &mut McapW, t_ns: u64, data: &[u8]) -> mcap::McapResult<()> {
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: self.id,
-                sequence: self.seq,
-                log_time: t_ns,
-                publish_time: t_ns,
-            },
-            data,
-        )?;
-        self.seq = self.seq.wrapping_add(1);
-        Ok(())
-    }
-}
-
-/// Adds the schema of an SDK message type (`foxglove::schemas`, protobuf).
-pub(super) fn add_sdk_schema<T: foxglove::Encode>(w: &mut McapW) -> mcap::McapResult<u16> {
-    let s = T::get_schema().unwrap_or_else(|| foxglove::Schema::new("", "", Vec::new()));
-    w.add_schema(&s.name, &s.encoding, &s.data)
-}
-
-/// Encodes an SDK message into `buf` (cleared first).
-pub(super) fn encode_sdk<T: foxglove::Encode>(buf: &mut Vec<u8>, m: &T) {
-    buf.clear();
-    let _ = m.encode(buf);
 }
 
 /// The channels of the current variant.

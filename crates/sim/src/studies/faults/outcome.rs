@@ -151,10 +151,11 @@ impl FaultOutcome {
                     self.max_abs_energised_dac_after_v.max(v.abs());
             }
         }
-        if let Some(d) = self.detected_cycle {
-            if self.power_off_latency_cycles.is_none() && plant.servo_on.iter().all(|&on| !on) {
-                self.power_off_latency_cycles = Some(k - d);
-            }
+        if let Some(d) = self.detected_cycle
+            && self.power_off_latency_cycles.is_none()
+            && plant.servo_on.iter().all(|&on| !on)
+        {
+            self.power_off_latency_cycles = Some(k - d);
         }
         if self.detected_cycle.is_some_and(|d| k == d + 2) {
             self.motors_off_after = rec.flags & flags::MOTORS_OFF != 0;

@@ -24,14 +24,14 @@ impl SweepSpec {
     ) -> Result<SweepResult, SimError> {
         let src = ScenarioSource::load(&self.scenario)?;
         let base = src.parse()?;
-        if let Some(v) = self.variant {
-            if v >= base.variants.len() {
-                return Err(SimError::Sweep {
-                    file: src.file.clone(),
-                    field: "variant".into(),
-                    reason: format!("index {v} out of range ({} variants)", base.variants.len()),
-                });
-            }
+        if let Some(v) = self.variant
+            && v >= base.variants.len()
+        {
+            return Err(SimError::Sweep {
+                file: src.file.clone(),
+                field: "variant".into(),
+                reason: format!("index {v} out of range ({} variants)", base.variants.len()),
+            });
         }
         let points = self.points()?;
         let total = points.len();

@@ -1,0 +1,52 @@
+//! A channel of `run.mcap` with its sequence numbers, and the SDK message helpers, shared by
+//! the writer and its 3-D channels.
+
+use std::io::{BufWriter, Seek, Write};
+
+/// Where a recording goes: a file, or (fault injection, `Recorder::start_with_sink`) any
+/// seekable writer.
+pub trait Sink: Write + Seek + Send {}
+impl<T: Write + Seek + Send> Sink for T {}
+
+/// The MCAP writer of a recording.
+pub(super) type McapW = mcap::Writer<BufWriter<Box<dyn Sink>>>;
+
+/// A channel of the file and its next sequence number.
+#[derive(Clone, Copy)]
+pub(super) struct Chan {
+    pub(super) id: u16,
+    pub(super) seq: u32,
+}
+
+impl Chan {
+    pub(super) const fn new(id: u16) -> Self {
+        Self { id, seq: 0 }
+    }
+
+    /// Writes one message at `t_ns` (log time = publish time) and counts it.
+    pub(super) fn put(&mut self, w: &mut McapW, t_ns: u64, data: &[u8]) -> mcap::McapResult<()> {
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: self.id,
+                sequence: self.seq,
+                log_time: t_ns,
+                publish_time: t_ns,
+            },
+            data,
+        )?;
+        self.seq = self.seq.wrapping_add(1);
+        Ok(())
+    }
+}
+
+/// Adds the schema of an SDK message type (`foxglove::schemas`, protobuf).
+pub(super) fn add_sdk_schema<T: foxglove::Encode>(w: &mut McapW) -> mcap::McapResult<u16> {
+    let s = T::get_schema().unwrap_or_else(|| foxglove::Schema::new("", "", Vec::new()));
+    w.add_schema(&s.name, &s.encoding, &s.data)
+}
+
+/// Encodes an SDK message into `buf` (cleared first).
+pub(super) fn encode_sdk<T: foxglove::Encode>(buf: &mut Vec<u8>, m: &T) {
+    buf.clear();
+    let _ = m.encode(buf);
+}
