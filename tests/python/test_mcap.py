@@ -140,12 +140,13 @@ def to_py(m):
     out = {}
     for f in m.DESCRIPTOR.fields:
         v = getattr(m, f.name)
+        repeated = f.is_repeated if hasattr(f, "is_repeated") else f.label == f.LABEL_REPEATED
         if f.type == f.TYPE_MESSAGE:
-            if f.label == f.LABEL_REPEATED:
+            if repeated:
                 out[f.name] = [to_py(x) for x in v]
             else:
                 out[f.name] = to_py(v) if m.HasField(f.name) else None
-        elif f.label == f.LABEL_REPEATED:
+        elif repeated:
             out[f.name] = list(v)
         else:
             out[f.name] = v
