@@ -114,3 +114,49 @@ impl From<twin::TwinError> for SimError {
         }
     }
 }
+
+/// A number as a user reads it in a message: at most 6 significant digits (`%g` style:
+/// `0.7`, `1e+300`, `1.23457e-05`), `NaN`/`inf` as Rust spells them. Messages never print
+/// the 300 digits of `{}` on `1e300`.
+#[must_use]
+pub fn num6(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let sci = format!("{x:.5e}");
+    let (mant, exp) = sci.split_once('e').unwrap_or((sci.as_str(), "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |s: &str| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_owned()
+        } else {
+            s.to_owned()
+        }
+    };
+    if (-4..6).contains(&exp) {
+        let decimals = usize::try_from(5 - exp).unwrap_or(0);
+        trim(&format!("{x:.decimals$}"))
+    } else {
+        let sign = if exp < 0 { '-' } else { '+' };
+        format!("{}e{sign}{:02}", trim(mant), exp.unsigned_abs())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num6;
+
+    #[test]
+    fn numbers_print_with_at_most_six_significant_digits() {
+        assert_eq!(num6(0.7), "0.7");
+        assert_eq!(num6(1e300), "1e+300");
+        assert_eq!(num6(-1.0e-300), "-1e-300");
+        assert_eq!(num6(1.234_567_89e-5), "1.23457e-05");
+        assert_eq!(num6(123_456.7), "123457");
+        assert_eq!(num6(1_234_567.0), "1.23457e+06");
+        assert_eq!(num6(12.0), "12");
+        assert_eq!(num6(0.0), "0");
+        assert_eq!(num6(f64::NAN), "NaN");
+        assert_eq!(num6(f64::INFINITY), "inf");
+    }
+}

@@ -11,21 +11,10 @@ pub(super) fn send_command(
     words: &[String],
 ) -> Result<(), (SimError, u8)> {
     let cmd = crate::command::parse_command(words, seq).map_err(|e| (e, 2))?;
-    if !(timeout.is_finite() && timeout > 0.0) {
-        let message = format!("--timeout {timeout} s must be finite and > 0");
-        return Err((
-            SimError::Config {
-                component: "command",
-                message,
-            },
-            2,
-        ));
-    }
+    let timeout = super::args::seconds("--timeout", timeout, 1e-3, super::args::MAX_WAIT_S)?;
     let name = crate::live::command_service_name(service);
     let client = crate::live::CommandClient::new(&name).map_err(|e| (e, 1))?;
-    let r = client
-        .send(cmd, std::time::Duration::from_secs_f64(timeout))
-        .map_err(|e| (e, 1))?;
+    let r = client.send(cmd, timeout).map_err(|e| (e, 1))?;
     println!("{}", r.message_str());
     println!(
         "status={} reason={} seq={} variant={} received_run_seq={} effective_run_seq={} effective_index={} value={} min={} max={}",

@@ -26,6 +26,7 @@ use clap::{Parser, Subcommand};
 
 use crate::scenario::{BUILTIN, DEFAULT_SCENARIO, Scenario};
 
+mod args;
 mod command;
 mod identify;
 mod monitor;

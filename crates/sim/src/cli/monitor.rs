@@ -10,19 +10,9 @@ pub(super) fn monitor(
     idle_exit: Option<f64>,
     all: bool,
 ) -> Result<(), (SimError, u8)> {
-    let idle = match idle_exit {
-        Some(s) if s.is_finite() && s >= 0.0 => Some(std::time::Duration::from_secs_f64(s)),
-        Some(s) => {
-            return Err((
-                SimError::Config {
-                    component: "monitor",
-                    message: format!("--idle-exit {s} s must be finite and >= 0"),
-                },
-                2,
-            ));
-        }
-        None => None,
-    };
+    let idle = idle_exit
+        .map(|s| super::args::seconds("--idle-exit", s, 0.0, super::args::MAX_WAIT_S))
+        .transpose()?;
     let sub = crate::live::LiveSubscriber::new(service).map_err(|e| (e, 1))?;
     eprintln!("sim monitor: listening on `{service}`");
     println!(
@@ -60,5 +50,16 @@ pub(super) fn monitor(
     sub.run(idle, std::time::Duration::from_millis(1), &mut each)
         .map_err(|e| (e, 1))?;
     println!("received {n} records ({gaps} sequence gaps)");
+    if n == 0 {
+        return Err((
+            SimError::Config {
+                component: "monitor",
+                message: format!(
+                    "no record received on `{service}` (is a `sim run --live` publishing there?)"
+                ),
+            },
+            1,
+        ));
+    }
     Ok(())
 }

@@ -25,10 +25,15 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         let out = o.out.or_else(|| Some(PathBuf::from("out").join(&sc.name)));
         return faults(Some(name), out, o.seed.unwrap_or(sc.seed));
     }
+    crate::experiments::RunBudget::of(&sc)
+        .check()
+        .map_err(|e| (e, 2))?;
     let seed = o.seed.unwrap_or(sc.seed);
     let dir = o.out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
     let mut pacer = o
         .realtime
+        .map(super::args::realtime_factor)
+        .transpose()?
         .map(crate::live::Pacer::new)
         .transpose()
         .map_err(|e| (e, 2))?;

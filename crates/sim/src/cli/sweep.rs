@@ -50,6 +50,9 @@ pub(crate) struct SweepArgs {
     /// Do not draw a progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Allow more than 10 000 points (the sweep is refused above its limit, naming its size).
+    #[arg(long, value_name = "N")]
+    max_points: Option<usize>,
 }
 
 fn usage(field: &str, reason: &str) -> (SimError, u8) {
@@ -99,6 +102,9 @@ pub(super) fn sweep(a: SweepArgs) -> Result<(), (SimError, u8)> {
     if a.seed.is_some() {
         spec.seed = a.seed;
     }
+    if let Some(m) = a.max_points {
+        spec.max_points = m;
+    }
     let jobs = a
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from))
@@ -132,5 +138,20 @@ pub(super) fn sweep(a: SweepArgs) -> Result<(), (SimError, u8)> {
     );
     println!("  {}", res.best_text());
     println!("  {} files in {}", files.len(), dir.display());
+    if failed == res.rows.len() {
+        let first = res
+            .rows
+            .iter()
+            .find_map(|r| r.error.clone())
+            .unwrap_or_default();
+        return Err((
+            SimError::Sweep {
+                file: "command line".into(),
+                field: "param".into(),
+                reason: format!("every one of the {failed} runs failed; the first: {first}"),
+            },
+            1,
+        ));
+    }
     Ok(())
 }

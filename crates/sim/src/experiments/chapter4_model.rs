@@ -134,6 +134,11 @@ pub fn run_variant_observed(
         let f_meas = contact(xm, vm) + sc.force_noise_n_rms * rng.normal();
         let x_desired = sc.start_mm + v.speed_mm_s * t;
         let s = axis.step_tracking(f_meas, x_desired, dt);
+        if s.rejected {
+            // a rejected step is a fault, never a silent hold: recorded, then the run stops
+            obs.cycle(&rejected_record(n as u64, t, &s, xm), contact(xm, vm));
+            return Err(rejected_error(t, s.faults));
+        }
         let m_cmd = chain
             .x_mm_to_motor_rad(s.xc_mm)
             .map_err(|e| kin_err(t, e))?;
@@ -190,6 +195,45 @@ pub fn run_variant_observed(
         }
     }
     Ok(rows)
+}
+
+/// The record of the cycle whose controller step was rejected: the held output, mode
+/// `Fault`, the firmware's `Controller` fault bit newly latched (the recorder logs it).
+fn rejected_record(cycle: u64, t_s: f64, s: &mrac::AxisState, xm_mm: f64) -> StateRecord {
+    let bit = firmware::FaultKind::Controller.bit();
+    let mut r = chapter4_record(cycle, t_s, s, xm_mm, 0.0);
+    r.mode = Mode::Fault.code();
+    r.fault_bits = bit;
+    r.new_fault_bits = bit;
+    r.faults_total = 1;
+    r
+}
+
+/// The error of a run stopped by a rejected controller step, naming the latched faults.
+fn rejected_error(t_s: f64, faults: mrac::FaultFlags) -> SimError {
+    use mrac::Fault as F;
+    let names: Vec<String> = [
+        F::NonFiniteForce,
+        F::NonFiniteDt,
+        F::NonPositiveDt,
+        F::NonFiniteState,
+        F::NonFiniteSetpoint,
+    ]
+    .into_iter()
+    .filter(|f| faults.0 & f.bit() != 0)
+    .map(|f| f.to_string())
+    .collect();
+    SimError::Diverged {
+        t_s,
+        message: format!(
+            "force controller fault: {}; the run stops (check the controller and surface values)",
+            if names.is_empty() {
+                "step rejected".to_owned()
+            } else {
+                names.join("; ")
+            }
+        ),
+    }
 }
 
 /// The state record of a chapter-4 cycle (no firmware): the 1-DOF axis (thesis `X`, mm

@@ -21,6 +21,7 @@
 //!
 //! [`Kind`]: crate::scenario::Kind
 
+mod budget;
 pub mod chapter4_model;
 mod experiment;
 pub mod firmware_1dof;
@@ -32,6 +33,7 @@ pub mod rig;
 mod run;
 pub mod trace;
 
+pub use budget::{MAX_RUN_BYTES, RunBudget};
 pub use experiment::{Experiment, Traces};
 pub use kinds::{of, table_pose};
 pub use observe::{CycleObserver, Tee, between_cycles};

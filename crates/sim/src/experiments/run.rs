@@ -44,16 +44,18 @@ pub fn run(sc: &Scenario, seed: u64, progress: &mut dyn FnMut(f64)) -> Result<Ru
 }
 
 /// [`run`] with an observer that sees every controller cycle (recording, live publishing,
-/// pacing: [`CycleObserver`]).
+/// pacing: [`CycleObserver`]). A run above its memory budget ([`super::RunBudget`]) is
+/// refused before it starts.
 ///
 /// # Errors
-/// Configuration or simulation errors of the variants.
+/// The budget's error, configuration or simulation errors of the variants.
 pub fn run_observed(
     sc: &Scenario,
     seed: u64,
     progress: &mut dyn FnMut(f64),
     obs: &mut dyn CycleObserver,
 ) -> Result<RunResult, SimError> {
+    super::budget::RunBudget::of(sc).check()?;
     let robot = RobotFile::irb6()?;
     let experiment = super::kinds::of(sc.kind);
     let n = sc.variants.len() as f64;

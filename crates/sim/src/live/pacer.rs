@@ -19,15 +19,24 @@ pub struct Pacer {
 }
 
 impl Pacer {
+    /// The slowest accepted factor (a million times slower than real time).
+    pub const MIN_FACTOR: f64 = 1e-6;
+    /// The fastest accepted factor.
+    pub const MAX_FACTOR: f64 = 1e6;
+
     /// A pacer at `factor` × real time (1 = real time, 10 = ten times faster).
     ///
     /// # Errors
-    /// [`SimError::Config`] if `factor` is not finite and > 0.
+    /// [`SimError::Config`] if `factor` is not finite and in
+    /// [[`Self::MIN_FACTOR`], [`Self::MAX_FACTOR`]].
     pub fn new(factor: f64) -> Result<Self, SimError> {
-        if !(factor.is_finite() && factor > 0.0) {
+        if !(factor.is_finite() && (Self::MIN_FACTOR..=Self::MAX_FACTOR).contains(&factor)) {
             return Err(SimError::Config {
                 component: "realtime",
-                message: format!("real-time factor {factor} must be finite and > 0"),
+                message: format!(
+                    "real-time factor {} must be finite and in [1e-06, 1e+06]",
+                    crate::error::num6(factor)
+                ),
             });
         }
         Ok(Self {
@@ -46,7 +55,9 @@ impl CycleObserver for Pacer {
         let due_s = (rec.time_s - t0_sim) / self.factor;
         let elapsed_s = t0_wall.elapsed().as_secs_f64();
         if due_s.is_finite() && due_s > elapsed_s {
-            std::thread::sleep(Duration::from_secs_f64(due_s - elapsed_s));
+            if let Ok(d) = Duration::try_from_secs_f64(due_s - elapsed_s) {
+                std::thread::sleep(d);
+            }
         }
     }
 }
@@ -60,6 +71,11 @@ mod tests {
         assert!(Pacer::new(0.0).is_err());
         assert!(Pacer::new(f64::NAN).is_err());
         assert!(Pacer::new(-1.0).is_err());
+        assert!(
+            Pacer::new(1e-300).is_err(),
+            "a factor that overflows a Duration"
+        );
+        assert!(Pacer::new(1e300).is_err());
         let mut p = Pacer::new(10.0).unwrap();
         let t0 = Instant::now();
         let mut r = StateRecord::default();

@@ -5,7 +5,7 @@ use std::ops::Range;
 
 use toml::Spanned;
 
-use crate::error::SimError;
+use crate::error::{SimError, num6};
 
 /// Where the text came from (error locations).
 pub(super) struct Ctx<'a> {
@@ -39,7 +39,7 @@ impl Ctx<'_> {
                 file: self.file.to_owned(),
                 line: self.line(&v.span()),
                 field: field.to_owned(),
-                value: format!("{x}"),
+                value: num6(x),
                 unit,
                 reason,
             })
@@ -55,7 +55,7 @@ impl Ctx<'_> {
                 file: self.file.to_owned(),
                 line: self.line(&v.span()),
                 field: field.to_owned(),
-                value: format!("{x:?}"),
+                value: list6(&x),
                 unit: "[N·s²/mm, N·s/mm, N/mm]",
                 reason: "impedance m, b, k must all be finite and > 0",
             })
@@ -66,4 +66,10 @@ impl Ctx<'_> {
 /// `x > 0` (the common range check).
 pub(super) fn pos(x: f64) -> bool {
     x > 0.0
+}
+
+/// A list of numbers as `[a, b, c]`, each with at most 6 significant digits.
+pub(super) fn list6(x: &[f64]) -> String {
+    let items: Vec<String> = x.iter().map(|v| num6(*v)).collect();
+    format!("[{}]", items.join(", "))
 }

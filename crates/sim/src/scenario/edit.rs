@@ -51,11 +51,8 @@ impl ScenarioSource {
             });
         }
         let path = Path::new(name_or_path);
-        if path.exists() {
-            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
+        if path.symlink_metadata().is_ok() {
+            let text = super::file::read_scenario_file(path)?;
             let name = path.file_stem().map_or_else(
                 || "scenario".to_owned(),
                 |s| s.to_string_lossy().into_owned(),

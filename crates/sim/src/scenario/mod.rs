@@ -9,6 +9,7 @@
 //! | `raw.rs` | the TOML schema as written (serde, spans) |
 //! | `parse.rs` | [`Scenario::parse`] (one check function per table), [`Scenario::load`] |
 //! | `check.rs` | the located value checks |
+//! | `file.rs` | [`read_scenario_file`]: only a regular file below [`MAX_SCENARIO_BYTES`] |
 //! | `task.rs` | the §5.2 `[task]` table and the `[controller]` robustness settings |
 //! | [`faults`] | the `[[faults]]` tables: every fault kind, its parameters, its specified outcome |
 //! | [`edit`] | dotted-path changes of a scenario's TOML (`sim sweep`, Python `Scenario.set`) |
@@ -22,6 +23,7 @@ use serde::Deserialize;
 mod check;
 pub mod edit;
 pub mod faults;
+mod file;
 mod parse;
 mod raw;
 mod task;
@@ -44,6 +46,8 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("fig5_8", include_str!("../../scenarios/fig5_8.toml")),
     ("fig5_10", include_str!("../../scenarios/fig5_10.toml")),
 ];
+
+pub use file::{MAX_SCENARIO_BYTES, read_scenario_file};
 
 /// The scenario `sim` runs without arguments.
 pub const DEFAULT_SCENARIO: &str = "fig5_4";

@@ -224,8 +224,8 @@ fn plant(cx: &Ctx<'_>, raw: &RawScenario, start: f64, dt: f64) -> Result<Plant, 
                 &j.plant_dt_s,
                 "joint.plant_dt_s",
                 "s",
-                |x| x > 0.0 && x <= dt,
-                "must be in (0, controller.dt_s]",
+                |x| x >= MIN_PLANT_DT_S && x <= dt,
+                "must be in [1e-06 s, controller.dt_s]",
             )?;
             let ratio = dt / plant_dt;
             if (ratio - ratio.round()).abs() > 1e-9 * ratio {
@@ -386,6 +386,33 @@ fn surface_extras(cx: &Ctx<'_>, sf: &RawSurface) -> Result<SurfaceExtras, SimErr
     })
 }
 
+/// The smallest plant step of the chapter-4 joint model, s.
+const MIN_PLANT_DT_S: f64 = 1e-6;
+
+/// The longest title, characters (it goes into every plot and summary).
+pub(super) const MAX_TITLE_CHARS: usize = 200;
+
+/// The title: at most [`MAX_TITLE_CHARS`] characters, one line.
+fn title(cx: &Ctx<'_>, t: &Spanned<String>) -> Result<String, SimError> {
+    let s = t.get_ref();
+    let n = s.chars().count();
+    let reason = if n > MAX_TITLE_CHARS {
+        "must be at most 200 characters"
+    } else if s.contains(['\n', '\r']) {
+        "must be one line"
+    } else {
+        return Ok(s.clone());
+    };
+    Err(SimError::Invalid {
+        file: cx.file.to_owned(),
+        line: cx.line(&t.span()),
+        field: "title".into(),
+        value: format!("({n} characters)"),
+        unit: "text",
+        reason,
+    })
+}
+
 /// `[task]`: required by `firmware_3axis`, rejected elsewhere.
 fn task(cx: &Ctx<'_>, raw: &RawScenario) -> Result<Option<super::Task3>, SimError> {
     let task = match (raw.kind, &raw.task) {
@@ -507,9 +534,10 @@ impl Scenario {
         let task = task(&cx, &raw)?;
         let impact = impact(&cx, &raw)?;
         let faults = super::faults::parse_faults(file, text, &raw.faults, duration_s)?;
+        let title = title(&cx, &raw.title)?;
         Ok(Self {
             name: name.to_owned(),
-            title: raw.title,
+            title,
             kind: raw.kind,
             duration_s,
             seed: raw.seed.unwrap_or(1),
@@ -548,11 +576,8 @@ impl Scenario {
             return Self::parse(text, &format!("scenarios/{n}.toml"), n);
         }
         let path = Path::new(name_or_path);
-        if path.exists() {
-            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
+        if path.symlink_metadata().is_ok() {
+            let text = super::file::read_scenario_file(path)?;
             let name = path.file_stem().map_or_else(
                 || "scenario".to_owned(),
                 |s| s.to_string_lossy().into_owned(),

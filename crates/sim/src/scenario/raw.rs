@@ -9,7 +9,7 @@ use super::{ForceFilter, ForceLaw, Joint, Kind, Plot};
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawScenario {
-    pub(super) title: String,
+    pub(super) title: Spanned<String>,
     pub(super) kind: Kind,
     pub(super) duration_s: Spanned<f64>,
     #[serde(default)]

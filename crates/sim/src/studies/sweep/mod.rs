@@ -60,7 +60,7 @@ mod table;
 mod values;
 
 pub use run::flatten_metrics;
-pub use spec::{DEFAULT_METRIC, Goal, Mode, SweepSpec};
+pub use spec::{DEFAULT_MAX_POINTS, DEFAULT_METRIC, Goal, HARD_MAX_POINTS, Mode, SweepSpec};
 pub use table::{SweepResult, SweepRow};
 pub use values::{Param, ParamValues, parse_param_flag};
 

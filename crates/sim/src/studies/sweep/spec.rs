@@ -49,7 +49,16 @@ pub struct SweepSpec {
     pub goal: Goal,
     /// Noise seed of every run (default: each changed scenario's `seed`).
     pub seed: Option<u64>,
+    /// The most points the sweep may have ([`DEFAULT_MAX_POINTS`]; `sim sweep --max-points`):
+    /// a larger grid or sample is refused before any work, naming its size.
+    pub max_points: usize,
 }
+
+/// The point limit of a sweep unless raised explicitly (`--max-points`).
+pub const DEFAULT_MAX_POINTS: usize = 10_000;
+
+/// The most points `--max-points` may allow (the points are built in memory).
+pub const HARD_MAX_POINTS: usize = 1_000_000;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -103,6 +112,7 @@ impl SweepSpec {
             metric: DEFAULT_METRIC.to_owned(),
             goal: Goal::Minimize,
             seed: None,
+            max_points: DEFAULT_MAX_POINTS,
         }
     }
 
@@ -199,6 +209,7 @@ impl SweepSpec {
             metric: raw.metric.unwrap_or_else(|| DEFAULT_METRIC.to_owned()),
             goal,
             seed: raw.seed,
+            max_points: DEFAULT_MAX_POINTS,
         })
     }
 
@@ -207,10 +218,7 @@ impl SweepSpec {
     /// # Errors
     /// [`SimError::Io`] or the errors of [`SweepSpec::parse`].
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::scenario::read_scenario_file(path)?;
         Self::parse(
             &text,
             &path.display().to_string(),
@@ -218,10 +226,25 @@ impl SweepSpec {
         )
     }
 
+    /// The number of points (grid: the product of the parameters' point counts, saturating;
+    /// random: the samples), computed without building them.
+    #[must_use]
+    pub fn point_count(&self) -> u128 {
+        match self.mode {
+            Mode::Grid => self
+                .params
+                .iter()
+                .map(|p| p.values.count() as u128)
+                .fold(1_u128, u128::saturating_mul),
+            Mode::Random { samples, .. } => samples as u128,
+        }
+    }
+
     /// The sample points: one value per parameter each.
     ///
     /// # Errors
-    /// [`SimError::Sweep`] for no parameters, an empty value list or an invalid range.
+    /// [`SimError::Sweep`] for no parameters, an empty value list or an invalid range, zero
+    /// points, or more points than [`SweepSpec::max_points`] (checked before building them).
     pub fn points(&self) -> Result<Vec<Vec<toml::Value>>, SimError> {
         let bad = |field: String, reason: String| SimError::Sweep {
             file: "sweep".into(),
@@ -233,6 +256,31 @@ impl SweepSpec {
         }
         for p in &self.params {
             p.values.check().map_err(|e| bad(p.path.clone(), e))?;
+        }
+        let n = self.point_count();
+        if n == 0 {
+            return Err(bad(
+                "samples".into(),
+                "the sweep has zero points (random mode needs samples ≥ 1)".into(),
+            ));
+        }
+        if self.max_points > HARD_MAX_POINTS {
+            return Err(bad(
+                "max-points".into(),
+                format!(
+                    "--max-points {} is above the most points any sweep may have ({HARD_MAX_POINTS})",
+                    self.max_points
+                ),
+            ));
+        }
+        if n > self.max_points as u128 {
+            return Err(bad(
+                "max-points".into(),
+                format!(
+                    "the sweep has {n} points, above the limit of {}; pass --max-points {n} (or more) to run them",
+                    self.max_points
+                ),
+            ));
         }
         Ok(match self.mode {
             Mode::Grid => {

@@ -86,7 +86,7 @@ impl SweepResult {
     #[must_use]
     pub fn best(&self) -> Option<&SweepRow> {
         let mut best: Option<(&SweepRow, f64)> = None;
-        for r in &self.rows {
+        for r in self.rows.iter().filter(|r| r.error.is_none()) {
             let Some(x) = r.metric(&self.spec.metric).filter(|x| x.is_finite()) else {
                 continue;
             };

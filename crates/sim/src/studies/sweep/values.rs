@@ -98,10 +98,24 @@ impl ParamValues {
                     Err(format!("log range [{lo}, {hi}] must be > 0"))
                 } else if steps == 0 {
                     Err("steps must be ≥ 1".into())
+                } else if steps > super::spec::HARD_MAX_POINTS {
+                    Err(format!(
+                        "{steps} steps is above the most points any sweep may have ({})",
+                        super::spec::HARD_MAX_POINTS
+                    ))
                 } else {
                     Ok(())
                 }
             }
+        }
+    }
+
+    /// The number of grid points (list length or `steps`).
+    #[must_use]
+    pub fn count(&self) -> usize {
+        match *self {
+            Self::List(ref v) => v.len(),
+            Self::Range { steps, .. } => steps,
         }
     }
 

@@ -1,0 +1,245 @@
+//! Issue 15, "Found" items 1, 2, 8 and 9, each as its own test against the `sim` binary: no
+//! panic or abort from a float that becomes a `Duration` or a count, bounded work, a rejected
+//! controller step is a fault, and the sweep's exit status.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn sim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sim"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sim-robust-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const FIG4_4: &str = include_str!("../scenarios/fig4_4.toml");
+
+/// fig4_4 with `old` replaced by `new` (the text must change), written into `dir`.
+fn edited(dir: &std::path::Path, name: &str, old: &str, new: &str) -> String {
+    let text = FIG4_4.replacen(old, new, 1);
+    assert_ne!(text, FIG4_4, "{old}");
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn assert_usage(o: &Output, needle: &str) {
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
+    assert!(stderr(o).contains(needle), "{}", stderr(o));
+}
+
+#[test]
+fn item1_floats_that_become_durations_are_range_checked() {
+    let o = sim()
+        .args(["run", "fig4_4", "--realtime=1e-300", "--quiet"])
+        .output()
+        .unwrap();
+    assert_usage(&o, "--realtime 1e-300 must be finite and in [1e-06, 1e+06]");
+    let o = sim()
+        .args(["command", "--timeout", "1e30", "SVC", "set-force", "12"])
+        .output()
+        .unwrap();
+    assert_usage(
+        &o,
+        "--timeout 1e+30 s must be finite and in [0.001, 86400] s",
+    );
+    let o = sim()
+        .args(["monitor", "SVC", "--idle-exit", "1e300"])
+        .output()
+        .unwrap();
+    assert_usage(&o, "--idle-exit 1e+300 s");
+}
+
+#[test]
+fn item1_sweep_counts_are_bounded_before_any_allocation() {
+    let d = tmp("counts");
+    let out = d.join("o").display().to_string();
+    for (values, needle) in [
+        (
+            "linspace(10,60,18446744073709551615)",
+            "above the most points any sweep may have",
+        ),
+        ("linspace(10,60,100000000000)", "above the most points"),
+        ("linspace(10,60,1000000)", "pass --max-points 1000000"),
+    ] {
+        let o = sim()
+            .args(["sweep", "fig4_4", "--quiet", "--out", &out, "--param"])
+            .arg(format!("surface.stiffness_n_per_mm={values}"))
+            .output()
+            .unwrap();
+        assert_usage(&o, needle);
+    }
+    // a 1000 × 1000 grid: each axis is fine, the product needs --max-points
+    let o = sim()
+        .args(["sweep", "fig4_4", "--quiet", "--out", &out])
+        .args(["--param", "surface.stiffness_n_per_mm=linspace(10,60,1000)"])
+        .args(["--param", "controller.zeta=linspace(0.5,2,1000)"])
+        .output()
+        .unwrap();
+    assert_usage(&o, "the sweep has 1000000 points, above the limit of 10000");
+    let o = sim()
+        .args([
+            "sweep", "fig4_4", "--quiet", "--out", &out, "--random", "20000",
+        ])
+        .args(["--param", "controller.zeta=uniform(0.5,2)"])
+        .output()
+        .unwrap();
+    assert_usage(&o, "--max-points 20000");
+    assert!(!d.join("o").exists(), "nothing was written");
+}
+
+#[test]
+fn item1_a_600_s_run_at_10_us_is_refused_up_front_with_its_estimate() {
+    let d = tmp("budget");
+    let mut p = edited(&d, "a", "duration_s = 1.5", "duration_s = 600");
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replacen("dt_s = 0.000125", "dt_s = 0.00001", 1)
+        .replacen("plant_dt_s = 0.000025", "plant_dt_s = 0.00001", 1);
+    p = d.join("big.toml").display().to_string();
+    std::fs::write(&p, text).unwrap();
+    let t0 = std::time::Instant::now();
+    let o = sim()
+        .args(["run", &p, "--quiet", "--out"])
+        .arg(d.join("o"))
+        .output()
+        .unwrap();
+    assert_usage(
+        &o,
+        "GiB of traces (60000001 cycles × 1 variants), above the limit",
+    );
+    assert!(t0.elapsed().as_secs_f64() < 30.0);
+    assert!(!d.join("o").exists(), "refused before anything was written");
+}
+
+#[test]
+fn item8_step_sizes_paths_and_titles_are_bounded() {
+    let d = tmp("bounds");
+    let p = edited(&d, "dt", "plant_dt_s = 0.000025", "plant_dt_s = 1.25e-10");
+    let o = sim().args(["run", &p, "--quiet"]).output().unwrap();
+    assert_usage(
+        &o,
+        "field `joint.plant_dt_s` = 1.25e-10 s: must be in [1e-06 s",
+    );
+    let long = format!("title = \"{}\"", "x".repeat(3_000_000));
+    let p = edited(
+        &d,
+        "title",
+        "title = \"Fig. 4.4: desired force-error course em\"",
+        &long,
+    );
+    let t0 = std::time::Instant::now();
+    let o = sim().args(["run", &p, "--quiet"]).output().unwrap();
+    assert_usage(&o, "larger than the limit of 1048576 bytes");
+    assert!(t0.elapsed().as_secs_f64() < 10.0);
+    let long = format!("title = \"{}\"", "x".repeat(300));
+    let p = edited(
+        &d,
+        "title2",
+        "title = \"Fig. 4.4: desired force-error course em\"",
+        &long,
+    );
+    let o = sim().args(["run", &p, "--quiet"]).output().unwrap();
+    assert_usage(
+        &o,
+        "field `title` = (300 characters) text: must be at most 200 characters",
+    );
+    let o = sim()
+        .args(["run", "/dev/zero", "--quiet"])
+        .output()
+        .unwrap();
+    assert_usage(&o, "not a regular file");
+    let fifo = d.join("fifo.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let o = sim().arg("run").arg(&fifo).output().unwrap(); // would block before the fix
+        assert_usage(&o, "not a regular file");
+    }
+}
+
+#[test]
+fn item2_a_rejected_controller_step_stops_the_run_with_a_fault() {
+    let d = tmp("rejected");
+    let p = edited(&d, "zeta", "zeta = 1.0", "zeta = 1e6");
+    let out = d.join("o");
+    let o = sim()
+        .args(["run", &p, "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("force controller fault"),
+        "{}",
+        stderr(&o)
+    );
+    // the fault is in the recording's log
+    let buf = std::fs::read(out.join("run.mcap")).unwrap();
+    let mut logs = Vec::new();
+    for m in mcap::MessageStream::new(&buf).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/irb6/v0/log" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            logs.push(v["message"].as_str().unwrap().to_owned());
+        }
+    }
+    assert!(logs.iter().any(|l| l.starts_with("fault bits")), "{logs:?}");
+    assert!(
+        logs.iter().any(|l| l.contains("force controller fault")),
+        "{logs:?}"
+    );
+    // a sweep over it: the rejected points are failed rows and never the best
+    let o = sim()
+        .args(["sweep", "fig4_4", "--quiet", "--out"])
+        .arg(d.join("s"))
+        .args(["--param", "controller.zeta=1.0,1e6"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("s/sweep.json")).unwrap()).unwrap();
+    let rows = j["runs"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(rows[0]["error"].is_null(), "{}", rows[0]);
+    assert!(
+        rows[1]["error"]
+            .as_str()
+            .unwrap()
+            .contains("force controller fault"),
+        "{}",
+        rows[1]
+    );
+    assert_eq!(j["best"]["params"]["controller.zeta"], 1.0, "{}", j["best"]);
+}
+
+#[test]
+fn item9_sweep_exits_non_zero_when_every_row_failed_or_there_are_no_points() {
+    let d = tmp("exit");
+    let o = sim()
+        .args(["sweep", "fig4_4", "--quiet", "--out"])
+        .arg(d.join("a"))
+        .args(["--param", "controller.bogus=1,2"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("every one of the 2 runs failed"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sim()
+        .args(["sweep", "fig4_4", "--quiet", "--random", "0", "--out"])
+        .arg(d.join("b"))
+        .args(["--param", "controller.zeta=uniform(0.5,1)"])
+        .output()
+        .unwrap();
+    assert_usage(&o, "zero points");
+}
