@@ -243,3 +243,99 @@ fn item9_sweep_exits_non_zero_when_every_row_failed_or_there_are_no_points() {
         .unwrap();
     assert_usage(&o, "zero points");
 }
+
+/// The located error of `text` (a scenario that must be refused).
+fn parse_err(text: &str) -> String {
+    match sim::scenario::Scenario::parse(text, "t.toml", "t") {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn item3_array_fields_have_an_exact_length() {
+    for (old, new, line) in [
+        (
+            "impedance = [1.0, 6.32, 10.0]",
+            "impedance = [1.0, 6.32, 10.0, 4.0]",
+            13,
+        ),
+        (
+            "impedance = [1.0, 6.32, 10.0]",
+            "impedance = [1.0, 6.32]",
+            13,
+        ),
+        (
+            "dt_s = 0.000125",
+            "dt_s = 0.000125\nforce_steps = [[0.5, 5.0, 9.0]]",
+            18,
+        ),
+        (
+            "dt_s = 0.000125",
+            "dt_s = 0.000125\nleakage_per_s = [0.1, 0.1, 0.1, 0.1]",
+            18,
+        ),
+    ] {
+        let e = parse_err(&FIG4_4.replacen(old, new, 1));
+        assert!(e.starts_with(&format!("t.toml:{line}:")), "{e}");
+        assert!(e.contains("invalid length"), "{e}");
+    }
+    let fig5_5 = include_str!("../scenarios/fig5_5.toml");
+    let e = parse_err(&fig5_5.replacen("[task]", "[task]\ngains = [1, 2, 3, 4, 5, 6, 7, 8, 9]", 1));
+    assert!(e.contains("expected an array of exactly 8 numbers"), "{e}");
+    // a sweep value with an extra element is the same located error, as a failed row
+    let d = tmp("shape");
+    let o = sim()
+        .args(["sweep", "fig4_4", "--quiet", "--out"])
+        .arg(d.join("o"))
+        .args(["--param", "controller.impedance=[1,2,3,4]"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("invalid length 4"), "{}", stderr(&o));
+}
+
+#[test]
+fn item4_fields_a_kind_ignores_are_rejected_for_that_kind() {
+    let fig5_2 = include_str!("../scenarios/fig5_2.toml");
+    let fig5_5 = include_str!("../scenarios/fig5_5.toml");
+    let at = |text: &str, anchor: &str, extra: &str| {
+        let t = text.replacen(anchor, &format!("{anchor}\n{extra}"), 1);
+        assert_ne!(t, text, "{anchor}");
+        parse_err(&t)
+    };
+    let e = at(fig5_2, "[controller]", "force_noise_n_rms = 0.5");
+    assert!(
+        e.contains("field `controller.force_noise_n_rms`") && e.contains("chapter4 scenarios only"),
+        "{e}"
+    );
+    let e = at(FIG4_4, "[surface]", "tilt_deg = 3.0");
+    assert!(
+        e.contains("`surface.tilt_deg`") && e.contains("firmware_3axis scenarios only"),
+        "{e}"
+    );
+    let e = at(fig5_2, "[surface]", "friction_coefficient = 0.2");
+    assert!(e.contains("`surface.friction_coefficient`"), "{e}");
+    let e = at(fig5_5, "[controller]", "force_steps = [[1.0, 5.0]]");
+    assert!(e.contains("`controller.force_steps`"), "{e}");
+    let e = parse_err(&format!(
+        "{fig5_2}\n[joint]\nmodel = \"ideal\"\nplant_dt_s = 0.00001\n"
+    ));
+    assert!(
+        e.contains("field `joint`") && e.contains("chapter4 scenarios only"),
+        "{e}"
+    );
+    let e = parse_err(&format!(
+        "{FIG4_4}\n[[variant]]\nlabel = \"x\"\nlaw = \"pid\"\n"
+    ));
+    assert!(e.contains("`variant[0].law`"), "{e}");
+    // and where they belong they are still accepted
+    assert!(
+        sim::scenario::Scenario::parse(
+            &FIG4_4.replacen("[controller]", "[controller]\nforce_noise_n_rms = 0.5", 1),
+            "t.toml",
+            "t"
+        )
+        .is_ok()
+    );
+}

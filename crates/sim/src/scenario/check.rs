@@ -46,8 +46,12 @@ impl Ctx<'_> {
         }
     }
 
-    pub(super) fn check3(&self, v: &Spanned<[f64; 3]>, field: &str) -> Result<[f64; 3], SimError> {
-        let x = *v.get_ref();
+    pub(super) fn check3(
+        &self,
+        v: &Spanned<super::exact::Exact<3>>,
+        field: &str,
+    ) -> Result<[f64; 3], SimError> {
+        let x = v.get_ref().0;
         if x.iter().all(|a| a.is_finite() && *a > 0.0) {
             Ok(x)
         } else {

@@ -238,13 +238,13 @@ mod tests {
             .with_changes(&[
                 ("controller.impedance.2".into(), f(7.0)),
                 ("variant.1.speed_mm_s".into(), f(30.0)),
-                ("surface.tilt_deg".into(), f(1.5)), // optional key not in the file
+                ("seed".into(), toml::Value::Integer(7)), // optional key not in the file
                 ("firmware.lm628_kp".into(), toml::Value::Integer(12)),
             ])
             .unwrap();
         assert_eq!(sc.variants[0].impedance, [1.0, 6.32, 7.0]);
         assert_eq!(sc.variants[1].speed_mm_s, 30.0);
-        assert_eq!(sc.surface_tilt_deg, 1.5);
+        assert_eq!(sc.seed, 7);
         assert_eq!(sc.firmware.unwrap().lm628_kp, 12);
         // the unchanged rest parses identically
         let (same, _) = src.with_changes(&[]).unwrap();

@@ -9,6 +9,8 @@
 //! | `raw.rs` | the TOML schema as written (serde, spans) |
 //! | `parse.rs` | [`Scenario::parse`] (one check function per table), [`Scenario::load`] |
 //! | `check.rs` | the located value checks |
+//! | `exact.rs` | [`Exact`]: an array field of exactly N numbers (no element silently dropped) |
+//! | `fields.rs` | fields a kind does not use, rejected for that kind |
 //! | `file.rs` | [`read_scenario_file`]: only a regular file below [`MAX_SCENARIO_BYTES`] |
 //! | `task.rs` | the §5.2 `[task]` table and the `[controller]` robustness settings |
 //! | [`faults`] | the `[[faults]]` tables: every fault kind, its parameters, its specified outcome |
@@ -22,7 +24,9 @@ use serde::Deserialize;
 
 mod check;
 pub mod edit;
+mod exact;
 pub mod faults;
+mod fields;
 mod file;
 mod parse;
 mod raw;
@@ -47,6 +51,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("fig5_10", include_str!("../../scenarios/fig5_10.toml")),
 ];
 
+pub use exact::Exact;
 pub use file::{MAX_SCENARIO_BYTES, read_scenario_file};
 
 /// The scenario `sim` runs without arguments.

@@ -6,14 +6,14 @@ use std::path::Path;
 
 use toml::Spanned;
 
-use super::check::{Ctx, pos};
+use super::check::{Ctx, list6, pos};
 use super::raw::{RawController, RawScenario, RawSurface};
 use super::task::{parse_robustness, parse_task};
 use super::{
     AdaptiveRobustness, BUILTIN, FirmwareSettings, ForceFilter, ForceLaw, Joint, Kind, Plot,
     Scenario, Variant,
 };
-use crate::error::SimError;
+use crate::error::{SimError, num6};
 
 /// The validated `[controller]` table.
 struct Controller {
@@ -100,12 +100,12 @@ fn controller(cx: &Ctx<'_>, c: &RawController, duration_s: f64) -> Result<Contro
     let mut steps = Vec::new();
     let mut last_t = 0.0;
     for (i, s) in c.force_steps.iter().enumerate() {
-        let [t, f] = *s.get_ref();
+        let [t, f] = s.get_ref().0;
         let bad = |reason| SimError::Invalid {
             file: cx.file.to_owned(),
             line: cx.line(&s.span()),
             field: format!("controller.force_steps[{i}]"),
-            value: format!("[{t}, {f}]"),
+            value: list6(&[t, f]),
             unit: "[s, N]",
             reason,
         };
@@ -169,7 +169,7 @@ fn approach(cx: &Ctx<'_>, raw: &RawScenario) -> Result<Approach, SimError> {
             file: cx.file.to_owned(),
             line: cx.line(&raw.surface.position_mm.span()),
             field: "surface.position_mm".into(),
-            value: format!("{xe}"),
+            value: num6(xe),
             unit: "mm",
             reason: "the surface must lie ahead of approach.start_mm (contact at X > XE)",
         });
@@ -233,7 +233,7 @@ fn plant(cx: &Ctx<'_>, raw: &RawScenario, start: f64, dt: f64) -> Result<Plant, 
                     file: cx.file.to_owned(),
                     line: cx.line(&j.plant_dt_s.span()),
                     field: "joint.plant_dt_s".into(),
-                    value: format!("{plant_dt}"),
+                    value: num6(plant_dt),
                     unit: "s",
                     reason: "must divide controller.dt_s into an integer number of steps",
                 });
@@ -246,7 +246,7 @@ fn plant(cx: &Ctx<'_>, raw: &RawScenario, start: f64, dt: f64) -> Result<Plant, 
                     file: cx.file.to_owned(),
                     line: cx.line(&raw.approach.start_mm.span()),
                     field: "approach.start_mm".into(),
-                    value: format!("{start}"),
+                    value: num6(start),
                     unit: "mm",
                     reason: "the firmware starts at its home pose, X = 0 (thesis X downwards)",
                 });
@@ -294,8 +294,8 @@ fn variants(cx: &Ctx<'_>, raw: &RawScenario, base: Variant) -> Result<Vec<Varian
         let p = |f: &str| format!("variant[{i}].{f}");
         let mut x = base.clone();
         x.label.clone_from(&v.label);
-        if let Some(j) = v.joint {
-            x.joint = j;
+        if let Some(j) = &v.joint {
+            x.joint = *j.get_ref();
         }
         if let Some(s) = &v.speed_mm_s {
             x.speed_mm_s = cx.check(
@@ -315,8 +315,8 @@ fn variants(cx: &Ctx<'_>, raw: &RawScenario, base: Variant) -> Result<Vec<Varian
         if let Some(s) = &v.omega_rad_s {
             x.omega_rad_s = cx.check(s, &p("omega_rad_s"), "rad/s", pos, "must be > 0")?;
         }
-        if let Some(l) = v.law {
-            x.law = l;
+        if let Some(l) = &v.law {
+            x.law = *l.get_ref();
         }
         variants.push(x);
     }
@@ -456,7 +456,7 @@ fn impact(cx: &Ctx<'_>, raw: &RawScenario) -> Result<Option<mrac::ImpactConfig>,
                     reason: "[impact] belongs to firmware_1dof scenarios only",
                 });
             }
-            let model = mrac::ImpactModel { b: r.b, a: r.a };
+            let model = mrac::ImpactModel { b: r.b.0, a: r.a.0 };
             Some(
                 mrac::ImpactConfig::new(model, r.window_s, r.fade_s, r.gain).map_err(|e| {
                     SimError::Invalid {
@@ -464,8 +464,12 @@ fn impact(cx: &Ctx<'_>, raw: &RawScenario) -> Result<Option<mrac::ImpactConfig>,
                         line,
                         field: "impact".into(),
                         value: format!(
-                            "b = {:?}, a = {:?}, window_s = {}, fade_s = {}, gain = {}",
-                            r.b, r.a, r.window_s, r.fade_s, r.gain
+                            "b = {}, a = {}, window_s = {}, fade_s = {}, gain = {}",
+                            list6(&r.b.0),
+                            list6(&r.a.0),
+                            num6(r.window_s),
+                            num6(r.fade_s),
+                            num6(r.gain)
                         ),
                         unit: "N/(mm/s), s",
                         reason: impact_reason(&e),
@@ -492,6 +496,7 @@ impl Scenario {
             |x| x > 0.0 && x <= 600.0,
             "must be in (0, 600] s",
         )?;
+        super::fields::reject_unused(&cx, &raw)?;
         let Controller {
             impedance,
             zeta,

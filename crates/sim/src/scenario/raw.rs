@@ -4,6 +4,7 @@
 use serde::Deserialize;
 use toml::Spanned;
 
+use super::exact::Exact;
 use super::{ForceFilter, ForceLaw, Joint, Kind, Plot};
 
 #[derive(Debug, Deserialize)]
@@ -37,8 +38,8 @@ pub(super) struct RawScenario {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawImpact {
-    pub(super) b: [f64; 3],
-    pub(super) a: [f64; 2],
+    pub(super) b: Exact<3>,
+    pub(super) a: Exact<2>,
     pub(super) window_s: f64,
     #[serde(default)]
     pub(super) fade_s: f64,
@@ -53,11 +54,11 @@ fn one() -> f64 {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawTask {
-    pub(super) reference_n: Spanned<[f64; 3]>,
+    pub(super) reference_n: Spanned<Exact<3>>,
     #[serde(default)]
-    pub(super) line_mm: Option<Spanned<[f64; 3]>>,
+    pub(super) line_mm: Option<Spanned<Exact<3>>>,
     #[serde(default)]
-    pub(super) circle_center_offset_mm: Option<Spanned<[f64; 2]>>,
+    pub(super) circle_center_offset_mm: Option<Spanned<Exact<2>>>,
     #[serde(default)]
     pub(super) circle_sweep_deg: Option<Spanned<f64>>,
     #[serde(default)]
@@ -65,11 +66,11 @@ pub(super) struct RawTask {
     #[serde(default)]
     pub(super) path_delay_s: Option<Spanned<f64>>,
     #[serde(default)]
-    pub(super) gains: Option<Spanned<[f64; 8]>>,
+    pub(super) gains: Option<Spanned<Exact<8>>>,
     #[serde(default)]
-    pub(super) lateral_impedance: Option<Spanned<[f64; 3]>>,
+    pub(super) lateral_impedance: Option<Spanned<Exact<3>>>,
     #[serde(default)]
-    pub(super) pid: Option<Spanned<[f64; 5]>>,
+    pub(super) pid: Option<Spanned<Exact<5>>>,
     #[serde(default)]
     pub(super) pid_contact_threshold_n: Option<Spanned<f64>>,
 }
@@ -87,19 +88,19 @@ pub(super) struct RawFirmware {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawController {
-    pub(super) impedance: Spanned<[f64; 3]>,
+    pub(super) impedance: Spanned<Exact<3>>,
     pub(super) zeta: Spanned<f64>,
     pub(super) omega_rad_s: Spanned<f64>,
     pub(super) reference_force_n: Spanned<f64>,
     pub(super) dt_s: Spanned<f64>,
     #[serde(default)]
-    pub(super) force_steps: Vec<Spanned<[f64; 2]>>,
+    pub(super) force_steps: Vec<Spanned<Exact<2>>>,
     #[serde(default)]
     pub(super) force_noise_n_rms: Option<Spanned<f64>>,
     #[serde(default)]
-    pub(super) leakage_per_s: Option<Spanned<[f64; 3]>>,
+    pub(super) leakage_per_s: Option<Spanned<Exact<3>>>,
     #[serde(default)]
-    pub(super) integrator_limits: Option<Spanned<[f64; 3]>>,
+    pub(super) integrator_limits: Option<Spanned<Exact<3>>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -140,15 +141,15 @@ pub(super) struct RawJoint {
 pub(super) struct RawVariant {
     pub(super) label: String,
     #[serde(default)]
-    pub(super) joint: Option<Joint>,
+    pub(super) joint: Option<Spanned<Joint>>,
     #[serde(default)]
     pub(super) speed_mm_s: Option<Spanned<f64>>,
     #[serde(default)]
-    pub(super) impedance: Option<Spanned<[f64; 3]>>,
+    pub(super) impedance: Option<Spanned<Exact<3>>>,
     #[serde(default)]
     pub(super) zeta: Option<Spanned<f64>>,
     #[serde(default)]
     pub(super) omega_rad_s: Option<Spanned<f64>>,
     #[serde(default)]
-    pub(super) law: Option<ForceLaw>,
+    pub(super) law: Option<Spanned<ForceLaw>>,
 }

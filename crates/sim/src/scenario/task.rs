@@ -3,7 +3,7 @@
 
 use std::ops::Range;
 
-use super::check::{Ctx, pos};
+use super::check::{Ctx, list6, pos};
 use super::raw::{RawController, RawTask};
 use super::{AdaptiveRobustness, Task3};
 use crate::error::SimError;
@@ -18,12 +18,12 @@ pub(super) fn parse_task(cx: &Ctx<'_>, t: &RawTask) -> Result<Task3, SimError> {
         unit,
         reason,
     };
-    let r = *t.reference_n.get_ref();
+    let r = t.reference_n.get_ref().0;
     if !r.iter().all(|x| x.is_finite() && x.abs() <= 220.0) {
         return Err(bad(
             t.reference_n.span(),
             "reference_n",
-            format!("{r:?}"),
+            list6(&r),
             "N",
             "components must be finite and within the JR3 range ±220 N",
         ));
@@ -43,18 +43,18 @@ pub(super) fn parse_task(cx: &Ctx<'_>, t: &RawTask) -> Result<Task3, SimError> {
             return Err(bad(
                 c.span(),
                 "circle_center_offset_mm",
-                format!("{:?}", c.get_ref()),
+                list6(&c.get_ref().0),
                 "mm",
                 "give either line_mm or a circle, not both",
             ));
         }
         (Some(l), None) => {
-            let d = *l.get_ref();
+            let d = l.get_ref().0;
             if !d.iter().all(|x| x.is_finite() && x.abs() <= 500.0) {
                 return Err(bad(
                     l.span(),
                     "line_mm",
-                    format!("{d:?}"),
+                    list6(&d),
                     "mm",
                     "components must be finite and within ±500 mm",
                 ));
@@ -65,12 +65,12 @@ pub(super) fn parse_task(cx: &Ctx<'_>, t: &RawTask) -> Result<Task3, SimError> {
             })
         }
         (None, Some(c)) => {
-            let o = *c.get_ref();
+            let o = c.get_ref().0;
             if !o.iter().all(|x| x.is_finite() && x.abs() <= 300.0) || o[0].hypot(o[1]) < 1.0 {
                 return Err(bad(
                     c.span(),
                     "circle_center_offset_mm",
-                    format!("{o:?}"),
+                    list6(&o),
                     "mm",
                     "must be finite, within ±300 mm, radius ≥ 1 mm",
                 ));
@@ -99,12 +99,12 @@ pub(super) fn parse_task(cx: &Ctx<'_>, t: &RawTask) -> Result<Task3, SimError> {
     };
     let gains = match &t.gains {
         Some(g) => {
-            let a = *g.get_ref();
+            let a = g.get_ref().0;
             if !a.iter().all(|x| x.is_finite() && *x > 0.0) {
                 return Err(bad(
                     g.span(),
                     "gains",
-                    format!("{a:?}"),
+                    list6(&a),
                     "[a1, a2, b1, b2, c1, c2, wp, wd]",
                     "all gains must be finite and > 0",
                 ));
@@ -128,12 +128,12 @@ pub(super) fn parse_task(cx: &Ctx<'_>, t: &RawTask) -> Result<Task3, SimError> {
     };
     let pid = match &t.pid {
         Some(v) => {
-            let a = *v.get_ref();
+            let a = v.get_ref().0;
             if !a.iter().all(|x| x.is_finite() && *x >= 0.0) || a[3] <= 0.0 {
                 return Err(bad(
                     v.span(),
                     "pid",
-                    format!("{a:?}"),
+                    list6(&a),
                     "[mm/N, mm/(N·s), mm·s/N, mm, s]",
                     "gains must be finite and ≥ 0, the output limit > 0",
                 ));
@@ -165,7 +165,7 @@ pub(super) fn parse_robustness(
 ) -> Result<AdaptiveRobustness, SimError> {
     let mut r = AdaptiveRobustness::default();
     if let Some(v) = &c.leakage_per_s {
-        let a = *v.get_ref();
+        let a = v.get_ref().0;
         if !a
             .iter()
             .all(|x| x.is_finite() && (0.0..=1000.0).contains(x))
@@ -174,7 +174,7 @@ pub(super) fn parse_robustness(
                 file: cx.file.to_owned(),
                 line: cx.line(&v.span()),
                 field: "controller.leakage_per_s".to_owned(),
-                value: format!("{a:?}"),
+                value: list6(&a),
                 unit: "[1/s, 1/s, 1/s] (f, kp, kd)",
                 reason: "leakage rates must be finite and in [0, 1000] 1/s",
             });
@@ -186,13 +186,13 @@ pub(super) fn parse_robustness(
         };
     }
     if let Some(v) = &c.integrator_limits {
-        let a = *v.get_ref();
+        let a = v.get_ref().0;
         if !a.iter().all(|x| !x.is_nan() && *x > 0.0) {
             return Err(SimError::Invalid {
                 file: cx.file.to_owned(),
                 line: cx.line(&v.span()),
                 field: "controller.integrator_limits".to_owned(),
-                value: format!("{a:?}"),
+                value: list6(&a),
                 unit: "[mm, mm/N, mm·s/N] (f, kp, kd)",
                 reason: "integrator limits must be > 0 (inf: unbounded)",
             });

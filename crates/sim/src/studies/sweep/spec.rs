@@ -89,7 +89,7 @@ struct RawParam {
     #[serde(default)]
     values: Option<Vec<toml::Value>>,
     #[serde(default)]
-    range: Option<[f64; 2]>,
+    range: Option<crate::scenario::Exact<2>>,
     #[serde(default)]
     steps: Option<usize>,
     #[serde(default)]
@@ -182,7 +182,7 @@ impl SweepSpec {
             };
             let values = match (p.values, p.range) {
                 (Some(v), None) => ParamValues::List(v),
-                (None, Some([lo, hi])) => ParamValues::Range {
+                (None, Some(crate::scenario::Exact([lo, hi]))) => ParamValues::Range {
                     lo,
                     hi,
                     steps: p.steps.unwrap_or(5),
