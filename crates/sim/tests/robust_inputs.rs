@@ -339,3 +339,52 @@ fn item4_fields_a_kind_ignores_are_rejected_for_that_kind() {
         .is_ok()
     );
 }
+
+#[test]
+fn item10_user_facing_errors_use_display_texts_with_short_numbers() {
+    let d = tmp("messages");
+    let fig5_2 = include_str!("../scenarios/fig5_2.toml")
+        .replacen("position_mm = 187.0", "position_mm = 20.0", 1)
+        .replacen("stiffness_n_per_mm = 64.0", "stiffness_n_per_mm = 1e6", 1)
+        .replacen("duration_s = 14.0", "duration_s = 3.0", 1);
+    let p = d.join("stiff.toml");
+    std::fs::write(&p, fig5_2).unwrap();
+    let o = sim()
+        .arg("run")
+        .arg(&p)
+        .args(["--quiet", "--out"])
+        .arg(d.join("o"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("firmware fault: sensor saturated at t = "),
+        "{e}"
+    );
+    assert!(!e.contains("Some(") && !e.contains("FaultEntry"), "{e}");
+    let o = sim()
+        .args(["command", "SVC", "set-impedance", "q", "1", "2", "3"])
+        .output()
+        .unwrap();
+    assert_usage(&o, "axis must be x, y or z, got `q`");
+    // 1e300 prints as 1e+300, not 301 digits
+    let p = edited(
+        &d,
+        "big",
+        "stiffness_n_per_mm = 64.0",
+        "stiffness_n_per_mm = -1e300",
+    );
+    let o = sim().args(["run", &p, "--quiet"]).output().unwrap();
+    assert_usage(&o, "field `surface.stiffness_n_per_mm` = -1e+300 N/mm");
+    // an unknown fault kind names no command that does not exist
+    let p = d.join("fault.toml");
+    std::fs::write(
+        &p,
+        format!("{FIG4_4}\n[[faults]]\nkind = \"bogus\"\ntime_s = 0.5\n"),
+    )
+    .unwrap();
+    let o = sim().arg("run").arg(&p).output().unwrap();
+    assert_usage(&o, "unknown fault kind");
+    assert!(!stderr(&o).contains("--list"), "{}", stderr(&o));
+}

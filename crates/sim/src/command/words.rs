@@ -44,9 +44,10 @@ pub fn parse_command(words: &[String], seq: u64) -> Result<Irb6CommandV1, SimErr
             Some("x") => Ok(0),
             Some("y") => Ok(1),
             Some("z") => Ok(2),
-            other => Err(bad(format!(
-                "`{verb}` axis must be x, y or z, got {other:?}"
+            Some(other) => Err(bad(format!(
+                "`{verb}` axis must be x, y or z, got `{other}`"
             ))),
+            None => Err(bad(format!("`{verb}` needs an axis: x, y or z"))),
         }
     };
     let mut c = Irb6CommandV1 {

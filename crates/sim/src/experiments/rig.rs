@@ -245,7 +245,17 @@ impl Rig {
     pub fn fault_error(&self, t_s: f64) -> SimError {
         SimError::Diverged {
             t_s,
-            message: format!("firmware fault: {:?}", self.fw.fault_log().last()),
+            message: match self.fw.fault_log().last() {
+                Some(f) => format!(
+                    "firmware fault: {} at t = {} s (cycle {}, value {}, reaction {:?})",
+                    f.kind.name(),
+                    crate::error::num6(f.time_s),
+                    f.cycle,
+                    crate::error::num6(f.value),
+                    f.reaction
+                ),
+                None => "firmware fault (the fault log is empty)".to_owned(),
+            },
         }
     }
 }

@@ -615,7 +615,7 @@ fn parse_fault(loc: Loc<'_>, r: &RawFault, duration_s: f64) -> Result<FaultSpec,
             "kind",
             format!("\"{kind}\""),
             "name",
-            "unknown fault kind (see `sim faults --list` / crates/sim/src/scenario/faults.rs)",
+            "unknown fault kind; the known kinds are the first column of `sim faults`'s table (KINDS in crates/sim/src/scenario/faults.rs)",
         ));
     };
     let p = Params { raw: r, loc };
