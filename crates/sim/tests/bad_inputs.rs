@@ -301,7 +301,7 @@ fn run_case(i: usize, file: &str, c: &Case, root: &Path) -> Result<(), String> {
         return bad("no error message".into());
     }
     if code == 0 {
-        check_outputs(&out).or_else(|e| bad(e))?;
+        check_outputs(&out).or_else(bad)?;
     }
     Ok(())
 }
