@@ -51,11 +51,8 @@ impl ScenarioSource {
             });
         }
         let path = Path::new(name_or_path);
-        if path.exists() {
-            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
+        if path.symlink_metadata().is_ok() {
+            let text = super::file::read_scenario_file(path)?;
             let name = path.file_stem().map_or_else(
                 || "scenario".to_owned(),
                 |s| s.to_string_lossy().into_owned(),
@@ -241,13 +238,13 @@ mod tests {
             .with_changes(&[
                 ("controller.impedance.2".into(), f(7.0)),
                 ("variant.1.speed_mm_s".into(), f(30.0)),
-                ("surface.tilt_deg".into(), f(1.5)), // optional key not in the file
+                ("seed".into(), toml::Value::Integer(7)), // optional key not in the file
                 ("firmware.lm628_kp".into(), toml::Value::Integer(12)),
             ])
             .unwrap();
         assert_eq!(sc.variants[0].impedance, [1.0, 6.32, 7.0]);
         assert_eq!(sc.variants[1].speed_mm_s, 30.0);
-        assert_eq!(sc.surface_tilt_deg, 1.5);
+        assert_eq!(sc.seed, 7);
         assert_eq!(sc.firmware.unwrap().lm628_kp, 12);
         // the unchanged rest parses identically
         let (same, _) = src.with_changes(&[]).unwrap();

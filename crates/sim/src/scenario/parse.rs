@@ -6,14 +6,14 @@ use std::path::Path;
 
 use toml::Spanned;
 
-use super::check::{Ctx, pos};
+use super::check::{Ctx, list6, pos};
 use super::raw::{RawController, RawScenario, RawSurface};
 use super::task::{parse_robustness, parse_task};
 use super::{
     AdaptiveRobustness, BUILTIN, FirmwareSettings, ForceFilter, ForceLaw, Joint, Kind, Plot,
     Scenario, Variant,
 };
-use crate::error::SimError;
+use crate::error::{SimError, num6};
 
 /// The validated `[controller]` table.
 struct Controller {
@@ -100,12 +100,12 @@ fn controller(cx: &Ctx<'_>, c: &RawController, duration_s: f64) -> Result<Contro
     let mut steps = Vec::new();
     let mut last_t = 0.0;
     for (i, s) in c.force_steps.iter().enumerate() {
-        let [t, f] = *s.get_ref();
+        let [t, f] = s.get_ref().0;
         let bad = |reason| SimError::Invalid {
             file: cx.file.to_owned(),
             line: cx.line(&s.span()),
             field: format!("controller.force_steps[{i}]"),
-            value: format!("[{t}, {f}]"),
+            value: list6(&[t, f]),
             unit: "[s, N]",
             reason,
         };
@@ -169,7 +169,7 @@ fn approach(cx: &Ctx<'_>, raw: &RawScenario) -> Result<Approach, SimError> {
             file: cx.file.to_owned(),
             line: cx.line(&raw.surface.position_mm.span()),
             field: "surface.position_mm".into(),
-            value: format!("{xe}"),
+            value: num6(xe),
             unit: "mm",
             reason: "the surface must lie ahead of approach.start_mm (contact at X > XE)",
         });
@@ -224,8 +224,8 @@ fn plant(cx: &Ctx<'_>, raw: &RawScenario, start: f64, dt: f64) -> Result<Plant, 
                 &j.plant_dt_s,
                 "joint.plant_dt_s",
                 "s",
-                |x| x > 0.0 && x <= dt,
-                "must be in (0, controller.dt_s]",
+                |x| x >= MIN_PLANT_DT_S && x <= dt,
+                "must be in [1e-06 s, controller.dt_s]",
             )?;
             let ratio = dt / plant_dt;
             if (ratio - ratio.round()).abs() > 1e-9 * ratio {
@@ -233,7 +233,7 @@ fn plant(cx: &Ctx<'_>, raw: &RawScenario, start: f64, dt: f64) -> Result<Plant, 
                     file: cx.file.to_owned(),
                     line: cx.line(&j.plant_dt_s.span()),
                     field: "joint.plant_dt_s".into(),
-                    value: format!("{plant_dt}"),
+                    value: num6(plant_dt),
                     unit: "s",
                     reason: "must divide controller.dt_s into an integer number of steps",
                 });
@@ -246,7 +246,7 @@ fn plant(cx: &Ctx<'_>, raw: &RawScenario, start: f64, dt: f64) -> Result<Plant, 
                     file: cx.file.to_owned(),
                     line: cx.line(&raw.approach.start_mm.span()),
                     field: "approach.start_mm".into(),
-                    value: format!("{start}"),
+                    value: num6(start),
                     unit: "mm",
                     reason: "the firmware starts at its home pose, X = 0 (thesis X downwards)",
                 });
@@ -294,8 +294,8 @@ fn variants(cx: &Ctx<'_>, raw: &RawScenario, base: Variant) -> Result<Vec<Varian
         let p = |f: &str| format!("variant[{i}].{f}");
         let mut x = base.clone();
         x.label.clone_from(&v.label);
-        if let Some(j) = v.joint {
-            x.joint = j;
+        if let Some(j) = &v.joint {
+            x.joint = *j.get_ref();
         }
         if let Some(s) = &v.speed_mm_s {
             x.speed_mm_s = cx.check(
@@ -315,8 +315,8 @@ fn variants(cx: &Ctx<'_>, raw: &RawScenario, base: Variant) -> Result<Vec<Varian
         if let Some(s) = &v.omega_rad_s {
             x.omega_rad_s = cx.check(s, &p("omega_rad_s"), "rad/s", pos, "must be > 0")?;
         }
-        if let Some(l) = v.law {
-            x.law = l;
+        if let Some(l) = &v.law {
+            x.law = *l.get_ref();
         }
         variants.push(x);
     }
@@ -386,6 +386,33 @@ fn surface_extras(cx: &Ctx<'_>, sf: &RawSurface) -> Result<SurfaceExtras, SimErr
     })
 }
 
+/// The smallest plant step of the chapter-4 joint model, s.
+const MIN_PLANT_DT_S: f64 = 1e-6;
+
+/// The longest title, characters (it goes into every plot and summary).
+pub(super) const MAX_TITLE_CHARS: usize = 200;
+
+/// The title: at most [`MAX_TITLE_CHARS`] characters, one line.
+fn title(cx: &Ctx<'_>, t: &Spanned<String>) -> Result<String, SimError> {
+    let s = t.get_ref();
+    let n = s.chars().count();
+    let reason = if n > MAX_TITLE_CHARS {
+        "must be at most 200 characters"
+    } else if s.contains(['\n', '\r']) {
+        "must be one line"
+    } else {
+        return Ok(s.clone());
+    };
+    Err(SimError::Invalid {
+        file: cx.file.to_owned(),
+        line: cx.line(&t.span()),
+        field: "title".into(),
+        value: format!("({n} characters)"),
+        unit: "text",
+        reason,
+    })
+}
+
 /// `[task]`: required by `firmware_3axis`, rejected elsewhere.
 fn task(cx: &Ctx<'_>, raw: &RawScenario) -> Result<Option<super::Task3>, SimError> {
     let task = match (raw.kind, &raw.task) {
@@ -429,7 +456,7 @@ fn impact(cx: &Ctx<'_>, raw: &RawScenario) -> Result<Option<mrac::ImpactConfig>,
                     reason: "[impact] belongs to firmware_1dof scenarios only",
                 });
             }
-            let model = mrac::ImpactModel { b: r.b, a: r.a };
+            let model = mrac::ImpactModel { b: r.b.0, a: r.a.0 };
             Some(
                 mrac::ImpactConfig::new(model, r.window_s, r.fade_s, r.gain).map_err(|e| {
                     SimError::Invalid {
@@ -437,8 +464,12 @@ fn impact(cx: &Ctx<'_>, raw: &RawScenario) -> Result<Option<mrac::ImpactConfig>,
                         line,
                         field: "impact".into(),
                         value: format!(
-                            "b = {:?}, a = {:?}, window_s = {}, fade_s = {}, gain = {}",
-                            r.b, r.a, r.window_s, r.fade_s, r.gain
+                            "b = {}, a = {}, window_s = {}, fade_s = {}, gain = {}",
+                            list6(&r.b.0),
+                            list6(&r.a.0),
+                            num6(r.window_s),
+                            num6(r.fade_s),
+                            num6(r.gain)
                         ),
                         unit: "N/(mm/s), s",
                         reason: impact_reason(&e),
@@ -465,6 +496,7 @@ impl Scenario {
             |x| x > 0.0 && x <= 600.0,
             "must be in (0, 600] s",
         )?;
+        super::fields::reject_unused(&cx, &raw)?;
         let Controller {
             impedance,
             zeta,
@@ -507,9 +539,10 @@ impl Scenario {
         let task = task(&cx, &raw)?;
         let impact = impact(&cx, &raw)?;
         let faults = super::faults::parse_faults(file, text, &raw.faults, duration_s)?;
+        let title = title(&cx, &raw.title)?;
         Ok(Self {
             name: name.to_owned(),
-            title: raw.title,
+            title,
             kind: raw.kind,
             duration_s,
             seed: raw.seed.unwrap_or(1),
@@ -548,11 +581,8 @@ impl Scenario {
             return Self::parse(text, &format!("scenarios/{n}.toml"), n);
         }
         let path = Path::new(name_or_path);
-        if path.exists() {
-            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
+        if path.symlink_metadata().is_ok() {
+            let text = super::file::read_scenario_file(path)?;
             let name = path.file_stem().map_or_else(
                 || "scenario".to_owned(),
                 |s| s.to_string_lossy().into_owned(),
