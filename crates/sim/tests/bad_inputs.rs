@@ -279,10 +279,10 @@ fn run_case(i: usize, file: &str, c: &Case, root: &Path) -> Result<(), String> {
     if code != want {
         return bad(format!("exit {code}, expected {want} ({})", c.expect));
     }
-    if let Some(s) = &c.contains {
-        if !err.contains(s.as_str()) {
-            return bad(format!("stderr lacks `{s}`"));
-        }
+    if let Some(s) = &c.contains
+        && !err.contains(s.as_str())
+    {
+        return bad(format!("stderr lacks `{s}`"));
     }
     if want == 2 && (c.text.is_some() || c.base.is_some()) && c.contains.is_none() {
         // a scenario error is located: `<file>:<line>`

@@ -21,10 +21,11 @@ pub(super) fn seconds(
     lo: f64,
     hi: f64,
 ) -> Result<Duration, (SimError, u8)> {
-    if s.is_finite() && (lo..=hi).contains(&s) {
-        if let Ok(d) = Duration::try_from_secs_f64(s) {
-            return Ok(d);
-        }
+    if s.is_finite()
+        && (lo..=hi).contains(&s)
+        && let Ok(d) = Duration::try_from_secs_f64(s)
+    {
+        return Ok(d);
     }
     Err(usage(
         flag,

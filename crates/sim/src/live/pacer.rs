@@ -54,10 +54,11 @@ impl CycleObserver for Pacer {
         let (t0_wall, t0_sim) = *self.origin.get_or_insert((Instant::now(), rec.time_s));
         let due_s = (rec.time_s - t0_sim) / self.factor;
         let elapsed_s = t0_wall.elapsed().as_secs_f64();
-        if due_s.is_finite() && due_s > elapsed_s {
-            if let Ok(d) = Duration::try_from_secs_f64(due_s - elapsed_s) {
-                std::thread::sleep(d);
-            }
+        if due_s.is_finite()
+            && due_s > elapsed_s
+            && let Ok(d) = Duration::try_from_secs_f64(due_s - elapsed_s)
+        {
+            std::thread::sleep(d);
         }
     }
 }
