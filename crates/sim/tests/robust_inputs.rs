@@ -184,10 +184,11 @@ fn item2_a_rejected_controller_step_stops_the_run_with_a_fault() {
     // the fault is in the recording's log
     let buf = std::fs::read(out.join("run.mcap")).unwrap();
     let mut logs = Vec::new();
+    let mut schemas = std::collections::HashMap::new();
     for m in mcap::MessageStream::new(&buf).unwrap() {
         let m = m.unwrap();
         if m.channel.topic == "/irb6/v0/log" {
-            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            let v = sim::outputs::record::decode::decode_message(&mut schemas, &m).unwrap();
             logs.push(v["message"].as_str().unwrap().to_owned());
         }
     }

@@ -227,5 +227,10 @@ fn task_table_errors_are_located() {
     let e = Scenario::parse(&bad, "x.toml", "x")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("task"), "{e}");
+    // the first 3-axis-only field of the file is named, located, with the kind that uses it
+    assert!(
+        e.starts_with("x.toml:") && e.contains("is not used by firmware_1dof scenarios"),
+        "{e}"
+    );
+    assert!(e.contains("used by firmware_3axis scenarios only"), "{e}");
 }

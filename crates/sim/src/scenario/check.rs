@@ -23,6 +23,16 @@ impl Ctx<'_> {
             + 1
     }
 
+    /// 1-based column (in bytes) of a span's start on its line.
+    pub(super) fn column(&self, span: &Range<usize>) -> usize {
+        let end = span.start.min(self.text.len());
+        let line_start = self.text.as_bytes()[..end]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |k| k + 1);
+        end - line_start + 1
+    }
+
     pub(super) fn check(
         &self,
         v: &Spanned<f64>,

@@ -107,13 +107,15 @@ pub(super) fn reject_unused(cx: &Ctx<'_>, raw: &RawScenario) -> Result<(), SimEr
     }
     match present.into_iter().find(|(_, _, u)| !u.by(raw.kind)) {
         None => Ok(()),
-        Some((field, span, used)) => Err(SimError::Invalid {
+        Some((field, span, used)) => Err(SimError::Parse {
             file: cx.file.to_owned(),
             line: cx.line(&span),
-            field,
-            value: format!("(given; kind = {})", kind_name(raw.kind)),
-            unit: "field",
-            reason: used.reason(),
+            column: cx.column(&span),
+            message: format!(
+                "field `{field}` is not used by {} scenarios: it {}",
+                kind_name(raw.kind),
+                used.reason()
+            ),
         }),
     }
 }
