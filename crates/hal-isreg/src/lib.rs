@@ -13,6 +13,7 @@
 //! | Burr-Brown A/D + JR3 scaling | [`adc::AdcDriver`], [`adc::read_jr3`] | [`adc::BurrBrownAdc`] |
 //! | Burr-Brown 32 digital lines (resolver loss-of-track inputs) | [`dio::DioDriver`] | [`dio::BurrBrownDio`] |
 //! | 8253 PIT | [`pit::PitDriver`] | [`pit::Pit8253`] |
+//! | bus record/replay | [`trace::RecordingBus`], [`trace::ReplayBus`], the trace encoding ([`trace`]) | — |
 //! | unit conversions | [`units`] (4096 counts/rev, 16.16 per sample) | — |
 //!
 //! Facts and their sources are in `docs/reference/hardware.md` §1, §4, §5; every UNVERIFIED datasheet
@@ -57,6 +58,7 @@ pub mod lm628;
 #[cfg(feature = "emulator")]
 pub mod log;
 pub mod pit;
+pub mod trace;
 pub mod units;
 #[cfg(feature = "emulator")]
 pub mod xtbus;
