@@ -46,6 +46,7 @@ const SIM_WINGS: &[(&str, u8)] = &[
     ("outputs", 4),
     ("live", 4),
     ("studies", 5),
+    ("replay", 5),
     ("cli", 6),
 ];
 

@@ -49,6 +49,7 @@ pub mod error;
 pub mod experiments;
 pub mod live;
 pub mod outputs;
+pub mod replay;
 pub mod scenario;
 pub mod studies;
 

@@ -11,6 +11,7 @@
 //! | `sim command` | `command.rs` | `crate::live::CommandClient` |
 //! | `sim identify` | `identify.rs` | `crate::studies::identify` |
 //! | `sim faults` | `run.rs` | `crate::studies::faults::run_cli` |
+//! | `sim replay` | `replay.rs` | `crate::replay` |
 //!
 //! Exit codes: 0 success, 1 the run failed (simulation or output error), 2 bad usage or an
 //! invalid scenario (clap uses 2 for usage errors too), 3 `sim command`: the run rejected the
@@ -29,6 +30,7 @@ use crate::scenario::{BUILTIN, DEFAULT_SCENARIO, Scenario};
 mod command;
 mod identify;
 mod monitor;
+mod replay;
 mod report;
 mod run;
 mod sweep;
@@ -67,6 +69,10 @@ pub(crate) enum Command {
         /// fast as possible).
         #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1")]
         realtime: Option<f64>,
+        /// Record the firmware's every port access in `run.mcap` (`/irb6/v<i>/bus`, for
+        /// `sim replay`; firmware scenarios).
+        #[arg(long)]
+        record_bus: bool,
     },
     /// Sweep scenario fields over a grid or a random sample, in parallel; writes `sweep.csv`,
     /// `sweep.json`, `best.txt` and summary plots (see `sim::sweep`).
@@ -133,6 +139,11 @@ pub(crate) enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Re-run the firmware of a `sim run --record-bus` recording against its recorded bus
+    /// reads, without the plant, and check its writes and state records bit for bit. Exit 0
+    /// identical, 1 at the first divergence (cycle, time, port, expected, actual, the state
+    /// fields that differ), 2 bad input.
+    Replay(replay::ReplayArgs),
 }
 
 /// The `sim` program: parses the command line, runs the command, prints an error and returns
@@ -149,6 +160,7 @@ pub fn main() -> ExitCode {
                 quiet: false,
                 live: None,
                 realtime: None,
+                record_bus: false,
             },
         ),
         Some(Command::List) => {
@@ -166,6 +178,7 @@ pub fn main() -> ExitCode {
             quiet,
             live,
             realtime,
+            record_bus,
         }) => run::run(
             &scenario,
             run::RunOpts {
@@ -174,6 +187,7 @@ pub fn main() -> ExitCode {
                 quiet,
                 live,
                 realtime,
+                record_bus,
             },
         ),
         Some(Command::Sweep(a)) => sweep::sweep(a),
@@ -203,6 +217,7 @@ pub fn main() -> ExitCode {
             out,
             seed,
         }) => run::faults(scenario.as_deref(), out, seed),
+        Some(Command::Replay(args)) => replay::replay(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -14,6 +14,7 @@ pub(super) struct RunOpts {
     pub(super) quiet: bool,
     pub(super) live: Option<String>,
     pub(super) realtime: Option<f64>,
+    pub(super) record_bus: bool,
 }
 
 /// Runs scenario `name` into its folder with the live observers `o` asks for (a scenario with
@@ -69,12 +70,13 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     if let Some(c) = commands.as_mut() {
         extra.0.push(c);
     }
-    let recorded = crate::outputs::run_to_dir(
+    let recorded = crate::outputs::run_to_dir_bus(
         &sc,
         seed,
         &dir,
         &mut |f| bar.set_position((f * 1000.0) as u64),
         &mut extra,
+        o.record_bus,
     );
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();

@@ -52,6 +52,12 @@ pub trait Experiment: Sync {
     /// arm (the chapter-4 model: no joints, so no 3-D channels in `run.mcap`).
     fn start_pose_rad(&self) -> Option<[f64; 5]>;
 
+    /// How the experiment drives the firmware (set-up, command, Fr steps), for the replay
+    /// (`crate::replay`); `None` without firmware (the chapter-4 model).
+    fn firmware(&self) -> Option<super::rig::FirmwareRun> {
+        None
+    }
+
     /// The table as the experiment places it for the start pose's tool point
     /// `start_tool_mm` (base frame, mm); `None` without a table in base coordinates.
     fn table(&self, sc: &Scenario, start_tool_mm: [f64; 3]) -> Option<Surface>;

@@ -66,6 +66,25 @@ pub fn command(sc: &Scenario, v: &Variant) -> Result<Command, SimError> {
     }))
 }
 
+/// The Fr steps of the scenario due at experiment time `t_s` (from step `*next_step` on), given
+/// to the firmware before the cycle (also by the replay, `crate::replay`).
+///
+/// # Errors
+/// The firmware refusing a reference force.
+pub fn apply_force_steps(
+    fw: &mut firmware::Firmware,
+    sc: &Scenario,
+    t_s: f64,
+    next_step: &mut usize,
+) -> Result<(), SimError> {
+    while *next_step < sc.force_steps.len() && t_s >= sc.force_steps[*next_step].0 {
+        fw.set_force_reference_n([0.0, 0.0, -sc.force_steps[*next_step].1])
+            .map_err(fw_err)?;
+        *next_step += 1;
+    }
+    Ok(())
+}
+
 /// Runs one variant of a `firmware_1dof` scenario.
 ///
 /// # Errors
@@ -93,7 +112,7 @@ pub fn run_variant_observed(
     progress: &mut dyn FnMut(f64),
     obs: &mut dyn CycleObserver,
 ) -> Result<Vec<Row>, SimError> {
-    let (mut rig, _) = rig::start(sc, robot, seed, &RIG, |_| {})?;
+    let (mut rig, _) = rig::start_recorded(sc, robot, seed, &RIG, |_| {}, obs.wants_bus())?;
     rig.fw.command(command(sc, v)?).map_err(fw_err)?;
     // --- run: one firmware cycle per period, the plant in between
     let n_cycles = (sc.duration_s / sc.controller_dt_s).round() as usize;
@@ -104,14 +123,10 @@ pub fn run_variant_observed(
     let mut prev: Option<(f64, f64, f64)> = None;
     for n in 0..n_cycles {
         let t = n as f64 * sc.controller_dt_s;
-        while next_step < sc.force_steps.len() && t >= sc.force_steps[next_step].0 {
-            rig.fw
-                .set_force_reference_n([0.0, 0.0, -sc.force_steps[next_step].1])
-                .map_err(fw_err)?;
-            next_step += 1;
-        }
+        apply_force_steps(&mut rig.fw, sc, t, &mut next_step)?;
         let rec = rig.cycle(n)?;
         obs.cycle(&rec, rig.twin.state().contact.normal_n);
+        rig.flush_bus(obs, t)?;
         between_cycles(obs, &mut rig.fw, &rec);
         if rec.mode == Mode::Fault.code() {
             return Err(rig.fault_error(t));
@@ -195,6 +210,14 @@ impl Experiment for Firmware1Dof {
 
     fn start_pose_rad(&self) -> Option<[f64; 5]> {
         Some(RIG.start_pose_rad)
+    }
+
+    fn firmware(&self) -> Option<super::rig::FirmwareRun> {
+        Some(super::rig::FirmwareRun {
+            rig: RIG,
+            command,
+            force_steps: true,
+        })
     }
 
     fn table(&self, sc: &Scenario, start_tool_mm: [f64; 3]) -> Option<Surface> {

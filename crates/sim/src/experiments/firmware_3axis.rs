@@ -151,7 +151,7 @@ pub fn run_variant_observed(
     obs: &mut dyn CycleObserver,
 ) -> Result<(Vec<Row>, Vec<Row3>), SimError> {
     // --- set-up (not recorded): a joint move to the tool-down pose, then a short rest
-    let (mut rig, setup) = rig::start(sc, robot, seed, &RIG, |_| {})?;
+    let (mut rig, setup) = rig::start_recorded(sc, robot, seed, &RIG, |_| {}, obs.wants_bus())?;
     match setup {
         SetupMove::Done => {}
         SetupMove::Fault { t_ns } => {
@@ -184,6 +184,7 @@ pub fn run_variant_observed(
         let t = n as f64 * dt;
         let rec = rig.cycle(n)?;
         obs.cycle(&rec, rig.twin.state().contact.normal_n);
+        rig.flush_bus(obs, t)?;
         between_cycles(obs, &mut rig.fw, &rec);
         if rec.mode == Mode::Fault.code() {
             return Err(rig.fault_error(t));
@@ -283,6 +284,14 @@ impl Experiment for Firmware3Axis {
 
     fn start_pose_rad(&self) -> Option<[f64; 5]> {
         Some(RIG.start_pose_rad)
+    }
+
+    fn firmware(&self) -> Option<super::rig::FirmwareRun> {
+        Some(super::rig::FirmwareRun {
+            rig: RIG,
+            command,
+            force_steps: false,
+        })
     }
 
     fn table(&self, sc: &Scenario, start_tool_mm: [f64; 3]) -> Option<Surface> {

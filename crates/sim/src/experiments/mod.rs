@@ -21,6 +21,7 @@
 //!
 //! [`Kind`]: crate::scenario::Kind
 
+pub mod buslog;
 pub mod chapter4_model;
 mod experiment;
 pub mod firmware_1dof;

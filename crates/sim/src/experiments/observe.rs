@@ -56,6 +56,17 @@ pub trait CycleObserver {
     fn command(&mut self, event: &crate::command::CommandEvent) {
         let _ = event;
     }
+    /// Whether this observer wants the firmware's bus traffic ([`Self::bus`]); asked once
+    /// per variant before the firmware starts.
+    fn wants_bus(&self) -> bool {
+        false
+    }
+    /// The firmware's bus traffic since the last call, as encoded trace segments
+    /// (`docs/bus-trace.md`; the start-up and set-up segments come with cycle 0's). Called
+    /// after [`Self::cycle`], firmware scenarios only, if [`Self::wants_bus`].
+    fn bus(&mut self, segments: &[u8]) {
+        let _ = segments;
+    }
 }
 
 /// The run loops' cycle-boundary hook: lets `obs` change the firmware between cycles, then
@@ -105,6 +116,14 @@ impl CycleObserver for Tee<'_> {
     fn command(&mut self, event: &crate::command::CommandEvent) {
         for o in &mut self.0 {
             o.command(event);
+        }
+    }
+    fn wants_bus(&self) -> bool {
+        self.0.iter().any(|o| o.wants_bus())
+    }
+    fn bus(&mut self, segments: &[u8]) {
+        for o in &mut self.0 {
+            o.bus(segments);
         }
     }
 }

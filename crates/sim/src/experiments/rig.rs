@@ -9,11 +9,14 @@
 
 use firmware::{Command, Firmware, FirmwareConfig, ForceFilterSpec, Mode, StateRecord};
 use hal_isreg::lm628::FilterParams;
+use hal_isreg::trace::SegmentKind;
 use mrac::Iir;
 use twin::environment::Surface;
 use twin::robot::RobotFile;
 use twin::{Twin, TwinConfig};
 
+use super::buslog::BusLog;
+use super::observe::CycleObserver;
 use crate::error::SimError;
 use crate::scenario::{FirmwareSettings, ForceFilter, Scenario};
 
@@ -98,6 +101,29 @@ pub struct RigSpec {
     pub set_up_move: bool,
 }
 
+/// How an experiment drives the firmware, beyond its [`RigSpec`]: its command, and whether it
+/// gives the scenario's Fr steps before the cycles (`firmware_1dof`). The replay
+/// (`crate::replay`) drives the firmware from it as the experiment did.
+#[derive(Debug, Clone, Copy)]
+pub struct FirmwareRun {
+    /// The set-up.
+    pub rig: RigSpec,
+    /// The experiment's command of a variant.
+    pub command: fn(&Scenario, &crate::scenario::Variant) -> Result<Command, SimError>,
+    /// Whether the scenario's `force_steps` are given before the cycles
+    /// (`super::firmware_1dof::apply_force_steps`).
+    pub force_steps: bool,
+}
+
+/// The command of the set-up move to `q_rad` ([`Rig::set_up_move`]).
+#[must_use]
+pub const fn set_up_command(q_rad: [f64; 5]) -> Command {
+    Command::JointPtp {
+        q_rad,
+        speed_fraction: 1.0,
+    }
+}
+
 /// How the set-up move ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SetupMove {
@@ -126,6 +152,10 @@ pub struct Rig {
     pub t0_ns: u64,
     /// The tool point of the start pose (rigid forward kinematics), mm, base frame.
     pub start_tool_mm: [f64; 3],
+    /// The firmware's bus traffic, if recorded ([`start_recorded`]).
+    pub bus_log: Option<BusLog>,
+    /// Index of the experiment cycle [`Self::advance_to_cycle`] went to.
+    cycle_index: u32,
 }
 
 /// Sets up the twin (the table of `spec` under the start pose) and the firmware (the preset
@@ -141,6 +171,22 @@ pub fn start(
     spec: &RigSpec,
     tune: impl FnOnce(&mut FirmwareConfig),
 ) -> Result<(Rig, SetupMove), SimError> {
+    start_recorded(sc, robot, seed, spec, tune, false)
+}
+
+/// [`start`], recording the firmware's bus traffic from its start-up on if `record_bus`
+/// ([`Rig::bus_log`], handed to an observer by [`Rig::flush_bus`]).
+///
+/// # Errors
+/// As [`start`].
+pub fn start_recorded(
+    sc: &Scenario,
+    robot: &RobotFile,
+    seed: u64,
+    spec: &RigSpec,
+    tune: impl FnOnce(&mut FirmwareConfig),
+    record_bus: bool,
+) -> Result<(Rig, SetupMove), SimError> {
     let fs = sc
         .firmware
         .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
@@ -155,7 +201,12 @@ pub fn start(
     let mut cfg = firmware_config((spec.preset)(), sc, &fs, (spec.printed_filter)());
     tune(&mut cfg);
     let mut fw = Firmware::new(cfg).map_err(fw_err)?;
-    fw.startup(twin.bus_mut()).map_err(fw_err)?;
+    let mut bus_log = record_bus.then(BusLog::new);
+    match &mut bus_log {
+        Some(log) => log.segment(SegmentKind::Startup, 0, twin.bus_mut(), |b| fw.startup(b)),
+        None => fw.startup(twin.bus_mut()),
+    }
+    .map_err(fw_err)?;
     let period_ns = (sc.controller_dt_s * 1e9).round() as u64;
     let t0_ns = twin.bus().now_ns().div_ceil(period_ns) * period_ns;
     let mut rig = Rig {
@@ -164,6 +215,8 @@ pub fn start(
         period_ns,
         t0_ns,
         start_tool_mm,
+        bus_log,
+        cycle_index: 0,
     };
     let setup = if spec.set_up_move {
         rig.set_up_move(spec.start_pose_rad, sc.controller_dt_s)?
@@ -181,18 +234,13 @@ impl Rig {
     /// # Errors
     /// The firmware refusing the move, plant errors.
     pub fn set_up_move(&mut self, q_rad: [f64; 5], dt_s: f64) -> Result<SetupMove, SimError> {
-        self.fw
-            .command(Command::JointPtp {
-                q_rad,
-                speed_fraction: 1.0,
-            })
-            .map_err(fw_err)?;
+        self.fw.command(set_up_command(q_rad)).map_err(fw_err)?;
         let mut t_ns = self.t0_ns;
         let mut idle_cycles = 0;
-        for _ in 0..(SETUP_MAX_S / dt_s) as usize {
+        for i in 0..(SETUP_MAX_S / dt_s) as usize {
             self.twin.advance_to_ns(t_ns)?;
             self.twin.bus_mut().advance_to_ns(t_ns);
-            let rec = *self.fw.cycle(self.twin.bus_mut());
+            let rec = self.recorded_cycle(SegmentKind::SetupCycle, i as u32);
             if rec.mode == Mode::Fault.code() {
                 return Ok(SetupMove::Fault { t_ns });
             }
@@ -221,12 +269,36 @@ impl Rig {
         let t_ns = self.t0_ns + n as u64 * self.period_ns;
         self.twin.advance_to_ns(t_ns)?;
         self.twin.bus_mut().advance_to_ns(t_ns);
+        self.cycle_index = n as u32;
         Ok(())
     }
 
     /// The firmware's cycle on the bus (after [`Self::advance_to_cycle`]): its record.
     pub fn firmware_cycle(&mut self) -> StateRecord {
-        *self.fw.cycle(self.twin.bus_mut())
+        self.recorded_cycle(SegmentKind::Cycle, self.cycle_index)
+    }
+
+    /// One firmware cycle on the bus, recorded as segment (`kind`, `index`) if recording.
+    fn recorded_cycle(&mut self, kind: SegmentKind, index: u32) -> StateRecord {
+        let (fw, bus) = (&mut self.fw, self.twin.bus_mut());
+        match &mut self.bus_log {
+            Some(log) => *log.segment(kind, index, bus, |b| fw.cycle(b)),
+            None => *fw.cycle(bus),
+        }
+    }
+
+    /// Hands the bus traffic recorded since the last call to `obs` ([`CycleObserver::bus`]).
+    ///
+    /// # Errors
+    /// The recording buffer ran out ([`BusLog::take_error`]), at experiment time `t_s`.
+    pub fn flush_bus(&mut self, obs: &mut dyn CycleObserver, t_s: f64) -> Result<(), SimError> {
+        let Some(log) = &mut self.bus_log else {
+            return Ok(());
+        };
+        log.take_error(t_s)?;
+        obs.bus(log.pending());
+        log.clear();
+        Ok(())
     }
 
     /// One experiment cycle `n`: [`Self::advance_to_cycle`], then [`Self::firmware_cycle`].

@@ -65,12 +65,29 @@ pub fn run_to_dir(
     progress: &mut dyn FnMut(f64),
     extra: &mut dyn CycleObserver,
 ) -> Result<RecordedRun, SimError> {
+    run_to_dir_bus(sc, seed, dir, progress, extra, false)
+}
+
+/// [`run_to_dir`], recording the firmware's bus traffic in `run.mcap` if `record_bus`
+/// (`sim run --record-bus`; replayed by `sim replay`).
+///
+/// # Errors
+/// As [`run_to_dir`].
+pub fn run_to_dir_bus(
+    sc: &Scenario,
+    seed: u64,
+    dir: &Path,
+    progress: &mut dyn FnMut(f64),
+    extra: &mut dyn CycleObserver,
+    record_bus: bool,
+) -> Result<RecordedRun, SimError> {
     let mut recorder = super::record::Recorder::start(
         &dir.join("run.mcap"),
         sc,
         seed,
         super::record::RecordConfig::default(),
     )?;
+    recorder.set_record_bus(record_bus);
     let res = {
         let mut obs = Tee(vec![&mut recorder, extra]);
         experiments::run_observed(sc, seed, progress, &mut obs)

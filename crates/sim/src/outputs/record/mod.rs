@@ -58,6 +58,7 @@
 //! | `mod.rs` | [`Recorder`] (the loop's side: copies records into batches), [`RecordConfig`] |
 //! | `writer.rs` | the writer thread: channels, events, the 3-D channels, the summary; [`RecordStats`] |
 //! | `schema.rs` | the JSON of the state, command and log messages and their schemas |
+//! | `bus.rs` | the `/irb6/v<i>/bus` channel: the firmware's port accesses (`--record-bus`, `docs/bus-trace.md`) |
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -70,8 +71,11 @@ use crate::error::SimError;
 use crate::experiments::CycleObserver;
 use crate::scenario::{Scenario, Variant};
 
+mod bus;
 mod schema;
 mod writer;
+
+pub use bus::{BUS_MESSAGE_ENCODING, BUS_SCHEMA, BUS_SCHEMA_ENCODING, BUS_SCHEMA_NAME, bus_topic};
 
 pub use schema::{
     COMMAND_SCHEMA_NAME, LOG_SCHEMA, STATE_SCHEMA_NAME, command_json, command_schema, state_json,
@@ -113,6 +117,8 @@ pub struct Recorder {
     writer_gone: bool,
     batch: Batch,
     n: usize,
+    /// whether the firmware's bus traffic is recorded, and the segments not yet sent
+    bus: Option<Vec<u8>>,
 }
 
 impl Recorder {
@@ -178,6 +184,7 @@ impl Recorder {
             writer_gone: false,
             batch: [(StateRecord::default(), 0.0); BATCH],
             n: 0,
+            bus: None,
         })
     }
 
@@ -187,7 +194,18 @@ impl Recorder {
         &self.path
     }
 
+    /// Records the firmware's bus traffic too (the `/irb6/v<i>/bus` channel, `bus.rs`) if `on`.
+    pub fn set_record_bus(&mut self, on: bool) {
+        self.bus = on.then(Vec::new);
+    }
+
     fn flush_batch(&mut self) {
+        if let Some(b) = &mut self.bus
+            && !b.is_empty()
+        {
+            let bytes = std::mem::replace(b, Vec::with_capacity(b.capacity()));
+            self.send(Msg::Bus(bytes));
+        }
         if self.n > 0 {
             let (batch, n) = (self.batch, self.n);
             self.n = 0;
@@ -296,6 +314,14 @@ impl CycleObserver for Recorder {
         // after the cycles before it, so the log stays in time order
         self.flush_batch();
         self.send(Msg::Command(*event));
+    }
+    fn wants_bus(&self) -> bool {
+        self.bus.is_some()
+    }
+    fn bus(&mut self, segments: &[u8]) {
+        if let Some(b) = &mut self.bus {
+            b.extend_from_slice(segments);
+        }
     }
     fn end_variant(&mut self, _index: usize, outcome: Result<usize, &SimError>) {
         self.flush_batch();

@@ -33,6 +33,8 @@ pub struct RecordStats {
     pub transform_messages: u64,
     /// `foxglove.SceneUpdate` messages (`/irb6/v<i>/scene`).
     pub scene_messages: u64,
+    /// Bus trace segments (`/irb6/v<i>/bus`, recorded with `--record-bus`).
+    pub bus_messages: u64,
     /// Times the loop found the queue full and waited for the writer (one per batch of
     /// [`BATCH`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
@@ -75,6 +77,8 @@ pub(super) enum Msg {
         error: Option<String>,
     },
     Command(crate::command::CommandEvent),
+    /// encoded bus trace segments (`super::bus`)
+    Bus(Vec<u8>),
     /// an event of the simulator (fault injection, rejected command) for the log channel
     Event {
         time_s: f64,
@@ -137,6 +141,8 @@ pub(super) struct Writer {
     stats: RecordStats,
     /// reused JSON buffer
     buf: Vec<u8>,
+    /// the bus channel (`/irb6/v<i>/bus`)
+    bus: super::bus::BusChannel,
 }
 
 /// State of the `foxglove.FrameTransforms` / `foxglove.SceneUpdate` channels
@@ -287,6 +293,7 @@ impl Writer {
             variant: 0,
             stats: RecordStats::default(),
             buf: Vec::with_capacity(4096),
+            bus: super::bus::BusChannel::default(),
         })
     }
 
@@ -336,6 +343,7 @@ impl Writer {
         self.prev = None;
         self.last_time_ns = 0;
         self.variant = index;
+        self.bus.begin();
         Ok(())
     }
 
@@ -603,6 +611,10 @@ impl Writer {
             "scene_messages".to_owned(),
             self.stats.scene_messages.to_string(),
         );
+        self.stats.bus_messages = self.bus.messages;
+        if self.bus.messages > 0 {
+            meta.insert("bus_messages".to_owned(), self.bus.messages.to_string());
+        }
         self.w
             .write_metadata(&mcap::records::Metadata {
                 name: "irb6_recording".to_owned(),
@@ -625,6 +637,12 @@ pub(super) fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordS
             }
             Ok(Msg::End { error }) => w.end(error.as_deref())?,
             Ok(Msg::Command(ev)) => w.command(&ev)?,
+            Ok(Msg::Bus(bytes)) => {
+                let v = w.variant;
+                w.bus
+                    .write(&mut w.w, v, &bytes)
+                    .map_err(|e| out_err(&w.path, e))?;
+            }
             Ok(Msg::Event {
                 time_s,
                 level,

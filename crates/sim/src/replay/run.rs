@@ -1,0 +1,331 @@
+//! The replay itself: the firmware of the recorded scenario, built and commanded as the
+//! experiment did ([`crate::experiments::rig::FirmwareRun`]), runs segment by segment against
+//! [`ReplayBus`]: its reads are the recorded reads, its writes and its `StateRecord`s are
+//! checked against the recording, bit for bit. No plant, no devices.
+
+use firmware::{Firmware, StateDigest, StateRecord};
+use hal_isreg::trace::{Dir, ReplayBus, SegmentKind};
+
+use super::read::{Recording, Segment, VariantRecording};
+use crate::error::SimError;
+use crate::experiments::rig::{self, FirmwareRun, fw_err};
+use crate::experiments::firmware_1dof::apply_force_steps;
+use crate::outputs::record::write_state_json;
+use crate::scenario::{Scenario, Variant};
+
+/// The first place a replay left its recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    /// Variant index.
+    pub variant: usize,
+    /// The segment's kind.
+    pub kind: SegmentKind,
+    /// The cycle index within its kind.
+    pub cycle: u32,
+    /// Experiment time of the cycle, s (`cycle × controller period`; the start-up and set-up
+    /// cycles: their bus time).
+    pub time_s: f64,
+    /// The first differing bus access of the segment, if any: index, port, expected,
+    /// actual (in words).
+    pub access: Option<AccessDiff>,
+    /// The `StateRecord` fields that differ (`name: expected → actual`), experiment cycles
+    /// only.
+    pub fields: Vec<String>,
+}
+
+/// One differing bus access.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AccessDiff {
+    /// Index of the access in its segment.
+    pub index: usize,
+    /// The port (the recorded one; the firmware's if it made more accesses than recorded).
+    pub port: u16,
+    /// The recorded access in words.
+    pub expected: String,
+    /// What the firmware did in words.
+    pub actual: String,
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "variant {} {} {} at t = {:.6} s",
+            self.variant,
+            self.kind.name(),
+            self.cycle,
+            self.time_s
+        )?;
+        if let Some(a) = &self.access {
+            write!(
+                f,
+                ": bus access {} port {:#06x}: expected {}, actual {}",
+                a.index, a.port, a.expected, a.actual
+            )?;
+        }
+        if !self.fields.is_empty() {
+            write!(f, "; state fields differ: {}", self.fields.join(", "))?;
+        }
+        Ok(())
+    }
+}
+
+/// What a replay found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// Segments replayed (all variants).
+    pub segments: u64,
+    /// Bus accesses served or checked.
+    pub accesses: u64,
+    /// State records compared.
+    pub records: u64,
+    /// Per variant: the [`StateDigest`] of the replayed experiment records (hex) and their
+    /// number.
+    pub digests: Vec<(String, u64)>,
+    /// The first divergence (`None`: identical).
+    pub divergence: Option<Divergence>,
+}
+
+impl Verdict {
+    /// `true` when the replay reproduced the recording exactly.
+    #[must_use]
+    pub const fn identical(&self) -> bool {
+        self.divergence.is_none()
+    }
+}
+
+fn replay_err(message: impl std::fmt::Display) -> SimError {
+    SimError::Config {
+        component: "replay",
+        message: message.to_string(),
+    }
+}
+
+/// Replays every variant of `recording` with the firmware of `sc` (the recorded scenario);
+/// stops at the first divergence.
+///
+/// # Errors
+/// [`SimError::Config`] if the scenario has no firmware (the chapter-4 model), its variants
+/// do not match the recording, the recording has no bus trace, an overflowed segment or
+/// remote commands; firmware configuration errors.
+pub fn replay(recording: &Recording, sc: &Scenario) -> Result<Verdict, SimError> {
+    let run = crate::experiments::of(sc.kind).firmware().ok_or_else(|| {
+        replay_err(format!(
+            "scenario `{}` runs the chapter-4 model without the firmware: there is no bus to replay",
+            sc.name
+        ))
+    })?;
+    if recording.has_commands {
+        return Err(replay_err(
+            "the run handled remote commands (`/irb6/v<i>/commands`): they are not in the bus trace",
+        ));
+    }
+    if recording.variants.len() != sc.variants.len() {
+        return Err(replay_err(format!(
+            "the recording has {} variants, scenario `{}` {}",
+            recording.variants.len(),
+            sc.name,
+            sc.variants.len()
+        )));
+    }
+    let mut verdict = Verdict {
+        segments: 0,
+        accesses: 0,
+        records: 0,
+        digests: Vec::new(),
+        divergence: None,
+    };
+    let mut run_seq = 0;
+    for (i, (v, vr)) in sc.variants.iter().zip(&recording.variants).enumerate() {
+        let mut vs = VariantReplay {
+            sc,
+            run: &run,
+            index: i,
+            verdict: &mut verdict,
+            run_seq,
+            digest: StateDigest::new(),
+            buf: Vec::with_capacity(4096),
+        };
+        vs.variant(v, vr)?;
+        run_seq = vs.run_seq;
+        let d = vs.digest;
+        let hex: String = d.hex().iter().map(|&b| char::from(b)).collect();
+        verdict.digests.push((hex, d.records()));
+        if verdict.divergence.is_some() {
+            break;
+        }
+    }
+    Ok(verdict)
+}
+
+/// The replay of one variant.
+struct VariantReplay<'a> {
+    sc: &'a Scenario,
+    run: &'a FirmwareRun,
+    index: usize,
+    verdict: &'a mut Verdict,
+    run_seq: u64,
+    digest: StateDigest,
+    buf: Vec<u8>,
+}
+
+impl VariantReplay<'_> {
+    fn variant(&mut self, v: &Variant, vr: &VariantRecording) -> Result<(), SimError> {
+        let fs = self
+            .sc
+            .firmware
+            .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
+        let spec = &self.run.rig;
+        let cfg = rig::firmware_config((spec.preset)(), self.sc, &fs, (spec.printed_filter)());
+        let mut fw = Firmware::new(cfg).map_err(fw_err)?;
+        let mut segs = vr.segments.iter().peekable();
+        let Some(first) = segs.next().filter(|s| s.header.kind == SegmentKind::Startup) else {
+            return Err(replay_err(format!(
+                "variant {}: the recording has no bus trace starting with the start-up \
+                 (was it recorded with `sim run --record-bus`?)",
+                self.index
+            )));
+        };
+        self.check_overflow(first)?;
+        let mut bus = ReplayBus::new(&first.accesses);
+        let started = fw.startup(&mut bus);
+        if self.bus_diverged(first, &bus, None)? {
+            return Ok(());
+        }
+        started.map_err(fw_err)?;
+        let mut commanded_setup = false;
+        while let Some(seg) = segs.next_if(|s| s.header.kind == SegmentKind::SetupCycle) {
+            if !commanded_setup {
+                fw.command(rig::set_up_command(spec.start_pose_rad))
+                    .map_err(fw_err)?;
+                commanded_setup = true;
+            }
+            self.check_overflow(seg)?;
+            let mut bus = ReplayBus::new(&seg.accesses);
+            fw.cycle(&mut bus);
+            if self.bus_diverged(seg, &bus, None)? {
+                return Ok(());
+            }
+        }
+        fw.command((self.run.command)(self.sc, v)?).map_err(fw_err)?;
+        let mut next_step = 0;
+        for (n, seg) in segs.enumerate() {
+            if seg.header.kind != SegmentKind::Cycle || seg.header.index as usize != n {
+                return Err(replay_err(format!(
+                    "variant {}: bus segment {} {} where experiment cycle {n} was expected",
+                    self.index,
+                    seg.header.kind.name(),
+                    seg.header.index
+                )));
+            }
+            self.check_overflow(seg)?;
+            let t_s = n as f64 * self.sc.controller_dt_s;
+            if self.run.force_steps {
+                apply_force_steps(&mut fw, self.sc, t_s, &mut next_step)?;
+            }
+            let mut bus = ReplayBus::new(&seg.accesses);
+            let rec = *fw.cycle(&mut bus);
+            self.digest.push(&rec);
+            let recorded = vr.states.get(n).ok_or_else(|| {
+                replay_err(format!(
+                    "variant {}: bus cycle {n} has no state message",
+                    self.index
+                ))
+            })?;
+            if self.bus_diverged(seg, &bus, Some((&rec, recorded)))? {
+                return Ok(());
+            }
+        }
+        Ok(())
+    }
+
+    fn check_overflow(&self, seg: &Segment) -> Result<(), SimError> {
+        if seg.header.overflowed {
+            return Err(replay_err(format!(
+                "variant {} {} {}: the recording buffer overflowed in this segment",
+                self.index,
+                seg.header.kind.name(),
+                seg.header.index
+            )));
+        }
+        Ok(())
+    }
+
+    /// Checks one segment's bus (and, for an experiment cycle, its record against the
+    /// recorded message); latches the divergence. `Ok(true)`: diverged.
+    fn bus_diverged(
+        &mut self,
+        seg: &Segment,
+        bus: &ReplayBus<'_>,
+        state: Option<(&StateRecord, &Vec<u8>)>,
+    ) -> Result<bool, SimError> {
+        self.verdict.segments += 1;
+        self.verdict.accesses += bus.position() as u64;
+        let access = bus.finish().err().map(|d| AccessDiff {
+            index: d.index,
+            port: d.expected.map_or_else(|| d.actual.map_or(0, |a| a.1), |e| e.port),
+            expected: d
+                .expected
+                .map_or_else(|| "no further access".to_owned(), |e| e.to_string()),
+            actual: match d.actual {
+                Some((Dir::Write, p, v)) => format!("write port {p:#06x} = {v:#04x}"),
+                Some((Dir::Read, p, _)) => format!("read port {p:#06x}"),
+                None => "no further access".to_owned(),
+            },
+        });
+        let mut fields = Vec::new();
+        if let Some((rec, recorded)) = state {
+            self.verdict.records += 1;
+            fields = self.state_diff(rec, recorded)?;
+            self.run_seq += 1;
+        }
+        if access.is_none() && fields.is_empty() {
+            return Ok(false);
+        }
+        let h = seg.header;
+        let time_s = if h.kind == SegmentKind::Cycle {
+            f64::from(h.index) * self.sc.controller_dt_s
+        } else {
+            h.t_ns as f64 * 1e-9
+        };
+        self.verdict.divergence = Some(Divergence {
+            variant: self.index,
+            kind: h.kind,
+            cycle: h.index,
+            time_s,
+            access,
+            fields,
+        });
+        Ok(true)
+    }
+
+    /// The fields of `rec` that differ from the recorded state message (empty: the message
+    /// the replayed record gives is the recorded one, byte for byte).
+    fn state_diff(&mut self, rec: &StateRecord, recorded: &[u8]) -> Result<Vec<String>, SimError> {
+        let want: serde_json::Value = serde_json::from_slice(recorded)
+            .map_err(|e| replay_err(format!("a recorded state message is not JSON: {e}")))?;
+        let contact = want
+            .get("contact_normal_n")
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or(f64::NAN);
+        write_state_json(&mut self.buf, rec, self.index, self.run_seq, contact);
+        if self.buf == recorded {
+            return Ok(Vec::new());
+        }
+        let got: serde_json::Value = serde_json::from_slice(&self.buf)
+            .map_err(|e| replay_err(format!("replayed state message: {e}")))?;
+        let mut diff = Vec::new();
+        for f in StateRecord::FIELDS {
+            let (w, g) = (&want[f.name], &got[f.name]);
+            if w != g {
+                diff.push(format!("{}: {w} → {g}", f.name));
+            }
+        }
+        for extra in ["variant", "run_seq"] {
+            if want[extra] != got[extra] {
+                diff.push(format!("{extra}: {} → {}", want[extra], got[extra]));
+            }
+        }
+        Ok(diff)
+    }
+}
