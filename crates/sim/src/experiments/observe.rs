@@ -23,7 +23,7 @@
 //! assert_eq!(c.0, res.variants[0].rows.len());
 //! ```
 
-use firmware::StateRecord;
+use firmware::{StateDigest, StateRecord};
 
 use crate::error::SimError;
 use crate::scenario::Variant;
@@ -125,5 +125,42 @@ impl CycleObserver for Tee<'_> {
         for o in &mut self.0 {
             o.bus(segments);
         }
+    }
+}
+
+/// Forwards everything to `inner` and folds every cycle's record into a [`StateDigest`]
+/// (the run loop's state-stream hash of each variant, [`super::VariantResult::state_digest`]).
+pub(super) struct Digesting<'a> {
+    pub(super) inner: &'a mut dyn CycleObserver,
+    pub(super) digest: StateDigest,
+}
+
+impl CycleObserver for Digesting<'_> {
+    fn begin_variant(&mut self, index: usize, variant: &Variant) {
+        self.inner.begin_variant(index, variant);
+    }
+    fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
+        self.digest.push(rec);
+        self.inner.cycle(rec, contact_normal_n);
+    }
+    fn end_variant(&mut self, index: usize, outcome: Result<usize, &SimError>) {
+        self.inner.end_variant(index, outcome);
+    }
+    fn between_cycles(
+        &mut self,
+        fw: &mut firmware::Firmware,
+        rec: &StateRecord,
+        out: &mut crate::command::CommandEvents,
+    ) {
+        self.inner.between_cycles(fw, rec, out);
+    }
+    fn command(&mut self, event: &crate::command::CommandEvent) {
+        self.inner.command(event);
+    }
+    fn wants_bus(&self) -> bool {
+        self.inner.wants_bus()
+    }
+    fn bus(&mut self, segments: &[u8]) {
+        self.inner.bus(segments);
     }
 }

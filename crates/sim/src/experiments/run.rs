@@ -2,10 +2,11 @@
 //! each. What a run writes (metrics JSON, CSV traces, plots, `run.mcap`) is the outputs'
 //! (`crate::outputs`: `RunResult::write`, `summary`, `metrics_json`, `run_to_dir`).
 
+use firmware::StateDigest;
 use twin::robot::RobotFile;
 
 use super::metrics::Metrics;
-use super::observe::CycleObserver;
+use super::observe::{CycleObserver, Digesting};
 use super::trace::{Row, Row3};
 use crate::error::SimError;
 use crate::scenario::{Scenario, Variant};
@@ -21,6 +22,9 @@ pub struct VariantResult {
     pub axes: Vec<Row3>,
     /// Its metrics.
     pub metrics: Metrics,
+    /// The [`StateDigest`] of every cycle's state record, in order (the state-stream hash
+    /// `REPRODUCTION.md` lists; `sim replay` recomputes it).
+    pub state_digest: StateDigest,
 }
 
 /// A finished scenario run. Its outputs (`write`, `summary`, `metrics_json`) are implemented
@@ -61,9 +65,14 @@ pub fn run_observed(
     for (i, v) in sc.variants.iter().enumerate() {
         let mut p = |f: f64| progress((i as f64 + f) / n);
         let s = seed.wrapping_add(i as u64);
-        obs.begin_variant(i, v);
-        let res = experiment.run_variant(sc, v, &robot, s, &mut p, obs);
-        obs.end_variant(i, res.as_ref().map(|t| t.rows.len()));
+        let mut dobs = Digesting {
+            inner: &mut *obs,
+            digest: StateDigest::new(),
+        };
+        dobs.begin_variant(i, v);
+        let res = experiment.run_variant(sc, v, &robot, s, &mut p, &mut dobs);
+        dobs.end_variant(i, res.as_ref().map(|t| t.rows.len()));
+        let state_digest = dobs.digest;
         let traces = res?;
         let metrics = experiment.metrics(sc, &traces);
         out.push(VariantResult {
@@ -71,6 +80,7 @@ pub fn run_observed(
             rows: traces.rows,
             axes: traces.axes,
             metrics,
+            state_digest,
         });
     }
     progress(1.0);

@@ -116,6 +116,7 @@ pub fn markdown(runs: &[RunResult]) -> String {
             );
         }
     }
+    state_hashes(&mut s, runs);
     s.push_str("\n## Figures\n\n");
     for f in FIGURES {
         let title = find(f.scenario).map_or("", |r| r.scenario.title.as_str());
@@ -137,6 +138,34 @@ pub fn markdown(runs: &[RunResult]) -> String {
         );
     }
     s
+}
+
+/// The section of the state-stream hashes: each scenario's variants with the
+/// `firmware::StateDigest` of every cycle's `StateRecord` (default seeds).
+fn state_hashes(s: &mut String, runs: &[RunResult]) {
+    s.push_str(
+        "\n## State-stream hashes\n\n\
+         The `firmware::StateDigest` of every cycle's `StateRecord`, in order, of each variant \
+         (default seed; for the chapter-4 scenarios the record the model fills, which runs \
+         without the firmware). A build that reproduces the figures exactly computes these \
+         hashes: `sim run <scenario> --record-bus` then `sim replay out/<scenario>/run.mcap` \
+         prints them for the firmware scenarios (replayed from the bus trace, without the \
+         plant), and `cargo test -p sim --test report --test replay` recomputes them.\n\n\
+         | scenario | variant | records | state digest |\n|---|---|---|---|\n",
+    );
+    for r in runs {
+        for (i, v) in r.variants.iter().enumerate() {
+            let d = v.state_digest;
+            let hex: String = d.hex().iter().map(|&b| char::from(b)).collect();
+            let _ = writeln!(
+                s,
+                "| `{}` | {i} ({}) | {} | `{hex}` |",
+                r.scenario.name,
+                v.variant.label.replace('|', "\\|"),
+                d.records()
+            );
+        }
+    }
 }
 
 /// Writes `REPRODUCTION.md` and `docs/figures/<scenario>_<plot>.png` under `root` (the

@@ -1,0 +1,184 @@
+//! Record and replay at the bus (issue 17): `sim run --record-bus` records every firmware port
+//! access; `sim::replay` re-runs the firmware against the recorded reads, without the plant,
+//! and checks its writes and state records bit for bit.
+//!
+//! - a changed read (a flipped A/D bit) and a changed write are reported at their cycle,
+//!   with the port, the expected and actual values and the state fields that differ;
+//! - the determinism matrix over every built-in firmware scenario: two recordings are
+//!   byte-identical, the replay of one reproduces it, and its state-stream hash is the one
+//!   `REPRODUCTION.md` lists.
+
+use std::path::{Path, PathBuf};
+
+use hal_isreg::adc::DEFAULT_ADC_BASE;
+use hal_isreg::trace::{Dir, SegmentKind};
+use sim::replay::{Recording, read_recording, replay};
+use sim::scenario::edit::ScenarioSource;
+use sim::scenario::{BUILTIN, Scenario};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sim-replay-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+fn record(sc: &Scenario, dir: &Path) -> sim::experiments::RunResult {
+    sim::outputs::run_to_dir_bus(sc, sc.seed, dir, &mut |_| {}, &mut (), true)
+        .unwrap()
+        .result
+}
+
+/// fig5_2 cut to `duration_s` (free approach; contact is at ≈ 9.4 s).
+fn short_fig5_2(duration_s: f64) -> Scenario {
+    ScenarioSource::load("fig5_2")
+        .unwrap()
+        .with_changes(&[("duration_s".into(), toml::Value::Float(duration_s))])
+        .unwrap()
+        .0
+}
+
+/// Index of the read of the Fz result low byte (after selecting channel 2) in a segment.
+fn fz_low_read(rec: &Recording, cycle: usize) -> usize {
+    let seg = &rec.variants[0].segments[1 + cycle];
+    assert_eq!(seg.header.kind, SegmentKind::Cycle);
+    let acc = &seg.accesses;
+    let sel = acc
+        .iter()
+        .position(|a| a.dir == Dir::Write && a.port == DEFAULT_ADC_BASE && a.value == 2)
+        .expect("the firmware selects the Fz channel");
+    sel + acc[sel..]
+        .iter()
+        .position(|a| a.dir == Dir::Read && a.port == DEFAULT_ADC_BASE + 1)
+        .expect("and reads its result")
+}
+
+#[test]
+fn a_flipped_ad_bit_and_a_changed_write_are_reported_at_their_cycle() {
+    let sc = short_fig5_2(0.5);
+    let dir = tmp("flip");
+    let res = record(&sc, &dir);
+    let rec = read_recording(&dir.join("run.mcap")).unwrap();
+    assert_eq!(rec.scenario, "fig5_2");
+    let v = replay(&rec, &sc).unwrap();
+    assert!(v.identical(), "{:?}", v.divergence);
+    assert_eq!(v.records, (res.variants[0].rows.len() * 2) as u64);
+    let hex: String = res.variants[0]
+        .state_digest
+        .hex()
+        .iter()
+        .map(|&b| char::from(b))
+        .collect();
+    assert_eq!(v.digests[0].0, hex, "the replay's state stream is the run's");
+
+    // one A/D bit flipped in cycle 40: the replay says where it took effect
+    let n = 40;
+    let mut bad = rec.clone();
+    let k = fz_low_read(&bad, n);
+    bad.variants[0].segments[1 + n].accesses[k].value ^= 0x10;
+    let d = replay(&bad, &sc).unwrap().divergence.expect("a divergence");
+    assert_eq!((d.variant, d.kind, d.cycle), (0, SegmentKind::Cycle, n as u32));
+    assert!((d.time_s - n as f64 * sc.controller_dt_s).abs() < 1e-12);
+    assert!(
+        d.fields.iter().any(|f| f.starts_with("force_raw_n:")),
+        "{d}"
+    );
+    let text = d.to_string();
+    assert!(text.contains("cycle 40") && text.contains("force_raw_n"), "{text}");
+    println!("flipped A/D bit: {text}");
+
+    // a changed recorded write: cycle, index, port, expected and actual
+    let mut bad = rec.clone();
+    let seg = &mut bad.variants[1].segments[1 + 7];
+    let w = seg.accesses.iter().position(|a| a.dir == Dir::Write).unwrap();
+    let port = seg.accesses[w].port;
+    let was = seg.accesses[w].value;
+    seg.accesses[w].value ^= 0x01;
+    let d = replay(&bad, &sc).unwrap().divergence.expect("a divergence");
+    assert_eq!((d.variant, d.cycle), (1, 7));
+    let a = d.access.expect("an access diff");
+    assert_eq!((a.index, a.port), (w, port));
+    assert_eq!(a.actual, format!("write port {port:#06x} = {was:#04x}"));
+    assert_eq!(
+        a.expected,
+        format!("write port {port:#06x} = {:#04x}", was ^ 1)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_recording_without_bus_trace_and_a_chapter4_scenario_are_refused() {
+    let sc = short_fig5_2(0.1);
+    let dir = tmp("nobus");
+    sim::outputs::run_to_dir(&sc, 1, &dir, &mut |_| {}, &mut ()).unwrap();
+    let rec = read_recording(&dir.join("run.mcap")).unwrap();
+    let e = replay(&rec, &sc).unwrap_err().to_string();
+    assert!(e.contains("--record-bus"), "{e}");
+    let ch4 = Scenario::load("fig4_4").unwrap();
+    let e = replay(&rec, &ch4).unwrap_err().to_string();
+    assert!(e.contains("chapter-4"), "{e}");
+    let e = read_recording(&dir.join("nope.mcap")).unwrap_err().to_string();
+    assert!(e.contains("nope.mcap"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The state digests `REPRODUCTION.md` lists: (scenario, variant) → hex.
+fn listed_digests() -> Vec<(String, usize, String)> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../REPRODUCTION.md");
+    let text = std::fs::read_to_string(path).unwrap();
+    let section = text
+        .split("## State-stream hashes")
+        .nth(1)
+        .expect("REPRODUCTION.md lists the state-stream hashes");
+    section
+        .lines()
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split(" | ").collect();
+            let name = c.first()?.strip_prefix("| `")?.strip_suffix('`')?;
+            let variant = c.get(1)?.split(' ').next()?.parse().ok()?;
+            let hex = c.get(3)?.trim_end_matches(" |").trim_matches('`');
+            Some((name.to_owned(), variant, hex.to_owned()))
+        })
+        .collect()
+}
+
+#[test]
+fn every_firmware_scenario_records_identically_and_replays_to_its_listed_hash() {
+    let listed = listed_digests();
+    let mut checked = 0;
+    for (name, _) in BUILTIN {
+        let sc = Scenario::load(name).unwrap();
+        if sc.firmware.is_none() {
+            continue; // chapter 4: a model without the firmware, nothing on a bus
+        }
+        let (a, b) = (tmp(&format!("{name}-a")), tmp(&format!("{name}-b")));
+        let res = record(&sc, &a);
+        record(&sc, &b);
+        let (ma, mb) = (
+            std::fs::read(a.join("run.mcap")).unwrap(),
+            std::fs::read(b.join("run.mcap")).unwrap(),
+        );
+        assert!(ma == mb, "{name}: two recordings differ");
+        let rec = read_recording(&a.join("run.mcap")).unwrap();
+        let v = replay(&rec, &sc).unwrap();
+        assert!(v.identical(), "{name}: {:?}", v.divergence);
+        for (i, (hex, n)) in v.digests.iter().enumerate() {
+            let run: String = res.variants[i]
+                .state_digest
+                .hex()
+                .iter()
+                .map(|&c| char::from(c))
+                .collect();
+            assert_eq!(*hex, run, "{name} variant {i}: replay vs run");
+            assert_eq!(*n, res.variants[i].rows.len() as u64);
+            let l = listed
+                .iter()
+                .find(|(s, j, _)| s == name && *j == i)
+                .unwrap_or_else(|| panic!("{name} variant {i} not in REPRODUCTION.md"));
+            assert_eq!(l.2, *hex, "{name} variant {i}: REPRODUCTION.md lists another hash");
+        }
+        checked += 1;
+        std::fs::remove_dir_all(&a).ok();
+        std::fs::remove_dir_all(&b).ok();
+    }
+    assert_eq!(checked, 8, "every built-in firmware scenario");
+}
