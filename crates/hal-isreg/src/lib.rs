@@ -58,6 +58,7 @@ pub mod lm628;
 #[cfg(feature = "emulator")]
 pub mod log;
 pub mod pit;
+#[cfg(feature = "trace")]
 pub mod trace;
 pub mod units;
 #[cfg(feature = "emulator")]

@@ -1,5 +1,6 @@
 //! Record and replay at the bus: every port access the firmware makes, logged
-//! ([`RecordingBus`]) and served back ([`ReplayBus`]), and the compact binary encoding of a
+//! ([`RecordingBus`]) and served back ([`ReplayBus`]; open loop to a changed firmware:
+//! [`OpenLoopBus`]), and the compact binary encoding of a
 //! trace segment ([`SegmentHeader`], [`encode_access`], [`decode_segment`]). no_std, no
 //! allocation: the recording goes into a caller-provided fixed-capacity buffer, and running
 //! out of it is a flag ([`TraceOverflow`]), never a silent loss.
@@ -468,6 +469,94 @@ impl IoBus for ReplayBus<'_> {
     }
 }
 
+/// An [`IoBus`] for a what-if replay (open loop: the plant does not react): serves the
+/// recorded reads in order to a changed firmware and logs its writes into a caller-provided
+/// buffer instead of checking them. A read of another port than the next recorded read means
+/// the changed firmware no longer reads what the recording has: it is latched
+/// ([`OpenLoopBus::misaligned`]) and reads return `0xFF` from there on.
+#[derive(Debug)]
+pub struct OpenLoopBus<'a> {
+    accesses: &'a [BusAccess],
+    pos: usize,
+    writes: &'a mut [BusAccess],
+    n_writes: usize,
+    lost_writes: u64,
+    misaligned: Option<Divergence>,
+}
+
+impl<'a> OpenLoopBus<'a> {
+    /// Serves the reads of `accesses` (one segment), logging writes into `writes`.
+    pub const fn new(accesses: &'a [BusAccess], writes: &'a mut [BusAccess]) -> Self {
+        Self {
+            accesses,
+            pos: 0,
+            writes,
+            n_writes: 0,
+            lost_writes: 0,
+            misaligned: None,
+        }
+    }
+
+    /// The first read that did not match the recording, if any.
+    #[must_use]
+    pub const fn misaligned(&self) -> Option<Divergence> {
+        self.misaligned
+    }
+
+    /// The writes logged so far.
+    ///
+    /// # Errors
+    /// [`TraceOverflow`] if the write buffer ran out.
+    pub fn writes(&self) -> Result<&[BusAccess], TraceOverflow> {
+        if self.lost_writes > 0 {
+            return Err(TraceOverflow {
+                capacity: self.writes.len(),
+                lost: self.lost_writes,
+            });
+        }
+        Ok(&self.writes[..self.n_writes])
+    }
+}
+
+impl IoBus for OpenLoopBus<'_> {
+    fn read_u8(&mut self, port: u16) -> u8 {
+        if self.misaligned.is_some() {
+            return 0xFF;
+        }
+        while self.accesses.get(self.pos).is_some_and(|a| a.dir == Dir::Write) {
+            self.pos += 1;
+        }
+        match self.accesses.get(self.pos) {
+            Some(a) if a.port == port => {
+                self.pos += 1;
+                a.value
+            }
+            expected => {
+                self.misaligned = Some(Divergence {
+                    index: self.pos,
+                    expected: expected.copied(),
+                    actual: Some((Dir::Read, port, 0)),
+                });
+                0xFF
+            }
+        }
+    }
+    fn write_u8(&mut self, port: u16, value: u8) {
+        let dt_ns = self.accesses.get(self.pos).map_or(0, |a| a.dt_ns);
+        if let Some(slot) = self.writes.get_mut(self.n_writes) {
+            *slot = BusAccess {
+                port,
+                dir: Dir::Write,
+                value,
+                dt_ns,
+            };
+            self.n_writes += 1;
+        } else {
+            self.lost_writes += 1;
+        }
+    }
+}
+
 #[cfg(all(test, feature = "emulator"))]
 mod tests {
     use super::*;
@@ -520,6 +609,34 @@ mod tests {
             decode_segment(&bytes).unwrap_err(),
             TraceError::Direction { index: 0, value: 7 }
         );
+    }
+
+    #[test]
+    fn open_loop_serves_reads_logs_writes_and_finds_a_changed_read_pattern() {
+        let rec = [
+            BusAccess {
+                port: 0x43,
+                dir: Dir::Write,
+                value: 1,
+                dt_ns: 0,
+            },
+            BusAccess {
+                port: 0x40,
+                dir: Dir::Read,
+                value: 9,
+                dt_ns: 1_000,
+            },
+        ];
+        let mut w = [BusAccess::default(); 1];
+        let mut ol = OpenLoopBus::new(&rec, &mut w);
+        ol.write_u8(0x43, 7); // a changed write: logged, not checked
+        assert_eq!(ol.read_u8(0x40), 9);
+        assert_eq!(ol.misaligned(), None);
+        assert_eq!(ol.read_u8(0x40), 0xFF, "no more recorded reads");
+        assert_eq!(ol.misaligned().unwrap().expected, None);
+        assert_eq!(ol.writes().unwrap()[0].value, 7);
+        ol.write_u8(0x43, 8);
+        assert_eq!(ol.writes().unwrap_err().lost, 1);
     }
 
     #[test]

@@ -17,6 +17,7 @@
 //! | [`outputs`] | a run's folder, plots, the MCAP recorder, the 3-D scene | output of every run, plot |
 //! | [`live`] | iceoryx2 state publisher/subscriber, command server/client, real-time pacing | live channel |
 //! | [`studies`] | sweep, identify, impact, fault campaign, soak, reproduction report | study |
+//! | [`replay`] | `sim replay`: the firmware against a recorded bus trace (`docs/bus-trace.md`) | — |
 //! | [`cli`] | the `sim` commands | CLI command |
 //!
 //! [`outputs`] and [`live`] are siblings (neither imports the other); [`error`] ([`SimError`])

@@ -182,3 +182,99 @@ fn every_firmware_scenario_records_identically_and_replays_to_its_listed_hash() 
     }
     assert_eq!(checked, 8, "every built-in firmware scenario");
 }
+
+#[test]
+fn a_what_if_with_changed_gains_first_differs_at_the_first_contact_cycle() {
+    let near = [
+        ("surface.position_mm".to_owned(), toml::Value::Float(30.0)),
+        ("duration_s".to_owned(), toml::Value::Float(2.5)),
+    ];
+    let src = ScenarioSource::load("fig5_2").unwrap();
+    let (sc, _) = src.with_changes(&near).unwrap();
+    let dir = tmp("whatif");
+    record(&sc, &dir);
+    let rec = read_recording(&dir.join("run.mcap")).unwrap();
+    // variant 0 takes the scenario's impedance; variant 1 sets its own (unchanged)
+    let mut changes = near.to_vec();
+    changes.push((
+        "controller.impedance".into(),
+        sim::scenario::edit::parse_value("[1.0, 5.0, 3.0]"),
+    ));
+    let (changed, _) = src.with_changes(&changes).unwrap();
+    let w = sim::replay::what_if(&rec, &changed).unwrap();
+    assert!(w.misaligned.is_empty(), "{:?}", w.misaligned);
+    let v0: Vec<_> = w.cycles.iter().filter(|c| c.variant == 0).collect();
+    assert_eq!(v0.len(), rec.variants[0].states.len());
+    let contact = v0
+        .iter()
+        .position(|c| c.contact_z)
+        .expect("the arm reaches the table");
+    assert!(contact > 100, "free motion first ({contact} cycles)");
+    let firsts = w.first_differences();
+    if let Some(c) = w.cycles.iter().find(|c| c.differs()) {
+        println!("first differing cycle: {c:?}");
+    }
+    assert_eq!(firsts.len(), 1, "only variant 0 changed: {firsts:?}");
+    assert_eq!(firsts[0].0, 0);
+    assert_eq!(firsts[0].1, contact, "first difference at the first contact cycle");
+    assert!(v0[..contact].iter().all(|c| !c.differs()), "free motion identical");
+    assert!(v0[contact..].iter().filter(|c| c.differs()).count() > 10);
+    let files = sim::replay::write_what_if(&w, "controller.impedance=[1,5,3]", &dir.join("wi"))
+        .unwrap();
+    assert_eq!(files.len(), 3);
+    let csv = std::fs::read_to_string(dir.join("wi/what_if.csv")).unwrap();
+    assert!(csv.starts_with("# OPEN-LOOP"));
+    assert_eq!(csv.lines().count(), 2 + w.cycles.len());
+    let md = std::fs::read_to_string(dir.join("wi/what_if.md")).unwrap();
+    assert!(md.contains("OPEN LOOP"), "{md}");
+    assert!(
+        md.contains(&format!("variant 0: {} cycles; commands first differ at cycle {contact}", v0.len())),
+        "{md}"
+    );
+    assert!(md.contains("variant 1:") && md.contains("commands identical"), "{md}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_trace_round_trips_mcap_csv_replay() {
+    let sc = short_fig5_2(0.3);
+    let dir = tmp("csv");
+    record(&sc, &dir);
+    let rec = read_recording(&dir.join("run.mcap")).unwrap();
+    let csv = sim::replay::trace_to_csv(&rec);
+    let back = sim::replay::trace_from_csv(&csv, "t.csv").unwrap();
+    assert_eq!(back.scenario, "fig5_2");
+    assert_eq!(back.variants.len(), rec.variants.len());
+    for (a, b) in back.variants.iter().zip(&rec.variants) {
+        assert_eq!(a.segments, b.segments, "every segment, header and access");
+        assert!(a.states.is_empty());
+    }
+    let v = replay(&back, &sc).unwrap();
+    assert!(v.identical(), "{:?}", v.divergence);
+    assert_eq!(v.records, 0, "a CSV trace has no state records: writes are checked");
+    let (full, _) = (replay(&rec, &sc).unwrap(), ());
+    assert_eq!(v.digests, full.digests, "the same state stream");
+    // a changed write in the CSV is found
+    let line = csv
+        .lines()
+        .position(|l| l.starts_with("0,cycle,3,") && l.contains(",w,"))
+        .unwrap();
+    let mut lines: Vec<String> = csv.lines().map(str::to_owned).collect();
+    let cols: Vec<&str> = lines[line].split(',').collect();
+    let changed = format!("{:#04x}", u8::from_str_radix(&cols[6][2..], 16).unwrap() ^ 0x80);
+    let mut c2: Vec<String> = cols.iter().map(|s| (*s).to_owned()).collect();
+    c2[6] = changed;
+    lines[line] = c2.join(",");
+    let bad = sim::replay::trace_from_csv(&lines.join("\n"), "t.csv").unwrap();
+    let d = replay(&bad, &sc).unwrap().divergence.unwrap();
+    assert_eq!((d.variant, d.cycle), (0, 3));
+    // a malformed line names the file, line, column and value
+    lines[line] = lines[line].replace(",w,", ",x,");
+    let e = sim::replay::trace_from_csv(&lines.join("\n"), "t.csv").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains(&format!("t.csv:{}", line + 1)) && msg.contains("`dir` = x"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -4,6 +4,7 @@
 //! checked against the recording, bit for bit. No plant, no devices.
 
 use firmware::{Firmware, StateDigest, StateRecord};
+use hal_isreg::IoBus;
 use hal_isreg::trace::{Dir, ReplayBus, SegmentKind};
 
 use super::read::{Recording, Segment, VariantRecording};
@@ -94,7 +95,7 @@ impl Verdict {
     }
 }
 
-fn replay_err(message: impl std::fmt::Display) -> SimError {
+pub(super) fn replay_err(message: impl std::fmt::Display) -> SimError {
     SimError::Config {
         component: "replay",
         message: message.to_string(),
@@ -137,18 +138,18 @@ pub fn replay(recording: &Recording, sc: &Scenario) -> Result<Verdict, SimError>
     };
     let mut run_seq = 0;
     for (i, (v, vr)) in sc.variants.iter().zip(&recording.variants).enumerate() {
-        let mut vs = VariantReplay {
+        let mut ck = Checker {
             sc,
-            run: &run,
             index: i,
+            states: &vr.states,
             verdict: &mut verdict,
             run_seq,
             digest: StateDigest::new(),
             buf: Vec::with_capacity(4096),
         };
-        vs.variant(v, vr)?;
-        run_seq = vs.run_seq;
-        let d = vs.digest;
+        drive(sc, &run, (i, v), vr, &mut ck)?;
+        run_seq = ck.run_seq;
+        let d = ck.digest;
         let hex: String = d.hex().iter().map(|&b| char::from(b)).collect();
         verdict.digests.push((hex, d.records()));
         if verdict.divergence.is_some() {
@@ -158,106 +159,151 @@ pub fn replay(recording: &Recording, sc: &Scenario) -> Result<Verdict, SimError>
     Ok(verdict)
 }
 
-/// The replay of one variant.
-struct VariantReplay<'a> {
+/// Runs the firmware on one recorded segment: the checked replay ([`Checker`]) or the
+/// what-if replay (`super::whatif`).
+pub(super) trait SegmentRunner {
+    /// Runs `f` (the firmware's start-up or cycle) on a bus serving `seg`; `cycle`: the
+    /// experiment cycle index, `None` for the start-up and set-up segments. `Ok(true)`: stop.
+    ///
+    /// # Errors
+    /// What the runner finds malformed.
+    fn run(
+        &mut self,
+        seg: &Segment,
+        cycle: Option<usize>,
+        f: &mut dyn FnMut(&mut dyn IoBus) -> Option<StateRecord>,
+    ) -> Result<bool, SimError>;
+}
+
+/// Drives the firmware of `sc` (variant `v`, index `index`) through the segments of `vr` as
+/// the experiment did: start-up, the set-up move's command and cycles, the experiment's
+/// command, the cycles with their Fr steps.
+///
+/// # Errors
+/// A recording that does not start with the start-up, segments out of order, an
+/// overflowed segment, firmware configuration or command errors, the runner's errors.
+pub(super) fn drive(
+    sc: &Scenario,
+    run: &FirmwareRun,
+    (index, v): (usize, &Variant),
+    vr: &VariantRecording,
+    runner: &mut dyn SegmentRunner,
+) -> Result<(), SimError> {
+    let fs = sc
+        .firmware
+        .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
+    let spec = &run.rig;
+    let cfg = rig::firmware_config((spec.preset)(), sc, &fs, (spec.printed_filter)());
+    let mut fw = Firmware::new(cfg).map_err(fw_err)?;
+    let mut segs = vr.segments.iter().peekable();
+    let Some(first) = segs.next().filter(|s| s.header.kind == SegmentKind::Startup) else {
+        return Err(replay_err(format!(
+            "variant {index}: the recording has no bus trace starting with the start-up \
+             (was it recorded with `sim run --record-bus`?)"
+        )));
+    };
+    check_overflow(index, first)?;
+    let mut started = Ok(());
+    if runner.run(first, None, &mut |b| {
+        started = fw.startup(b);
+        None
+    })? {
+        return Ok(());
+    }
+    started.map_err(fw_err)?;
+    let mut commanded_setup = false;
+    while let Some(seg) = segs.next_if(|s| s.header.kind == SegmentKind::SetupCycle) {
+        if !commanded_setup {
+            fw.command(rig::set_up_command(spec.start_pose_rad))
+                .map_err(fw_err)?;
+            commanded_setup = true;
+        }
+        check_overflow(index, seg)?;
+        if runner.run(seg, None, &mut |b| Some(*fw.cycle(b)))? {
+            return Ok(());
+        }
+    }
+    fw.command((run.command)(sc, v)?).map_err(fw_err)?;
+    let mut next_step = 0;
+    for (n, seg) in segs.enumerate() {
+        if seg.header.kind != SegmentKind::Cycle || seg.header.index as usize != n {
+            return Err(replay_err(format!(
+                "variant {index}: bus segment {} {} where experiment cycle {n} was expected",
+                seg.header.kind.name(),
+                seg.header.index
+            )));
+        }
+        check_overflow(index, seg)?;
+        if run.force_steps {
+            apply_force_steps(&mut fw, sc, n as f64 * sc.controller_dt_s, &mut next_step)?;
+        }
+        if runner.run(seg, Some(n), &mut |b| Some(*fw.cycle(b)))? {
+            return Ok(());
+        }
+    }
+    Ok(())
+}
+
+fn check_overflow(index: usize, seg: &Segment) -> Result<(), SimError> {
+    if seg.header.overflowed {
+        return Err(replay_err(format!(
+            "variant {index} {} {}: the recording buffer overflowed in this segment",
+            seg.header.kind.name(),
+            seg.header.index
+        )));
+    }
+    Ok(())
+}
+
+/// The checked replay of one variant: every access and every record as recorded.
+struct Checker<'a> {
     sc: &'a Scenario,
-    run: &'a FirmwareRun,
     index: usize,
+    states: &'a [Vec<u8>],
     verdict: &'a mut Verdict,
     run_seq: u64,
     digest: StateDigest,
     buf: Vec<u8>,
 }
 
-impl VariantReplay<'_> {
-    fn variant(&mut self, v: &Variant, vr: &VariantRecording) -> Result<(), SimError> {
-        let fs = self
-            .sc
-            .firmware
-            .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
-        let spec = &self.run.rig;
-        let cfg = rig::firmware_config((spec.preset)(), self.sc, &fs, (spec.printed_filter)());
-        let mut fw = Firmware::new(cfg).map_err(fw_err)?;
-        let mut segs = vr.segments.iter().peekable();
-        let Some(first) = segs.next().filter(|s| s.header.kind == SegmentKind::Startup) else {
-            return Err(replay_err(format!(
-                "variant {}: the recording has no bus trace starting with the start-up \
-                 (was it recorded with `sim run --record-bus`?)",
-                self.index
-            )));
+impl SegmentRunner for Checker<'_> {
+    fn run(
+        &mut self,
+        seg: &Segment,
+        cycle: Option<usize>,
+        f: &mut dyn FnMut(&mut dyn IoBus) -> Option<StateRecord>,
+    ) -> Result<bool, SimError> {
+        let mut bus = ReplayBus::new(&seg.accesses);
+        let rec = f(&mut bus);
+        let state = match (cycle, rec) {
+            (Some(n), Some(rec)) => {
+                self.digest.push(&rec);
+                if self.states.is_empty() {
+                    // a trace without state records (CSV): the writes are checked
+                    return self.bus_diverged(seg, &bus, None);
+                }
+                let recorded = self.states.get(n).ok_or_else(|| {
+                    replay_err(format!(
+                        "variant {}: bus cycle {n} has no state message",
+                        self.index
+                    ))
+                })?;
+                Some((rec, recorded))
+            }
+            _ => None,
         };
-        self.check_overflow(first)?;
-        let mut bus = ReplayBus::new(&first.accesses);
-        let started = fw.startup(&mut bus);
-        if self.bus_diverged(first, &bus, None)? {
-            return Ok(());
-        }
-        started.map_err(fw_err)?;
-        let mut commanded_setup = false;
-        while let Some(seg) = segs.next_if(|s| s.header.kind == SegmentKind::SetupCycle) {
-            if !commanded_setup {
-                fw.command(rig::set_up_command(spec.start_pose_rad))
-                    .map_err(fw_err)?;
-                commanded_setup = true;
-            }
-            self.check_overflow(seg)?;
-            let mut bus = ReplayBus::new(&seg.accesses);
-            fw.cycle(&mut bus);
-            if self.bus_diverged(seg, &bus, None)? {
-                return Ok(());
-            }
-        }
-        fw.command((self.run.command)(self.sc, v)?).map_err(fw_err)?;
-        let mut next_step = 0;
-        for (n, seg) in segs.enumerate() {
-            if seg.header.kind != SegmentKind::Cycle || seg.header.index as usize != n {
-                return Err(replay_err(format!(
-                    "variant {}: bus segment {} {} where experiment cycle {n} was expected",
-                    self.index,
-                    seg.header.kind.name(),
-                    seg.header.index
-                )));
-            }
-            self.check_overflow(seg)?;
-            let t_s = n as f64 * self.sc.controller_dt_s;
-            if self.run.force_steps {
-                apply_force_steps(&mut fw, self.sc, t_s, &mut next_step)?;
-            }
-            let mut bus = ReplayBus::new(&seg.accesses);
-            let rec = *fw.cycle(&mut bus);
-            self.digest.push(&rec);
-            let recorded = vr.states.get(n).ok_or_else(|| {
-                replay_err(format!(
-                    "variant {}: bus cycle {n} has no state message",
-                    self.index
-                ))
-            })?;
-            if self.bus_diverged(seg, &bus, Some((&rec, recorded)))? {
-                return Ok(());
-            }
-        }
-        Ok(())
+        self.bus_diverged(seg, &bus, state)
     }
+}
 
-    fn check_overflow(&self, seg: &Segment) -> Result<(), SimError> {
-        if seg.header.overflowed {
-            return Err(replay_err(format!(
-                "variant {} {} {}: the recording buffer overflowed in this segment",
-                self.index,
-                seg.header.kind.name(),
-                seg.header.index
-            )));
-        }
-        Ok(())
-    }
-
+impl Checker<'_> {
     /// Checks one segment's bus (and, for an experiment cycle, its record against the
     /// recorded message); latches the divergence. `Ok(true)`: diverged.
     fn bus_diverged(
         &mut self,
         seg: &Segment,
         bus: &ReplayBus<'_>,
-        state: Option<(&StateRecord, &Vec<u8>)>,
+        state: Option<(StateRecord, &Vec<u8>)>,
     ) -> Result<bool, SimError> {
         self.verdict.segments += 1;
         self.verdict.accesses += bus.position() as u64;
@@ -276,7 +322,7 @@ impl VariantReplay<'_> {
         let mut fields = Vec::new();
         if let Some((rec, recorded)) = state {
             self.verdict.records += 1;
-            fields = self.state_diff(rec, recorded)?;
+            fields = self.state_diff(&rec, recorded)?;
             self.run_seq += 1;
         }
         if access.is_none() && fields.is_empty() {
@@ -302,16 +348,13 @@ impl VariantReplay<'_> {
     /// The fields of `rec` that differ from the recorded state message (empty: the message
     /// the replayed record gives is the recorded one, byte for byte).
     fn state_diff(&mut self, rec: &StateRecord, recorded: &[u8]) -> Result<Vec<String>, SimError> {
-        let want: serde_json::Value = serde_json::from_slice(recorded)
-            .map_err(|e| replay_err(format!("a recorded state message is not JSON: {e}")))?;
-        let contact = want
-            .get("contact_normal_n")
-            .and_then(serde_json::Value::as_f64)
-            .unwrap_or(f64::NAN);
-        write_state_json(&mut self.buf, rec, self.index, self.run_seq, contact);
+        // the plant's contact force is in the message but not the firmware's: taken as recorded
+        write_state_json(&mut self.buf, rec, self.index, self.run_seq, contact_n(recorded));
         if self.buf == recorded {
             return Ok(Vec::new());
         }
+        let want: serde_json::Value = serde_json::from_slice(recorded)
+            .map_err(|e| replay_err(format!("a recorded state message is not JSON: {e}")))?;
         let got: serde_json::Value = serde_json::from_slice(&self.buf)
             .map_err(|e| replay_err(format!("replayed state message: {e}")))?;
         let mut diff = Vec::new();
@@ -328,4 +371,22 @@ impl VariantReplay<'_> {
         }
         Ok(diff)
     }
+}
+
+/// The `contact_normal_n` of a recorded state message, read from its text (NaN if absent or
+/// `null`): the byte comparison needs no JSON parse of the message.
+fn contact_n(msg: &[u8]) -> f64 {
+    const KEY: &[u8] = b"\"contact_normal_n\":";
+    let Some(at) = msg.windows(KEY.len()).position(|w| w == KEY) else {
+        return f64::NAN;
+    };
+    let rest = &msg[at + KEY.len()..];
+    let end = rest
+        .iter()
+        .position(|&c| c == b',' || c == b'}')
+        .unwrap_or(rest.len());
+    std::str::from_utf8(&rest[..end])
+        .ok()
+        .and_then(|t| t.trim().parse().ok())
+        .unwrap_or(f64::NAN)
 }
