@@ -184,7 +184,7 @@ fn every_firmware_scenario_records_identically_and_replays_to_its_listed_hash() 
 }
 
 #[test]
-fn a_what_if_with_changed_gains_first_differs_at_the_first_contact_cycle() {
+fn a_what_if_with_changed_gains_first_differs_at_the_first_force_control_cycle() {
     let near = [
         ("surface.position_mm".to_owned(), toml::Value::Float(30.0)),
         ("duration_s".to_owned(), toml::Value::Float(2.5)),
@@ -211,13 +211,16 @@ fn a_what_if_with_changed_gains_first_differs_at_the_first_contact_cycle() {
         .expect("the arm reaches the table");
     assert!(contact > 100, "free motion first ({contact} cycles)");
     let firsts = w.first_differences();
-    if let Some(c) = w.cycles.iter().find(|c| c.differs()) {
-        println!("first differing cycle: {c:?}");
-    }
     assert_eq!(firsts.len(), 1, "only variant 0 changed: {firsts:?}");
     assert_eq!(firsts[0].0, 0);
-    assert_eq!(firsts[0].1, contact, "first difference at the first contact cycle");
-    assert!(v0[..contact].iter().all(|c| !c.differs()), "free motion identical");
+    // the cycle that detects contact still commands the approach; the force law's first
+    // setpoint, where the gains act, is the next cycle: the first cycle in contact control
+    assert_eq!(
+        firsts[0].1,
+        contact + 1,
+        "first difference at the first cycle under force control"
+    );
+    assert!(v0[..=contact].iter().all(|c| !c.differs()), "free motion identical");
     assert!(v0[contact..].iter().filter(|c| c.differs()).count() > 10);
     let files = sim::replay::write_what_if(&w, "controller.impedance=[1,5,3]", &dir.join("wi"))
         .unwrap();
@@ -228,7 +231,11 @@ fn a_what_if_with_changed_gains_first_differs_at_the_first_contact_cycle() {
     let md = std::fs::read_to_string(dir.join("wi/what_if.md")).unwrap();
     assert!(md.contains("OPEN LOOP"), "{md}");
     assert!(
-        md.contains(&format!("variant 0: {} cycles; commands first differ at cycle {contact}", v0.len())),
+        md.contains(&format!(
+            "variant 0: {} cycles; commands first differ at cycle {}",
+            v0.len(),
+            contact + 1
+        )),
         "{md}"
     );
     assert!(md.contains("variant 1:") && md.contains("commands identical"), "{md}");

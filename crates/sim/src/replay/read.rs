@@ -103,3 +103,35 @@ pub fn read_recording(path: &Path) -> Result<Recording, SimError> {
     }
     Ok(rec)
 }
+
+/// The text of field `key`'s value in a state message as the recorder wrote it (a number,
+/// `null` or an array `[…]`): compared and parsed from the text, the values are exact (a JSON
+/// parser's `f64` may be off by one unit in the last place).
+#[must_use]
+pub fn raw_field<'a>(msg: &'a [u8], key: &str) -> Option<&'a str> {
+    let pat = format!("\"{key}\":");
+    let at = msg.windows(pat.len()).position(|w| w == pat.as_bytes())?;
+    let rest = &msg[at + pat.len()..];
+    let end = if rest.first() == Some(&b'[') {
+        rest.iter().position(|&c| c == b']')? + 1
+    } else {
+        rest.iter()
+            .position(|&c| c == b',' || c == b'}')
+            .unwrap_or(rest.len())
+    };
+    std::str::from_utf8(&rest[..end]).ok()
+}
+
+/// The numbers of field `key` (a scalar or an array) of a state message, parsed exactly
+/// (`null` = NaN; missing = NaN).
+#[must_use]
+pub fn raw_numbers<const N: usize>(msg: &[u8], key: &str) -> [f64; N] {
+    let mut out = [f64::NAN; N];
+    if let Some(t) = raw_field(msg, key) {
+        let t = t.trim_start_matches('[').trim_end_matches(']');
+        for (o, x) in out.iter_mut().zip(t.split(',')) {
+            *o = x.trim().parse().unwrap_or(f64::NAN);
+        }
+    }
+    out
+}

@@ -7,7 +7,7 @@ use firmware::{Firmware, StateDigest, StateRecord};
 use hal_isreg::IoBus;
 use hal_isreg::trace::{Dir, ReplayBus, SegmentKind};
 
-use super::read::{Recording, Segment, VariantRecording};
+use super::read::{Recording, Segment, VariantRecording, raw_field, raw_numbers};
 use crate::error::SimError;
 use crate::experiments::rig::{self, FirmwareRun, fw_err};
 use crate::experiments::firmware_1dof::apply_force_steps;
@@ -349,44 +349,26 @@ impl Checker<'_> {
     /// the replayed record gives is the recorded one, byte for byte).
     fn state_diff(&mut self, rec: &StateRecord, recorded: &[u8]) -> Result<Vec<String>, SimError> {
         // the plant's contact force is in the message but not the firmware's: taken as recorded
-        write_state_json(&mut self.buf, rec, self.index, self.run_seq, contact_n(recorded));
+        let contact = raw_numbers::<1>(recorded, "contact_normal_n")[0];
+        write_state_json(&mut self.buf, rec, self.index, self.run_seq, contact);
         if self.buf == recorded {
             return Ok(Vec::new());
         }
-        let want: serde_json::Value = serde_json::from_slice(recorded)
-            .map_err(|e| replay_err(format!("a recorded state message is not JSON: {e}")))?;
-        let got: serde_json::Value = serde_json::from_slice(&self.buf)
-            .map_err(|e| replay_err(format!("replayed state message: {e}")))?;
+        let names = StateRecord::FIELDS.iter().map(|f| f.name);
         let mut diff = Vec::new();
-        for f in StateRecord::FIELDS {
-            let (w, g) = (&want[f.name], &got[f.name]);
+        for name in names.chain(["variant", "run_seq"]) {
+            let (w, g) = (raw_field(recorded, name), raw_field(&self.buf, name));
             if w != g {
-                diff.push(format!("{}: {w} → {g}", f.name));
+                diff.push(format!(
+                    "{name}: {} → {}",
+                    w.unwrap_or("(missing)"),
+                    g.unwrap_or("(missing)")
+                ));
             }
         }
-        for extra in ["variant", "run_seq"] {
-            if want[extra] != got[extra] {
-                diff.push(format!("{extra}: {} → {}", want[extra], got[extra]));
-            }
+        if diff.is_empty() {
+            diff.push("the state message differs outside the record's fields".to_owned());
         }
         Ok(diff)
     }
-}
-
-/// The `contact_normal_n` of a recorded state message, read from its text (NaN if absent or
-/// `null`): the byte comparison needs no JSON parse of the message.
-fn contact_n(msg: &[u8]) -> f64 {
-    const KEY: &[u8] = b"\"contact_normal_n\":";
-    let Some(at) = msg.windows(KEY.len()).position(|w| w == KEY) else {
-        return f64::NAN;
-    };
-    let rest = &msg[at + KEY.len()..];
-    let end = rest
-        .iter()
-        .position(|&c| c == b',' || c == b'}')
-        .unwrap_or(rest.len());
-    std::str::from_utf8(&rest[..end])
-        .ok()
-        .and_then(|t| t.trim().parse().ok())
-        .unwrap_or(f64::NAN)
 }

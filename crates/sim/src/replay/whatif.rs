@@ -13,7 +13,7 @@ use hal_isreg::IoBus;
 use hal_isreg::trace::{BusAccess, OpenLoopBus};
 use plotters::prelude::*;
 
-use super::read::{Recording, Segment};
+use super::read::{Recording, Segment, raw_numbers};
 use super::run::{SegmentRunner, drive, replay_err};
 use crate::error::SimError;
 use crate::outputs::plot::{color, register_font};
@@ -71,14 +71,6 @@ impl WhatIf {
     }
 }
 
-fn json_f64s<const N: usize>(v: &serde_json::Value, key: &str) -> [f64; N] {
-    let mut out = [f64::NAN; N];
-    for (o, x) in out.iter_mut().zip(v[key].as_array().into_iter().flatten()) {
-        *o = x.as_f64().unwrap_or(f64::NAN);
-    }
-    out
-}
-
 /// The what-if side of one variant.
 struct OpenLoop<'a> {
     index: usize,
@@ -112,15 +104,13 @@ impl SegmentRunner for OpenLoop<'_> {
         let Some(msg) = self.states.get(n) else {
             return Ok(true);
         };
-        let want: serde_json::Value = serde_json::from_slice(msg)
-            .map_err(|e| replay_err(format!("a recorded state message is not JSON: {e}")))?;
-        let vw = json_f64s::<5>(&want, "velocity_word").map(|x| x as u32);
-        let flags_rec = want["flags"].as_u64().unwrap_or(0) as u32;
+        let vw = raw_numbers::<5>(msg, "velocity_word").map(|x| x as u32);
+        let flags_rec = raw_numbers::<1>(msg, "flags")[0] as u32;
         self.out.cycles.push(WhatIfCycle {
             variant: self.index,
             cycle: n,
             t_s: n as f64 * self.sc.controller_dt_s,
-            xc_mm: [json_f64s::<3>(&want, "xc_mm"), rec.xc_mm],
+            xc_mm: [raw_numbers::<3>(msg, "xc_mm"), rec.xc_mm],
             velocity_word: [vw, rec.velocity_word],
             contact_z: flags_rec & flags::CONTACT_Z != 0,
         });
