@@ -91,7 +91,11 @@ impl Default for BusAccess {
 
 impl fmt::Display for BusAccess {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} port {:#06x} = {:#04x}", self.dir, self.port, self.value)
+        write!(
+            f,
+            "{} port {:#06x} = {:#04x}",
+            self.dir, self.port, self.value
+        )
     }
 }
 
@@ -426,9 +430,8 @@ impl<'a> ReplayBus<'a> {
             return None;
         }
         let expected = self.accesses.get(self.pos).copied();
-        let ok = expected.filter(|e| {
-            e.dir == dir && e.port == port && (dir == Dir::Read || e.value == value)
-        });
+        let ok = expected
+            .filter(|e| e.dir == dir && e.port == port && (dir == Dir::Read || e.value == value));
         if let Some(e) = ok {
             self.pos += 1;
             return Some(e.value);
@@ -523,7 +526,11 @@ impl IoBus for OpenLoopBus<'_> {
         if self.misaligned.is_some() {
             return 0xFF;
         }
-        while self.accesses.get(self.pos).is_some_and(|a| a.dir == Dir::Write) {
+        while self
+            .accesses
+            .get(self.pos)
+            .is_some_and(|a| a.dir == Dir::Write)
+        {
             self.pos += 1;
         }
         match self.accesses.get(self.pos) {

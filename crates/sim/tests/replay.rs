@@ -68,7 +68,10 @@ fn a_flipped_ad_bit_and_a_changed_write_are_reported_at_their_cycle() {
         .iter()
         .map(|&b| char::from(b))
         .collect();
-    assert_eq!(v.digests[0].0, hex, "the replay's state stream is the run's");
+    assert_eq!(
+        v.digests[0].0, hex,
+        "the replay's state stream is the run's"
+    );
 
     // one A/D bit flipped in cycle 40: the replay says where it took effect
     let n = 40;
@@ -76,20 +79,30 @@ fn a_flipped_ad_bit_and_a_changed_write_are_reported_at_their_cycle() {
     let k = fz_low_read(&bad, n);
     bad.variants[0].segments[1 + n].accesses[k].value ^= 0x10;
     let d = replay(&bad, &sc).unwrap().divergence.expect("a divergence");
-    assert_eq!((d.variant, d.kind, d.cycle), (0, SegmentKind::Cycle, n as u32));
+    assert_eq!(
+        (d.variant, d.kind, d.cycle),
+        (0, SegmentKind::Cycle, n as u32)
+    );
     assert!((d.time_s - n as f64 * sc.controller_dt_s).abs() < 1e-12);
     assert!(
         d.fields.iter().any(|f| f.starts_with("force_raw_n:")),
         "{d}"
     );
     let text = d.to_string();
-    assert!(text.contains("cycle 40") && text.contains("force_raw_n"), "{text}");
+    assert!(
+        text.contains("cycle 40") && text.contains("force_raw_n"),
+        "{text}"
+    );
     println!("flipped A/D bit: {text}");
 
     // a changed recorded write: cycle, index, port, expected and actual
     let mut bad = rec.clone();
     let seg = &mut bad.variants[1].segments[1 + 7];
-    let w = seg.accesses.iter().position(|a| a.dir == Dir::Write).unwrap();
+    let w = seg
+        .accesses
+        .iter()
+        .position(|a| a.dir == Dir::Write)
+        .unwrap();
     let port = seg.accesses[w].port;
     let was = seg.accesses[w].value;
     seg.accesses[w].value ^= 0x01;
@@ -116,7 +129,9 @@ fn a_recording_without_bus_trace_and_a_chapter4_scenario_are_refused() {
     let ch4 = Scenario::load("fig4_4").unwrap();
     let e = replay(&rec, &ch4).unwrap_err().to_string();
     assert!(e.contains("chapter-4"), "{e}");
-    let e = read_recording(&dir.join("nope.mcap")).unwrap_err().to_string();
+    let e = read_recording(&dir.join("nope.mcap"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("nope.mcap"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -174,7 +189,10 @@ fn every_firmware_scenario_records_identically_and_replays_to_its_listed_hash() 
                 .iter()
                 .find(|(s, j, _)| s == name && *j == i)
                 .unwrap_or_else(|| panic!("{name} variant {i} not in REPRODUCTION.md"));
-            assert_eq!(l.2, *hex, "{name} variant {i}: REPRODUCTION.md lists another hash");
+            assert_eq!(
+                l.2, *hex,
+                "{name} variant {i}: REPRODUCTION.md lists another hash"
+            );
         }
         checked += 1;
         std::fs::remove_dir_all(&a).ok();
@@ -220,10 +238,13 @@ fn a_what_if_with_changed_gains_first_differs_at_the_first_force_control_cycle()
         contact + 1,
         "first difference at the first cycle under force control"
     );
-    assert!(v0[..=contact].iter().all(|c| !c.differs()), "free motion identical");
+    assert!(
+        v0[..=contact].iter().all(|c| !c.differs()),
+        "free motion identical"
+    );
     assert!(v0[contact..].iter().filter(|c| c.differs()).count() > 10);
-    let files = sim::replay::write_what_if(&w, "controller.impedance=[1,5,3]", &dir.join("wi"))
-        .unwrap();
+    let files =
+        sim::replay::write_what_if(&w, "controller.impedance=[1,5,3]", &dir.join("wi")).unwrap();
     assert_eq!(files.len(), 3);
     let csv = std::fs::read_to_string(dir.join("wi/what_if.csv")).unwrap();
     assert!(csv.starts_with("# OPEN-LOOP"));
@@ -238,7 +259,10 @@ fn a_what_if_with_changed_gains_first_differs_at_the_first_force_control_cycle()
         )),
         "{md}"
     );
-    assert!(md.contains("variant 1:") && md.contains("commands identical"), "{md}");
+    assert!(
+        md.contains("variant 1:") && md.contains("commands identical"),
+        "{md}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -258,7 +282,10 @@ fn the_trace_round_trips_mcap_csv_replay() {
     }
     let v = replay(&back, &sc).unwrap();
     assert!(v.identical(), "{:?}", v.divergence);
-    assert_eq!(v.records, 0, "a CSV trace has no state records: writes are checked");
+    assert_eq!(
+        v.records, 0,
+        "a CSV trace has no state records: writes are checked"
+    );
     let (full, _) = (replay(&rec, &sc).unwrap(), ());
     assert_eq!(v.digests, full.digests, "the same state stream");
     // a changed write in the CSV is found
@@ -268,7 +295,10 @@ fn the_trace_round_trips_mcap_csv_replay() {
         .unwrap();
     let mut lines: Vec<String> = csv.lines().map(str::to_owned).collect();
     let cols: Vec<&str> = lines[line].split(',').collect();
-    let changed = format!("{:#04x}", u8::from_str_radix(&cols[6][2..], 16).unwrap() ^ 0x80);
+    let changed = format!(
+        "{:#04x}",
+        u8::from_str_radix(&cols[6][2..], 16).unwrap() ^ 0x80
+    );
     let mut c2: Vec<String> = cols.iter().map(|s| (*s).to_owned()).collect();
     c2[6] = changed;
     lines[line] = c2.join(",");

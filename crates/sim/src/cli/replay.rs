@@ -80,7 +80,9 @@ fn changes(args: &ReplayArgs) -> Result<Vec<(String, toml::Value)>, SimError> {
         })?;
         let t: toml::Table = toml::from_str(&text).map_err(|e| SimError::Parse {
             file: p.display().to_string(),
-            line: e.span().map_or(0, |s| text[..s.start].lines().count().max(1)),
+            line: e
+                .span()
+                .map_or(0, |s| text[..s.start].lines().count().max(1)),
             column: 0,
             message: e.message().to_owned(),
         })?;
@@ -92,7 +94,10 @@ fn changes(args: &ReplayArgs) -> Result<Vec<(String, toml::Value)>, SimError> {
             path: s.clone(),
             reason: "expected PATH=VALUE".to_owned(),
         })?;
-        out.push((k.trim().to_owned(), crate::scenario::edit::parse_value(v.trim())));
+        out.push((
+            k.trim().to_owned(),
+            crate::scenario::edit::parse_value(v.trim()),
+        ));
     }
     Ok(out)
 }
@@ -114,7 +119,10 @@ fn what_if(
     });
     let described: Vec<String> = changes.iter().map(|(k, v)| format!("{k}={v}")).collect();
     let files = crate::replay::write_what_if(&w, &described.join(" "), &dir).map_err(|e| (e, 1))?;
-    println!("OPEN-LOOP what-if replay ({} cycles; the plant did not react):", w.cycles.len());
+    println!(
+        "OPEN-LOOP what-if replay ({} cycles; the plant did not react):",
+        w.cycles.len()
+    );
     for (v, c, t) in w.first_differences() {
         println!("  variant {v}: commands first differ at cycle {c} (t = {t:.4} s)");
     }

@@ -19,7 +19,10 @@ pub const CSV_HEADER: &str = "variant,segment,index,segment_t_ns,port,dir,value,
 /// `rec`'s bus trace as CSV (its state messages are not part of it).
 #[must_use]
 pub fn trace_to_csv(rec: &Recording) -> String {
-    let mut s = format!("# irb6 bus trace v1\n# scenario = {}\n{CSV_HEADER}\n", rec.scenario);
+    let mut s = format!(
+        "# irb6 bus trace v1\n# scenario = {}\n{CSV_HEADER}\n",
+        rec.scenario
+    );
     for (v, vr) in rec.variants.iter().enumerate() {
         for seg in &vr.segments {
             let h = seg.header;
@@ -103,7 +106,11 @@ fn push_line(rec: &mut Recording, l: &str, file: &str, ln: usize) -> Result<(), 
     if cols.len() != names.len() {
         return Err(bad(cols.len().min(names.len() - 1), "expected 8 columns"));
     }
-    let field = |k: usize, max: u64| num(cols[k]).filter(|&x| x <= max).ok_or_else(|| bad(k, "not a number in range"));
+    let field = |k: usize, max: u64| {
+        num(cols[k])
+            .filter(|&x| x <= max)
+            .ok_or_else(|| bad(k, "not a number in range"))
+    };
     let variant = field(0, 1 << 16)? as usize;
     let kind = match cols[1].trim() {
         "startup" => SegmentKind::Startup,
@@ -125,7 +132,8 @@ fn push_line(rec: &mut Recording, l: &str, file: &str, ln: usize) -> Result<(), 
         return Err(bad(0, "variants must come in order"));
     }
     if rec.variants.len() <= variant {
-        rec.variants.resize_with(variant + 1, VariantRecording::default);
+        rec.variants
+            .resize_with(variant + 1, VariantRecording::default);
     }
     let segs = &mut rec.variants[variant].segments;
     let same = segs

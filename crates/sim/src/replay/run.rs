@@ -9,8 +9,8 @@ use hal_isreg::trace::{Dir, ReplayBus, SegmentKind};
 
 use super::read::{Recording, Segment, VariantRecording, raw_field, raw_numbers};
 use crate::error::SimError;
-use crate::experiments::rig::{self, FirmwareRun, fw_err};
 use crate::experiments::firmware_1dof::apply_force_steps;
+use crate::experiments::rig::{self, FirmwareRun, fw_err};
 use crate::outputs::record::write_state_json;
 use crate::scenario::{Scenario, Variant};
 
@@ -196,7 +196,10 @@ pub(super) fn drive(
     let cfg = rig::firmware_config((spec.preset)(), sc, &fs, (spec.printed_filter)());
     let mut fw = Firmware::new(cfg).map_err(fw_err)?;
     let mut segs = vr.segments.iter().peekable();
-    let Some(first) = segs.next().filter(|s| s.header.kind == SegmentKind::Startup) else {
+    let Some(first) = segs
+        .next()
+        .filter(|s| s.header.kind == SegmentKind::Startup)
+    else {
         return Err(replay_err(format!(
             "variant {index}: the recording has no bus trace starting with the start-up \
              (was it recorded with `sim run --record-bus`?)"
@@ -309,7 +312,9 @@ impl Checker<'_> {
         self.verdict.accesses += bus.position() as u64;
         let access = bus.finish().err().map(|d| AccessDiff {
             index: d.index,
-            port: d.expected.map_or_else(|| d.actual.map_or(0, |a| a.1), |e| e.port),
+            port: d
+                .expected
+                .map_or_else(|| d.actual.map_or(0, |a| a.1), |e| e.port),
             expected: d
                 .expected
                 .map_or_else(|| "no further access".to_owned(), |e| e.to_string()),

@@ -91,7 +91,10 @@ impl SegmentRunner for OpenLoop<'_> {
         let rec = f(&mut bus);
         let at = cycle.unwrap_or(0);
         if let Err(e) = bus.writes() {
-            return Err(replay_err(format!("variant {} cycle {at}: {e}", self.index)));
+            return Err(replay_err(format!(
+                "variant {} cycle {at}: {e}",
+                self.index
+            )));
         }
         if let Some(d) = bus.misaligned() {
             let what = format!("{} {}: {d}", seg.header.kind.name(), seg.header.index);
@@ -160,7 +163,9 @@ pub fn write_what_if(w: &WhatIf, changes: &str, dir: &Path) -> Result<Vec<PathBu
         message: e.to_string(),
     };
     std::fs::create_dir_all(dir).map_err(|e| err(dir, &e))?;
-    let mut csv = String::from("# OPEN-LOOP what-if replay: the plant did not react to the changed commands\nvariant,cycle,t_s,contact_z");
+    let mut csv = String::from(
+        "# OPEN-LOOP what-if replay: the plant did not react to the changed commands\nvariant,cycle,t_s,contact_z",
+    );
     for k in ["x", "y", "z"] {
         let _ = write!(csv, ",xc_{k}_mm_recorded,xc_{k}_mm_whatif,xc_{k}_mm_diff");
     }
@@ -169,7 +174,14 @@ pub fn write_what_if(w: &WhatIf, changes: &str, dir: &Path) -> Result<Vec<PathBu
     }
     csv.push('\n');
     for c in &w.cycles {
-        let _ = write!(csv, "{},{},{},{}", c.variant, c.cycle, c.t_s, u8::from(c.contact_z));
+        let _ = write!(
+            csv,
+            "{},{},{},{}",
+            c.variant,
+            c.cycle,
+            c.t_s,
+            u8::from(c.contact_z)
+        );
         for k in 0..3 {
             let (a, b) = (c.xc_mm[0][k], c.xc_mm[1][k]);
             let _ = write!(csv, ",{a},{b},{}", b - a);
@@ -190,7 +202,12 @@ pub fn write_what_if(w: &WhatIf, changes: &str, dir: &Path) -> Result<Vec<PathBu
          difference the recorded inputs no longer answer what it commanded.\n\n"
     );
     let firsts = w.first_differences();
-    let variants = w.cycles.iter().map(|c| c.variant).max().map_or(0, |m| m + 1);
+    let variants = w
+        .cycles
+        .iter()
+        .map(|c| c.variant)
+        .max()
+        .map_or(0, |m| m + 1);
     for v in 0..variants {
         let n = w.cycles.iter().filter(|c| c.variant == v).count();
         match firsts.iter().find(|f| f.0 == v) {
@@ -223,11 +240,20 @@ fn plot(w: &WhatIf, path: &Path) -> Result<(), String> {
     let zs = w.cycles.iter().flat_map(|c| [c.xc_mm[0][2], c.xc_mm[1][2]]);
     let (lo, hi) = zs
         .filter(|z| z.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
-    let (lo, hi) = if lo < hi { (lo, hi) } else { (lo - 1.0, lo + 1.0) };
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+            (a.min(z), b.max(z))
+        });
+    let (lo, hi) = if lo < hi {
+        (lo, hi)
+    } else {
+        (lo - 1.0, lo + 1.0)
+    };
     let t1 = w.cycles.iter().map(|c| c.t_s).fold(1e-3, f64::max);
     let mut chart = ChartBuilder::on(&root)
-        .caption("OPEN-LOOP what-if: z setpoint xc (plant does not react)", ("sans-serif", 20))
+        .caption(
+            "OPEN-LOOP what-if: z setpoint xc (plant does not react)",
+            ("sans-serif", 20),
+        )
         .margin(14)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -239,7 +265,12 @@ fn plot(w: &WhatIf, path: &Path) -> Result<(), String> {
         .y_desc("xc z (mm)")
         .draw()
         .map_err(|e| e.to_string())?;
-    let variants = w.cycles.iter().map(|c| c.variant).max().map_or(0, |m| m + 1);
+    let variants = w
+        .cycles
+        .iter()
+        .map(|c| c.variant)
+        .max()
+        .map_or(0, |m| m + 1);
     for v in 0..variants {
         for side in 0..2 {
             let pts: Vec<(f64, f64)> = w
@@ -254,7 +285,9 @@ fn plot(w: &WhatIf, path: &Path) -> Result<(), String> {
                 .draw_series(LineSeries::new(pts, c.stroke_width(2)))
                 .map_err(|e| e.to_string())?
                 .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
         }
     }
     chart
