@@ -315,3 +315,48 @@ fn the_trace_round_trips_mcap_csv_replay() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn sim_replay_exits_0_when_identical_and_1_at_a_divergence() {
+    let sc = short_fig5_2(0.2);
+    let dir = tmp("cli");
+    record(&sc, &dir);
+    let mcap = dir.join("run.mcap");
+    let csv = dir.join("trace.csv");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sim"))
+        .arg("replay")
+        .arg(&mcap)
+        .arg("--export-csv")
+        .arg(&csv)
+        .arg("--scenario")
+        .arg("fig5_2")
+        .output()
+        .unwrap();
+    // the recording is fig5_2 cut to 0.2 s; the built-in fig5_2 drives the same firmware
+    // (same variants, commands and Fr steps within 0.2 s), so every recorded cycle replays
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.contains("identical"), "{text}");
+    // the first recorded write (in the start-up) with its top bit flipped
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let k = lines.iter().position(|l| l.contains(",w,")).unwrap();
+    let mut cols: Vec<String> = lines[k].split(',').map(str::to_owned).collect();
+    let v = u8::from_str_radix(cols[6].trim_start_matches("0x"), 16).unwrap() ^ 0x80;
+    cols[6] = format!("{v:#04x}");
+    lines[k] = cols.join(",");
+    std::fs::write(&csv, lines.join("\n")).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sim"))
+        .arg("replay")
+        .arg("--trace")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("replay diverged") && err.contains("port"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
