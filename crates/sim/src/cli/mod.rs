@@ -11,6 +11,7 @@
 //! | `sim command` | `command.rs` | `crate::live::CommandClient` |
 //! | `sim identify` | `identify.rs` | `crate::studies::identify` |
 //! | `sim faults` | `run.rs` | `crate::studies::faults::run_cli` |
+//! | `sim replay` | `replay.rs` | `crate::replay` |
 //!
 //! Exit codes: 0 success, 1 the run failed (simulation or output error), 2 bad usage or an
 //! invalid scenario (clap uses 2 for usage errors too), 3 `sim command`: the run rejected the
@@ -30,6 +31,7 @@ mod args;
 mod command;
 mod identify;
 mod monitor;
+mod replay;
 mod report;
 mod run;
 mod sweep;
@@ -72,6 +74,10 @@ pub(crate) enum Command {
         /// 127.0.0.1:8765): channels, simulation time, command services, parameters.
         #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = "")]
         foxglove: Option<String>,
+        /// Record the firmware's every port access in `run.mcap` (`/irb6/v<i>/bus`, for
+        /// `sim replay`; firmware scenarios).
+        #[arg(long)]
+        record_bus: bool,
     },
     /// Sweep scenario fields over a grid or a random sample, in parallel; writes `sweep.csv`,
     /// `sweep.json`, `best.txt` and summary plots (see `sim::sweep`).
@@ -138,6 +144,11 @@ pub(crate) enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Re-run the firmware of a `sim run --record-bus` recording against its recorded bus
+    /// reads, without the plant, and check its writes and state records bit for bit. Exit 0
+    /// identical, 1 at the first divergence (cycle, time, port, expected, actual, the state
+    /// fields that differ), 2 bad input.
+    Replay(replay::ReplayArgs),
 }
 
 /// The `sim` program: parses the command line, runs the command, prints an error and returns
@@ -155,6 +166,7 @@ pub fn main() -> ExitCode {
                 live: None,
                 realtime: None,
                 foxglove: None,
+                record_bus: false,
             },
         ),
         Some(Command::List) => {
@@ -173,6 +185,7 @@ pub fn main() -> ExitCode {
             live,
             realtime,
             foxglove,
+            record_bus,
         }) => run::run(
             &scenario,
             run::RunOpts {
@@ -182,6 +195,7 @@ pub fn main() -> ExitCode {
                 live,
                 realtime,
                 foxglove,
+                record_bus,
             },
         ),
         Some(Command::Sweep(a)) => sweep::sweep(a),
@@ -211,6 +225,7 @@ pub fn main() -> ExitCode {
             out,
             seed,
         }) => run::faults(scenario.as_deref(), out, seed),
+        Some(Command::Replay(args)) => replay::replay(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -16,6 +16,8 @@ pub(super) struct RunOpts {
     pub(super) realtime: Option<f64>,
     /// `--foxglove [HOST:PORT]` (empty: the default address)
     pub(super) foxglove: Option<String>,
+    /// `--record-bus`: the firmware's port accesses into `run.mcap`
+    pub(super) record_bus: bool,
 }
 
 /// Runs scenario `name` into its folder with the live observers `o` asks for (a scenario with
@@ -82,12 +84,13 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     if let Some(f) = fox.as_mut() {
         extra.0.push(f);
     }
-    let recorded = crate::outputs::run_to_dir(
+    let recorded = crate::outputs::run_to_dir_bus(
         &sc,
         seed,
         &dir,
         &mut |f| bar.set_position((f * 1000.0) as u64),
         &mut extra,
+        o.record_bus,
     );
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();

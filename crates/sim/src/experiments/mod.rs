@@ -22,6 +22,7 @@
 //! [`Kind`]: crate::scenario::Kind
 
 mod budget;
+pub mod buslog;
 pub mod chapter4_model;
 mod experiment;
 pub mod firmware_1dof;

@@ -42,6 +42,8 @@ pub struct RecordStats {
     pub joint_messages: u64,
     /// Force-arrow `foxglove.SceneUpdate` messages (`/irb6/v<i>/force`).
     pub force_messages: u64,
+    /// Bus trace segments (`/irb6/v<i>/bus`, recorded with `--record-bus`).
+    pub bus_messages: u64,
     /// Times the loop found the queue full and waited for the writer (one per batch of
     /// [`BATCH`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
@@ -84,6 +86,8 @@ pub(super) enum Msg {
         error: Option<String>,
     },
     Command(crate::command::CommandEvent),
+    /// encoded bus trace segments (`super::bus`)
+    Bus(Vec<u8>),
     /// an event of the simulator (fault injection, rejected command) for the log channel
     Event {
         time_s: f64,
@@ -148,6 +152,8 @@ pub(super) struct Writer {
     stats: RecordStats,
     /// reused message buffer
     buf: Vec<u8>,
+    /// the bus channel (`/irb6/v<i>/bus`)
+    bus: super::bus::BusChannel,
 }
 
 /// Log levels of `foxglove.Log`.
@@ -220,6 +226,7 @@ impl Writer {
             wrench_frame: String::new(),
             stats: RecordStats::default(),
             buf: Vec::with_capacity(4096),
+            bus: super::bus::BusChannel::default(),
         })
     }
 
@@ -257,6 +264,7 @@ impl Writer {
         self.prev = None;
         self.last_time_ns = 0;
         self.variant = index;
+        self.bus.begin();
         Ok(())
     }
 
@@ -445,8 +453,9 @@ impl Writer {
         // `queue_full_waits` depends on the machine's timing, not on the run: it is reported
         // (RecordStats, the run's summary line) but never written into the file, which must be
         // byte-identical for the same scenario and seed.
+        self.stats.bus_messages = self.bus.messages;
         let s = &self.stats;
-        let meta: BTreeMap<String, String> = [
+        let mut meta: BTreeMap<String, String> = [
             ("state_messages", s.state_messages),
             ("log_messages", s.log_messages),
             ("command_messages", s.command_messages),
@@ -459,6 +468,9 @@ impl Writer {
         .into_iter()
         .map(|(k, v)| (k.to_owned(), v.to_string()))
         .collect();
+        if s.bus_messages > 0 {
+            meta.insert("bus_messages".to_owned(), s.bus_messages.to_string());
+        }
         self.w
             .write_metadata(&mcap::records::Metadata {
                 name: "irb6_recording".to_owned(),
@@ -509,6 +521,12 @@ pub(super) fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordS
             }
             Ok(Msg::End { error }) => w.end(error.as_deref())?,
             Ok(Msg::Command(ev)) => w.command(&ev)?,
+            Ok(Msg::Bus(bytes)) => {
+                let v = w.variant;
+                w.bus
+                    .write(&mut w.w, v, &bytes)
+                    .map_err(|e| out_err(&w.path, e))?;
+            }
             Ok(Msg::Event {
                 time_s,
                 level,
