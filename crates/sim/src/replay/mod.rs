@@ -23,6 +23,8 @@ mod run;
 mod whatif;
 
 pub use csv::{CSV_HEADER, trace_from_csv, trace_to_csv};
-pub use read::{Recording, Segment, VariantRecording, raw_field, raw_numbers, read_recording};
+pub use read::{
+    Recording, Segment, VariantRecording, raw_field, raw_numbers, read_recording, state_value,
+};
 pub use run::{AccessDiff, Divergence, Verdict, replay};
 pub use whatif::{WhatIf, WhatIfCycle, what_if, write_what_if};

@@ -1,12 +1,17 @@
 //! Reading a recording for the replay: the scenario it ran (`irb6_run` metadata), and per
 //! variant the bus trace segments (`/irb6/v<i>/bus`) and the state messages
-//! (`/irb6/v<i>/state`, kept as their JSON bytes for the bit-for-bit comparison).
+//! (`/irb6/v<i>/state`, kept as their protobuf bytes for the bit-for-bit comparison).
 
 use std::path::Path;
 
+use std::sync::OnceLock;
+
 use hal_isreg::trace::{BusAccess, SegmentHeader, decode_segment};
+use serde_json::Value;
 
 use crate::error::SimError;
+use crate::outputs::record::decode::Descriptors;
+use crate::outputs::record::{STATE_SCHEMA_NAME, state_descriptor};
 
 /// One trace segment: its header and its accesses.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -22,7 +27,7 @@ pub struct Segment {
 pub struct VariantRecording {
     /// The bus trace: start-up, set-up cycles, experiment cycles, in order.
     pub segments: Vec<Segment>,
-    /// The state messages (JSON bytes), one per experiment cycle, in order.
+    /// The state messages (protobuf bytes), one per experiment cycle, in order.
     pub states: Vec<Vec<u8>>,
 }
 
@@ -104,34 +109,44 @@ pub fn read_recording(path: &Path) -> Result<Recording, SimError> {
     Ok(rec)
 }
 
-/// The text of field `key`'s value in a state message as the recorder wrote it (a number,
-/// `null` or an array `[…]`): compared and parsed from the text, the values are exact (a JSON
-/// parser's `f64` may be off by one unit in the last place).
-#[must_use]
-pub fn raw_field<'a>(msg: &'a [u8], key: &str) -> Option<&'a str> {
-    let pat = format!("\"{key}\":");
-    let at = msg.windows(pat.len()).position(|w| w == pat.as_bytes())?;
-    let rest = &msg[at + pat.len()..];
-    let end = if rest.first() == Some(&b'[') {
-        rest.iter().position(|&c| c == b']')? + 1
-    } else {
-        rest.iter()
-            .position(|&c| c == b',' || c == b'}')
-            .unwrap_or(rest.len())
-    };
-    std::str::from_utf8(&rest[..end]).ok()
+/// The state messages' schema, parsed once.
+fn state_types() -> &'static Descriptors {
+    static TYPES: OnceLock<Descriptors> = OnceLock::new();
+    TYPES.get_or_init(|| {
+        Descriptors::new(&state_descriptor()).expect("the recorder's own descriptor set parses")
+    })
 }
 
-/// The numbers of field `key` (a scalar or an array) of a state message, parsed exactly
-/// (`null` = NaN; missing = NaN).
+/// A state message (`irb6.State`, protobuf) decoded by its schema; `None` if it does not decode.
+#[must_use]
+pub fn state_value(msg: &[u8]) -> Option<Value> {
+    state_types().decode(STATE_SCHEMA_NAME, msg).ok()
+}
+
+/// Field `key` of a decoded state message as text (a number, `null` for a non-finite value,
+/// or an array `[…]`). A protobuf `double` carries the exact bits and `serde_json` prints the
+/// shortest text that reads back to them, so equal texts are equal values.
+#[must_use]
+pub fn raw_field(state: &Value, key: &str) -> Option<String> {
+    state.get(key).map(Value::to_string)
+}
+
+/// The numbers of field `key` (a scalar or an array) of a state message (`null` = NaN;
+/// missing, or a message that does not decode = NaN).
 #[must_use]
 pub fn raw_numbers<const N: usize>(msg: &[u8], key: &str) -> [f64; N] {
     let mut out = [f64::NAN; N];
-    if let Some(t) = raw_field(msg, key) {
-        let t = t.trim_start_matches('[').trim_end_matches(']');
-        for (o, x) in out.iter_mut().zip(t.split(',')) {
-            *o = x.trim().parse().unwrap_or(f64::NAN);
+    let Some(v) = state_value(msg) else {
+        return out;
+    };
+    match v.get(key) {
+        Some(Value::Array(a)) => {
+            for (o, x) in out.iter_mut().zip(a) {
+                *o = x.as_f64().unwrap_or(f64::NAN);
+            }
         }
+        Some(x) => out[0] = x.as_f64().unwrap_or(f64::NAN),
+        None => {}
     }
     out
 }

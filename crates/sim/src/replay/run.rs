@@ -7,11 +7,11 @@ use firmware::{Firmware, StateDigest, StateRecord};
 use hal_isreg::IoBus;
 use hal_isreg::trace::{Dir, ReplayBus, SegmentKind};
 
-use super::read::{Recording, Segment, VariantRecording, raw_field, raw_numbers};
+use super::read::{Recording, Segment, VariantRecording, raw_field, raw_numbers, state_value};
 use crate::error::SimError;
 use crate::experiments::firmware_1dof::apply_force_steps;
 use crate::experiments::rig::{self, FirmwareRun, fw_err};
-use crate::outputs::record::write_state_json;
+use crate::outputs::record::write_state_proto;
 use crate::scenario::{Scenario, Variant};
 
 /// The first place a replay left its recording.
@@ -355,19 +355,22 @@ impl Checker<'_> {
     fn state_diff(&mut self, rec: &StateRecord, recorded: &[u8]) -> Result<Vec<String>, SimError> {
         // the plant's contact force is in the message but not the firmware's: taken as recorded
         let contact = raw_numbers::<1>(recorded, "contact_normal_n")[0];
-        write_state_json(&mut self.buf, rec, self.index, self.run_seq, contact);
+        write_state_proto(&mut self.buf, rec, self.index, self.run_seq, contact);
         if self.buf == recorded {
             return Ok(Vec::new());
         }
+        let (want, got) = (state_value(recorded), state_value(&self.buf));
+        let (want, got) = (want.as_ref(), got.as_ref());
         let names = StateRecord::FIELDS.iter().map(|f| f.name);
         let mut diff = Vec::new();
         for name in names.chain(["variant", "run_seq"]) {
-            let (w, g) = (raw_field(recorded, name), raw_field(&self.buf, name));
+            let w = want.and_then(|v| raw_field(v, name));
+            let g = got.and_then(|v| raw_field(v, name));
             if w != g {
                 diff.push(format!(
                     "{name}: {} → {}",
-                    w.unwrap_or("(missing)"),
-                    g.unwrap_or("(missing)")
+                    w.as_deref().unwrap_or("(missing)"),
+                    g.as_deref().unwrap_or("(missing)")
                 ));
             }
         }
