@@ -22,6 +22,8 @@
 //! - [`Butterworth::lowpass`] → [`Iir`] (DF-II transposed), and the printed (5.1)/(5.2) filters
 //!   [`Iir::thesis_5_1`], [`Iir::thesis_5_2`].
 //! - [`PidForceController`]: the Fig. 5.10 PID external force control baseline.
+//! - [`ForceLaw`]: the interface of a law along one axis ((filtered force, `fR`, desired point,
+//!   dt) → `XC`, contact events); implemented by [`AxisController`], [`PidLaw`], [`ImpedanceLaw`].
 //! - [`ImpactCompensation`] (beyond the thesis, off by default): subtract an identified impact
 //!   transient ([`ImpactModel`], [`ImpactCompensator`]) from the force the laws see after contact.
 //! - [`AxisController`] (one axis, snapshot [`AxisState`]) and [`CartesianForceController`]
@@ -76,6 +78,7 @@ pub mod error;
 pub mod iir;
 pub mod impact;
 pub mod impedance;
+pub mod law;
 mod math;
 pub mod pid;
 pub mod reference;
@@ -93,5 +96,6 @@ pub use error::{ConfigError, Fault, FaultFlags, Param};
 pub use iir::{Butterworth, Iir, MAX_ORDER};
 pub use impact::{ImpactCompensation, ImpactCompensator, ImpactConfig, ImpactModel};
 pub use impedance::{Discretisation, ImpedanceFilter, ImpedanceParams};
+pub use law::{ForceLaw, ImpedanceLaw, LawInput, LawStep, PidLaw};
 pub use pid::{PidForceController, PidGains};
 pub use reference::ReferenceModel;

@@ -4,7 +4,7 @@
 //! force positive pressing), approaching at a constant speed; the output stage maps `XC`
 //! through (4.1)–(4.2) to joint 3's motor (LM628 position mode).
 
-use mrac::AxisController;
+use mrac::{AxisController, ForceLaw, LawInput};
 
 use crate::fault::FaultKind;
 use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Ramp, Setpoint};
@@ -35,12 +35,20 @@ impl Force1Dof {
         }
     }
 
-    /// One step of the axis: the pressing force is `−F_z`.
+    /// One step of the axis law ([`mrac::ForceLaw`]): the pressing force is `−F_z`.
     pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput<'static> {
         let (t, dt) = (inp.t_s, inp.dt_s);
         let force = -inp.force_n[2];
         let [xd] = self.ramp.at(t + dt);
-        let s = self.axis.step_tracking(force, xd, dt);
+        let input = LawInput {
+            force_n: force,
+            reference_force_n: self.axis.config().reference_force_n,
+            x_desired_mm: xd,
+            dt_s: dt,
+        };
+        // the law through the `mrac::ForceLaw` interface; the record shows its snapshot
+        let _ = ForceLaw::step(&mut self.axis, &input);
+        let s = self.axis.state();
         let trace = ModeTrace::Axis {
             k: 2,
             state: s,
