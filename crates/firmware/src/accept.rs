@@ -6,7 +6,9 @@ use hal_isreg::lm628::StopKind;
 use mrac::{AxisController, ImpedanceParams, MracConfig};
 
 use crate::clock::CycleClock;
-use crate::command::{Axis, Command, Force1Dof, Force3Axis, PidForce, finite, fraction};
+use crate::command::{
+    Axis, Command, External, ExternalAxes, Force1Dof, Force3Axis, PidForce, finite, fraction,
+};
 use crate::error::CommandError;
 use crate::firmware::Firmware;
 use crate::path::Path;
@@ -74,6 +76,10 @@ impl<K: CycleClock> Firmware<K> {
             Command::PidForce(p) => {
                 self.check_pid(&p)?;
                 (cmd, Mode::PidForce)
+            }
+            Command::External(x) => {
+                self.check_external(&x)?;
+                (cmd, Mode::External)
             }
         };
         self.pending.cmd = Some(accepted);
@@ -169,6 +175,22 @@ impl<K: CycleClock> Firmware<K> {
                 min: -max,
                 max,
             });
+        }
+        Ok(())
+    }
+
+    fn check_external(&self, x: &External) -> Result<(), CommandError> {
+        if !(x.max_step_mm.is_finite() && x.max_step_mm > 0.0) {
+            return Err(CommandError::OutOfRange {
+                field: "max_step_mm",
+                value: x.max_step_mm,
+                min: 0.0,
+                max: f64::INFINITY,
+            });
+        }
+        let q2 = self.pose.q_rad[1];
+        if x.axes == ExternalAxes::OneDofZ && q2.abs() > 1e-3 {
+            return Err(CommandError::OneDofNeedsJoint2AtZero { q2_rad: q2 });
         }
         Ok(())
     }
@@ -278,6 +300,23 @@ impl<K: CycleClock> Firmware<K> {
             self.pending.any = true;
             self.pending.cmd = None;
         }
+    }
+
+    /// The external control point `XC` for the next cycle, mm (base axes; for
+    /// [`ExternalAxes::OneDofZ`] `xc_mm[2]` is the §5.1 axis `X`). Used by the next cycle
+    /// only; a cycle without one holds the last. Not checked here: a non-finite, too large
+    /// (`max_step_mm`) or out-of-range setpoint becomes that cycle's fault
+    /// ([`crate::Command::External`]), so it stops the robot like any other fault.
+    ///
+    /// # Errors
+    /// [`CommandError::WrongMode`] unless [`Mode::External`] runs or is pending.
+    pub fn set_external_setpoint(&mut self, xc_mm: [f64; 3]) -> Result<(), CommandError> {
+        let pending = matches!(self.pending.cmd, Some((Command::External(_), _)));
+        if !(pending || self.program.mode == Mode::External) {
+            return Err(CommandError::WrongMode);
+        }
+        self.pending.external_mm = Some(xc_mm);
+        Ok(())
     }
 
     /// Clears latched faults at the next cycle: `RSTI 0` on every channel (status flags), the

@@ -37,6 +37,10 @@ pub enum Command {
     Force3Axis(Force3Axis),
     /// The PID external force control baseline (Fig. 5.10) along z.
     PidForce(PidForce),
+    /// External setpoints: the control point `XC` of each next cycle comes from outside
+    /// ([`crate::Firmware::set_external_setpoint`]); sensing, kinematics, the output stage
+    /// and the whole supervisor run as in the force modes.
+    External(External),
 }
 
 /// Parameters of the §5.1 1-DOF force control (thesis convention: `X` downwards from the
@@ -114,6 +118,27 @@ pub struct PidForce {
     pub approach_velocity_mm_s: f64,
     /// `|F_z|` above which the approach ramp stops, N.
     pub contact_threshold_n: f64,
+}
+
+/// Which output an external setpoint drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExternalAxes {
+    /// §5.1: `xc_mm[2]` is the 1-DOF axis `X` (thesis convention, downwards from the
+    /// `q3 = 0` height), through (4.1)–(4.2) to joint 3's motor (LM628 position mode); x, y
+    /// are ignored.
+    OneDofZ,
+    /// `XC` in base axes, by velocity control (2.69) with the orientation held.
+    Cartesian,
+}
+
+/// Parameters of the external-setpoint mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct External {
+    /// The output the setpoints drive.
+    pub axes: ExternalAxes,
+    /// Largest accepted change of `XC` per axis from one cycle to the next, mm (> 0): a
+    /// larger step is a [`crate::FaultKind::SpeedLimit`] fault.
+    pub max_step_mm: f64,
 }
 
 /// Per-axis selector for online changes.

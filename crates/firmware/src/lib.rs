@@ -163,7 +163,7 @@ mod startup;
 mod supervisor;
 
 pub use clock::{CycleClock, PitClock};
-pub use command::{Axis, Command, Force1Dof, Force3Axis, PidForce};
+pub use command::{Axis, Command, External, ExternalAxes, Force1Dof, Force3Axis, PidForce};
 pub use config::{
     FirmwareConfig, ForceFilterSpec, MOTORS, PERIOD_SEC5_1_S, PERIOD_SEC5_2_S, PathConfig, PortMap,
     SensorConfig, SensorFrame, ServoConfig, SupervisorLimits,

@@ -26,6 +26,8 @@ pub enum Mode {
     Stopped = 8,
     /// Stopped by the supervisor; a fault is latched.
     Fault = 9,
+    /// External setpoints ([`crate::Command::External`]): `XC` from outside each cycle.
+    External = 10,
 }
 
 impl Mode {
@@ -38,7 +40,10 @@ impl Mode {
     /// `true` for the force-control modes.
     #[must_use]
     pub const fn is_force(self) -> bool {
-        matches!(self, Self::ForceZ1Dof | Self::Force3Axis | Self::PidForce)
+        matches!(
+            self,
+            Self::ForceZ1Dof | Self::Force3Axis | Self::PidForce | Self::External
+        )
     }
 }
 

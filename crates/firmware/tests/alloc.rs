@@ -98,3 +98,38 @@ fn the_cycle_allocates_nothing_in_any_mode() {
         fw.fault_log().last()
     );
 }
+
+#[test]
+fn the_external_setpoint_mode_allocates_nothing() {
+    use firmware::{External, ExternalAxes};
+    let (mut fw, mut plant) = Plant::started_after(FirmwareConfig::thesis_5_2(), 10);
+    let tool_down = [0.0, 0.1, 0.1, std::f64::consts::FRAC_PI_2 - 0.2, 0.0];
+    fw.command(Command::JointPtp {
+        q_rad: tool_down,
+        speed_fraction: 1.0,
+    })
+    .unwrap();
+    let _ = cycles(&mut fw, &mut plant, 600);
+    let (r, a) = counted(|| {
+        fw.command(Command::External(External {
+            axes: ExternalAxes::Cartesian,
+            max_step_mm: 1.0,
+        }))
+    });
+    r.unwrap();
+    assert_eq!(a, 0, "command");
+    let mut xc = fw.record().x_mm;
+    let mut allocs = 0;
+    for _ in 0..100 {
+        xc[2] -= 0.05;
+        let (r, a) = counted(|| fw.set_external_setpoint(xc));
+        r.unwrap();
+        allocs += a + cycles(&mut fw, &mut plant, 1);
+    }
+    assert_eq!(allocs, 0, "external setpoints");
+    assert_eq!(fw.mode(), firmware::Mode::External);
+    // the fault of a NaN setpoint and its reaction
+    fw.set_external_setpoint([f64::NAN; 3]).unwrap();
+    assert_eq!(cycles(&mut fw, &mut plant, 3), 0, "fault");
+    assert_eq!(fw.mode(), firmware::Mode::Fault);
+}

@@ -4,11 +4,12 @@
 //! running force controller (reference force, impedance, MRAC gains).
 
 use crate::clock::CycleClock;
-use crate::command::{Command, Force1Dof, Force3Axis};
+use crate::command::{Command, External, ExternalAxes, Force1Dof, Force3Axis};
 use crate::cycle::values::CycleValues;
 use crate::fault::FaultKind;
 use crate::firmware::Firmware;
 use crate::modes::cartesian_path::CartesianPath;
+use crate::modes::external::ExternalRun;
 use crate::modes::force_1dof::Force1Dof as Force1Run;
 use crate::modes::force_3axis::Force3Axis as Force3Run;
 use crate::modes::pid_force::PidForce as PidRun;
@@ -90,7 +91,10 @@ impl<K: CycleClock> Firmware<K> {
         self.history.restart(self.pose.x_mm, self.pose.rotation);
         let force_mode = matches!(
             cmd,
-            Command::ForceZ1Dof(_) | Command::Force3Axis(_) | Command::PidForce(_)
+            Command::ForceZ1Dof(_)
+                | Command::Force3Axis(_)
+                | Command::PidForce(_)
+                | Command::External(_)
         );
         let r = self.io.load_gains(bus, &self.cfg, force_mode);
         if !self.check(bus, cv, r) {
@@ -118,6 +122,10 @@ impl<K: CycleClock> Firmware<K> {
                 self.program.motion = Motion::Pid(PidRun::new(p, self.pose.x_mm));
                 self.shown.force_ref_n = [0.0, 0.0, p.reference_z_n];
                 self.program.mode = Mode::PidForce;
+            }
+            Command::External(x) => {
+                let r = self.start_external(bus, x);
+                self.check(bus, cv, r);
             }
         }
     }
@@ -173,6 +181,23 @@ impl<K: CycleClock> Firmware<K> {
         self.program.motion = Motion::Force1(Force1Run::new(axis, x0, f.approach_speed_mm_s));
         self.history.xc_prev_mm = [0.0, 0.0, x0];
         self.program.mode = Mode::ForceZ1Dof;
+        Ok(())
+    }
+
+    /// External setpoints, holding the current `XC` (the tool point, or the §5.1 `X` with
+    /// joint 3's cruise speed loaded) until the first one.
+    fn start_external<B: IoBus + ?Sized>(&mut self, bus: &mut B, x: External) -> Result<(), Fault> {
+        let mut xc0 = self.pose.x_mm;
+        if x.axes == ExternalAxes::OneDofZ {
+            let Ok(x0) = self.one_dof.q_rad_to_x_mm(self.pose.q_rad[2]) else {
+                return Err(Fault::new(FaultKind::Kinematics, 0.0));
+            };
+            self.start_joint3(bus)?;
+            xc0 = [0.0, 0.0, x0];
+            self.history.xc_prev_mm = xc0;
+        }
+        self.program.motion = Motion::External(ExternalRun::new(x.axes, x.max_step_mm, xc0));
+        self.program.mode = Mode::External;
         Ok(())
     }
 

@@ -24,6 +24,8 @@ pub(crate) struct Pending {
     pub(crate) stop: Option<StopKind>,
     /// Clear latched faults.
     pub(crate) clear_faults: bool,
+    /// The external setpoint for the next cycle, mm (taken by the mode step).
+    pub(crate) external_mm: Option<[f64; 3]>,
     /// Something other than `cmd` is set (saves looking at every slot each cycle).
     pub(crate) any: bool,
 }

@@ -49,6 +49,8 @@ impl<K: CycleClock> Firmware<K> {
         // 0. the 8253; what was given since the last cycle
         let (mut cv, t0) = self.begin_cycle(bus);
         self.apply_pending(bus, &mut cv);
+        // an external setpoint is for this cycle only (not kept over a skipped mode step)
+        let external_mm = self.pending.external_mm.take();
         // 1–3. the force sample (each stage's fault goes to the supervisor at once)
         let force_mode = self.program.mode.is_force();
         let (sample, sensed) = self.sensor.sense(
@@ -61,7 +63,7 @@ impl<K: CycleClock> Firmware<K> {
         cv.force = sample;
         // 4–5. the mode and its output, unless a reaction is in effect
         if self.check(bus, &mut cv, sensed) && self.supervisor.reaction.is_none() {
-            self.run_mode(bus, &mut cv, sample.filtered_n);
+            self.run_mode(bus, &mut cv, sample.filtered_n, external_mm);
         }
         // 6. read back and supervise; 7. the compute time
         self.read_back(bus, &mut cv);
@@ -100,13 +102,14 @@ impl<K: CycleClock> Firmware<K> {
         (cv, t0)
     }
 
-    /// Stages 4–5: the mode's step on the filtered force `force_n`, then the output of its
-    /// setpoint.
+    /// Stages 4–5: the mode's step on the filtered force `force_n` (and the external setpoint
+    /// `external_mm` given for this cycle), then the output of its setpoint.
     fn run_mode<B: IoBus + ?Sized>(
         &mut self,
         bus: &mut B,
         cv: &mut CycleValues,
         force_n: [f64; 3],
+        external_mm: Option<[f64; 3]>,
     ) {
         let inputs = ModeInputs {
             t_s: self.program.motion_t_s,
@@ -114,6 +117,7 @@ impl<K: CycleClock> Firmware<K> {
             force_n,
             measured: &self.pose,
             cfg: &self.cfg,
+            external_mm,
         };
         let step = self.program.motion.step(&inputs);
         self.shown.mode(&step.trace);

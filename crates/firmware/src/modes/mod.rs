@@ -10,8 +10,10 @@
 //! | §5.1 1-DOF force control along z | [`force_1dof`] | the axis of Fig. 3.4 ((3.1), (3.8), (3.10), (3.38)) on `X` of (4.1) |
 //! | §5.2 3-axis force control | [`force_3axis`] | `mrac::CartesianForceController` ((3.1), (3.8), (3.38) per axis, lateral impedance along a path) |
 //! | PID force control (Fig. 5.10) | [`pid_force`] | `mrac::PidForceController` |
+//! | external setpoints (`XC` from outside) | [`external`] | — (the output stage's (2.69) or (4.1)–(4.2)) |
 
 pub(crate) mod cartesian_path;
+pub(crate) mod external;
 pub(crate) mod force_1dof;
 pub(crate) mod force_3axis;
 pub(crate) mod pid_force;
@@ -56,6 +58,8 @@ pub(crate) enum Motion {
     Force3(force_3axis::Force3Axis),
     /// The PID baseline.
     Pid(pid_force::PidForce),
+    /// External setpoints.
+    External(external::ExternalRun),
 }
 
 /// What a mode step sees.
@@ -71,6 +75,9 @@ pub(crate) struct ModeInputs<'a> {
     pub(crate) measured: &'a Measured,
     /// The configuration.
     pub(crate) cfg: &'a FirmwareConfig,
+    /// The external setpoint given for this cycle, if any, mm
+    /// ([`crate::Firmware::set_external_setpoint`]).
+    pub(crate) external_mm: Option<[f64; 3]>,
 }
 
 /// What a mode asks the output stage for.
@@ -124,6 +131,13 @@ pub(crate) enum ModeTrace<'a> {
         /// `e = fR − F`, N.
         e_n: [f64; 3],
     },
+    /// An accepted external setpoint: desired = `XC`, mm (only index 2 for the §5.1 axis).
+    External {
+        /// `XC`, mm.
+        xc_mm: [f64; 3],
+        /// Whether only the §5.1 axis (index 2) is driven.
+        one_dof: bool,
+    },
 }
 
 /// The result of a mode step.
@@ -158,6 +172,7 @@ impl Motion {
             Self::Force1(m) => m.step(inp),
             Self::Force3(m) => m.step(inp),
             Self::Pid(m) => m.step(inp),
+            Self::External(m) => m.step(inp),
         }
     }
 }

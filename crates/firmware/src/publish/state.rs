@@ -85,6 +85,11 @@ impl Shown {
                 self.force_ref_n = *force_ref_n;
                 self.e_n = *e_n;
             }
+            ModeTrace::External { xc_mm, one_dof } => {
+                let from = if *one_dof { 2 } else { 0 };
+                self.x_desired_mm[from..].copy_from_slice(&xc_mm[from..]);
+                self.xc_mm[from..].copy_from_slice(&xc_mm[from..]);
+            }
         }
     }
 

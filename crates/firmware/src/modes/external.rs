@@ -1,0 +1,80 @@
+//! External setpoints: the control point `XC` of each next cycle is given from outside the
+//! firmware ([`crate::Firmware::set_external_setpoint`]) — a law in the simulator, in Python,
+//! a learning agent. The firmware keeps everything else: sensing (JR3, tare, Butterworth), the
+//! output stage (LU velocity resolution (2.69) or the §5.1 joint-3 position (4.1)–(4.2), LM628
+//! programming, workspace, speed and joint limits) and the whole supervisor.
+//!
+//! The mode checks what only it can check, before the output stage sees the setpoint: a
+//! non-finite coordinate is a [`FaultKind::Controller`] fault (value: the axis 0…2), a change
+//! of more than `max_step_mm` from the last accepted `XC` on any axis a
+//! [`FaultKind::SpeedLimit`] fault (value: that step over the period, mm/s). A cycle without a
+//! new setpoint holds the last one. A setpoint outside the workspace box (Cartesian) or the
+//! joint ranges (§5.1) is then the output stage's [`FaultKind::Workspace`] /
+//! [`FaultKind::JointLimit`] fault, before anything is sent.
+
+use crate::command::ExternalAxes;
+use crate::fault::FaultKind;
+use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Setpoint};
+use crate::supervisor::state::Fault;
+
+/// A running external-setpoint task.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ExternalRun {
+    /// The output driven.
+    axes: ExternalAxes,
+    /// Largest accepted change per axis and cycle, mm.
+    max_step_mm: f64,
+    /// The last accepted `XC`, mm (for [`ExternalAxes::OneDofZ`] index 2 is the axis `X`).
+    xc_mm: [f64; 3],
+}
+
+impl ExternalRun {
+    /// A task holding `xc0_mm` until the first setpoint.
+    pub(crate) const fn new(axes: ExternalAxes, max_step_mm: f64, xc0_mm: [f64; 3]) -> Self {
+        Self {
+            axes,
+            max_step_mm,
+            xc_mm: xc0_mm,
+        }
+    }
+
+    /// One step: the new setpoint (if one was given) checked against the last one.
+    pub(crate) fn step(&mut self, inp: &ModeInputs<'_>) -> ModeOutput<'static> {
+        let axes = match self.axes {
+            ExternalAxes::OneDofZ => 2..3,
+            ExternalAxes::Cartesian => 0..3,
+        };
+        let xc = inp.external_mm.unwrap_or(self.xc_mm);
+        for k in axes.clone() {
+            if !xc[k].is_finite() {
+                return fault(FaultKind::Controller, k as f64);
+            }
+        }
+        for k in axes {
+            let step = (xc[k] - self.xc_mm[k]).abs();
+            if step > self.max_step_mm {
+                return fault(FaultKind::SpeedLimit, step / inp.dt_s);
+            }
+        }
+        self.xc_mm = xc;
+        let one_dof = self.axes == ExternalAxes::OneDofZ;
+        ModeOutput {
+            trace: ModeTrace::External { xc_mm: xc, one_dof },
+            flags: 0,
+            result: Ok(if one_dof {
+                Setpoint::OneDof(xc[2])
+            } else {
+                Setpoint::Cartesian(xc)
+            }),
+        }
+    }
+}
+
+/// The output of a rejected setpoint (nothing shown, nothing sent).
+const fn fault(kind: FaultKind, value: f64) -> ModeOutput<'static> {
+    ModeOutput {
+        trace: ModeTrace::None,
+        flags: 0,
+        result: Err(Fault::new(kind, value)),
+    }
+}
