@@ -199,3 +199,74 @@ fn one_dof_setpoints_drive_joint_3() {
     assert_eq!(rec.mode, Mode::Fault.code());
     assert_eq!(fw.fault_log().last().unwrap().kind, FaultKind::Controller);
 }
+
+/// The §5.1 run of `Force1Dof::thesis_5_1` against a 50 N/mm table 5 mm below the tool: the
+/// plant force of every cycle, with the built-in mode (`law = None`) or in the external mode
+/// with `law` returning `XC`.
+fn force_trace_5_1(
+    law: Option<&mut dyn FnMut(&firmware::ExternalInputs) -> [f64; 3]>,
+    n: usize,
+) -> Vec<f64> {
+    let (mut fw, mut plant) = Plant::started(FirmwareConfig::thesis_5_1());
+    plant.surface_z_mm = Some(plant.tool_mm()[2] - 5.0);
+    plant.k_e_n_per_mm = 50.0;
+    let period_ns = (fw.config().cycle_period_s * 1e9).round() as u64;
+    let mut out = Vec::with_capacity(n);
+    match law {
+        None => {
+            fw.command(Command::ForceZ1Dof(firmware::Force1Dof::thesis_5_1()))
+                .unwrap();
+            for _ in 0..n {
+                let rec = plant.step(&mut fw);
+                assert_eq!(rec.mode, Mode::ForceZ1Dof.code());
+                out.push(plant.force_z_n());
+            }
+        }
+        Some(law) => {
+            fw.command(Command::External(External {
+                axes: ExternalAxes::OneDofZ,
+                max_step_mm: 1e3,
+            }))
+            .unwrap();
+            for _ in 0..n {
+                plant.step_with(|bus| *fw.cycle_with_law(bus, law), period_ns);
+                assert_eq!(fw.record().mode, Mode::External.code());
+                out.push(plant.force_z_n());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn an_external_law_equal_to_the_built_in_one_gives_the_same_loop() {
+    use mrac::{AxisController, ForceLaw, LawInput};
+    let n = (4.0 / 4.9e-3) as usize;
+    let built_in = force_trace_5_1(None, n);
+    // the built-in §5.1 law, outside the firmware: the mode's own axis on the mode's ramp
+    let cmd = firmware::Force1Dof::thesis_5_1();
+    let mut cfg = cmd.axis;
+    cfg.force_filter = mrac::Iir::identity();
+    let mut axis: Option<(AxisController, f64)> = None;
+    let mut law = |inp: &firmware::ExternalInputs| {
+        let (ax, x0) = axis.get_or_insert_with(|| {
+            let x0 = inp.xc_mm[2];
+            (AxisController::new(cfg, x0).unwrap(), x0)
+        });
+        let s = ForceLaw::step(
+            ax,
+            &LawInput {
+                force_n: -inp.force_filtered_n[2],
+                reference_force_n: ax.config().reference_force_n,
+                x_desired_mm: *x0 + cmd.approach_speed_mm_s * (inp.t_s + inp.dt_s),
+                dt_s: inp.dt_s,
+            },
+        );
+        [0.0, 0.0, s.xc_mm]
+    };
+    let external = force_trace_5_1(Some(&mut law), n);
+    assert!(*built_in.last().unwrap() < -5.0, "in contact");
+    for (k, (a, b)) in built_in.iter().zip(&external).enumerate() {
+        assert_eq!(a.to_bits(), b.to_bits(), "cycle {k}: {a} vs {b}");
+    }
+}

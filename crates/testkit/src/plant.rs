@@ -157,6 +157,19 @@ impl Plant {
         self.bus.advance_to_ns(self.t_ns);
     }
 
+    /// One cycle run by `cycle` on the bus (e.g. `Firmware::cycle_with_law`), then the plant
+    /// for `period_ns`; returns the cycle's record.
+    pub fn step_with(
+        &mut self,
+        cycle: impl FnOnce(&mut XtBus) -> StateRecord,
+        period_ns: u64,
+    ) -> StateRecord {
+        self.write_force();
+        let rec = cycle(&mut self.bus);
+        self.advance(period_ns);
+        rec
+    }
+
     /// One firmware cycle, then the plant for one period; returns the cycle's record.
     pub fn step(&mut self, fw: &mut Firmware) -> StateRecord {
         self.write_force();

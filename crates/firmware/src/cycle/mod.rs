@@ -17,6 +17,7 @@ use crate::clock::CycleClock;
 use crate::config::MOTORS;
 use crate::fault::FaultKind;
 use crate::firmware::Firmware;
+use crate::modes::external::ExternalInputs;
 use crate::modes::{ModeInputs, Motion, Setpoint};
 use crate::record::{Mode, StateRecord, flags};
 use crate::sense::ForceSample;
@@ -43,6 +44,27 @@ impl<K: CycleClock> Firmware<K> {
     /// Any fault applies its reaction within this cycle (see [`crate::FaultKind`]). Before a
     /// successful [`Self::startup`] it does nothing and returns the empty record.
     pub fn cycle<B: IoBus + ?Sized>(&mut self, bus: &mut B) -> &StateRecord {
+        self.cycle_inner(bus, None)
+    }
+
+    /// [`Self::cycle`] with an external law: in [`Mode::External`] the mode calls `law` with
+    /// this cycle's inputs (after sensing, before the output) and takes its return value as
+    /// this cycle's `XC`, checked as a setpoint given with [`Self::set_external_setpoint`].
+    /// The loop is then exactly a built-in force mode's loop with another law. In any other
+    /// mode `law` is not called. Allocates nothing.
+    pub fn cycle_with_law<B: IoBus + ?Sized>(
+        &mut self,
+        bus: &mut B,
+        law: &mut dyn FnMut(&ExternalInputs) -> [f64; 3],
+    ) -> &StateRecord {
+        self.cycle_inner(bus, Some(law))
+    }
+
+    fn cycle_inner<B: IoBus + ?Sized>(
+        &mut self,
+        bus: &mut B,
+        law: Option<&mut dyn FnMut(&ExternalInputs) -> [f64; 3]>,
+    ) -> &StateRecord {
         if !self.program.started {
             return &self.rec;
         }
@@ -63,7 +85,7 @@ impl<K: CycleClock> Firmware<K> {
         cv.force = sample;
         // 4–5. the mode and its output, unless a reaction is in effect
         if self.check(bus, &mut cv, sensed) && self.supervisor.reaction.is_none() {
-            self.run_mode(bus, &mut cv, sample.filtered_n, external_mm);
+            self.run_mode(bus, &mut cv, sample.filtered_n, external_mm, law);
         }
         // 6. read back and supervise; 7. the compute time
         self.read_back(bus, &mut cv);
@@ -110,8 +132,9 @@ impl<K: CycleClock> Firmware<K> {
         cv: &mut CycleValues,
         force_n: [f64; 3],
         external_mm: Option<[f64; 3]>,
+        law: Option<&mut dyn FnMut(&ExternalInputs) -> [f64; 3]>,
     ) {
-        let inputs = ModeInputs {
+        let mut inputs = ModeInputs {
             t_s: self.program.motion_t_s,
             dt_s: self.cfg.cycle_period_s,
             force_n,
@@ -119,6 +142,9 @@ impl<K: CycleClock> Firmware<K> {
             cfg: &self.cfg,
             external_mm,
         };
+        if let (Some(law), Motion::External(m)) = (law, &self.program.motion) {
+            inputs.external_mm = Some(law(&m.inputs(&inputs)));
+        }
         let step = self.program.motion.step(&inputs);
         self.shown.mode(&step.trace);
         cv.flags |= step.flags;

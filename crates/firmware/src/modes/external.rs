@@ -17,6 +17,25 @@ use crate::fault::FaultKind;
 use crate::modes::{ModeInputs, ModeOutput, ModeTrace, Setpoint};
 use crate::supervisor::state::Fault;
 
+/// What an external law sees in the cycle it is called in
+/// ([`crate::Firmware::cycle_with_law`]): the same inputs a built-in force mode steps on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExternalInputs {
+    /// Time since the command started, at the start of this cycle, s.
+    pub t_s: f64,
+    /// The cycle period, s.
+    pub dt_s: f64,
+    /// The Butterworth-filtered force `F` of this cycle, base axes, N.
+    pub force_filtered_n: [f64; 3],
+    /// The tool point read back in the previous cycle, mm, base axes.
+    pub x_mm: [f64; 3],
+    /// The joint angles read back in the previous cycle, rad.
+    pub q_rad: [f64; 5],
+    /// The last accepted `XC`, mm (for [`ExternalAxes::OneDofZ`] index 2 is the axis `X`;
+    /// before the first setpoint the start point).
+    pub xc_mm: [f64; 3],
+}
+
 /// A running external-setpoint task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ExternalRun {
@@ -35,6 +54,18 @@ impl ExternalRun {
             axes,
             max_step_mm,
             xc_mm: xc0_mm,
+        }
+    }
+
+    /// The law's inputs of this cycle.
+    pub(crate) const fn inputs(&self, inp: &ModeInputs<'_>) -> ExternalInputs {
+        ExternalInputs {
+            t_s: inp.t_s,
+            dt_s: inp.dt_s,
+            force_filtered_n: inp.force_n,
+            x_mm: inp.measured.x_mm,
+            q_rad: inp.measured.q_rad,
+            xc_mm: self.xc_mm,
         }
     }
 
