@@ -172,7 +172,7 @@ pub use error::{CommandError, ConfigError, StartupError};
 pub use fault::{FAULT_KINDS, FAULT_LOG_CAPACITY, FaultEntry, FaultKind, FaultLog, Reaction};
 pub use firmware::Firmware;
 pub use hal_isreg::lm628::StopKind;
-pub use modes::external::ExternalInputs;
+pub use modes::external::{ExternalInputs, ExternalLaw};
 pub use modes::force_3axis::CONTACT_LOSS_ARM_S;
 pub use path::Path;
 pub use record::{

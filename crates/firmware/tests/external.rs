@@ -203,10 +203,7 @@ fn one_dof_setpoints_drive_joint_3() {
 /// The §5.1 run of `Force1Dof::thesis_5_1` against a 50 N/mm table 5 mm below the tool: the
 /// plant force of every cycle, with the built-in mode (`law = None`) or in the external mode
 /// with `law` returning `XC`.
-fn force_trace_5_1(
-    law: Option<&mut dyn FnMut(&firmware::ExternalInputs) -> [f64; 3]>,
-    n: usize,
-) -> Vec<f64> {
+fn force_trace_5_1(law: Option<&mut firmware::ExternalLaw<'_>>, n: usize) -> Vec<f64> {
     let (mut fw, mut plant) = Plant::started(FirmwareConfig::thesis_5_1());
     plant.surface_z_mm = Some(plant.tool_mm()[2] - 5.0);
     plant.k_e_n_per_mm = 50.0;

@@ -17,7 +17,7 @@ use crate::clock::CycleClock;
 use crate::config::MOTORS;
 use crate::fault::FaultKind;
 use crate::firmware::Firmware;
-use crate::modes::external::ExternalInputs;
+use crate::modes::external::ExternalLaw;
 use crate::modes::{ModeInputs, Motion, Setpoint};
 use crate::record::{Mode, StateRecord, flags};
 use crate::sense::ForceSample;
@@ -55,7 +55,7 @@ impl<K: CycleClock> Firmware<K> {
     pub fn cycle_with_law<B: IoBus + ?Sized>(
         &mut self,
         bus: &mut B,
-        law: &mut dyn FnMut(&ExternalInputs) -> [f64; 3],
+        law: &mut ExternalLaw<'_>,
     ) -> &StateRecord {
         self.cycle_inner(bus, Some(law))
     }
@@ -63,7 +63,7 @@ impl<K: CycleClock> Firmware<K> {
     fn cycle_inner<B: IoBus + ?Sized>(
         &mut self,
         bus: &mut B,
-        law: Option<&mut dyn FnMut(&ExternalInputs) -> [f64; 3]>,
+        law: Option<&mut ExternalLaw<'_>>,
     ) -> &StateRecord {
         if !self.program.started {
             return &self.rec;
@@ -132,7 +132,7 @@ impl<K: CycleClock> Firmware<K> {
         cv: &mut CycleValues,
         force_n: [f64; 3],
         external_mm: Option<[f64; 3]>,
-        law: Option<&mut dyn FnMut(&ExternalInputs) -> [f64; 3]>,
+        law: Option<&mut ExternalLaw<'_>>,
     ) {
         let mut inputs = ModeInputs {
             t_s: self.program.motion_t_s,

@@ -36,6 +36,10 @@ pub struct ExternalInputs {
     pub xc_mm: [f64; 3],
 }
 
+/// An external law called inside the cycle ([`crate::Firmware::cycle_with_law`]): this
+/// cycle's inputs → this cycle's `XC`, mm.
+pub type ExternalLaw<'a> = dyn FnMut(&ExternalInputs) -> [f64; 3] + 'a;
+
 /// A running external-setpoint task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ExternalRun {
