@@ -17,6 +17,9 @@ use twin::robot::RobotFile;
 
 use super::chapter4_model::axis_config;
 use super::experiment::{Experiment, Traces};
+use super::external_law::{
+    DEFAULT_MAX_STEP_MM, LawObservation, SimLaw, external_command, reference_force_at,
+};
 use super::observe::{CycleObserver, between_cycles};
 use super::rig::{self, RigSpec, fw_err};
 use super::trace::Row;
@@ -93,8 +96,31 @@ pub fn run_variant_observed(
     progress: &mut dyn FnMut(f64),
     obs: &mut dyn CycleObserver,
 ) -> Result<Vec<Row>, SimError> {
+    run_variant_with(sc, v, robot, seed, progress, obs, None)
+}
+
+/// [`run_variant_observed`], with `law` (if given) in place of the firmware's own §5.1 law:
+/// the firmware runs `Command::External` on the 1-DOF axis and calls `law` inside each cycle
+/// (`firmware::Firmware::cycle_with_law`); everything else — the loop, the `Fr` steps, the
+/// rows — is the same.
+///
+/// # Errors
+/// As [`run_variant`].
+pub fn run_variant_with(
+    sc: &Scenario,
+    v: &Variant,
+    robot: &RobotFile,
+    seed: u64,
+    progress: &mut dyn FnMut(f64),
+    obs: &mut dyn CycleObserver,
+    mut law: Option<&mut SimLaw<'_>>,
+) -> Result<Vec<Row>, SimError> {
     let (mut rig, _) = rig::start(sc, robot, seed, &RIG, |_| {})?;
-    rig.fw.command(command(sc, v)?).map_err(fw_err)?;
+    let cmd = match law {
+        Some(_) => external_command(DEFAULT_MAX_STEP_MM),
+        None => command(sc, v)?,
+    };
+    rig.fw.command(cmd).map_err(fw_err)?;
     // --- run: one firmware cycle per period, the plant in between
     let n_cycles = (sc.duration_s / sc.controller_dt_s).round() as usize;
     let mut rows = Vec::with_capacity(n_cycles);
@@ -110,7 +136,19 @@ pub fn run_variant_observed(
                 .map_err(fw_err)?;
             next_step += 1;
         }
-        let rec = rig.cycle(n)?;
+        let rec = match law.as_deref_mut() {
+            Some(law) => {
+                let reference_force_n = reference_force_at(sc, t);
+                let mut inner = |inputs: &firmware::ExternalInputs| {
+                    law(&LawObservation {
+                        inputs: *inputs,
+                        reference_force_n,
+                    })
+                };
+                rig.cycle_with_law(n, &mut inner)?
+            }
+            None => rig.cycle(n)?,
+        };
         obs.cycle(&rec, rig.twin.state().contact.normal_n);
         between_cycles(obs, &mut rig.fw, &rec);
         if rec.mode == Mode::Fault.code() {
@@ -133,7 +171,7 @@ pub fn run_variant_observed(
 
 /// The trace row of one cycle (z axis, thesis X downwards from the home height); `prev` holds
 /// the last (F, em, Fr) for the derivatives.
-fn row(
+pub(crate) fn row(
     t: f64,
     rec: &StateRecord,
     st: &PlantState,

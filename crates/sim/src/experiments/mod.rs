@@ -23,6 +23,7 @@
 
 pub mod chapter4_model;
 mod experiment;
+pub mod external_law;
 pub mod firmware_1dof;
 pub mod firmware_3axis;
 mod kinds;
@@ -30,6 +31,7 @@ pub mod metrics;
 mod observe;
 pub mod rig;
 mod run;
+pub mod stepping;
 pub mod trace;
 
 pub use experiment::{Experiment, Traces};

@@ -239,6 +239,20 @@ impl Rig {
         Ok(self.firmware_cycle())
     }
 
+    /// One experiment cycle `n` with an external law called inside the firmware's cycle
+    /// (`firmware::Firmware::cycle_with_law`; in the external mode only).
+    ///
+    /// # Errors
+    /// Plant errors (the arm leaving its ranges).
+    pub fn cycle_with_law(
+        &mut self,
+        n: usize,
+        law: &mut firmware::ExternalLaw<'_>,
+    ) -> Result<StateRecord, SimError> {
+        self.advance_to_cycle(n)?;
+        Ok(*self.fw.cycle_with_law(self.twin.bus_mut(), law))
+    }
+
     /// A firmware-fault error at experiment time `t_s` (the fault log's last entry), as the
     /// runners report it.
     #[must_use]
