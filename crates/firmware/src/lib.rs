@@ -163,7 +163,7 @@ mod startup;
 mod supervisor;
 
 pub use clock::{CycleClock, PitClock};
-pub use command::{Axis, Command, Force1Dof, Force3Axis, PidForce};
+pub use command::{Axis, Command, External, ExternalAxes, Force1Dof, Force3Axis, PidForce};
 pub use config::{
     FirmwareConfig, ForceFilterSpec, MOTORS, PERIOD_SEC5_1_S, PERIOD_SEC5_2_S, PathConfig, PortMap,
     SensorConfig, SensorFrame, ServoConfig, SupervisorLimits,
@@ -172,6 +172,7 @@ pub use error::{CommandError, ConfigError, StartupError};
 pub use fault::{FAULT_KINDS, FAULT_LOG_CAPACITY, FaultEntry, FaultKind, FaultLog, Reaction};
 pub use firmware::Firmware;
 pub use hal_isreg::lm628::StopKind;
+pub use modes::external::{ExternalInputs, ExternalLaw};
 pub use modes::force_3axis::CONTACT_LOSS_ARM_S;
 pub use path::Path;
 pub use record::{

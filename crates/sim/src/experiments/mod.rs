@@ -25,6 +25,7 @@ mod budget;
 pub mod buslog;
 pub mod chapter4_model;
 mod experiment;
+pub mod external_law;
 pub mod firmware_1dof;
 pub mod firmware_3axis;
 mod kinds;
@@ -32,6 +33,7 @@ pub mod metrics;
 mod observe;
 pub mod rig;
 mod run;
+pub mod stepping;
 pub mod trace;
 
 pub use budget::{MAX_RUN_BYTES, RunBudget};

@@ -311,6 +311,26 @@ impl Rig {
         Ok(self.firmware_cycle())
     }
 
+    /// One experiment cycle `n` with an external law called inside the firmware's cycle
+    /// (`firmware::Firmware::cycle_with_law`; in the external mode only).
+    ///
+    /// # Errors
+    /// Plant errors (the arm leaving its ranges).
+    pub fn cycle_with_law(
+        &mut self,
+        n: usize,
+        law: &mut firmware::ExternalLaw<'_>,
+    ) -> Result<StateRecord, SimError> {
+        self.advance_to_cycle(n)?;
+        let (fw, bus, index) = (&mut self.fw, self.twin.bus_mut(), self.cycle_index);
+        Ok(match &mut self.bus_log {
+            Some(log) => *log.segment(SegmentKind::Cycle, index, bus, |b| {
+                fw.cycle_with_law(b, law)
+            }),
+            None => *fw.cycle_with_law(bus, law),
+        })
+    }
+
     /// A firmware-fault error at experiment time `t_s` (the fault log's last entry), as the
     /// runners report it.
     #[must_use]
