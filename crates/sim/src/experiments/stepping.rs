@@ -56,15 +56,29 @@ pub fn run_with_law(
     law: &mut dyn FnMut(usize, &LawObservation) -> [f64; 3],
 ) -> Result<RunResult, SimError> {
     check_kind(sc)?;
+    super::budget::RunBudget::of(sc).check()?;
     let robot = RobotFile::irb6()?;
     let experiment = super::kinds::of(sc.kind);
     let mut out = Vec::new();
     for (i, v) in sc.variants.iter().enumerate() {
         let s = seed.wrapping_add(i as u64);
-        obs.begin_variant(i, v);
+        let mut dobs = super::observe::Digesting {
+            inner: &mut *obs,
+            digest: firmware::StateDigest::new(),
+        };
+        dobs.begin_variant(i, v);
         let mut per_variant = |o: &LawObservation| law(i, o);
-        let res = run_variant_with(sc, v, &robot, s, &mut |_| {}, obs, Some(&mut per_variant));
-        obs.end_variant(i, res.as_ref().map(Vec::len));
+        let res = run_variant_with(
+            sc,
+            v,
+            &robot,
+            s,
+            &mut |_| {},
+            &mut dobs,
+            Some(&mut per_variant),
+        );
+        dobs.end_variant(i, res.as_ref().map(Vec::len));
+        let state_digest = dobs.digest;
         let rows = res?;
         let traces = super::Traces {
             rows,
@@ -76,6 +90,7 @@ pub fn run_with_law(
             rows: traces.rows,
             axes: traces.axes,
             metrics,
+            state_digest,
         });
     }
     Ok(RunResult {
