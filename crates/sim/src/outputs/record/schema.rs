@@ -13,7 +13,7 @@ pub const STATE_SCHEMA_NAME: &str = "irb6.State";
 
 /// The name of a `firmware::Mode` code (`unknown` for another code).
 pub(super) fn mode_name(code: u32) -> &'static str {
-    const MODES: [(Mode, &str); 10] = [
+    const MODES: [(Mode, &str); 11] = [
         (Mode::Off, "Off"),
         (Mode::Idle, "Idle"),
         (Mode::JointPtp, "JointPtp"),
@@ -24,6 +24,7 @@ pub(super) fn mode_name(code: u32) -> &'static str {
         (Mode::PidForce, "PidForce"),
         (Mode::Stopped, "Stopped"),
         (Mode::Fault, "Fault"),
+        (Mode::External, "External"),
     ];
     MODES
         .iter()
@@ -332,6 +333,7 @@ mod tests {
         let z = f64::from_le_bytes(buf[at + 18..at + 26].try_into().unwrap());
         assert!(z.is_nan());
         assert_eq!(mode_name(Mode::Fault.code()), "Fault");
+        assert_eq!(mode_name(Mode::External.code()), "External");
         assert_eq!(mode_name(99), "unknown");
     }
 }
