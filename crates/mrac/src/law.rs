@@ -12,7 +12,7 @@
 //! ```
 //! use mrac::{ForceLaw, LawInput, PidGains, PidLaw};
 //! // a PID law pressing 10 N into a 50 N/mm spring at 30 mm, approached from 29 mm
-//! let gains = PidGains::new(0.02, 0.5, 0.0, 5.0, 0.0).unwrap();
+//! let gains = PidGains::new(0.005, 0.5, 0.0, 5.0, 0.0).unwrap(); // loop gain kp·kE = 0.25
 //! let mut law = PidLaw::new(gains, 1.0, 29.0);
 //! let (dt, mut x, mut xd) = (0.005, 29.0, 29.0);
 //! for _ in 0..4000 {
