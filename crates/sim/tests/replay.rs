@@ -246,6 +246,17 @@ fn a_what_if_with_changed_gains_first_differs_at_the_first_force_control_cycle()
     let files =
         sim::replay::write_what_if(&w, "controller.impedance=[1,5,3]", &dir.join("wi")).unwrap();
     assert_eq!(files.len(), 3);
+    // what_if.png: three stacked panels, the x, y and z setpoints (IHDR width, height)
+    let png = std::fs::read(dir.join("wi/what_if.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let be = |i: usize| u32::from_be_bytes(png[i..i + 4].try_into().unwrap());
+    assert_eq!(
+        (be(16), be(20)),
+        (
+            sim::replay::PLOT_WIDTH_PX,
+            3 * sim::replay::PLOT_PANEL_HEIGHT_PX
+        )
+    );
     let csv = std::fs::read_to_string(dir.join("wi/what_if.csv")).unwrap();
     assert!(csv.starts_with("# OPEN-LOOP"));
     assert_eq!(csv.lines().count(), 2 + w.cycles.len());

@@ -27,4 +27,6 @@ pub use read::{
     Recording, Segment, VariantRecording, raw_field, raw_numbers, read_recording, state_value,
 };
 pub use run::{AccessDiff, Divergence, Verdict, replay};
-pub use whatif::{WhatIf, WhatIfCycle, what_if, write_what_if};
+pub use whatif::{
+    PLOT_PANEL_HEIGHT_PX, PLOT_WIDTH_PX, WhatIf, WhatIfCycle, what_if, write_what_if,
+};

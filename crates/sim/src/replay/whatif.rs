@@ -152,7 +152,7 @@ pub fn what_if(recording: &Recording, changed: &Scenario) -> Result<WhatIf, SimE
 }
 
 /// Writes `what_if.csv` (one row per cycle: recorded, what-if and difference of `xc_mm` and
-/// of every velocity word), `what_if.png` (the z setpoint of both, per variant) and
+/// of every velocity word), `what_if.png` (the x, y and z setpoints of both, per variant, one panel each) and
 /// `what_if.md` (the summary) into `dir`; `changes` names what was changed.
 ///
 /// # Errors
@@ -233,25 +233,59 @@ pub fn write_what_if(w: &WhatIf, changes: &str, dir: &Path) -> Result<Vec<PathBu
     Ok(vec![p_csv, p_png, p_md])
 }
 
+/// Height of one panel of `what_if.png` (x, y and z setpoints, stacked), px.
+pub const PLOT_PANEL_HEIGHT_PX: u32 = 400;
+/// Width of `what_if.png`, px.
+pub const PLOT_WIDTH_PX: u32 = 900;
+
+/// The points `(t_s, xc_mm[axis])` of `variant`, recorded (`side` 0) or what-if (1), finite
+/// values only.
+fn axis_points(w: &WhatIf, variant: usize, side: usize, axis: usize) -> Vec<(f64, f64)> {
+    w.cycles
+        .iter()
+        .filter(|c| c.variant == variant && c.xc_mm[side][axis].is_finite())
+        .map(|c| (c.t_s, c.xc_mm[side][axis]))
+        .collect()
+}
+
+/// `what_if.png`: the x, y and z setpoints of both firmwares, one panel each.
 fn plot(w: &WhatIf, path: &Path) -> Result<(), String> {
     register_font();
-    let root = BitMapBackend::new(path, (900, 500)).into_drawing_area();
+    let root =
+        BitMapBackend::new(path, (PLOT_WIDTH_PX, 3 * PLOT_PANEL_HEIGHT_PX)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let zs = w.cycles.iter().flat_map(|c| [c.xc_mm[0][2], c.xc_mm[1][2]]);
-    let (lo, hi) = zs
+    for (axis, area) in root.split_evenly((3, 1)).iter().enumerate() {
+        panel(w, area, axis)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// One panel of [`plot`]: the setpoint along `axis` (0 x, 1 y, 2 z).
+fn panel(
+    w: &WhatIf,
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    axis: usize,
+) -> Result<(), String> {
+    let name = ["x", "y", "z"][axis];
+    let (lo, hi) = w
+        .cycles
+        .iter()
+        .flat_map(|c| [c.xc_mm[0][axis], c.xc_mm[1][axis]])
         .filter(|z| z.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
             (a.min(z), b.max(z))
         });
     let (lo, hi) = if lo < hi {
         (lo, hi)
-    } else {
+    } else if lo.is_finite() {
         (lo - 1.0, lo + 1.0)
+    } else {
+        (-1.0, 1.0)
     };
     let t1 = w.cycles.iter().map(|c| c.t_s).fold(1e-3, f64::max);
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(area)
         .caption(
-            "OPEN-LOOP what-if: z setpoint xc (plant does not react)",
+            format!("OPEN-LOOP what-if: {name} setpoint xc (plant does not react)"),
             ("sans-serif", 20),
         )
         .margin(14)
@@ -262,7 +296,7 @@ fn plot(w: &WhatIf, path: &Path) -> Result<(), String> {
     chart
         .configure_mesh()
         .x_desc("t (s)")
-        .y_desc("xc z (mm)")
+        .y_desc(format!("xc {name} (mm)"))
         .draw()
         .map_err(|e| e.to_string())?;
     let variants = w
@@ -273,16 +307,13 @@ fn plot(w: &WhatIf, path: &Path) -> Result<(), String> {
         .map_or(0, |m| m + 1);
     for v in 0..variants {
         for side in 0..2 {
-            let pts: Vec<(f64, f64)> = w
-                .cycles
-                .iter()
-                .filter(|c| c.variant == v && c.xc_mm[side][2].is_finite())
-                .map(|c| (c.t_s, c.xc_mm[side][2]))
-                .collect();
             let c = color(2 * v + side);
             let label = format!("v{v} {}", if side == 0 { "recorded" } else { "what-if" });
             chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    axis_points(w, v, side, axis),
+                    c.stroke_width(2),
+                ))
                 .map_err(|e| e.to_string())?
                 .label(label)
                 .legend(move |(x, y)| {
@@ -295,6 +326,34 @@ fn plot(w: &WhatIf, path: &Path) -> Result<(), String> {
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_panel_plots_its_own_axis_of_each_side() {
+        let c = |variant, cycle: usize, rec: [f64; 3], wi: [f64; 3]| WhatIfCycle {
+            variant,
+            cycle,
+            t_s: cycle as f64 * 0.01,
+            xc_mm: [rec, wi],
+            velocity_word: [[0; 5]; 2],
+            contact_z: false,
+        };
+        let w = WhatIf {
+            cycles: vec![
+                c(0, 0, [1.0, 2.0, 3.0], [1.5, 2.5, 3.5]),
+                c(0, 1, [4.0, f64::NAN, 6.0], [4.5, 5.5, 6.5]),
+                c(1, 0, [7.0, 8.0, 9.0], [7.0, 8.0, 9.0]),
+            ],
+            misaligned: Vec::new(),
+        };
+        assert_eq!(axis_points(&w, 0, 0, 0), vec![(0.0, 1.0), (0.01, 4.0)]);
+        assert_eq!(axis_points(&w, 0, 0, 1), vec![(0.0, 2.0)], "NaN left out");
+        assert_eq!(axis_points(&w, 0, 1, 2), vec![(0.0, 3.5), (0.01, 6.5)]);
+        assert_eq!(axis_points(&w, 1, 1, 1), vec![(0.0, 8.0)]);
+    }
 }
