@@ -21,6 +21,8 @@
 //! - [`simpy::Scenario`]: the simulator (`crates/sim`): load by name or path, change any
 //!   field (re-validated), `run()` with the GIL released → traces as numpy arrays, the CLI's
 //!   metrics JSON and the files the CLI writes (CSV traces, PNG plots, `metrics.json`).
+//! - [`replaypy`]: `irb6.sim.replay`, the bus replay of a `sim run --record-bus` recording
+//!   (`sim::replay`): the verdict, or the open-loop what-if comparison as numpy arrays.
 //! - [`ident`]: `identify_arx` (ARX least squares of `sim::studies::identify`) and `excite_joint`
 //!   (a step or chirp experiment on one LM628 channel of the twin), as `sim identify` runs.
 //! - One exception class per error family ([`errors`]).
@@ -48,6 +50,7 @@ pub mod ident;
 pub mod kin;
 pub mod par;
 pub mod record;
+pub mod replaypy;
 pub mod simpy;
 
 use pyo3::prelude::*;
@@ -67,6 +70,7 @@ fn _irb6(m: &Bound<'_, PyModule>) -> PyResult<()> {
     force::register(m)?;
     simpy::register(m)?;
     record::register(m)?;
+    replaypy::register(m)?;
     ident::register(m)?;
     Ok(())
 }

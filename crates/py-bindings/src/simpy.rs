@@ -48,7 +48,8 @@ fn table_to_py<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py, PyD
     Ok(d)
 }
 
-fn from_py(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+/// A Python value as a TOML value of a scenario field (`path` names it in errors).
+pub(crate) fn from_py(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     if obj.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(obj.extract()?));
     }
@@ -120,8 +121,13 @@ impl Scenario {
             .map_err(|e| ScenarioError::new_err(e.to_string()))
     }
 
+    /// The parsed scenario.
+    pub(crate) const fn parsed(&self) -> &sim::scenario::Scenario {
+        &self.parsed
+    }
+
     /// Dotted-path changes through the simulator's `sim::scenario::edit` (the same code `sim sweep` uses).
-    fn with_changes(&self, changes: &[(String, toml::Value)]) -> PyResult<Self> {
+    pub(crate) fn with_changes(&self, changes: &[(String, toml::Value)]) -> PyResult<Self> {
         let text = sim::scenario::edit::apply_changes(&self.text, &self.name, changes)
             .map_err(|e| sim_err(&e))?;
         Self::parse(text, &format!("{} (modified)", self.name), &self.name)
@@ -132,7 +138,7 @@ impl Scenario {
 impl Scenario {
     /// A built-in scenario by name (see ``Scenario.builtins()``) or a TOML file by path.
     #[staticmethod]
-    fn load(name_or_path: &str) -> PyResult<Self> {
+    pub(crate) fn load(name_or_path: &str) -> PyResult<Self> {
         let sc = sim::scenario::Scenario::load(name_or_path).map_err(|e| sim_err(&e))?;
         let text = match sim::scenario::BUILTIN
             .iter()
@@ -255,20 +261,37 @@ impl Scenario {
     /// controller cycle: ``t_s, fr_n, force_n, force_filtered_n, fr_minus_em_n, e_n, em_n,
     /// e_dot_n_s, em_dot_n_s, f_mm, kp_mm_per_n, kd_mm_s_per_n, xr_mm, xc_mm, xm_mm``
     /// (float64) and ``in_contact`` (bool). ``irb6.sim.run`` adds the parsed metrics.
-    #[pyo3(signature = (seed=None, out_dir=None))]
+    ///
+    /// ``record_bus=True`` (with ``out_dir``, firmware scenarios) also records every port
+    /// access of the firmware in ``run.mcap``, as ``sim run --record-bus``: the recording
+    /// ``irb6.sim.replay`` replays.
+    #[pyo3(signature = (seed=None, out_dir=None, record_bus=false))]
     fn run<'py>(
         &self,
         py: Python<'py>,
         seed: Option<u64>,
         out_dir: Option<PathBuf>,
+        record_bus: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
+        if record_bus && out_dir.is_none() {
+            return Err(pyo3::exceptions::PyValueError::new_err(
+                "record_bus=True needs out_dir: the bus trace is recorded in out_dir/run.mcap",
+            ));
+        }
         let sc = self.parsed.clone();
         let seed = seed.unwrap_or(sc.seed);
         let (res, files) = py
             .detach(move || -> Result<_, sim::SimError> {
                 match &out_dir {
                     Some(d) => {
-                        let r = sim::outputs::run_to_dir(&sc, seed, d, &mut |_| {}, &mut ())?;
+                        let r = sim::outputs::run_to_dir_bus(
+                            &sc,
+                            seed,
+                            d,
+                            &mut |_| {},
+                            &mut (),
+                            record_bus,
+                        )?;
                         Ok((r.result, r.files))
                     }
                     None => Ok((sim::experiments::run(&sc, seed, &mut |_| {})?, Vec::new())),

@@ -14,9 +14,18 @@ scenario, serially or on a ``dask.distributed`` client (scenarios and results pi
 
 import json
 
-from ._irb6 import Scenario, ScenarioError, SimError, _live_state_fields
+from ._irb6 import Scenario, ScenarioError, SimError, _live_state_fields, _replay
 
-__all__ = ["Scenario", "ScenarioError", "SimError", "run", "sweep", "builtins", "live_state_fields"]
+__all__ = [
+    "Scenario",
+    "ScenarioError",
+    "SimError",
+    "run",
+    "sweep",
+    "replay",
+    "builtins",
+    "live_state_fields",
+]
 
 
 def live_state_fields():
@@ -31,19 +40,60 @@ def builtins():
     return Scenario.builtins()
 
 
-def run(scenario, seed=None, out_dir=None):
+def run(scenario, seed=None, out_dir=None, record_bus=False):
     """Runs ``scenario`` (a ``Scenario`` or a built-in name / TOML path).
+
+    ``record_bus=True`` (needs ``out_dir``; firmware scenarios) records every port access of
+    the firmware in ``out_dir/run.mcap`` as ``sim run --record-bus`` does, for ``replay``.
 
     Returns the dict of ``Scenario.run`` plus ``metrics``: the parsed ``metrics_json`` (the
     same document the CLI writes to ``metrics.json``), and per variant its ``metrics`` dict.
     """
     if not isinstance(scenario, Scenario):
         scenario = Scenario.load(str(scenario))
-    res = scenario.run(seed=seed, out_dir=None if out_dir is None else str(out_dir))
+    res = scenario.run(
+        seed=seed, out_dir=None if out_dir is None else str(out_dir), record_bus=record_bus
+    )
     res["metrics"] = json.loads(res["metrics_json"])
     for v, m in zip(res["variants"], res["metrics"]["variants"]):
         v["metrics"] = m["metrics"]
     return res
+
+
+def replay(path, changes=None, scenario=None, out_dir=None):
+    """Replays the bus recording ``path`` (the ``run.mcap`` of ``sim run --record-bus`` or of
+    ``run(..., record_bus=True)``), as ``sim replay`` does: the firmware runs against the
+    recorded port reads, without the plant (GIL released).
+
+    ``scenario``: the scenario the recording ran (a ``Scenario``, a built-in name or a TOML
+    path); default the built-in named in the recording.
+
+    Without ``changes`` the writes and state records are checked bit for bit. Returns
+    ``identical`` (bool), ``segments``, ``accesses``, ``records``, ``digests`` (per variant
+    ``(StateDigest hex, records)``) and ``divergence``: ``None``, or the first divergence as a
+    dict ``variant, kind ("startup" | "setup" | "cycle"), cycle, time_s, index, port,
+    expected, actual`` (the first differing bus access of that segment; ``None`` if only state
+    fields differ), ``fields`` (``"name: expected → actual"``) and ``message``. A divergence is
+    a result, not an exception.
+
+    With ``changes`` (a dict ``{"controller.impedance": [1, 5, 3]}`` or a list of
+    ``"PATH=VALUE"`` strings, as ``sim replay --set``): the what-if replay, OPEN LOOP (the
+    plant does not react to the changed commands). Returns ``open_loop`` (True),
+    ``identical``, ``first_differences`` (``(variant, cycle, t_s)``), ``misaligned``, and one
+    entry per experiment cycle as numpy arrays: ``variant``, ``cycle``, ``t_s``,
+    ``xc_mm_recorded`` / ``xc_mm_what_if`` ``(N, 3)``, ``velocity_word_recorded`` /
+    ``velocity_word_what_if`` ``(N, 5)`` uint32, ``contact_z`` and ``differs`` (bool); with
+    ``out_dir`` also ``what_if.csv``, ``what_if.png`` and ``what_if.md`` there (``files``).
+
+    Bad input (a missing file, a recording without a bus trace, a chapter-4 scenario, a bad
+    change) raises ``SimError`` / ``ScenarioError`` with the simulator's message.
+    """
+    return _replay(
+        str(path),
+        changes=changes,
+        scenario=scenario,
+        out_dir=None if out_dir is None else str(out_dir),
+    )
 
 
 def _run_changed(scenario, changes, seed):
