@@ -57,8 +57,7 @@ pub struct SweepSpec {
 /// The point limit of a sweep unless raised explicitly (`--max-points`).
 pub const DEFAULT_MAX_POINTS: usize = 10_000;
 
-/// The most points `--max-points` may allow (the points are built in memory).
-pub const HARD_MAX_POINTS: usize = 1_000_000;
+pub use super::values::HARD_MAX_POINTS;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

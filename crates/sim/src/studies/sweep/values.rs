@@ -6,6 +6,10 @@ use twin::prng::Prng;
 use crate::error::SimError;
 use crate::scenario::edit::parse_value;
 
+/// The most points `--max-points` may allow (the points are built in memory); also the
+/// most steps of one swept range.
+pub const HARD_MAX_POINTS: usize = 1_000_000;
+
 /// The values of one swept parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamValues {
@@ -98,10 +102,10 @@ impl ParamValues {
                     Err(format!("log range [{lo}, {hi}] must be > 0"))
                 } else if steps == 0 {
                     Err("steps must be ≥ 1".into())
-                } else if steps > super::spec::HARD_MAX_POINTS {
+                } else if steps > HARD_MAX_POINTS {
                     Err(format!(
                         "{steps} steps is above the most points any sweep may have ({})",
-                        super::spec::HARD_MAX_POINTS
+                        HARD_MAX_POINTS
                     ))
                 } else {
                     Ok(())
