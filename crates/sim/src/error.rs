@@ -5,9 +5,11 @@ use std::path::PathBuf;
 /// Everything that can go wrong in a simulator run.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
-    /// A scenario file could not be read.
-    #[error("cannot read scenario {path}: {source}")]
+    /// An input file (scenario, sweep spec, recording, bus trace …) could not be read.
+    #[error("cannot read {what} {path}: {source}")]
     Io {
+        /// What the file is ("scenario", "recording", …).
+        what: &'static str,
         /// The file.
         path: PathBuf,
         /// The I/O error.
@@ -93,6 +95,14 @@ pub enum SimError {
         field: String,
         /// What is wrong.
         reason: String,
+    },
+    /// A recording (`run.mcap`) or bus trace read for a replay is damaged or incomplete.
+    #[error("recording {path}: {message}")]
+    Recording {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
     },
     /// Writing outputs failed.
     #[error("cannot write {path}: {message}")]

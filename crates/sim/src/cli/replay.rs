@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::SimError;
-use crate::scenario::Scenario;
+use crate::scenario::{MAX_RECORDING_BYTES, Scenario};
 
 /// Arguments of `sim replay`.
 #[derive(Args, Debug)]
@@ -42,10 +42,7 @@ pub(crate) struct ReplayArgs {
 /// The recording or the CSV trace of `args`, and its path.
 fn load(args: &ReplayArgs) -> Result<(crate::replay::Recording, PathBuf), SimError> {
     if let Some(p) = &args.trace {
-        let text = std::fs::read_to_string(p).map_err(|source| SimError::Io {
-            path: p.clone(),
-            source,
-        })?;
+        let text = crate::scenario::read_text_file(p, "bus trace", MAX_RECORDING_BYTES)?;
         return Ok((
             crate::replay::trace_from_csv(&text, &p.display().to_string())?,
             p.clone(),
@@ -74,10 +71,7 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) 
 fn changes(args: &ReplayArgs) -> Result<Vec<(String, toml::Value)>, SimError> {
     let mut out = Vec::new();
     if let Some(p) = &args.firmware_config {
-        let text = std::fs::read_to_string(p).map_err(|source| SimError::Io {
-            path: p.clone(),
-            source,
-        })?;
+        let text = crate::scenario::read_scenario_file(p)?;
         let t: toml::Table = toml::from_str(&text).map_err(|e| SimError::Parse {
             file: p.display().to_string(),
             line: e

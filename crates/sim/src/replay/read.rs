@@ -12,6 +12,7 @@ use serde_json::Value;
 use crate::error::SimError;
 use crate::outputs::record::decode::Descriptors;
 use crate::outputs::record::{STATE_SCHEMA_NAME, state_descriptor};
+use crate::scenario::MAX_RECORDING_BYTES;
 
 /// One trace segment: its header and its accesses.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -44,7 +45,7 @@ pub struct Recording {
 }
 
 fn bad(path: &Path, message: impl std::fmt::Display) -> SimError {
-    SimError::Output {
+    SimError::Recording {
         path: path.to_path_buf(),
         message: message.to_string(),
     }
@@ -64,10 +65,7 @@ fn topic(t: &str) -> Option<(usize, &str)> {
 /// MCAP file, a malformed trace segment (with its topic and sequence number) or a recording
 /// without the `irb6_run` metadata.
 pub fn read_recording(path: &Path) -> Result<Recording, SimError> {
-    let buf = std::fs::read(path).map_err(|source| SimError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let buf = crate::scenario::read_bounded_file(path, "recording", MAX_RECORDING_BYTES)?;
     let mut rec = Recording::default();
     for r in mcap::read::LinearReader::new(&buf).map_err(|e| bad(path, e))? {
         if let mcap::records::Record::Metadata(m) = r.map_err(|e| bad(path, e))?

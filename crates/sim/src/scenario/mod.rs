@@ -11,7 +11,7 @@
 //! | `check.rs` | the located value checks |
 //! | `exact.rs` | [`Exact`]: an array field of exactly N numbers (no element silently dropped) |
 //! | `fields.rs` | fields a kind does not use, rejected for that kind |
-//! | `file.rs` | [`read_scenario_file`]: only a regular file below [`MAX_SCENARIO_BYTES`] |
+//! | `file.rs` | [`read_scenario_file`], [`read_bounded_file`]: only a regular file below a size limit |
 //! | `task.rs` | the §5.2 `[task]` table and the `[controller]` robustness settings |
 //! | [`faults`] | the `[[faults]]` tables: every fault kind, its parameters, its specified outcome |
 //! | [`edit`] | dotted-path changes of a scenario's TOML (`sim sweep`, Python `Scenario.set`) |
@@ -52,7 +52,9 @@ pub const BUILTIN: &[(&str, &str)] = &[
 ];
 
 pub use exact::Exact;
-pub use file::{MAX_SCENARIO_BYTES, read_scenario_file};
+pub use file::{
+    MAX_RECORDING_BYTES, MAX_SCENARIO_BYTES, read_bounded_file, read_scenario_file, read_text_file,
+};
 
 /// The scenario `sim` runs without arguments.
 pub const DEFAULT_SCENARIO: &str = "fig5_4";
