@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::SimError;
-use crate::scenario::{MAX_RECORDING_BYTES, Scenario};
+use crate::scenario::{MAX_RECORDING_BYTES, MAX_SCENARIO_BYTES, Scenario};
 
 /// Arguments of `sim replay`.
 #[derive(Args, Debug)]
@@ -71,7 +71,7 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) 
 fn changes(args: &ReplayArgs) -> Result<Vec<(String, toml::Value)>, SimError> {
     let mut out = Vec::new();
     if let Some(p) = &args.firmware_config {
-        let text = crate::scenario::read_scenario_file(p)?;
+        let text = crate::scenario::read_text_file(p, "firmware config", MAX_SCENARIO_BYTES)?;
         let t: toml::Table = toml::from_str(&text).map_err(|e| SimError::Parse {
             file: p.display().to_string(),
             line: e

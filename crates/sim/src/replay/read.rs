@@ -61,7 +61,7 @@ fn topic(t: &str) -> Option<(usize, &str)> {
 /// Reads `path` (a `run.mcap` of `sim run --record-bus`).
 ///
 /// # Errors
-/// [`SimError::Io`] if it cannot be read; [`SimError::Output`] naming the file for a damaged
+/// [`SimError::Io`] if it cannot be read; [`SimError::Recording`] naming the file for a damaged
 /// MCAP file, a malformed trace segment (with its topic and sequence number) or a recording
 /// without the `irb6_run` metadata.
 pub fn read_recording(path: &Path) -> Result<Recording, SimError> {
