@@ -132,7 +132,7 @@ impl Plant {
         }
     }
 
-    fn write_force(&mut self) {
+    pub(crate) fn write_force(&mut self) {
         let fz = self.force_z_n() + self.extra_fz_n;
         let _ = self.bus.adc_mut().set_input_v(2, fz / FZ_N_PER_V);
     }
@@ -180,7 +180,7 @@ impl Plant {
 }
 
 /// The firmware's cycle period, ns (rounded).
-fn period_ns(fw: &Firmware) -> u64 {
+pub(crate) fn period_ns(fw: &Firmware) -> u64 {
     // the period is validated (positive, at most 1 s): the conversion cannot overflow
     libm::round(fw.config().cycle_period_s * 1e9) as u64
 }

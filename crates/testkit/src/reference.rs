@@ -23,6 +23,9 @@ use firmware::{
 };
 use mrac::{Axis, Discretisation, ImpedanceParams, MracConfig, PidGains};
 
+use hal_isreg::trace::{BusAccess, SegmentHeader};
+
+use crate::drive::{DriveError, Driver, PlantDriver, TraceDriver};
 use crate::plant::Plant;
 
 /// Joint angles with the tool pointing down (q2 + q3 + q4 = 90°), rad, as in §5.
@@ -38,6 +41,9 @@ pub enum ReferenceError {
     Startup,
     /// A command of the script was refused.
     Command(&'static str),
+    /// The plant or the trace failed ([`DriveError`]: a divergence from the trace, a
+    /// malformed trace, a full recording buffer).
+    Drive(DriveError),
     /// The firmware was not in the expected mode at a checkpoint of the script.
     Mode {
         /// The checkpoint.
@@ -53,44 +59,60 @@ impl core::fmt::Display for ReferenceError {
             Self::Startup => write!(f, "start-up refused"),
             Self::Command(c) => write!(f, "command refused: {c}"),
             Self::Mode { step, found } => write!(f, "at '{step}' the firmware is in mode {found}"),
+            Self::Drive(e) => write!(f, "{e}"),
         }
     }
 }
 
 impl core::error::Error for ReferenceError {}
 
-/// A started firmware and its plant, with the digest of every cycle so far.
-struct Script<'a> {
+impl From<DriveError> for ReferenceError {
+    fn from(e: DriveError) -> Self {
+        match e {
+            DriveError::Startup => Self::Startup,
+            other => Self::Drive(other),
+        }
+    }
+}
+
+/// A started firmware and its driver, with the digest of every cycle so far.
+struct Script<'a, 'd> {
     fw: Firmware,
-    plant: Plant,
+    driver: &'a mut (dyn Driver + 'd),
     digest: StateDigest,
     each: &'a mut dyn FnMut(&StateRecord),
 }
 
-impl<'a> Script<'a> {
+impl<'a, 'd> Script<'a, 'd> {
     fn start(
         cfg: FirmwareConfig,
+        driver: &'a mut (dyn Driver + 'd),
         digest: StateDigest,
         each: &'a mut dyn FnMut(&StateRecord),
     ) -> Result<Self, ReferenceError> {
-        let mut plant = Plant::new();
         let mut fw = Firmware::new(cfg).map_err(|_| ReferenceError::Startup)?;
-        fw.startup(&mut plant.bus)
-            .map_err(|_| ReferenceError::Startup)?;
-        plant.advance(crate::plant::SAMPLE_NS);
+        driver.startup(&mut fw)?;
         Ok(Self {
             fw,
-            plant,
+            driver,
             digest,
             each,
         })
     }
 
-    fn cycles(&mut self, n: usize) {
+    fn cycles(&mut self, n: usize) -> Result<(), ReferenceError> {
         for _ in 0..n {
-            let rec = self.plant.step(&mut self.fw);
+            let rec = self.driver.cycle(&mut self.fw)?;
             self.digest.push(&rec);
             (self.each)(&rec);
+        }
+        Ok(())
+    }
+
+    /// Changes the world, if there is a plant (on a trace the change is in the reads).
+    fn world(&mut self, change: impl FnOnce(&mut Plant)) {
+        if let Some(p) = self.driver.plant() {
+            change(p);
         }
     }
 
@@ -118,9 +140,9 @@ fn three_axis(s: &mut Script) -> Result<(), ReferenceError> {
         speed_fraction: 1.0,
     };
     s.command("joint move", ptp)?;
-    s.cycles(500);
+    s.cycles(500)?;
     s.expect("after the joint move", Mode::Idle)?;
-    s.plant.surface_z_mm = Some(s.plant.tool_mm()[2] - 5.0);
+    s.world(|p| p.surface_z_mm = Some(p.tool_mm()[2] - 5.0));
     let mut task = Force3Axis::thesis_5_2([0.0, 0.0, -40.0]);
     task.path = Some(Path::Line {
         delta_mm: [0.0, 50.0, 0.0],
@@ -132,12 +154,12 @@ fn three_axis(s: &mut Script) -> Result<(), ReferenceError> {
         a.reference_method = Discretisation::ExactZoh;
     }
     s.command("3-axis force control", Command::Force3Axis(task))?;
-    s.cycles(120 * 3);
+    s.cycles(120 * 3)?;
     online_changes(s)?;
-    s.cycles(120 * 5 - 3 * CHANGES);
+    s.cycles(120 * 5 - 3 * CHANGES)?;
     s.expect("during the slide", Mode::Force3Axis)?;
     s.fw.request_stop(StopKind::Smooth);
-    s.cycles(60);
+    s.cycles(60)?;
     s.expect("after the stop", Mode::Stopped)?;
     let gains = PidGains::new(0.05, 0.5, 0.0, 50.0, 0.0).map_err(|_| ReferenceError::Startup)?;
     let pid = PidForce {
@@ -147,14 +169,14 @@ fn three_axis(s: &mut Script) -> Result<(), ReferenceError> {
         contact_threshold_n: 1.0,
     };
     s.command("PID baseline", Command::PidForce(pid))?;
-    s.cycles(120 * 6);
+    s.cycles(120 * 6)?;
     s.expect("during the PID baseline", Mode::PidForce)?;
-    s.plant.extra_fz_n = -160.0;
-    s.cycles(30);
+    s.world(|p| p.extra_fz_n = -160.0);
+    s.cycles(30)?;
     s.expect("after the overload", Mode::Fault)?;
-    s.plant.extra_fz_n = 0.0;
+    s.world(|p| p.extra_fz_n = 0.0);
     let _ = s.fw.clear_faults();
-    s.cycles(120);
+    s.cycles(120)?;
     Ok(())
 }
 
@@ -180,28 +202,28 @@ fn online_changes(s: &mut Script) -> Result<(), ReferenceError> {
             .map_err(|_| ReferenceError::Command("impedance change"))?;
         s.fw.set_impedance(Axis::X, imp)
             .map_err(|_| ReferenceError::Command("impedance change"))?;
-        s.cycles(3);
+        s.cycles(3)?;
     }
     Ok(())
 }
 
 /// §5.1 on a 2 N/mm table 30 mm below the tool: approach at 20 mm/s, press 10 N, then 15 N.
 fn one_dof(s: &mut Script) -> Result<(), ReferenceError> {
-    s.plant.surface_z_mm = Some(s.plant.tool_mm()[2] - 30.0);
+    s.world(|p| p.surface_z_mm = Some(p.tool_mm()[2] - 30.0));
     s.command(
         "1-DOF force control",
         Command::ForceZ1Dof(Force1Dof::thesis_5_1()),
     )?;
-    s.cycles(1_500);
+    s.cycles(1_500)?;
     s.expect("during 1-DOF force control", Mode::ForceZ1Dof)?;
     s.fw.set_force_reference_n([0.0, 0.0, -15.0])
         .map_err(|_| ReferenceError::Command("1-DOF reference change"))?;
-    s.cycles(500);
+    s.cycles(500)?;
     Ok(())
 }
 
-/// Runs the whole script and returns the digest of every record (both firmware instances,
-/// in order).
+/// Runs the whole script against the ideal plant and returns the digest of every record
+/// (both firmware instances, in order).
 ///
 /// # Errors
 /// [`ReferenceError`] when the firmware does not follow the script (a regression).
@@ -214,12 +236,54 @@ pub fn run() -> Result<StateDigest, ReferenceError> {
 /// # Errors
 /// [`ReferenceError`] when the firmware does not follow the script (a regression).
 pub fn run_observed(each: &mut dyn FnMut(&StateRecord)) -> Result<StateDigest, ReferenceError> {
+    run_driven(&mut PlantDriver::new(), each)
+}
+
+/// [`run`], logging the bus traffic of every firmware entry (each start-up and cycle) into
+/// `log` (at least [`SEGMENT_CAPACITY`] accesses) and passing each as one trace segment to
+/// `sink`, in order: concatenated, the segments are the trace [`replay`] reads.
+///
+/// # Errors
+/// [`ReferenceError`]; [`DriveError::Overflow`] inside it if `log` is too small.
+pub fn record(
+    log: &mut [BusAccess],
+    sink: &mut dyn FnMut(&SegmentHeader, &[BusAccess]),
+) -> Result<StateDigest, ReferenceError> {
+    run_driven(&mut PlantDriver::recording(log, sink), &mut |_| {})
+}
+
+/// The script against a recorded trace instead of the plant (no plant, no devices): every
+/// read is served from `trace` (concatenated segments of [`record`], or of a real bus), every
+/// write is checked against it; `buf` (at least [`SEGMENT_CAPACITY`] accesses) holds one
+/// decoded segment. Returns the digest of the replayed records, which equals [`run`]'s when
+/// the trace is the plant's and the firmware computes the same bits.
+///
+/// # Errors
+/// [`ReferenceError::Drive`] with the segment and the first divergence, a malformed or short
+/// trace, or trailing segments; [`ReferenceError`] otherwise.
+pub fn replay(trace: &[u8], buf: &mut [BusAccess]) -> Result<StateDigest, ReferenceError> {
+    run_driven(&mut TraceDriver::new(trace, buf), &mut |_| {})
+}
+
+/// The most accesses of one segment of the script (the start-up is the longest), and the
+/// size the buffers of [`record`] and [`replay`] need.
+pub const SEGMENT_CAPACITY: usize = 65_536;
+
+fn run_driven(
+    driver: &mut dyn Driver,
+    each: &mut dyn FnMut(&StateRecord),
+) -> Result<StateDigest, ReferenceError> {
     let digest = {
-        let mut s = Script::start(FirmwareConfig::thesis_5_2(), StateDigest::new(), each)?;
+        let cfg = FirmwareConfig::thesis_5_2();
+        let mut s = Script::start(cfg, driver, StateDigest::new(), each)?;
         three_axis(&mut s)?;
         s.digest
     };
-    let mut one = Script::start(FirmwareConfig::thesis_5_1(), digest, each)?;
-    one_dof(&mut one)?;
-    Ok(one.digest)
+    let digest = {
+        let mut one = Script::start(FirmwareConfig::thesis_5_1(), driver, digest, each)?;
+        one_dof(&mut one)?;
+        one.digest
+    };
+    driver.finish()?;
+    Ok(digest)
 }
