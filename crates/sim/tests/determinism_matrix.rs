@@ -3,7 +3,8 @@
 //! byte the same with and without `--realtime` pacing, with a live iceoryx2 subscriber, with a
 //! Foxglove WebSocket client connected and subscribed, and when the process is paused
 //! (SIGSTOP) and resumed (SIGCONT) mid-run; and a firmware sweep gives the same outputs on 1
-//! and on 2 worker threads.
+//! and on 2 worker threads; and every built-in scenario with all four conditions at once
+//! (the table of promises: docs/determinism.md).
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
@@ -363,6 +364,100 @@ fn a_firmware_sweep_gives_the_same_outputs_on_1_and_2_threads() {
     );
     for ((name, a), (_, b)) in one.iter().zip(&two) {
         assert!(a == b, "{name} differs between --jobs 1 and --jobs 2");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The port of the Foxglove server `child` announces on stderr; the rest of stderr is drained.
+fn foxglove_port(child: &mut Child) -> u16 {
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    let port = loop {
+        line.clear();
+        assert!(err.read_line(&mut line).unwrap() > 0, "no server line");
+        if let Some(rest) = line.trim().strip_prefix("sim: serving Foxglove on ws://") {
+            break rest.rsplit(':').next().unwrap().parse().unwrap();
+        }
+    };
+    std::thread::spawn(move || std::io::copy(&mut err, &mut std::io::sink()));
+    port
+}
+
+/// Polls `sub` until `child` has ended; the number of records received.
+fn drain_until_exit(sub: &sim::live::LiveSubscriber, child: &mut Child) -> usize {
+    let (mut received, t0) = (0, Instant::now());
+    loop {
+        let ended = child.try_wait().unwrap().is_some();
+        while sub.try_recv().unwrap().is_some() {
+            received += 1;
+        }
+        if ended {
+            return received;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(300), "run did not end");
+        std::thread::sleep(Duration::from_micros(500));
+    }
+}
+
+/// One built-in scenario, recorded plain and then with everything that must not matter at
+/// once: `--realtime` pacing, a live iceoryx2 subscriber, a Foxglove client connected and
+/// subscribed, and a SIGSTOP/SIGCONT pause mid-run. The two `run.mcap` must be equal.
+fn all_conditions(name: &str, dir: &Path) {
+    let firmware = !BUILTIN
+        .iter()
+        .any(|(n, t)| *n == name && t.contains("kind = \"chapter4\""));
+    let args = |out: &Path, extra: &[&str]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_sim"));
+        c.args(["run", name, "--quiet"]);
+        if firmware {
+            c.arg("--record-bus");
+        }
+        c.args(extra).arg("--out").arg(out);
+        c
+    };
+    let plain_dir = dir.join(format!("{name}-plain"));
+    finish(args(&plain_dir, &[]).stdout(Stdio::null()).spawn().unwrap());
+    let service = format!("irb6/test/detm-all/{}/{name}", std::process::id());
+    let sub = sim::live::LiveSubscriber::new(&service).unwrap();
+    let watched = dir.join(format!("{name}-watched"));
+    let extra = ["--realtime", "100", "--live", &service];
+    let mut child = args(&watched, &extra)
+        .args(["--foxglove", "127.0.0.1:0"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let port = foxglove_port(&mut child);
+    let client = std::thread::spawn(move || foxglove_client(port));
+    let pid = child.id().to_string();
+    let pause = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(40));
+        let kill = |s: &str| Command::new("kill").args([s, &pid]).status();
+        let stopped = kill("-STOP").is_ok_and(|s| s.success());
+        std::thread::sleep(Duration::from_millis(150));
+        let _ = kill("-CONT");
+        stopped
+    });
+    let received = drain_until_exit(&sub, &mut child);
+    let stopped = pause.join().unwrap();
+    finish(child);
+    let (channels, _) = client.join().unwrap();
+    assert!(received > 0 && channels > 0, "{name}: observed");
+    assert!(stopped || received > 0, "{name}: paused or ended first");
+    let plain = mcap(&plain_dir);
+    let first = plain.iter().zip(&mcap(&watched)).position(|(a, b)| a != b);
+    assert!(
+        plain == mcap(&watched),
+        "{name}: run.mcap differs under pacing + subscriber + Foxglove client + pause \
+         (first difference at byte {first:?})"
+    );
+}
+
+#[test]
+fn every_built_in_scenario_records_the_same_paced_observed_and_paused() {
+    let dir = tmp("all");
+    for (name, _) in BUILTIN {
+        all_conditions(name, &dir);
     }
     std::fs::remove_dir_all(&dir).ok();
 }
