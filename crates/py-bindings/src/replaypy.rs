@@ -85,6 +85,18 @@ fn verdict_dict<'py>(py: Python<'py>, v: &sim::replay::Verdict) -> PyResult<Boun
             dd.set_item("expected", a.map(|a| a.expected.clone()))?;
             dd.set_item("actual", a.map(|a| a.actual.clone()))?;
             dd.set_item("fields", x.fields.clone())?;
+            let read = match &x.read {
+                None => None,
+                Some(r) => {
+                    let rd = PyDict::new(py);
+                    rd.set_item("index", r.index)?;
+                    rd.set_item("port", r.port)?;
+                    rd.set_item("expected", r.expected.clone())?;
+                    rd.set_item("actual", r.actual.clone())?;
+                    Some(rd)
+                }
+            };
+            dd.set_item("read", read)?;
             dd.set_item("message", x.to_string())?;
             Some(dd)
         }

@@ -88,9 +88,23 @@ fn a_flipped_ad_bit_and_a_changed_write_are_reported_at_their_cycle() {
         d.fields.iter().any(|f| f.starts_with("force_raw_n:")),
         "{d}"
     );
+    // the writes all matched: the read the recorded state contradicts is named
+    assert!(d.access.is_none(), "{d}");
+    let r = d.read.as_ref().expect("the contradicted read");
+    let flipped = bad.variants[0].segments[1 + n].accesses[k];
+    assert_eq!((r.index, r.port), (k, flipped.port), "{d}");
+    assert_eq!(r.actual, format!("recorded read {:#04x}", flipped.value));
+    assert!(
+        r.expected
+            .starts_with(&format!("read {:#04x}", flipped.value ^ 0x10)),
+        "{}",
+        r.expected
+    );
     let text = d.to_string();
     assert!(
-        text.contains("cycle 40") && text.contains("force_raw_n"),
+        text.contains("cycle 40")
+            && text.contains(&format!("port {:#06x}", flipped.port))
+            && text.contains("force_raw_n"),
         "{text}"
     );
     println!("flipped A/D bit: {text}");

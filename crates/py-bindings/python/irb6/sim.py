@@ -73,8 +73,10 @@ def replay(path, changes=None, scenario=None, out_dir=None):
     ``(StateDigest hex, records)``) and ``divergence``: ``None``, or the first divergence as a
     dict ``variant, kind ("startup" | "setup" | "cycle"), cycle, time_s, index, port,
     expected, actual`` (the first differing bus access of that segment; ``None`` if only state
-    fields differ), ``fields`` (``"name: expected → actual"``) and ``message``. A divergence is
-    a result, not an exception.
+    fields differ), ``fields`` (``"name: expected → actual"``), ``read`` (when only state fields
+    differ: the recorded read the recorded state contradicts, a dict ``index, port, expected,
+    actual`` — e.g. an altered JR3 A/D byte — or ``None``) and ``message``. A divergence is a
+    result, not an exception.
 
     With ``changes`` (a dict ``{"controller.impedance": [1, 5, 3]}`` or a list of
     ``"PATH=VALUE"`` strings, as ``sim replay --set``): the what-if replay, OPEN LOOP (the

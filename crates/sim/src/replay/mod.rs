@@ -14,12 +14,14 @@
 //! |---|---|
 //! | `csv.rs` | the trace as CSV (a format a real PC's driver shim can write): [`trace_to_csv`], [`trace_from_csv`] |
 //! | `read.rs` | [`read_recording`]: the scenario name, the trace segments and state messages per variant |
+//! | `suspect.rs` | which recorded read (a JR3 A/D result byte) the recorded state contradicts |
 //! | `run.rs` | [`replay`]: the firmware against [`hal_isreg::trace::ReplayBus`]; [`Verdict`], [`Divergence`] |
 //! | `whatif.rs` | [`what_if`]: a changed firmware open loop against the recorded reads; [`write_what_if`] (CSV, PNG, summary) |
 
 mod csv;
 mod read;
 mod run;
+mod suspect;
 mod whatif;
 
 pub use csv::{CSV_HEADER, trace_from_csv, trace_to_csv};

@@ -3,7 +3,7 @@
 //! [`ReplayBus`]: its reads are the recorded reads, its writes and its `StateRecord`s are
 //! checked against the recording, bit for bit. No plant, no devices.
 
-use firmware::{Firmware, StateDigest, StateRecord};
+use firmware::{Firmware, FirmwareConfig, StateDigest, StateRecord};
 use hal_isreg::IoBus;
 use hal_isreg::trace::{Dir, ReplayBus, SegmentKind};
 
@@ -32,6 +32,10 @@ pub struct Divergence {
     /// The `StateRecord` fields that differ (`name: expected → actual`), experiment cycles
     /// only.
     pub fields: Vec<String>,
+    /// When the record differs but every write matched: the recorded read of the cycle that
+    /// the recorded state contradicts (a JR3 A/D result byte; `super::suspect`), with the
+    /// byte the state implies as `expected`.
+    pub read: Option<AccessDiff>,
 }
 
 /// One differing bus access.
@@ -62,6 +66,13 @@ impl std::fmt::Display for Divergence {
                 f,
                 ": bus access {} port {:#06x}: expected {}, actual {}",
                 a.index, a.port, a.expected, a.actual
+            )?;
+        }
+        if let Some(r) = &self.read {
+            write!(
+                f,
+                "; bus access {} port {:#06x}: {}, but the recorded state implies {}",
+                r.index, r.port, r.actual, r.expected
             )?;
         }
         if !self.fields.is_empty() {
@@ -137,9 +148,11 @@ pub fn replay(recording: &Recording, sc: &Scenario) -> Result<Verdict, SimError>
         divergence: None,
     };
     let mut run_seq = 0;
+    let cfg = firmware_cfg(sc, &run)?;
     for (i, (v, vr)) in sc.variants.iter().zip(&recording.variants).enumerate() {
         let mut ck = Checker {
             sc,
+            cfg,
             index: i,
             states: &vr.states,
             verdict: &mut verdict,
@@ -189,12 +202,8 @@ pub(super) fn drive(
     vr: &VariantRecording,
     runner: &mut dyn SegmentRunner,
 ) -> Result<(), SimError> {
-    let fs = sc
-        .firmware
-        .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
     let spec = &run.rig;
-    let cfg = rig::firmware_config((spec.preset)(), sc, &fs, (spec.printed_filter)());
-    let mut fw = Firmware::new(cfg).map_err(fw_err)?;
+    let mut fw = Firmware::new(firmware_cfg(sc, run)?).map_err(fw_err)?;
     let mut segs = vr.segments.iter().peekable();
     let Some(first) = segs
         .next()
@@ -247,6 +256,20 @@ pub(super) fn drive(
     Ok(())
 }
 
+/// The firmware configuration the experiment of `sc` built.
+fn firmware_cfg(sc: &Scenario, run: &FirmwareRun) -> Result<FirmwareConfig, SimError> {
+    let fs = sc
+        .firmware
+        .ok_or_else(|| fw_err("scenario has no [firmware] table"))?;
+    let spec = &run.rig;
+    Ok(rig::firmware_config(
+        (spec.preset)(),
+        sc,
+        &fs,
+        (spec.printed_filter)(),
+    ))
+}
+
 fn check_overflow(index: usize, seg: &Segment) -> Result<(), SimError> {
     if seg.header.overflowed {
         return Err(replay_err(format!(
@@ -261,6 +284,7 @@ fn check_overflow(index: usize, seg: &Segment) -> Result<(), SimError> {
 /// The checked replay of one variant: every access and every record as recorded.
 struct Checker<'a> {
     sc: &'a Scenario,
+    cfg: FirmwareConfig,
     index: usize,
     states: &'a [Vec<u8>],
     verdict: &'a mut Verdict,
@@ -324,10 +348,14 @@ impl Checker<'_> {
                 None => "no further access".to_owned(),
             },
         });
-        let mut fields = Vec::new();
+        let (mut fields, mut read) = (Vec::new(), None);
         if let Some((rec, recorded)) = state {
             self.verdict.records += 1;
             fields = self.state_diff(&rec, recorded)?;
+            if access.is_none() && !fields.is_empty() {
+                let raw = raw_numbers::<4>(recorded, "force_raw_n");
+                read = super::suspect::contradicted_read(&seg.accesses, &self.cfg, raw);
+            }
             self.run_seq += 1;
         }
         if access.is_none() && fields.is_empty() {
@@ -346,6 +374,7 @@ impl Checker<'_> {
             time_s,
             access,
             fields,
+            read,
         });
         Ok(true)
     }
