@@ -25,6 +25,12 @@
 //!   (`sim::replay`): the verdict, or the open-loop what-if comparison as numpy arrays.
 //! - [`ident`]: `identify_arx` (ARX least squares of `sim::studies::identify`) and `excite_joint`
 //!   (a step or chirp experiment on one LM628 channel of the twin), as `sim identify` runs.
+//! - [`lawpy`]: `irb6.sim.run(scenario, controller=...)`, a Python force law in the
+//!   firmware's external-setpoint mode (`sim::experiments::stepping::run_with_law`), and the
+//!   built-in §5.1 law's configuration (`law_config`).
+//! - [`stepperpy`]: the stepping core of `irb6.sim.ContactEnv` / `ContactVectorEnv`
+//!   (`sim::experiments::stepping::Stepper`; the vector version steps N twins in one call,
+//!   GIL released, over the cores).
 //! - One exception class per error family ([`errors`]).
 //!
 //! The batch engine [`par::par_rows`] is plain Rust and is what the criterion bench measures:
@@ -48,10 +54,12 @@ pub mod errors;
 pub mod force;
 pub mod ident;
 pub mod kin;
+pub mod lawpy;
 pub mod par;
 pub mod record;
 pub mod replaypy;
 pub mod simpy;
+pub mod stepperpy;
 
 use pyo3::prelude::*;
 
@@ -72,5 +80,7 @@ fn _irb6(m: &Bound<'_, PyModule>) -> PyResult<()> {
     record::register(m)?;
     replaypy::register(m)?;
     ident::register(m)?;
+    lawpy::register(m)?;
+    stepperpy::register(m)?;
     Ok(())
 }

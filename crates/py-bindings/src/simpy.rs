@@ -298,55 +298,7 @@ impl Scenario {
                 }
             })
             .map_err(|e| sim_err(&e))?;
-        let d = PyDict::new(py);
-        d.set_item("name", &res.scenario.name)?;
-        d.set_item("seed", res.seed)?;
-        d.set_item("metrics_json", res.metrics_json())?;
-        d.set_item("summary", res.summary())?;
-        d.set_item(
-            "files",
-            files
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>(),
-        )?;
-        let vars = PyList::empty(py);
-        for v in &res.variants {
-            let r = &v.rows;
-            let t = PyDict::new(py);
-            macro_rules! col {
-                ($($f:ident),*) => {$(
-                    t.set_item(stringify!($f), PyArray1::from_vec(py, r.iter().map(|x| x.$f).collect()))?;
-                )*};
-            }
-            col!(
-                t_s,
-                fr_n,
-                force_n,
-                force_filtered_n,
-                fr_minus_em_n,
-                e_n,
-                em_n,
-                e_dot_n_s,
-                em_dot_n_s,
-                f_mm,
-                kp_mm_per_n,
-                kd_mm_s_per_n,
-                xr_mm,
-                xc_mm,
-                xm_mm
-            );
-            t.set_item(
-                "in_contact",
-                PyArray1::from_vec(py, r.iter().map(|x| x.in_contact).collect()),
-            )?;
-            let vd = PyDict::new(py);
-            vd.set_item("label", &v.variant.label)?;
-            vd.set_item("traces", t)?;
-            vars.append(vd)?;
-        }
-        d.set_item("variants", vars)?;
-        Ok(d)
+        result_dict(py, &res, &files)
     }
 
     /// Pickle support: rebuilt from the TOML text.
@@ -369,6 +321,64 @@ impl Scenario {
             self.variants()
         )
     }
+}
+
+/// The dict of a run (``Scenario.run``, ``irb6.sim.run``): ``name``, ``seed``,
+/// ``metrics_json``, ``summary``, ``files`` and ``variants`` (label, traces).
+pub(crate) fn result_dict<'py>(
+    py: Python<'py>,
+    res: &sim::experiments::RunResult,
+    files: &[PathBuf],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", &res.scenario.name)?;
+    d.set_item("seed", res.seed)?;
+    d.set_item("metrics_json", res.metrics_json())?;
+    d.set_item("summary", res.summary())?;
+    d.set_item(
+        "files",
+        files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>(),
+    )?;
+    let vars = PyList::empty(py);
+    for v in &res.variants {
+        let r = &v.rows;
+        let t = PyDict::new(py);
+        macro_rules! col {
+            ($($f:ident),*) => {$(
+                t.set_item(stringify!($f), PyArray1::from_vec(py, r.iter().map(|x| x.$f).collect()))?;
+            )*};
+        }
+        col!(
+            t_s,
+            fr_n,
+            force_n,
+            force_filtered_n,
+            fr_minus_em_n,
+            e_n,
+            em_n,
+            e_dot_n_s,
+            em_dot_n_s,
+            f_mm,
+            kp_mm_per_n,
+            kd_mm_s_per_n,
+            xr_mm,
+            xc_mm,
+            xm_mm
+        );
+        t.set_item(
+            "in_contact",
+            PyArray1::from_vec(py, r.iter().map(|x| x.in_contact).collect()),
+        )?;
+        let vd = PyDict::new(py);
+        vd.set_item("label", &v.variant.label)?;
+        vd.set_item("traces", t)?;
+        vars.append(vd)?;
+    }
+    d.set_item("variants", vars)?;
+    Ok(d)
 }
 
 /// Rebuilds a ``Scenario`` from its TOML text (used by pickling).

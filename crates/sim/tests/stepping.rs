@@ -30,7 +30,7 @@ fn the_built_in_law_as_an_external_law_reproduces_fig5_2() {
         (cfg, cmd.approach_speed_mm_s)
     };
     let mut axis: Option<(usize, AxisController, f64, f64)> = None;
-    let external = run_with_law(&sc, seed, &mut (), &mut |i, o| {
+    let external = run_with_law(&sc, seed, DEFAULT_MAX_STEP_MM, &mut (), &mut |i, o| {
         let inp = &o.inputs;
         if axis.as_ref().is_none_or(|a| a.0 != i) {
             let (cfg, speed) = law_of(i);
@@ -50,6 +50,12 @@ fn the_built_in_law_as_an_external_law_reproduces_fig5_2() {
         [0.0, 0.0, s.xc_mm]
     })
     .unwrap();
+    assert_eq!(
+        external.faults,
+        [None, None],
+        "the built-in law never faults"
+    );
+    let external = external.result;
     assert_eq!(built_in.variants.len(), 2);
     for k in 0..2 {
         let (a, b) = (&built_in.variants[k].rows, &external.variants[k].rows);
@@ -64,10 +70,16 @@ fn the_built_in_law_as_an_external_law_reproduces_fig5_2() {
             "variant {k}: force traces differ by {max_diff} N"
         );
         assert!(a.last().unwrap().force_n > 8.0, "in contact at 10 N");
-        // the same report from the same trace (the contact flag is the built-in law's own:
-        // an external law does not set it, so the contact-time metrics are not compared)
+        // the same report from the same trace; the contact flag of a law run is the
+        // variant's threshold on the filtered force (the built-in law's detector has its own
+        // latch), so the contact times agree to a few cycles
         let (ma, mb) = (&built_in.variants[k].metrics, &external.variants[k].metrics);
         assert!((ma.peak_force_n - mb.peak_force_n).abs() <= 1e-9);
+        let (ta, tb) = (ma.contact_time_s.unwrap(), mb.contact_time_s.unwrap());
+        assert!(
+            (ta - tb).abs() <= 5.0 * sc.controller_dt_s,
+            "variant {k}: contact at {ta} s (built-in) vs {tb} s (law run)"
+        );
     }
 }
 

@@ -143,7 +143,8 @@ impl<K: CycleClock> Firmware<K> {
             external_mm,
         };
         if let (Some(law), Motion::External(m)) = (law, &self.program.motion) {
-            inputs.external_mm = Some(law(&m.inputs(&inputs)));
+            let f = cv.force.force_n;
+            inputs.external_mm = Some(law(&m.inputs(&inputs, [f[0], f[1], f[2]])));
         }
         let step = self.program.motion.step(&inputs);
         self.shown.mode(&step.trace);

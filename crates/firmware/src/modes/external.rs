@@ -27,6 +27,8 @@ pub struct ExternalInputs {
     pub dt_s: f64,
     /// The Butterworth-filtered force `F` of this cycle, base axes, N.
     pub force_filtered_n: [f64; 3],
+    /// The tared, unfiltered force of this cycle (before the Butterworth), base axes, N.
+    pub force_n: [f64; 3],
     /// The tool point read back in the previous cycle, mm, base axes.
     pub x_mm: [f64; 3],
     /// The joint angles read back in the previous cycle, rad.
@@ -61,12 +63,13 @@ impl ExternalRun {
         }
     }
 
-    /// The law's inputs of this cycle.
-    pub(crate) const fn inputs(&self, inp: &ModeInputs<'_>) -> ExternalInputs {
+    /// The law's inputs of this cycle (`force_n`: the tared, unfiltered force).
+    pub(crate) const fn inputs(&self, inp: &ModeInputs<'_>, force_n: [f64; 3]) -> ExternalInputs {
         ExternalInputs {
             t_s: inp.t_s,
             dt_s: inp.dt_s,
             force_filtered_n: inp.force_n,
+            force_n,
             x_mm: inp.measured.x_mm,
             q_rad: inp.measured.q_rad,
             xc_mm: self.xc_mm,

@@ -1,6 +1,6 @@
 """Type stubs of the extension module ``irb6._irb6`` (see the docstrings for units)."""
 
-from typing import Any, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -306,6 +306,47 @@ def _replay(
     scenario: Union[Scenario, str, None] = None,
     out_dir: Optional[str] = None,
 ) -> dict[str, Any]: ...
+
+# --- your controller in the loop (firmware_1dof) ------------------------------------------
+def _run_with_controller(
+    scenario: Scenario,
+    controller: Callable[[dict[str, Any]], float],
+    seed: Optional[int] = None,
+    out_dir: Optional[str] = None,
+    max_step_mm: float = 0.5,
+) -> dict[str, Any]: ...
+def _law_config(scenario: Scenario, variant: int = 0) -> Tuple[AxisConfig, float]: ...
+
+class _ContactStepper:
+    def __init__(
+        self, scenario: Scenario, action: str = "correction_mm", variant: int = 0, max_step_mm: float = 0.5
+    ) -> None: ...
+    @staticmethod
+    def obs_fields() -> list[str]: ...
+    @property
+    def action_dim(self) -> int: ...
+    @property
+    def episode_cycles(self) -> int: ...
+    def reset(self, seed: int) -> F64: ...
+    def step(
+        self, action: F64
+    ) -> Tuple[F64, bool, bool, Optional[Tuple[str, float]], list[float]]: ...
+
+class _ContactVectorStepper:
+    def __init__(
+        self,
+        scenario: Scenario,
+        num_envs: int,
+        action: str = "correction_mm",
+        variant: int = 0,
+        max_step_mm: float = 0.5,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    def reset(self, seeds: Sequence[int]) -> F64: ...
+    def step(
+        self, actions: F64, reset_seeds: Sequence[Optional[int]]
+    ) -> Tuple[F64, list[bool], list[bool], list[Optional[Tuple[str, float]]], F64]: ...
 
 # --- system identification -----------------------------------------------------------------
 class IdentificationError(SimError): ...

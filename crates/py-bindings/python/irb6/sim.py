@@ -14,7 +14,15 @@ scenario, serially or on a ``dask.distributed`` client (scenarios and results pi
 
 import json
 
-from ._irb6 import Scenario, ScenarioError, SimError, _live_state_fields, _replay
+from ._irb6 import (
+    Scenario,
+    ScenarioError,
+    SimError,
+    _law_config,
+    _live_state_fields,
+    _replay,
+    _run_with_controller,
+)
 
 __all__ = [
     "Scenario",
@@ -25,7 +33,15 @@ __all__ = [
     "replay",
     "builtins",
     "live_state_fields",
+    "law_config",
+    "DEFAULT_MAX_STEP_MM",
+    "ContactEnv",
+    "ContactVectorEnv",
 ]
+
+#: Largest change of the external setpoint ``XC`` per controller cycle the firmware accepts by
+#: default, mm (0.5 mm per 4.9 ms: 100 mm/s).
+DEFAULT_MAX_STEP_MM = 0.5
 
 
 def live_state_fields():
@@ -40,7 +56,8 @@ def builtins():
     return Scenario.builtins()
 
 
-def run(scenario, seed=None, out_dir=None, record_bus=False):
+def run(scenario, seed=None, out_dir=None, record_bus=False, controller=None,
+        max_step_mm=DEFAULT_MAX_STEP_MM):
     """Runs ``scenario`` (a ``Scenario`` or a built-in name / TOML path).
 
     ``record_bus=True`` (needs ``out_dir``; firmware scenarios) records every port access of
@@ -48,16 +65,62 @@ def run(scenario, seed=None, out_dir=None, record_bus=False):
 
     Returns the dict of ``Scenario.run`` plus ``metrics``: the parsed ``metrics_json`` (the
     same document the CLI writes to ``metrics.json``), and per variant its ``metrics`` dict.
+
+    **Your controller in the loop** (``firmware_1dof`` scenarios, e.g. ``fig5_2``): with
+    ``controller`` (a callable) the firmware runs its external-setpoint mode on the §5.1 axis
+    -- sensing, tare, Butterworth, the joint-3 output, the limits and the whole supervisor as
+    in the built-in mode -- and calls ``controller(obs)`` inside each controller cycle, after
+    sensing; its return value (a float) is that cycle's ``XC`` on the axis ``X`` (mm,
+    downwards from the home height, as the thesis's ``X``). ``obs`` is a dict: ``variant``,
+    ``t_s``, ``dt_s``, ``force_filtered_n`` (the firmware's filtered pressing force, N),
+    ``force_raw_n`` (tared, unfiltered), ``reference_force_n`` (the scenario's, its steps
+    applied), ``xc_mm`` (the last accepted ``XC``; before the first, the start point),
+    ``tool_mm`` and ``tool_velocity_mm_s`` (the tool point read back, on ``X``) and
+    ``in_contact`` (filtered force at or above the variant's ``contact_on_n``). Traces,
+    metrics and, with ``out_dir``, ``metrics.json``, the CSVs, the PNG plots and ``run.mcap``
+    are those of a built-in run. The run holds the GIL (the callable needs it).
+
+    A setpoint the firmware rejects -- non-finite (fault ``Controller``), a step above
+    ``max_step_mm`` per cycle (``SpeedLimit``), out of joint 3's range or the workspace
+    (``JointLimit`` / ``Workspace``) -- stops the robot as any fault does: that variant's
+    traces end with the fault's cycle and ``res["variants"][i]["fault"]`` is a dict ``kind``
+    (the firmware's ``FaultKind``), ``name``, ``value``, ``t_s``, ``message`` (``None`` when
+    the variant ran to its end). An exception raised by ``controller`` (or a return value that
+    is not a float) aborts the run: ``SimError`` naming the variant and time, chained to it
+    (``__cause__``).
     """
     if not isinstance(scenario, Scenario):
         scenario = Scenario.load(str(scenario))
-    res = scenario.run(
-        seed=seed, out_dir=None if out_dir is None else str(out_dir), record_bus=record_bus
-    )
+    if controller is not None:
+        if record_bus:
+            raise ValueError("record_bus=True is not available with a controller")
+        res = _run_with_controller(
+            scenario,
+            controller,
+            seed=seed,
+            out_dir=None if out_dir is None else str(out_dir),
+            max_step_mm=max_step_mm,
+        )
+    else:
+        res = scenario.run(
+            seed=seed, out_dir=None if out_dir is None else str(out_dir), record_bus=record_bus
+        )
     res["metrics"] = json.loads(res["metrics_json"])
     for v, m in zip(res["variants"], res["metrics"]["variants"]):
         v["metrics"] = m["metrics"]
     return res
+
+
+def law_config(scenario, variant=0):
+    """The built-in §5.1 adaptive law of ``variant`` of a ``firmware_1dof`` scenario, as the
+    firmware's own mode runs it: ``(AxisConfig, approach_speed_mm_s)`` (Euler integration,
+    the force filter the identity since the firmware filters the force first). With
+    ``ctrl = irb6.AxisController(cfg, x0_mm)`` (``x0_mm``: the first ``obs["xc_mm"]``),
+    ``ctrl.step_tracking(obs["force_filtered_n"], x0_mm + speed * (obs["t_s"] + obs["dt_s"]),
+    obs["dt_s"]).xc_mm`` is the built-in law's ``XC`` for ``run(controller=...)``."""
+    if not isinstance(scenario, Scenario):
+        scenario = Scenario.load(str(scenario))
+    return _law_config(scenario, variant)
 
 
 def replay(path, changes=None, scenario=None, out_dir=None):
@@ -114,3 +177,12 @@ def sweep(scenario, changes, seed=None, client=None):
         return [_run_changed(scenario, c, seed) for c in changes]
     futures = client.map(_run_changed, [scenario] * len(changes), changes, seed=seed, pure=False)
     return client.gather(futures)
+
+
+def __getattr__(name):
+    # the Gymnasium environments import gymnasium only when asked for
+    if name in ("ContactEnv", "ContactVectorEnv"):
+        from . import env
+
+        return getattr(env, name)
+    raise AttributeError(f"module 'irb6.sim' has no attribute {name!r}")

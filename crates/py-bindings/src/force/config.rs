@@ -131,6 +131,18 @@ pub struct AxisConfig {
     kd_bounds: Bounds,
 }
 
+impl AxisConfig {
+    /// A configuration built in Rust (the kp/kd bounds are reported as unbounded by
+    /// ``to_dict``: the crate has no getter for them; the controller uses `inner`'s own).
+    pub(crate) const fn from_inner(inner: mrac::AxisConfig) -> Self {
+        Self {
+            inner,
+            kp_bounds: Bounds::UNBOUNDED,
+            kd_bounds: Bounds::UNBOUNDED,
+        }
+    }
+}
+
 #[pymethods]
 impl AxisConfig {
     #[new]

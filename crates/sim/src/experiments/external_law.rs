@@ -3,7 +3,7 @@
 //! scenario's reference force over time ([`reference_force_at`]). Used by the runner
 //! ([`super::firmware_1dof::run_variant_with`]) and the stepping API ([`super::stepping`]).
 
-use firmware::{Command, External, ExternalAxes, ExternalInputs};
+use firmware::{Command, External, ExternalAxes, ExternalInputs, FaultKind};
 
 use crate::scenario::Scenario;
 
@@ -29,6 +29,37 @@ pub struct LawObservation {
     pub inputs: ExternalInputs,
     /// The scenario's reference force at this time (its `Fr` steps applied), pressing, N.
     pub reference_force_n: f64,
+    /// The tool point read back in the previous cycle on the axis `X` (downwards from the
+    /// home height, as `XC`), mm.
+    pub tool_mm: f64,
+    /// Whether the filtered pressing force is at or above the variant's contact threshold
+    /// (its `contact_on_n`; no hysteresis: the law's own detector is the law's business).
+    pub in_contact: bool,
+}
+
+/// The fault that ended a law run's variant (the supervisor stopped the robot; the trace ends
+/// with the fault's cycle).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LawFault {
+    /// Experiment time of the fault's cycle, s.
+    pub t_s: f64,
+    /// The supervisor's fault.
+    pub kind: FaultKind,
+    /// Its value (the unit is the fault's: mm/s for `SpeedLimit`, the axis for `Controller` …).
+    pub value: f64,
+    /// The fault as `sim run` reports it.
+    pub message: String,
+}
+
+/// One variant run with an external law: the law, the firmware's step limit, and (after the
+/// run) the fault that ended it early, if one did.
+pub struct LawRun<'l, 'a> {
+    /// The law.
+    pub law: &'l mut SimLaw<'a>,
+    /// The largest change of `XC` per cycle the firmware accepts, mm.
+    pub max_step_mm: f64,
+    /// Set by the runner if the supervisor faulted (the variant stops there, its rows kept).
+    pub fault: Option<LawFault>,
 }
 
 /// A law run inside the firmware's cycle: the cycle's observation → `XC` (index 2: the axis

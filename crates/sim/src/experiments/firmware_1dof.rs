@@ -17,9 +17,7 @@ use twin::robot::RobotFile;
 
 use super::chapter4_model::axis_config;
 use super::experiment::{Experiment, Traces};
-use super::external_law::{
-    DEFAULT_MAX_STEP_MM, LawObservation, SimLaw, external_command, reference_force_at,
-};
+use super::external_law::{LawFault, LawObservation, LawRun, external_command, reference_force_at};
 use super::observe::{CycleObserver, between_cycles};
 use super::rig::{self, RigSpec, fw_err};
 use super::trace::Row;
@@ -119,12 +117,14 @@ pub fn run_variant_observed(
 }
 
 /// [`run_variant_observed`], with `law` (if given) in place of the firmware's own §5.1 law:
-/// the firmware runs `Command::External` on the 1-DOF axis and calls `law` inside each cycle
+/// the firmware runs `Command::External` on the 1-DOF axis and calls the law inside each cycle
 /// (`firmware::Firmware::cycle_with_law`); everything else — the loop, the `Fr` steps, the
-/// rows — is the same.
+/// rows — is the same. A law run's rows carry the contact flag of the variant's threshold, and
+/// a firmware fault ends it with the fault in [`LawRun::fault`] (rows up to the fault's cycle)
+/// instead of an error.
 ///
 /// # Errors
-/// As [`run_variant`].
+/// As [`run_variant`] (for a law run: not a firmware fault).
 pub fn run_variant_with(
     sc: &Scenario,
     v: &Variant,
@@ -132,12 +132,15 @@ pub fn run_variant_with(
     seed: u64,
     progress: &mut dyn FnMut(f64),
     obs: &mut dyn CycleObserver,
-    mut law: Option<&mut SimLaw<'_>>,
+    mut law: Option<&mut LawRun<'_, '_>>,
 ) -> Result<Vec<Row>, SimError> {
     let (mut rig, _) = rig::start_recorded(sc, robot, seed, &RIG, |_| {}, obs.wants_bus())?;
-    let cmd = match law {
-        Some(_) => external_command(DEFAULT_MAX_STEP_MM),
-        None => command(sc, v)?,
+    let (cmd, contact_on_n) = match &law {
+        Some(l) => (
+            external_command(l.max_step_mm),
+            axis_config(sc, v)?.contact.on_threshold_n(),
+        ),
+        None => (command(sc, v)?, f64::NAN),
     };
     rig.fw.command(cmd).map_err(fw_err)?;
     // --- run: one firmware cycle per period, the plant in between
@@ -151,12 +154,14 @@ pub fn run_variant_with(
         let t = n as f64 * sc.controller_dt_s;
         apply_force_steps(&mut rig.fw, sc, t, &mut next_step)?;
         let rec = match law.as_deref_mut() {
-            Some(law) => {
+            Some(l) => {
                 let reference_force_n = reference_force_at(sc, t);
                 let mut inner = |inputs: &firmware::ExternalInputs| {
-                    law(&LawObservation {
+                    (l.law)(&LawObservation {
                         inputs: *inputs,
                         reference_force_n,
+                        tool_mm: z_home - inputs.x_mm[2],
+                        in_contact: -inputs.force_filtered_n[2] >= contact_on_n,
                     })
                 };
                 rig.cycle_with_law(n, &mut inner)?
@@ -166,22 +171,48 @@ pub fn run_variant_with(
         obs.cycle(&rec, rig.twin.state().contact.normal_n);
         rig.flush_bus(obs, t)?;
         between_cycles(obs, &mut rig.fw, &rec);
-        if rec.mode == Mode::Fault.code() {
+        let faulted = rec.mode == Mode::Fault.code();
+        if faulted && law.is_none() {
             return Err(rig.fault_error(t));
         }
-        rows.push(row(
+        let mut r = row(
             t,
             &rec,
             &rig.twin.state(),
             z_home,
             sc.controller_dt_s,
             &mut prev,
-        ));
+        );
+        if let Some(l) = law.as_deref_mut() {
+            r.in_contact = -rec.force_filtered_n[2] >= contact_on_n;
+            if faulted {
+                rows.push(r);
+                l.fault = Some(law_fault(&rig, t));
+                break;
+            }
+        }
+        rows.push(r);
         if n % report_every == 0 {
             progress(n as f64 / n_cycles as f64);
         }
     }
     Ok(rows)
+}
+
+fn law_fault(rig: &rig::Rig, t_s: f64) -> LawFault {
+    let (kind, value) = rig
+        .fw
+        .fault_log()
+        .last()
+        .map_or((firmware::FaultKind::Controller, f64::NAN), |e| {
+            (e.kind, e.value)
+        });
+    LawFault {
+        t_s,
+        kind,
+        value,
+        message: rig.fault_error(t_s).to_string(),
+    }
 }
 
 /// The trace row of one cycle (z axis, thesis X downwards from the home height); `prev` holds

@@ -18,7 +18,7 @@ use firmware::{FaultKind, Mode, StateRecord};
 use twin::robot::RobotFile;
 
 use super::chapter4_model::axis_config;
-use super::external_law::{LawObservation, external_command, reference_force_at};
+use super::external_law::{LawFault, LawObservation, LawRun, external_command, reference_force_at};
 use super::firmware_1dof::{RIG, row, run_variant_with};
 use super::metrics::Metrics;
 use super::observe::CycleObserver;
@@ -42,24 +42,38 @@ fn check_kind(sc: &Scenario) -> Result<(), SimError> {
     }
 }
 
+/// What [`run_with_law`] gives: the run as `sim run` gives it (rows, metrics), and per variant
+/// the fault that ended it early (its rows end with the fault's cycle), if one did.
+#[derive(Debug, Clone)]
+pub struct LawRunResult {
+    /// The run (traces, metrics: ready for the same outputs as `sim run`).
+    pub result: RunResult,
+    /// Per variant, the supervisor's fault that ended it, or `None` if it ran to the end.
+    pub faults: Vec<Option<LawFault>>,
+}
+
 /// Runs every variant of a `firmware_1dof` scenario with `law` in place of the firmware's own
-/// law; the result is what `sim run` gives (rows, metrics), ready for the same outputs.
-/// `law` gets the variant's index first.
+/// law (the external mode accepting steps up to `max_step_mm` per cycle); the result is what
+/// `sim run` gives (rows, metrics), ready for the same outputs. `law` gets the variant's index
+/// first. A setpoint the firmware rejects (non-finite, a step above `max_step_mm`, out of the
+/// workspace or joint range) ends that variant with the supervisor's fault, recorded in
+/// [`LawRunResult::faults`]; the other variants still run.
 ///
 /// # Errors
-/// A scenario of another kind, configuration errors, a firmware fault (a rejected setpoint
-/// among them), plant errors.
+/// A scenario of another kind, configuration errors, plant errors.
 pub fn run_with_law(
     sc: &Scenario,
     seed: u64,
+    max_step_mm: f64,
     obs: &mut dyn CycleObserver,
     law: &mut dyn FnMut(usize, &LawObservation) -> [f64; 3],
-) -> Result<RunResult, SimError> {
+) -> Result<LawRunResult, SimError> {
     check_kind(sc)?;
     super::budget::RunBudget::of(sc).check()?;
     let robot = RobotFile::irb6()?;
     let experiment = super::kinds::of(sc.kind);
     let mut out = Vec::new();
+    let mut faults = Vec::new();
     for (i, v) in sc.variants.iter().enumerate() {
         let s = seed.wrapping_add(i as u64);
         let mut dobs = super::observe::Digesting {
@@ -68,18 +82,16 @@ pub fn run_with_law(
         };
         dobs.begin_variant(i, v);
         let mut per_variant = |o: &LawObservation| law(i, o);
-        let res = run_variant_with(
-            sc,
-            v,
-            &robot,
-            s,
-            &mut |_| {},
-            &mut dobs,
-            Some(&mut per_variant),
-        );
+        let mut lr = LawRun {
+            law: &mut per_variant,
+            max_step_mm,
+            fault: None,
+        };
+        let res = run_variant_with(sc, v, &robot, s, &mut |_| {}, &mut dobs, Some(&mut lr));
         dobs.end_variant(i, res.as_ref().map(Vec::len));
         let state_digest = dobs.digest;
         let rows = res?;
+        faults.push(lr.fault);
         let traces = super::Traces {
             rows,
             axes: Vec::new(),
@@ -93,10 +105,13 @@ pub fn run_with_law(
             state_digest,
         });
     }
-    Ok(RunResult {
-        scenario: sc.clone(),
-        seed,
-        variants: out,
+    Ok(LawRunResult {
+        result: RunResult {
+            scenario: sc.clone(),
+            seed,
+            variants: out,
+        },
+        faults,
     })
 }
 
