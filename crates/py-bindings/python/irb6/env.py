@@ -1,0 +1,225 @@
+"""Gymnasium environments of the twin's §5.1 contact task (``irb6.sim.ContactEnv``,
+``irb6.sim.ContactVectorEnv``; needs ``gymnasium>=1.0``).
+
+One step is one controller cycle (4.9 ms) of a ``firmware_1dof`` scenario (e.g. ``fig5_2``):
+the real firmware in its external-setpoint mode against the emulated PC and the five-axis
+plant, the table, the JR3 and its noise. The action of a step becomes the external setpoint
+``XC`` of the next cycle; the firmware keeps sensing, the joint-3 output, the limits and the
+whole supervisor. **1-DOF only**: the stepper drives the §5.1 axis ``X`` (downwards from the
+home height), so every action space is for that one axis.
+
+Action spaces (``action=``):
+
+``"correction_mm"``
+    ``(1,)`` mm: ``XC = last XC + action`` (a per-cycle correction; the box is
+    ``±max_step_mm``, the firmware's step limit).
+``"force_reference_n"``
+    ``(1,)`` N: the reference force of the built-in §5.1 adaptive law (the variant's own
+    configuration, ``irb6.sim.law_config``), which then computes ``XC``; box ``[0, 40]`` N.
+``"impedance"``
+    ``(3,)``: the adaptive law's impedance ``M`` (N·s²/mm), ``B`` (N·s/mm), ``K`` (N/mm),
+    set every step (bumpless), the law computing ``XC`` for the scenario's reference; box
+    ``[0.1, 0, 0.1]`` to ``[10, 100, 100]``.
+
+Observation: a float64 ``Box`` of 8 values in the order of ``OBS_FIELDS`` (bounds
+``OBS_BOUNDS``, time up to the scenario's duration):
+``force_filtered_n`` (the firmware's Butterworth-filtered pressing force, N),
+``force_raw_n`` (tared, unfiltered), ``reference_force_n`` (the scenario's, its steps
+applied), ``xc_mm`` (the last accepted ``XC``), ``tool_mm`` and ``tool_velocity_mm_s`` (the
+tool point read back, on ``X``), ``in_contact`` (1.0 when the filtered force is at or above
+the variant's ``contact_on_n``, else 0.0), ``t_s`` (experiment time).
+
+Reward: by default ``-|force_filtered_n - reference_force_n| / (1 N) - effort_weight_per_mm *
+|ΔXC| / (1 mm)`` (the force error plus the action effort, ``ΔXC`` the change of the accepted
+``XC`` over the step). ``reward_fn(obs, prev_obs, action, info) -> float`` replaces it.
+
+``terminated`` when the supervisor faults: a non-finite or invalid action (a NaN, an
+impedance the law refuses) is sent as a NaN setpoint and rejected with the ``Controller``
+fault, a step above ``max_step_mm`` with ``SpeedLimit``, a setpoint out of joint 3's range with
+``JointLimit``; ``info["fault"]`` is then ``(kind, value)`` (else ``None``) and
+``info["dac_v"]`` the five DAC outputs, V (finite: the firmware sends nothing of a rejected
+setpoint). ``truncated`` at the scenario's duration. ``reset(seed=s)`` seeds the twin's noise
+with ``s``: the same seed gives the same episode bit for bit, another seed other noise.
+"""
+
+import numpy as np
+import gymnasium
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ._irb6 import Scenario, _ContactStepper, _ContactVectorStepper
+
+__all__ = ["ContactEnv", "ContactVectorEnv", "OBS_FIELDS", "OBS_BOUNDS", "ACTIONS", "default_reward"]
+
+#: The observation vector's fields, in order (units in the names).
+OBS_FIELDS = tuple(_ContactStepper.obs_fields())
+_F, _FR, _XC = OBS_FIELDS.index("force_filtered_n"), OBS_FIELDS.index("reference_force_n"), OBS_FIELDS.index("xc_mm")
+
+#: The action spaces: name -> (low, high) of the box.
+ACTIONS = {
+    "correction_mm": None,  # ± max_step_mm
+    "force_reference_n": ([0.0], [40.0]),
+    "impedance": ([0.1, 0.0, 0.1], [10.0, 100.0, 100.0]),
+}
+
+
+def _scenario(scenario):
+    return scenario if isinstance(scenario, Scenario) else Scenario.load(str(scenario))
+
+
+#: Bounds of the observation box, per field (physical limits well outside what the twin
+#: reaches: the supervisor's force limit is far below 10 kN, joint 3's range below 2 m).
+OBS_BOUNDS = {
+    "force_filtered_n": (-1e4, 1e4),
+    "force_raw_n": (-1e4, 1e4),
+    "reference_force_n": (-1e4, 1e4),
+    "xc_mm": (-2e3, 2e3),
+    "tool_mm": (-2e3, 2e3),
+    "tool_velocity_mm_s": (-1e5, 1e5),
+    "in_contact": (0.0, 1.0),
+    "t_s": (0.0, np.inf),
+}
+
+
+def _spaces(action, max_step_mm, duration_s):
+    if action not in ACTIONS:
+        raise ValueError(f"action = {action!r}: expected one of {sorted(ACTIONS)}")
+    if action == "correction_mm":
+        act = spaces.Box(-max_step_mm, max_step_mm, (1,), np.float64)
+    else:
+        low, high = ACTIONS[action]
+        act = spaces.Box(np.array(low), np.array(high), dtype=np.float64)
+    low = np.array([OBS_BOUNDS[f][0] for f in OBS_FIELDS])
+    high = np.array([OBS_BOUNDS[f][1] if f != "t_s" else duration_s for f in OBS_FIELDS])
+    obs = spaces.Box(low, high, dtype=np.float64)
+    return act, obs
+
+
+def default_reward(obs, prev_obs, effort_weight_per_mm=10.0):
+    """The default reward: ``-|F - Fr| / 1 N - effort_weight_per_mm * |ΔXC| / 1 mm`` (works
+    on one observation or on ``(N, 8)`` batches)."""
+    obs, prev_obs = np.asarray(obs), np.asarray(prev_obs)
+    return -np.abs(obs[..., _F] - obs[..., _FR]) - effort_weight_per_mm * np.abs(
+        obs[..., _XC] - prev_obs[..., _XC]
+    )
+
+
+def _fault(f):
+    return None if f is None else (f[0], f[1])
+
+
+class ContactEnv(gymnasium.Env):
+    """The §5.1 contact task as a Gymnasium environment (module docs for the action spaces,
+    the observation, the reward, termination and seeding).
+
+    ``ContactEnv(scenario, action="correction_mm", *, variant=0, max_step_mm=0.5,
+    reward_fn=None, effort_weight_per_mm=10.0)``; ``scenario`` a ``firmware_1dof``
+    ``Scenario`` or its name (other kinds raise ``SimError``)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario, action="correction_mm", *, variant=0,
+                 max_step_mm=0.5, reward_fn=None, effort_weight_per_mm=10.0):
+        self.scenario = _scenario(scenario)
+        self.action_kind = action
+        self.action_space, self.observation_space = _spaces(action, max_step_mm,
+                                                          self.scenario.duration_s)
+        self._core = _ContactStepper(self.scenario, action, variant, max_step_mm)
+        self.reward_fn = reward_fn
+        self.effort_weight_per_mm = effort_weight_per_mm
+        self._obs = None
+
+    @property
+    def episode_cycles(self):
+        """Steps of an episode that runs to the scenario's duration."""
+        return self._core.episode_cycles
+
+    def reset(self, *, seed=None, options=None):
+        """A new episode; ``seed`` seeds the noise (``None``: drawn from the env's generator).
+        Returns ``(obs, info)``."""
+        super().reset(seed=seed)
+        noise = seed if seed is not None else int(self.np_random.integers(0, 2**63 - 1))
+        self._obs = self._core.reset(int(noise))
+        return self._obs.copy(), {"fault": None, "noise_seed": int(noise)}
+
+    def step(self, action):
+        """One controller cycle: ``(obs, reward, terminated, truncated, info)``."""
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        obs, terminated, truncated, fault, dac = self._core.step(a)
+        info = {"fault": _fault(fault), "dac_v": np.asarray(dac)}
+        prev, self._obs = self._obs, obs
+        if self.reward_fn is None:
+            reward = float(default_reward(obs, prev, self.effort_weight_per_mm))
+        else:
+            reward = float(self.reward_fn(obs, prev, a, info))
+        return obs.copy(), reward, bool(terminated), bool(truncated), info
+
+
+class ContactVectorEnv(VectorEnv):
+    """``num_envs`` copies of ``ContactEnv`` stepped in one Rust call with the GIL released,
+    split over the cores (``gymnasium.vector.VectorEnv`` API, autoreset mode ``NEXT_STEP``:
+    the step after an episode ended resets that environment and returns its first
+    observation, reward 0).
+
+    ``reset(seed=s)`` seeds environment ``i`` with ``s + i`` (or ``seed`` a list of one seed
+    per environment), so environment ``i`` equals ``ContactEnv(...).reset(seed=s + i)``.
+    ``infos``: ``fault`` (an object array: ``None`` or ``(kind, value)``), ``dac_v``
+    ``(N, 5)`` V."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, scenario, num_envs, action="correction_mm", *, variant=0,
+                 max_step_mm=0.5, reward_fn=None, effort_weight_per_mm=10.0):
+        self.scenario = _scenario(scenario)
+        self.num_envs = int(num_envs)
+        self.single_action_space, self.single_observation_space = _spaces(
+            action, max_step_mm, self.scenario.duration_s)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._core = _ContactVectorStepper(self.scenario, self.num_envs, action, variant,
+                                           max_step_mm)
+        self.reward_fn = reward_fn
+        self.effort_weight_per_mm = effort_weight_per_mm
+        self._obs = None
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._np_random = None
+
+    def reset(self, *, seed=None, options=None):
+        """New episodes for every environment: ``(obs (N, 8), infos)``."""
+        if isinstance(seed, (list, tuple)):
+            seeds = [int(s) for s in seed]
+            self._np_random, _ = gymnasium.utils.seeding.np_random(seeds[0])
+        else:
+            self._np_random, _ = gymnasium.utils.seeding.np_random(seed)
+            if seed is None:
+                seeds = [int(self._np_random.integers(0, 2**63 - 1)) for _ in range(self.num_envs)]
+            else:
+                seeds = [int(seed) + i for i in range(self.num_envs)]
+        self._obs = self._core.reset(seeds)
+        self._autoreset[:] = False
+        return self._obs.copy(), {"noise_seed": np.array(seeds, dtype=np.uint64)}
+
+    def step(self, actions):
+        """One controller cycle of every environment: ``(obs, rewards, terminated,
+        truncated, infos)``."""
+        a = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        reset_seeds = [
+            int(self._np_random.integers(0, 2**63 - 1)) if r else None for r in self._autoreset
+        ]
+        obs, term, trunc, faults, dac = self._core.step(a, reset_seeds)
+        term, trunc = np.array(term, dtype=bool), np.array(trunc, dtype=bool)
+        fault = np.empty(self.num_envs, dtype=object)
+        fault[:] = [_fault(f) for f in faults]
+        infos = {"fault": fault, "dac_v": dac}
+        if self.reward_fn is None:
+            rewards = default_reward(obs, self._obs, self.effort_weight_per_mm)
+        else:
+            rewards = np.array([
+                self.reward_fn(obs[i], self._obs[i], a[i], {"fault": fault[i], "dac_v": dac[i]})
+                for i in range(self.num_envs)
+            ], dtype=np.float64)
+        rewards = np.where(self._autoreset, 0.0, rewards)
+        self._obs = obs
+        self._autoreset = term | trunc
+        return obs.copy(), rewards, term, trunc, infos
