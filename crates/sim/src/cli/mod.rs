@@ -78,6 +78,10 @@ pub(crate) enum Command {
         /// `sim replay`; firmware scenarios).
         #[arg(long)]
         record_bus: bool,
+        /// What `run.mcap` is written for: `foxglove` (protobuf `irb6.*` and `foxglove.*`
+        /// channels) or `ros2` (`ros2msg`/`cdr`: /tf, /joint_states, /jr3/wrench, /rosout, …).
+        #[arg(long, value_enum, default_value_t = crate::outputs::record::Profile::Foxglove)]
+        profile: crate::outputs::record::Profile,
     },
     /// Sweep scenario fields over a grid or a random sample, in parallel; writes `sweep.csv`,
     /// `sweep.json`, `best.txt` and summary plots (see `sim::sweep`).
@@ -167,6 +171,7 @@ pub fn main() -> ExitCode {
                 realtime: None,
                 foxglove: None,
                 record_bus: false,
+                profile: crate::outputs::record::Profile::Foxglove,
             },
         ),
         Some(Command::List) => {
@@ -186,6 +191,7 @@ pub fn main() -> ExitCode {
             realtime,
             foxglove,
             record_bus,
+            profile,
         }) => run::run(
             &scenario,
             run::RunOpts {
@@ -196,6 +202,7 @@ pub fn main() -> ExitCode {
                 realtime,
                 foxglove,
                 record_bus,
+                profile,
             },
         ),
         Some(Command::Sweep(a)) => sweep::sweep(a),

@@ -18,6 +18,8 @@ pub(super) struct RunOpts {
     pub(super) foxglove: Option<String>,
     /// `--record-bus`: the firmware's port accesses into `run.mcap`
     pub(super) record_bus: bool,
+    /// `--profile`: what `run.mcap` is written for
+    pub(super) profile: crate::outputs::record::Profile,
 }
 
 /// Runs scenario `name` into its folder with the live observers `o` asks for (a scenario with
@@ -28,6 +30,16 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         // a scenario with `[[faults]]` runs through the fault injector
         let out = o.out.or_else(|| Some(PathBuf::from("out").join(&sc.name)));
         return faults(Some(name), out, o.seed.unwrap_or(sc.seed));
+    }
+    if o.record_bus && o.profile == crate::outputs::record::Profile::Ros2 {
+        let message = "--record-bus records into the foxglove profile only (not --profile ros2)";
+        return Err((
+            SimError::Config {
+                component: "--profile",
+                message: message.to_owned(),
+            },
+            2,
+        ));
     }
     crate::experiments::RunBudget::of(&sc)
         .check()
@@ -84,13 +96,18 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     if let Some(f) = fox.as_mut() {
         extra.0.push(f);
     }
-    let recorded = crate::outputs::run_to_dir_bus(
+    let cfg = crate::outputs::record::RecordConfig {
+        profile: o.profile,
+        ..Default::default()
+    };
+    let recorded = crate::outputs::run_to_dir_with(
         &sc,
         seed,
         &dir,
         &mut |f| bar.set_position((f * 1000.0) as u64),
         &mut extra,
         o.record_bus,
+        cfg,
     );
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();

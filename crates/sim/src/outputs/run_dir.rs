@@ -81,12 +81,24 @@ pub fn run_to_dir_bus(
     extra: &mut dyn CycleObserver,
     record_bus: bool,
 ) -> Result<RecordedRun, SimError> {
-    let mut recorder = super::record::Recorder::start(
-        &dir.join("run.mcap"),
-        sc,
-        seed,
-        super::record::RecordConfig::default(),
-    )?;
+    let cfg = super::record::RecordConfig::default();
+    run_to_dir_with(sc, seed, dir, progress, extra, record_bus, cfg)
+}
+
+/// [`run_to_dir_bus`] with the recorder settings `cfg` (its profile: `sim run --profile`).
+///
+/// # Errors
+/// As [`run_to_dir`].
+pub fn run_to_dir_with(
+    sc: &Scenario,
+    seed: u64,
+    dir: &Path,
+    progress: &mut dyn FnMut(f64),
+    extra: &mut dyn CycleObserver,
+    record_bus: bool,
+    cfg: super::record::RecordConfig,
+) -> Result<RecordedRun, SimError> {
+    let mut recorder = super::record::Recorder::start(&dir.join("run.mcap"), sc, seed, cfg)?;
     recorder.set_record_bus(record_bus);
     let res = {
         let mut obs = Tee(vec![&mut recorder, extra]);

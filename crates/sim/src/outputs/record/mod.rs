@@ -74,6 +74,8 @@
 //! | `chan.rs` | a channel and its sequence numbers; SDK schema and encoding helpers |
 //! | `three_d.rs` | the 3-D channels, the URDF attachment and `/robot_description` |
 //! | `decode.rs` | any message of the file back to JSON by its schema (tests, tools) |
+//! | `events.rs` | the log lines of both profiles (start, mode, contact, faults, commands, end) |
+//! | `ros2/` | the `ros2` profile ([`Profile::Ros2`]): CDR, `.msg` schemas, its writer |
 //! | `bus.rs` | the `/irb6/v<i>/bus` channel: the firmware's port accesses (`--record-bus`, `docs/bus-trace.md`) |
 
 use std::fs::File;
@@ -90,7 +92,9 @@ use crate::scenario::{Scenario, Variant};
 mod bus;
 mod chan;
 pub mod decode;
+mod events;
 pub mod proto;
+pub mod ros2;
 mod schema;
 mod three_d;
 mod writer;
@@ -118,6 +122,18 @@ pub struct RecordConfig {
     /// Capacity of the loop → writer queue, records (≥ 1; rounded up to whole batches of
     /// [`BATCH`]).
     pub queue_capacity: usize,
+    /// What the file is written for ([`Profile`]; default `foxglove`).
+    pub profile: Profile,
+}
+
+/// The recording profile of `run.mcap` (`sim run --profile`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Profile {
+    /// Foxglove: protobuf `irb6.*` and `foxglove.*` channels (the module docs).
+    #[default]
+    Foxglove,
+    /// ROS 2: `ros2msg` schemas, `cdr` messages, ROS topics ([`ros2`]).
+    Ros2,
 }
 
 impl Default for RecordConfig {
@@ -125,6 +141,7 @@ impl Default for RecordConfig {
         Self {
             chunk_size_bytes: DEFAULT_CHUNK_SIZE_BYTES,
             queue_capacity: DEFAULT_QUEUE_CAPACITY,
+            profile: Profile::Foxglove,
         }
     }
 }
@@ -186,18 +203,20 @@ impl Recorder {
         if cfg.chunk_size_bytes < 1024 || cfg.queue_capacity == 0 {
             return Err(out_err(path, "invalid recorder config"));
         }
-        let writer = Writer::create(
-            path,
-            sink,
-            sc,
-            seed,
-            (cfg.chunk_size_bytes, cfg.queue_capacity),
-        )?;
+        let sizes = (cfg.chunk_size_bytes, cfg.queue_capacity);
         let (tx, rx) = sync_channel(cfg.queue_capacity.div_ceil(BATCH));
-        let handle = std::thread::Builder::new()
-            .name("mcap-writer".to_owned())
-            .spawn(move || writer_thread(&rx, writer))
-            .map_err(|e| out_err(path, e))?;
+        let thread = std::thread::Builder::new().name("mcap-writer".to_owned());
+        let handle = match cfg.profile {
+            Profile::Foxglove => {
+                let writer = Writer::create(path, sink, sc, seed, sizes)?;
+                thread.spawn(move || writer_thread(&rx, writer))
+            }
+            Profile::Ros2 => {
+                let writer = ros2::writer::Ros2Writer::create(path, sink, sc, seed, sizes)?;
+                thread.spawn(move || ros2::writer::writer_thread(&rx, writer))
+            }
+        }
+        .map_err(|e| out_err(path, e))?;
         Ok(Self {
             tx: Some(tx),
             handle: Some(handle),
@@ -364,6 +383,7 @@ mod tests {
         let cfg = RecordConfig {
             chunk_size_bytes: 10,
             queue_capacity: 1,
+            ..RecordConfig::default()
         };
         assert!(Recorder::start(&p, &sc, 1, cfg).is_err());
         assert!(!p.exists());

@@ -166,7 +166,7 @@ pub fn write_wrench_proto(buf: &mut Vec<u8>, frame_id: &str, rec: &StateRecord) 
 
 /// A field the recorder adds after the record's: a count/flag or a float.
 #[derive(Clone, Copy)]
-enum Extra {
+pub(super) enum Extra {
     /// An integer (written as is).
     U(u64),
     /// A float (any bit pattern).
@@ -175,7 +175,7 @@ enum Extra {
 
 /// The fields after [`StateRecord::FIELDS`] in a state message: flags decoded from the record,
 /// then the recorder's own (`variant`, `run_seq`, `contact_normal_n`), with a description.
-fn extra_fields(
+pub(super) fn extra_fields(
     r: &StateRecord,
     variant: usize,
     run_seq: u64,

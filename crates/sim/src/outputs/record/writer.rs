@@ -7,12 +7,12 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender};
 
-use firmware::{Mode, StateRecord, flags};
+use firmware::StateRecord;
 use foxglove::schemas::Log;
 
 use super::chan::{Chan, McapW, Sink, add_sdk_schema, encode_sdk};
 use super::schema::{
-    COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, command_descriptor, mode_name,
+    COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, command_descriptor,
     state_descriptor, wrench_descriptor, write_command_proto, write_state_proto,
     write_wrench_proto,
 };
@@ -106,7 +106,7 @@ pub const BATCH: usize = 32;
 pub(super) type Batch = [(StateRecord, f64); BATCH];
 
 /// An error with its sources (`mcap` wraps the I/O error that says what went wrong).
-fn chain(e: &dyn std::error::Error) -> String {
+pub(super) fn chain(e: &dyn std::error::Error) -> String {
     let mut s = e.to_string();
     let mut src = e.source();
     while let Some(x) = src {
@@ -156,13 +156,8 @@ pub(super) struct Writer {
     bus: super::bus::BusChannel,
 }
 
-/// Log levels of `foxglove.Log`.
-#[derive(Clone, Copy)]
-pub(super) enum Level {
-    Info = 2,
-    Warning = 3,
-    Error = 4,
-}
+/// Log levels of `foxglove.Log` (shared with the ROS 2 profile: [`super::events`]).
+pub(super) use super::events::Level;
 
 /// A record's time as the file's log time, ns (rounded; 0 for a negative or non-finite time).
 #[must_use]
@@ -186,15 +181,7 @@ impl Writer {
         (chunk_size_bytes, queue_capacity): (u64, usize),
     ) -> Result<Self, SimError> {
         let e = |e: mcap::McapError| out_err(path, chain(&e));
-        let mut w = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .chunk_size(Some(chunk_size_bytes))
-            // zstd level 1: the fastest (the writer shares the machine with the loop)
-            .compression_level(1)
-            // compress in the writer thread itself: zstd's worker threads (the crate's default,
-            // one per core) cost ≈ 15 % more CPU on fig5_4 and compete with the loop
-            .compression_threads(0)
-            .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
+        let mut w = write_options(chunk_size_bytes)
             .create(BufWriter::with_capacity(64 * 1024, sink))
             .map_err(e)?;
         let state_schema = w
@@ -319,50 +306,11 @@ impl Writer {
     /// The log lines of a cycle: the variant's start, mode changes, contact made/lost, new
     /// fault bits.
     fn events(&mut self, t: u64, rec: &StateRecord, contact_n: f64) -> Result<(), SimError> {
-        match self.prev {
-            None => {
-                let m = format!(
-                    "variant {} starts in mode {}",
-                    self.variant,
-                    mode_name(rec.mode)
-                );
-                self.log(t, Level::Info, &m)?;
-            }
-            Some(p) => {
-                if p.mode != rec.mode {
-                    let m = format!("mode {} -> {}", mode_name(p.mode), mode_name(rec.mode));
-                    let lvl = if rec.mode == Mode::Fault.code() {
-                        Level::Error
-                    } else {
-                        Level::Info
-                    };
-                    self.log(t, lvl, &m)?;
-                }
-                for (bit, axis) in [
-                    (flags::CONTACT_X, 'x'),
-                    (flags::CONTACT_Y, 'y'),
-                    (flags::CONTACT_Z, 'z'),
-                ] {
-                    let (was, is) = (p.flags & bit != 0, rec.flags & bit != 0);
-                    if was != is {
-                        let m = format!(
-                            "contact {} {} at {:.4} s (F = {:.3} N)",
-                            axis,
-                            if is { "made" } else { "lost" },
-                            rec.time_s,
-                            contact_n
-                        );
-                        self.log(t, if is { Level::Info } else { Level::Warning }, &m)?;
-                    }
-                }
-            }
+        let prev = self.prev;
+        for (lvl, m) in super::events::cycle_events(prev.as_ref(), rec, self.variant, contact_n) {
+            self.log(t, lvl, &m)?;
         }
         if rec.new_fault_bits != 0 {
-            let m = format!(
-                "fault bits 0x{:08x} (latched 0x{:08x}, {} faults in total)",
-                rec.new_fault_bits, rec.fault_bits, rec.faults_total
-            );
-            self.log(t, Level::Error, &m)?;
             // a newly latched fault closes the chunk: every cycle up to it reaches the OS
             // (a crash or kill right after the fault loses nothing before it)
             let was = self.prev.map_or(0, |p| p.fault_bits);
@@ -402,21 +350,7 @@ impl Writer {
         r.map_err(|e| self.mcap_err(&e))?;
         self.commands = Some((ch, t));
         self.stats.command_messages += 1;
-        let (lvl, m) = match &ev.outcome {
-            Ok(c) => (
-                Level::Info,
-                format!(
-                    "command #{} accepted: {} (effective from run_seq {})",
-                    ev.request.seq,
-                    crate::command::Describe(c),
-                    ev.received_run_seq + 1
-                ),
-            ),
-            Err(r) => (
-                Level::Warning,
-                format!("command #{} rejected: {r}", ev.request.seq),
-            ),
-        };
+        let (lvl, m) = super::events::command_line(ev);
         self.log(t, lvl, &m)
     }
 
@@ -426,18 +360,8 @@ impl Writer {
         };
         let t = self.last_time_ns + u64::from(chs.state.seq > 0);
         self.last_time_ns = t;
-        match error {
-            None => self.log(
-                t,
-                Level::Info,
-                &format!("variant {} finished", self.variant),
-            ),
-            Some(e) => self.log(
-                t,
-                Level::Error,
-                &format!("variant {} stopped: {e}", self.variant),
-            ),
-        }
+        let (lvl, m) = super::events::end_line(self.variant, error);
+        self.log(t, lvl, &m)
     }
 
     fn finish(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
@@ -482,8 +406,21 @@ impl Writer {
     }
 }
 
+/// The MCAP writer options of a recording (both profiles).
+pub(super) fn write_options(chunk_size_bytes: u64) -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(chunk_size_bytes))
+        // zstd level 1: the fastest (the writer shares the machine with the loop)
+        .compression_level(1)
+        // compress in the writer thread itself: zstd's worker threads (the crate's default,
+        // one per core) cost ≈ 15 % more CPU on fig5_4 and compete with the loop
+        .compression_threads(0)
+        .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
+}
+
 /// The `irb6_run` metadata record.
-fn run_metadata(
+pub(super) fn run_metadata(
     sc: &Scenario,
     seed: u64,
     chunk_size_bytes: u64,

@@ -1,0 +1,109 @@
+//! The log lines of a recording, shared by both profiles (`foxglove.Log` on
+//! `/irb6/v<i>/log`, `rcl_interfaces/msg/Log` on `/rosout`): the variant's start, mode
+//! changes, contact made/lost per axis, new fault bits, the handled remote commands and the
+//! variant's end.
+
+use firmware::{Mode, StateRecord, flags};
+
+use super::schema::mode_name;
+
+/// Log levels (the `foxglove.Log` codes; [`Level::ros`] gives the `rcl_interfaces` ones).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Level {
+    Info = 2,
+    Warning = 3,
+    Error = 4,
+}
+
+impl Level {
+    /// The `rcl_interfaces/msg/Log` level (`INFO` 20, `WARN` 30, `ERROR` 40).
+    pub(super) const fn ros(self) -> u8 {
+        match self {
+            Self::Info => 20,
+            Self::Warning => 30,
+            Self::Error => 40,
+        }
+    }
+}
+
+/// The log lines of one cycle (`prev`: the variant's previous cycle, `None` at its first);
+/// empty (no allocation) for most cycles.
+pub(super) fn cycle_events(
+    prev: Option<&StateRecord>,
+    rec: &StateRecord,
+    variant: usize,
+    contact_n: f64,
+) -> Vec<(Level, String)> {
+    let mut out = Vec::new();
+    match prev {
+        None => out.push((
+            Level::Info,
+            format!("variant {variant} starts in mode {}", mode_name(rec.mode)),
+        )),
+        Some(p) => {
+            if p.mode != rec.mode {
+                let m = format!("mode {} -> {}", mode_name(p.mode), mode_name(rec.mode));
+                let lvl = if rec.mode == Mode::Fault.code() {
+                    Level::Error
+                } else {
+                    Level::Info
+                };
+                out.push((lvl, m));
+            }
+            for (bit, axis) in [
+                (flags::CONTACT_X, 'x'),
+                (flags::CONTACT_Y, 'y'),
+                (flags::CONTACT_Z, 'z'),
+            ] {
+                let (was, is) = (p.flags & bit != 0, rec.flags & bit != 0);
+                if was != is {
+                    let m = format!(
+                        "contact {} {} at {:.4} s (F = {:.3} N)",
+                        axis,
+                        if is { "made" } else { "lost" },
+                        rec.time_s,
+                        contact_n
+                    );
+                    out.push((if is { Level::Info } else { Level::Warning }, m));
+                }
+            }
+        }
+    }
+    if rec.new_fault_bits != 0 {
+        out.push((
+            Level::Error,
+            format!(
+                "fault bits 0x{:08x} (latched 0x{:08x}, {} faults in total)",
+                rec.new_fault_bits, rec.fault_bits, rec.faults_total
+            ),
+        ));
+    }
+    out
+}
+
+/// The log line of a handled remote command.
+pub(super) fn command_line(ev: &crate::command::CommandEvent) -> (Level, String) {
+    match &ev.outcome {
+        Ok(c) => (
+            Level::Info,
+            format!(
+                "command #{} accepted: {} (effective from run_seq {})",
+                ev.request.seq,
+                crate::command::Describe(c),
+                ev.received_run_seq + 1
+            ),
+        ),
+        Err(r) => (
+            Level::Warning,
+            format!("command #{} rejected: {r}", ev.request.seq),
+        ),
+    }
+}
+
+/// The log line of a variant's end (`error`: what stopped it).
+pub(super) fn end_line(variant: usize, error: Option<&str>) -> (Level, String) {
+    match error {
+        None => (Level::Info, format!("variant {variant} finished")),
+        Some(e) => (Level::Error, format!("variant {variant} stopped: {e}")),
+    }
+}

@@ -1,0 +1,367 @@
+//! The writer thread of the `ros2` profile: the same queue protocol as the default writer
+//! ([`super::super::writer::Msg`]), the same log lines ([`super::super::events`]) and the same
+//! transforms ([`crate::outputs::scene3d`]), written as `ros2msg`/`cdr` channels:
+//!
+//! | topic (variant 0; variant `i ≥ 1` under `/v<i>`) | type | rate |
+//! |---|---|---|
+//! | `/irb6/state` | `irb6_msgs/msg/State` | every cycle |
+//! | `/jr3/wrench`, `/jr3/wrench_reference` | `geometry_msgs/msg/WrenchStamped` | every cycle |
+//! | `/joint_states` | `sensor_msgs/msg/JointState` | every cycle (an arm) |
+//! | `/tf` | `tf2_msgs/msg/TFMessage` | ≈ 30 Hz (an arm) |
+//! | `/rosout` (all variants) | `rcl_interfaces/msg/Log` | events |
+//! | `/robot_description` | `std_msgs/msg/String` | once at t = 0 (an arm) |
+//!
+//! Frame ids are the URDF's link names (`base_link` … `tool`), prefixed `v<i>/` for variant
+//! `i ≥ 1`; the tree's root is `world`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::Receiver;
+
+use firmware::StateRecord;
+
+use super::super::chan::{Chan, McapW, Sink};
+use super::super::events::{self, Level};
+use super::super::writer::{
+    Msg, RecordStats, chain, out_err, run_metadata, time_ns, write_options,
+};
+use super::msgs::{self, STATE_TYPE};
+use crate::error::SimError;
+use crate::outputs::scene3d;
+use crate::scenario::Scenario;
+
+/// The schema names of the profile, in the order their ids are kept.
+const TYPES: [&str; 7] = [
+    STATE_TYPE,
+    "geometry_msgs/msg/WrenchStamped",
+    "sensor_msgs/msg/JointState",
+    "tf2_msgs/msg/TFMessage",
+    "rcl_interfaces/msg/Log",
+    "std_msgs/msg/String",
+    "builtin_interfaces/msg/Time",
+];
+
+/// The URDF's joint names (`joint1` … `joint5`).
+pub const JOINT_NAMES: [&str; 5] = ["joint1", "joint2", "joint3", "joint4", "joint5"];
+
+/// The topic prefix of variant `i` (`""` for variant 0, `/v<i>` after).
+#[must_use]
+pub fn namespace(variant: usize) -> String {
+    if variant == 0 {
+        String::new()
+    } else {
+        format!("/v{variant}")
+    }
+}
+
+/// The frame id of URDF link `link` in variant `variant` (the link itself for variant 0).
+#[must_use]
+pub fn frame(variant: usize, link: &str) -> String {
+    if variant == 0 {
+        link.to_owned()
+    } else {
+        scene3d::frame_id(variant, link)
+    }
+}
+
+/// The arm's part of the profile (firmware scenarios).
+struct Arm {
+    origins: [twin::urdf::Iso; 6],
+    tf_every: u64,
+    joints: Chan,
+    tf: Chan,
+}
+
+/// The channels of the current variant.
+struct Channels {
+    state: Chan,
+    wrench: Chan,
+    wrench_ref: Chan,
+}
+
+/// The `ros2` profile's writer.
+pub(in super::super) struct Ros2Writer {
+    w: McapW,
+    path: PathBuf,
+    schemas: [u16; 7],
+    rosout: Chan,
+    channels: Option<Channels>,
+    arm: Option<Arm>,
+    frames: [String; 7],
+    prev: Option<StateRecord>,
+    last_time_ns: u64,
+    index: u64,
+    run_seq: u64,
+    variant: usize,
+    stats: RecordStats,
+    buf: Vec<u8>,
+}
+
+impl Ros2Writer {
+    /// Header (profile `ros2`), schemas, `/rosout`, the URDF (attachment and
+    /// `/robot_description`) of an experiment with an arm, the `irb6_run` metadata.
+    pub(in super::super) fn create(
+        path: &Path,
+        sink: Box<dyn Sink>,
+        sc: &Scenario,
+        seed: u64,
+        (chunk_size_bytes, queue_capacity): (u64, usize),
+    ) -> Result<Self, SimError> {
+        let e = |e: mcap::McapError| out_err(path, chain(&e));
+        let mut w = write_options(chunk_size_bytes)
+            .profile("ros2")
+            .create(std::io::BufWriter::with_capacity(64 * 1024, sink))
+            .map_err(e)?;
+        let mut schemas = [0u16; 7];
+        for (k, name) in TYPES.iter().enumerate() {
+            schemas[k] = w
+                .add_schema(name, "ros2msg", msgs::schema(name).as_bytes())
+                .map_err(e)?;
+        }
+        let md = BTreeMap::new();
+        let rosout = Chan::new(
+            w.add_channel(schemas[4], "/rosout", "cdr", &md)
+                .map_err(e)?,
+        );
+        let has_arm = crate::experiments::of(sc.kind).start_pose_rad().is_some();
+        let mut buf = Vec::with_capacity(4096);
+        let arm = if has_arm {
+            let robot = scene3d::firmware_robot();
+            let urdf = twin::urdf::urdf(&robot);
+            w.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: super::super::URDF_ATTACHMENT.to_owned(),
+                media_type: "application/xml".to_owned(),
+                data: std::borrow::Cow::Borrowed(urdf.as_bytes()),
+            })
+            .map_err(e)?;
+            let ch = w
+                .add_channel(
+                    schemas[5],
+                    super::super::ROBOT_DESCRIPTION_TOPIC,
+                    "cdr",
+                    &md,
+                )
+                .map_err(e)?;
+            msgs::string(&mut buf, &urdf);
+            Chan::new(ch).put(&mut w, 0, &buf).map_err(e)?;
+            Some(Arm {
+                origins: twin::urdf::joint_origins(&robot),
+                tf_every: scene3d::decimation(sc.controller_dt_s),
+                joints: Chan::new(0),
+                tf: Chan::new(0),
+            })
+        } else {
+            None
+        };
+        let mut meta = run_metadata(sc, seed, chunk_size_bytes, queue_capacity);
+        meta.insert("profile".to_owned(), "ros2".to_owned());
+        w.write_metadata(&mcap::records::Metadata {
+            name: "irb6_run".to_owned(),
+            metadata: meta,
+        })
+        .map_err(e)?;
+        Ok(Self {
+            w,
+            path: path.to_path_buf(),
+            schemas,
+            rosout,
+            channels: None,
+            arm,
+            frames: twin::urdf::LINKS.map(|l| frame(0, l)),
+            prev: None,
+            last_time_ns: 0,
+            index: 0,
+            run_seq: 0,
+            variant: 0,
+            stats: RecordStats::default(),
+            buf,
+        })
+    }
+
+    fn err(&self, e: &mcap::McapError) -> SimError {
+        out_err(&self.path, chain(e))
+    }
+
+    fn begin(&mut self, index: usize) -> Result<(), SimError> {
+        let ns = namespace(index);
+        let md = BTreeMap::new();
+        let s = self.schemas;
+        let w = &mut self.w;
+        let mut add = |schema: u16, topic: &str| {
+            w.add_channel(schema, &format!("{ns}{topic}"), "cdr", &md)
+                .map(Chan::new)
+        };
+        let r = (|| {
+            let chs = Channels {
+                state: add(s[0], "/irb6/state")?,
+                wrench: add(s[1], "/jr3/wrench")?,
+                wrench_ref: add(s[1], "/jr3/wrench_reference")?,
+            };
+            let arm = match &self.arm {
+                Some(_) => Some((add(s[2], "/joint_states")?, add(s[3], "/tf")?)),
+                None => None,
+            };
+            Ok::<_, mcap::McapError>((chs, arm))
+        })();
+        let (chs, arm_chs) = r.map_err(|e| self.err(&e))?;
+        if let (Some(a), Some((j, t))) = (&mut self.arm, arm_chs) {
+            a.joints = j;
+            a.tf = t;
+        }
+        self.channels = Some(chs);
+        self.frames = twin::urdf::LINKS.map(|l| frame(index, l));
+        self.prev = None;
+        self.last_time_ns = 0;
+        self.index = 0;
+        self.variant = index;
+        Ok(())
+    }
+
+    fn log(&mut self, t: u64, level: Level, message: &str) -> Result<(), SimError> {
+        let name = format!("sim/v{}", self.variant);
+        msgs::log(&mut self.buf, t, level.ros(), &name, message);
+        let r = self.rosout.put(&mut self.w, t, &self.buf);
+        r.map_err(|e| self.err(&e))?;
+        self.stats.log_messages += 1;
+        Ok(())
+    }
+
+    fn cycle(&mut self, rec: &StateRecord, contact_n: f64) -> Result<(), SimError> {
+        let Some(chs) = &mut self.channels else {
+            return Err(out_err(
+                &self.path,
+                "a cycle arrived before its variant began",
+            ));
+        };
+        // strictly increasing per channel even if a record repeats a time
+        let t = time_ns(rec.time_s).max(if chs.state.seq == 0 {
+            0
+        } else {
+            self.last_time_ns + 1
+        });
+        self.last_time_ns = t;
+        let (w, buf, base) = (&mut self.w, &mut self.buf, &self.frames[0]);
+        let extra = (self.variant, self.run_seq, contact_n);
+        let r = (|| {
+            msgs::state(buf, t, base, rec, extra);
+            chs.state.put(w, t, buf)?;
+            let f = scene3d::force_in_base_n(rec.mode, [0, 1, 2].map(|k| rec.force_n[k]));
+            msgs::wrench_stamped(buf, t, base, f, [0.0, 0.0, rec.force_n[3]]);
+            chs.wrench.put(w, t, buf)?;
+            let f = scene3d::force_in_base_n(rec.mode, rec.force_ref_n);
+            msgs::wrench_stamped(buf, t, base, f, [0.0; 3]);
+            chs.wrench_ref.put(w, t, buf)
+        })();
+        r.map_err(|e| self.err(&e))?;
+        self.stats.state_messages += 1;
+        self.stats.wrench_messages += 1;
+        self.run_seq += 1;
+        self.arm_cycle(t, rec)?;
+        let prev = self.prev;
+        for (lvl, m) in events::cycle_events(prev.as_ref(), rec, self.variant, contact_n) {
+            self.log(t, lvl, &m)?;
+        }
+        self.prev = Some(*rec);
+        Ok(())
+    }
+
+    /// The joint states of every cycle and the decimated transforms.
+    fn arm_cycle(&mut self, t: u64, rec: &StateRecord) -> Result<(), SimError> {
+        let Some(a) = &mut self.arm else {
+            return Ok(());
+        };
+        let (w, buf) = (&mut self.w, &mut self.buf);
+        let i = self.index;
+        self.index += 1;
+        let r = (|| {
+            msgs::joint_state(buf, t, &JOINT_NAMES, &rec.q_rad);
+            a.joints.put(w, t, buf)?;
+            self.stats.joint_messages += 1;
+            if i.is_multiple_of(a.tf_every) {
+                let tf = scene3d::frame_transforms(t, &self.frames, &a.origins, &rec.q_rad);
+                msgs::tf_message(buf, t, &tf);
+                a.tf.put(w, t, buf)?;
+                self.stats.transform_messages += 1;
+            }
+            Ok(())
+        })();
+        r.map_err(|e: mcap::McapError| out_err(&self.path, chain(&e)))
+    }
+
+    fn finish(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
+        self.stats.queue_full_waits = queue_full_waits;
+        self.stats.path = self.path.clone();
+        let s = &self.stats;
+        let meta: BTreeMap<String, String> = [
+            ("state_messages", s.state_messages),
+            ("log_messages", s.log_messages),
+            ("transform_messages", s.transform_messages),
+            ("wrench_messages", s.wrench_messages),
+            ("joint_messages", s.joint_messages),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v.to_string()))
+        .collect();
+        let r = self.w.write_metadata(&mcap::records::Metadata {
+            name: "irb6_recording".to_owned(),
+            metadata: meta,
+        });
+        r.and_then(|()| self.w.finish()).map_err(|e| self.err(&e))?;
+        Ok(self.stats.clone())
+    }
+}
+
+/// The `ros2` profile's writer thread (the queue protocol of the default writer).
+pub(in super::super) fn writer_thread(
+    rx: &Receiver<Msg>,
+    mut w: Ros2Writer,
+) -> Result<RecordStats, SimError> {
+    loop {
+        match rx.recv() {
+            Ok(Msg::Begin { index, .. }) => w.begin(index)?,
+            Ok(Msg::Cycles { batch, n }) => {
+                for (rec, contact_n) in &batch[..n] {
+                    w.cycle(rec, *contact_n)?;
+                }
+            }
+            Ok(Msg::End { error }) => {
+                if w.channels.is_some() {
+                    let t = w.last_time_ns + 1;
+                    w.last_time_ns = t;
+                    let (lvl, m) = events::end_line(w.variant, error.as_deref());
+                    w.log(t, lvl, &m)?;
+                }
+            }
+            Ok(Msg::Command(ev)) => {
+                let t = time_ns(ev.time_s).max(w.last_time_ns);
+                let (lvl, m) = events::command_line(&ev);
+                w.log(t, lvl, &m)?;
+            }
+            Ok(Msg::Bus(_)) => {
+                return Err(out_err(
+                    &w.path,
+                    "the bus trace (--record-bus) is recorded in the foxglove profile only",
+                ));
+            }
+            Ok(Msg::Event {
+                time_s,
+                level,
+                message,
+            }) => {
+                if w.channels.is_some() {
+                    let t = time_ns(time_s).max(w.last_time_ns);
+                    w.log(t, level, &message)?;
+                }
+            }
+            Ok(Msg::Sync(ack)) => {
+                let r = w.w.flush().map_err(|e| w.err(&e));
+                let _ = ack.send(r.is_ok());
+                r?;
+            }
+            Ok(Msg::Finish { queue_full_waits }) => return w.finish(queue_full_waits),
+            Err(_) => return w.finish(0),
+        }
+    }
+}
