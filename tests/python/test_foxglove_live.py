@@ -131,7 +131,10 @@ def test_two_clients_stream_states_call_services_and_read_parameters(server):
             seqs = [m.run_seq for _, m in got]
             assert seqs == list(range(seqs[0], seqs[0] + len(seqs))), "in order, none lost"
             assert all(t2 > t1 for (t1, _), (t2, _) in zip(got, got[1:]))
-            assert all(t == round(m.time_s * 1e9) for t, m in got), "log time = simulated time"
+            # log time = experiment time: the firmware clock minus its value at the first cycle
+            off = round(got[0][1].time_s * 1e9) - got[0][0]
+            assert off >= 0
+            assert all(abs(round(m.time_s * 1e9) - t - off) <= 1 for t, m in got), "one time base"
             # the second client streams the same records
             await cb.pump_until(lambda: len(cb.states(7, cls)) >= 20)
             first_b = cb.states(7, cls)[0][1]

@@ -120,7 +120,7 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
                 assert state[k]["variant"] == i
             assert all(math.isfinite(s["f_mm"][2]) for s in state), "no non-finite values"
             logs = [m["message"] for m in msgs[f"/irb6/v{i}/log"]]
-            assert logs[0] == f"variant {i} starts in mode {SCENARIOS[name]}", logs
+            assert logs[0].startswith(f"variant {i} starts in mode {SCENARIOS[name]} (t = 0 s is"), logs
             assert any(m.startswith("contact z made") for m in logs), logs
             assert logs[-1] == f"variant {i} finished"
         if name != "fig4_4":
@@ -200,7 +200,9 @@ def check_3d(msgs, rows, name):
                 assert abs(q["x"] ** 2 + q["y"] ** 2 + q["z"] ** 2 + q["w"] ** 2 - 1) < 1e-12
             st = state[k * n]
             stamp = ts[0]["timestamp"]
-            assert stamp["seconds"] * 10**9 + stamp["nanos"] == round(st["time_s"] * 1e9)
+            # stamps are experiment time: the firmware clock minus its value at the first cycle
+            t_exp_ns = (st["time_s"] - state[0]["time_s"]) * 1e9
+            assert abs(stamp["seconds"] * 10**9 + stamp["nanos"] - t_exp_ns) <= 1
             p = compose(ts)
             for a in range(3):
                 worst = max(worst, abs(p[a] * 1000 - st["x_mm"][a]))

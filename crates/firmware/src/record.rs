@@ -232,7 +232,7 @@ pub struct StateRecord {
     /// Motor angles `M` read back (RDRP), motor degrees.
     motor_deg: [f64; 5] => "motor angles read back, motor degrees",
     /// Tool-point position `X` (FK of `q`), mm, base axes.
-    x_mm: [f64; 3] => "tool point X (x, y, z), mm",
+    x_mm: [f64; 3] => "tool point X (x, y, z), firmware FK of the read-back joints, mm",
     /// Tool orientation, roll–pitch–yaw `(ψx, ψy, ψz)` of (2.30), rad.
     rpy_rad: [f64; 3] => "tool roll-pitch-yaw (2.30), rad",
     /// Desired trajectory (path point or approach ramp), mm.

@@ -81,7 +81,11 @@ fn the_foxglove_layout_shows_channels_and_fields_the_recording_has() {
                     // "/irb6/v0/state.force_ref_n[2]": a state field, in range if indexed
                     let v = path["value"].as_str().unwrap();
                     let (topic, field) = v.split_once('.').unwrap();
-                    assert_eq!(topic, "/irb6/v0/state", "{v}");
+                    let variants = ["/irb6/v0/state", "/irb6/v1/state", "/irb6/v2/state"];
+                    assert!(variants.contains(&topic), "{v}");
+                    // variants are told apart: every series is labelled with its variant
+                    let label = path["label"].as_str().unwrap_or_default();
+                    assert!(label.starts_with(&topic[6..8]), "{v}: label {label:?}");
                     let (name, idx) = match field.split_once('[') {
                         Some((n, i)) => (n, Some(i.trim_end_matches(']').parse::<u64>().unwrap())),
                         None => (field, None),

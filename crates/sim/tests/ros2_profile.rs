@@ -135,9 +135,10 @@ impl FieldVisitor for Check<'_, '_> {
     }
 }
 
-fn check_state(data: &[u8], r: &StateRecord, run_seq: u64, frame: &str) {
+/// `t0_s`: the firmware time of the variant's first cycle (stamps are experiment time).
+fn check_state(data: &[u8], r: &StateRecord, (run_seq, t0_s): (u64, f64), frame: &str) {
     let mut rd = Rd::new(data);
-    assert_eq!(rd.stamp(), time_ns(r.time_s));
+    assert_eq!(rd.stamp(), time_ns(r.time_s - t0_s));
     assert_eq!(rd.string(), frame);
     r.visit(&mut Check(&mut rd));
     let contact = u64::from(r.flags & firmware::flags::CONTACT_Z != 0);
@@ -196,6 +197,13 @@ fn every_channel_of_a_firmware_run_reads_back_as_the_records() {
     );
     let r = &recs[0];
     let n = r.len();
+    // the time axis: experiment time, the CSV's (the firmware clock is ahead by its start-up)
+    let t0 = r[0].time_s;
+    assert!(
+        t0 > 0.1,
+        "fig5_5 starts after the firmware's start-up: {t0} s"
+    );
+    let tn = |rec: &StateRecord| time_ns(rec.time_s - t0);
     assert!(n > 20);
     for topic in ["/irb6/state", "/jr3/wrench", "/joint_states"] {
         assert_eq!(ch[topic].1.len(), n, "{topic}: one message per cycle");
@@ -203,13 +211,13 @@ fn every_channel_of_a_firmware_run_reads_back_as_the_records() {
     // the state: every field, bit for bit, every cycle
     assert_eq!(ch["/irb6/state"].0, "irb6_msgs/msg/State");
     for (k, (t, d)) in ch["/irb6/state"].1.iter().enumerate() {
-        assert_eq!(*t, time_ns(r[k].time_s));
-        check_state(d, &r[k], k as u64, "base_link");
+        assert_eq!(*t, tn(&r[k]));
+        check_state(d, &r[k], (k as u64, t0), "base_link");
     }
     // the wrench: the measured and reference force in base axes (1-DOF: its axis is -z)
     for (k, rec) in r.iter().enumerate() {
         let base = |f: [f64; 3]| sim::outputs::scene3d::force_in_base_n(rec.mode, f);
-        let t = time_ns(rec.time_s);
+        let t = tn(rec);
         let f = [rec.force_n[0], rec.force_n[1], rec.force_n[2]];
         check_wrench(&ch["/jr3/wrench"].1[k].1, t, base(f), rec.force_n[3]);
         check_wrench(
@@ -234,7 +242,7 @@ fn every_channel_of_a_firmware_run_reads_back_as_the_records() {
     assert_eq!(urdf_joints.len(), 5, "{urdf_joints:?}");
     for (k, (_, d)) in ch["/joint_states"].1.iter().enumerate() {
         let mut rd = Rd::new(d);
-        assert_eq!(rd.stamp(), time_ns(r[k].time_s));
+        assert_eq!(rd.stamp(), tn(&r[k]));
         assert_eq!(rd.string(), "");
         let names: Vec<String> = (0..rd.u32()).map(|_| rd.string()).collect();
         assert_eq!(names, urdf_joints);
@@ -251,7 +259,7 @@ fn every_channel_of_a_firmware_run_reads_back_as_the_records() {
     let mut parent = "world".to_owned();
     let (mut p, mut q) = ([0.0f64; 3], [0.0, 0.0, 0.0, 1.0f64]);
     for link in twin::urdf::LINKS {
-        assert_eq!(rd.stamp(), time_ns(r[0].time_s));
+        assert_eq!(rd.stamp(), 0);
         assert_eq!(rd.string(), parent);
         assert_eq!(rd.string(), link);
         let t = rd.v3();
@@ -272,13 +280,11 @@ fn every_channel_of_a_firmware_run_reads_back_as_the_records() {
     // /rosout: the variant's start at its first cycle
     let (t, d) = &ch["/rosout"].1[0];
     let mut rd = Rd::new(d);
-    assert_eq!(
-        (rd.stamp(), *t),
-        (time_ns(r[0].time_s), time_ns(r[0].time_s))
-    );
+    assert_eq!((rd.stamp(), *t), (0, 0));
     assert_eq!(rd.u8(), 20);
     assert_eq!(rd.string(), "sim/v0");
-    assert_eq!(rd.string(), "variant 0 starts in mode Force3Axis");
+    let start = format!("variant 0 starts in mode Force3Axis (t = 0 s is firmware time {t0:.4} s)");
+    assert_eq!(rd.string(), start);
     assert_eq!(
         (rd.string(), rd.string(), rd.u32()),
         (String::new(), String::new(), 0)
@@ -402,7 +408,7 @@ fn a_chapter4_run_namespaces_its_variants_and_is_byte_identical_twice() {
             format!("v{v}/base_link")
         };
         let first = recs[..v].iter().map(|r| r.len() as u64).sum::<u64>();
-        check_state(&msgs[0].1, &recs[v][0], first, &frame);
+        check_state(&msgs[0].1, &recs[v][0], (first, recs[v][0].time_s), &frame);
         let mut rd = Rd::new(&ch[&format!("{ns}/jr3/wrench")].1[0].1);
         rd.stamp();
         assert_eq!(rd.string(), frame);

@@ -76,7 +76,7 @@ fn fig5_7_z_corrected_on_the_tilted_table_error_while_sliding_decays_after() {
     let (p0, p1) = (m.path_start_s.unwrap(), m.path_end_s.unwrap());
     let at = |t: f64| axes.iter().find(|a| a.t_s >= t).unwrap();
     // z corrected: the tool climbs the 3° slope over the 60 mm slide by 60·tan 3° = 3.14 mm
-    let rise = at(p1).x_mm[2] - at(p0).x_mm[2];
+    let rise = at(p1).plant_x_mm[2] - at(p0).plant_x_mm[2];
     let slope = 60.0 * 3f64.to_radians().tan();
     assert!(
         (rise - slope).abs() < 0.2 * slope,

@@ -208,7 +208,7 @@ fn row3(t: f64, rec: &StateRecord, st: &PlantState) -> Row3 {
         force_n: [-fo[0], -fo[1], -fo[2]],
         force_filtered_n: rec.force_filtered_n,
         fr_n: rec.force_ref_n,
-        x_mm: st.tool_mm,
+        plant_x_mm: st.tool_mm,
         x_desired_mm: rec.x_desired_mm,
         xc_mm: rec.xc_mm,
         path_running: rec.flags & flags::PATH_RUNNING != 0,

@@ -300,7 +300,7 @@ pub fn compute3(rows: &[Row3], sc: &crate::scenario::Scenario) -> Metrics3 {
     if let (Some(f), Some(l)) = (sliding.first(), sliding.last())
         && l.t_s > f.t_s
     {
-        vel = [0, 1, 2].map(|k| (l.x_mm[k] - f.x_mm[k]) / (l.t_s - f.t_s));
+        vel = [0, 1, 2].map(|k| (l.plant_x_mm[k] - f.plant_x_mm[k]) / (l.t_s - f.t_s));
     }
     let mut max_err = [0.0f64; 3];
     for r in &sliding {
@@ -311,10 +311,10 @@ pub fn compute3(rows: &[Row3], sc: &crate::scenario::Scenario) -> Metrics3 {
     }
     let fin = || rows.iter().filter(|r| r.t_s >= t_end - 0.5);
     let (slip, peak) = ci.map_or((0.0, 0.0), |c| {
-        let x0 = rows[c].x_mm;
+        let x0 = rows[c].plant_x_mm;
         let slip = rows[c..]
             .iter()
-            .map(|r| (r.x_mm[0] - x0[0]).hypot(r.x_mm[1] - x0[1]))
+            .map(|r| (r.plant_x_mm[0] - x0[0]).hypot(r.plant_x_mm[1] - x0[1]))
             .fold(0.0, f64::max);
         let peak = rows[c..]
             .iter()
@@ -325,7 +325,8 @@ pub fn compute3(rows: &[Row3], sc: &crate::scenario::Scenario) -> Metrics3 {
     let last_s: Vec<&Row3> = rows.iter().filter(|r| r.t_s >= t_end - 1.0).collect();
     let creep = match (last_s.first(), last_s.last()) {
         (Some(a), Some(b)) if b.t_s > a.t_s => {
-            (b.x_mm[0] - a.x_mm[0]).hypot(b.x_mm[1] - a.x_mm[1]) / (b.t_s - a.t_s)
+            (b.plant_x_mm[0] - a.plant_x_mm[0]).hypot(b.plant_x_mm[1] - a.plant_x_mm[1])
+                / (b.t_s - a.t_s)
         }
         _ => 0.0,
     };
@@ -336,7 +337,10 @@ pub fn compute3(rows: &[Row3], sc: &crate::scenario::Scenario) -> Metrics3 {
     };
     let (mut s2, mut dmax, mut cs, mut nc, mut cc, mut ncc) = (0.0, 0.0f64, 0.0, 0, 0.0, 0);
     for r in &running {
-        let d = [r.x_mm[0] - r.x_desired_mm[0], r.x_mm[1] - r.x_desired_mm[1]];
+        let d = [
+            r.plant_x_mm[0] - r.x_desired_mm[0],
+            r.plant_x_mm[1] - r.x_desired_mm[1],
+        ];
         let on_tool = [-r.force_n[0], -r.force_n[1]];
         let h = d[0].hypot(d[1]);
         s2 += h * h;
@@ -370,7 +374,7 @@ pub fn compute3(rows: &[Row3], sc: &crate::scenario::Scenario) -> Metrics3 {
         let n = running.len().max(1) as f64;
         radius_err = running
             .iter()
-            .map(|r| (r.x_mm[0] - c[0]).hypot(r.x_mm[1] - c[1]) - r0)
+            .map(|r| (r.plant_x_mm[0] - c[0]).hypot(r.plant_x_mm[1] - c[1]) - r0)
             .sum::<f64>()
             / n;
     }

@@ -85,8 +85,9 @@ pub struct Row3 {
     pub force_filtered_n: [f64; 3],
     /// Reference force, N.
     pub fr_n: [f64; 3],
-    /// Tool point of the plant, mm.
-    pub x_mm: [f64; 3],
+    /// Tool point of the plant (the simulated arm, elastic transmissions and sag included), mm
+    /// — not the firmware's forward kinematics of its read-back joints (`StateRecord::x_mm`).
+    pub plant_x_mm: [f64; 3],
     /// Desired (commanded) point: approach ramp, then the path, mm.
     pub x_desired_mm: [f64; 3],
     /// Control trajectory `XC` sent to the pseudo-inverse, mm.
@@ -98,7 +99,7 @@ pub struct Row3 {
 }
 
 /// CSV header matching [`to_csv3`].
-pub const CSV3_HEADER: &str = "t_s,fx_n,fy_n,fz_n,fx_filtered_n,fy_filtered_n,fz_filtered_n,frx_n,fry_n,frz_n,x_mm,y_mm,z_mm,xd_mm,yd_mm,zd_mm,xc_mm,yc_mm,zc_mm,path_running,in_contact";
+pub const CSV3_HEADER: &str = "t_s,fx_n,fy_n,fz_n,fx_filtered_n,fy_filtered_n,fz_filtered_n,frx_n,fry_n,frz_n,plant_x_mm,plant_y_mm,plant_z_mm,xd_mm,yd_mm,zd_mm,xc_mm,yc_mm,zc_mm,path_running,in_contact";
 
 /// A three-axis trace as CSV text (full `f64` precision).
 #[must_use]
@@ -119,9 +120,9 @@ pub fn to_csv3(rows: &[Row3]) -> String {
             r.fr_n[0],
             r.fr_n[1],
             r.fr_n[2],
-            r.x_mm[0],
-            r.x_mm[1],
-            r.x_mm[2],
+            r.plant_x_mm[0],
+            r.plant_x_mm[1],
+            r.plant_x_mm[2],
             r.x_desired_mm[0],
             r.x_desired_mm[1],
             r.x_desired_mm[2],

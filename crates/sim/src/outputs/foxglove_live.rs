@@ -247,6 +247,8 @@ pub struct FoxgloveLive {
     limits: Option<CommandLimits>,
     run_seq: u64,
     index: u64,
+    /// the time axis of `run.mcap` (experiment time)
+    clock: crate::outputs::record::TimeBase,
     variant: usize,
     cmd_seq: u64,
     buf: Vec<u8>,
@@ -321,6 +323,7 @@ impl FoxgloveLive {
             limits: None,
             run_seq: 0,
             index: 0,
+            clock: crate::outputs::record::TimeBase::default(),
             variant: 0,
             cmd_seq: 0,
             buf: Vec::with_capacity(4096),
@@ -407,7 +410,7 @@ impl FoxgloveLive {
                 (r, Some(req))
             }
         };
-        let t_ns = time_ns(rec.time_s);
+        let t_ns = self.clock.event_ns(rec.time_s);
         match &result {
             Ok(_) => self.stats.accepted += 1,
             Err(_) => self.stats.rejected += 1,
@@ -480,10 +483,11 @@ impl CycleObserver for FoxgloveLive {
         self.frames = scene3d::frame_ids(index);
         self.variant = index;
         self.index = 0;
+        self.clock.reset();
     }
 
     fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
-        let t_ns = time_ns(rec.time_s);
+        let t_ns = time_ns(self.clock.record_s(rec.time_s));
         let Some(ch) = &self.channels else { return };
         write_state_proto(
             &mut self.buf,

@@ -24,6 +24,14 @@ pub(super) fn draw(run: &RunResult, plot: Plot, path: &Path) -> Result<(), Strin
     }
 }
 
+/// The y label of the 1-DOF force plots (`force.png`): the thesis's 1-DOF sign, pressing is
+/// positive (the §5.2 runs' z axis is drawn in that form too: `trace::Row`).
+pub const FORCE_1DOF_LABEL: &str = "force, 1-DOF axis: pressing > 0 [N]";
+/// The y label of `position.png`: the 1-DOF X axis points down from the home height.
+pub const POSITION_1DOF_LABEL: &str = "position X, down from home > 0 [mm]";
+/// What the z force panels of `force_xyz.png` add to their label: base axes, pressing < 0.
+pub const Z_PRESSING_NEGATIVE: &str = ", base axes: pressing < 0";
+
 /// `force_xyz.png`: Fx, Fy, Fz with their references (three-axis runs).
 fn force_xyz(run: &RunResult, path: &Path) -> Result<(), String> {
     let title = &run.scenario.title;
@@ -38,7 +46,7 @@ fn force_xyz(run: &RunResult, path: &Path) -> Result<(), String> {
             a,
             run,
             &format!("{title} — F{n} and Fr{n} (force on the table, base axes)"),
-            &format!("F{n} [N]"),
+            &format!("F{n}{} [N]", if k == 2 { Z_PRESSING_NEGATIVE } else { "" }),
             k,
             &parts,
         )?;
@@ -67,7 +75,7 @@ fn position_xyz(run: &RunResult, path: &Path) -> Result<(), String> {
             0,
         ),
         ("XC", |r, k| r.xc_mm[k], 2),
-        ("tool", |r, k| r.x_mm[k], 1),
+        ("tool (plant)", |r, k| r.plant_x_mm[k], 1),
     ];
     for (k, a) in areas.iter().enumerate() {
         let n = ["x", "y", "z"][k];
@@ -100,7 +108,7 @@ fn force(run: &RunResult, path: &Path) -> Result<(), String> {
         &root,
         run,
         &format!("{title} — contact force F and prescribed Fr − em"),
-        "force [N]",
+        FORCE_1DOF_LABEL,
         &s,
         SeriesLabelPosition::UpperRight,
     )?;
@@ -121,7 +129,7 @@ fn position(run: &RunResult, path: &Path) -> Result<(), String> {
         &root,
         run,
         &format!("{title} — reference Xr and position Xm"),
-        "position [mm]",
+        POSITION_1DOF_LABEL,
         &s,
         SeriesLabelPosition::LowerRight,
     )?;
@@ -219,7 +227,7 @@ fn path_xy(run: &RunResult, path: &Path) -> Result<(), String> {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for v in &run.variants {
         for r in v.axes.iter().filter(contact) {
-            for p in [r.x_mm, r.x_desired_mm] {
+            for p in [r.plant_x_mm, r.x_desired_mm] {
                 for k in 0..2 {
                     lo[k] = lo[k].min(p[k]);
                     hi[k] = hi[k].max(p[k]);
@@ -266,7 +274,11 @@ fn path_xy(run: &RunResult, path: &Path) -> Result<(), String> {
             chart
                 .draw_series(LineSeries::new(
                     v.axes.iter().filter(contact).map(|r| {
-                        let p = if primary { r.x_mm } else { r.x_desired_mm };
+                        let p = if primary {
+                            r.plant_x_mm
+                        } else {
+                            r.x_desired_mm
+                        };
                         (p[0], p[1])
                     }),
                     col.stroke_width(w),

@@ -22,6 +22,7 @@ mod figures;
 mod panel;
 mod style;
 
+pub use figures::{FORCE_1DOF_LABEL, POSITION_1DOF_LABEL, Z_PRESSING_NEGATIVE};
 pub(crate) use style::{W, color, register_font};
 
 /// Draws the scenario's plots into `dir`; returns the files.

@@ -1,11 +1,52 @@
 //! The log lines of a recording, shared by both profiles (`foxglove.Log` on
 //! `/irb6/v<i>/log`, `rcl_interfaces/msg/Log` on `/rosout`): the variant's start, mode
 //! changes, contact made/lost per axis, new fault bits, the handled remote commands and the
-//! variant's end.
+//! variant's end; and the time axis of a recording ([`TimeBase`]).
 
 use firmware::{Mode, StateRecord, flags};
 
 use super::schema::mode_name;
+
+/// A record's time as the file's log time, ns (rounded; 0 for a negative or non-finite time).
+#[must_use]
+pub fn time_ns(t_s: f64) -> u64 {
+    if t_s.is_finite() && t_s > 0.0 {
+        (t_s * 1e9).round() as u64
+    } else {
+        0
+    }
+}
+
+/// The time axis of a recording, shared with the CSV traces and the plots: **experiment
+/// time**, s since the variant's first controller cycle (the CSV's `t_s`). The firmware's own
+/// clock (the record's `time_s`, counted from its start-up) is ahead of it by the start-up
+/// and the set-up move (3.667 s in `fig5_8`); the first record of a variant fixes the offset.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TimeBase {
+    t0_s: Option<f64>,
+}
+
+impl TimeBase {
+    /// A new variant: its first record sets the origin again.
+    pub fn reset(&mut self) {
+        self.t0_s = None;
+    }
+
+    /// The experiment time of a record at firmware time `time_s`, s (its variant's first
+    /// finite record is 0).
+    pub fn record_s(&mut self, time_s: f64) -> f64 {
+        if self.t0_s.is_none() && time_s.is_finite() {
+            self.t0_s = Some(time_s);
+        }
+        time_s - self.t0_s.unwrap_or(0.0)
+    }
+
+    /// The log time of an event at firmware time `time_s`, ns.
+    #[must_use]
+    pub fn event_ns(&self, time_s: f64) -> u64 {
+        time_ns(time_s - self.t0_s.unwrap_or(0.0))
+    }
+}
 
 /// Log levels (the `foxglove.Log` codes; [`Level::ros`] gives the `rcl_interfaces` ones).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,19 +67,23 @@ impl Level {
     }
 }
 
-/// The log lines of one cycle (`prev`: the variant's previous cycle, `None` at its first);
-/// empty (no allocation) for most cycles.
+/// The log lines of one cycle at experiment time `t_s` ([`TimeBase`]; `prev`: the variant's
+/// previous cycle, `None` at its first); empty (no allocation) for most cycles.
 pub(super) fn cycle_events(
     prev: Option<&StateRecord>,
     rec: &StateRecord,
-    variant: usize,
+    (variant, t_s): (usize, f64),
     contact_n: f64,
 ) -> Vec<(Level, String)> {
     let mut out = Vec::new();
     match prev {
         None => out.push((
             Level::Info,
-            format!("variant {variant} starts in mode {}", mode_name(rec.mode)),
+            format!(
+                "variant {variant} starts in mode {} (t = 0 s is firmware time {:.4} s)",
+                mode_name(rec.mode),
+                rec.time_s
+            ),
         )),
         Some(p) => {
             if p.mode != rec.mode {
@@ -61,7 +106,7 @@ pub(super) fn cycle_events(
                         "contact {} {} at {:.4} s (F = {:.3} N)",
                         axis,
                         if is { "made" } else { "lost" },
-                        rec.time_s,
+                        t_s,
                         contact_n
                     );
                     out.push((if is { Level::Info } else { Level::Warning }, m));

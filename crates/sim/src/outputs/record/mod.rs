@@ -101,6 +101,7 @@ mod writer;
 
 pub use bus::{BUS_MESSAGE_ENCODING, BUS_SCHEMA, BUS_SCHEMA_ENCODING, BUS_SCHEMA_NAME, bus_topic};
 pub use chan::Sink;
+pub use events::TimeBase;
 pub use schema::{
     COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, command_descriptor, command_fields,
     state_descriptor, state_fields, wrench_descriptor, wrench_fields, write_command_proto,

@@ -154,20 +154,14 @@ pub(super) struct Writer {
     buf: Vec<u8>,
     /// the bus channel (`/irb6/v<i>/bus`)
     bus: super::bus::BusChannel,
+    /// log time = experiment time (the CSV's `t_s`)
+    clock: super::events::TimeBase,
 }
 
 /// Log levels of `foxglove.Log` (shared with the ROS 2 profile: [`super::events`]).
 pub(super) use super::events::Level;
 
-/// A record's time as the file's log time, ns (rounded; 0 for a negative or non-finite time).
-#[must_use]
-pub fn time_ns(t_s: f64) -> u64 {
-    if t_s.is_finite() && t_s > 0.0 {
-        (t_s * 1e9).round() as u64
-    } else {
-        0
-    }
-}
+pub use super::events::time_ns;
 
 impl Writer {
     /// Creates the MCAP writer on `sink`: header, the state, log and wrench schemas, the 3-D
@@ -214,6 +208,7 @@ impl Writer {
             stats: RecordStats::default(),
             buf: Vec::with_capacity(4096),
             bus: super::bus::BusChannel::default(),
+            clock: super::events::TimeBase::default(),
         })
     }
 
@@ -251,6 +246,7 @@ impl Writer {
         self.prev = None;
         self.last_time_ns = 0;
         self.variant = index;
+        self.clock.reset();
         self.bus.begin();
         Ok(())
     }
@@ -279,7 +275,8 @@ impl Writer {
             return Err(self.err("a cycle arrived before its variant began"));
         };
         // strictly increasing per channel even if a record repeats a time
-        let t = time_ns(rec.time_s).max(if chs.state.seq == 0 {
+        let t_s = self.clock.record_s(rec.time_s);
+        let t = time_ns(t_s).max(if chs.state.seq == 0 {
             0
         } else {
             self.last_time_ns + 1
@@ -298,16 +295,21 @@ impl Writer {
             td.cycle(&mut self.w, t, rec)
                 .map_err(|e| out_err(&self.path, chain(&e)))?;
         }
-        self.events(t, rec, contact_n)?;
+        self.events((t, t_s), rec, contact_n)?;
         self.prev = Some(*rec);
         Ok(())
     }
 
     /// The log lines of a cycle: the variant's start, mode changes, contact made/lost, new
     /// fault bits.
-    fn events(&mut self, t: u64, rec: &StateRecord, contact_n: f64) -> Result<(), SimError> {
-        let prev = self.prev;
-        for (lvl, m) in super::events::cycle_events(prev.as_ref(), rec, self.variant, contact_n) {
+    fn events(
+        &mut self,
+        (t, t_s): (u64, f64),
+        rec: &StateRecord,
+        contact_n: f64,
+    ) -> Result<(), SimError> {
+        let (prev, vt) = (self.prev, (self.variant, t_s));
+        for (lvl, m) in super::events::cycle_events(prev.as_ref(), rec, vt, contact_n) {
             self.log(t, lvl, &m)?;
         }
         if rec.new_fault_bits != 0 {
@@ -326,7 +328,7 @@ impl Writer {
             return Err(self.err("a command arrived before its variant began"));
         }
         // the cycle the command followed (log times never decrease)
-        let t = time_ns(ev.time_s).max(self.last_time_ns);
+        let t = self.clock.event_ns(ev.time_s).max(self.last_time_ns);
         let (mut ch, last) = match self.commands {
             Some(c) => c,
             None => {
@@ -470,7 +472,7 @@ pub(super) fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordS
                 message,
             }) => {
                 if w.channels.is_some() {
-                    let t = time_ns(time_s).max(w.last_time_ns);
+                    let t = w.clock.event_ns(time_s).max(w.last_time_ns);
                     w.log(t, level, &message)?;
                 }
             }

@@ -339,7 +339,7 @@ fn fig5_7(r: &RunResult) -> Verdict {
         x.axes
             .iter()
             .find(|a| a.t_s >= t)
-            .map_or(f64::NAN, |a| a.x_mm[2])
+            .map_or(f64::NAN, |a| a.plant_x_mm[2])
     };
     let rise = at(p1) - at(p0);
     let slope = 60.0 * 3f64.to_radians().tan();

@@ -57,7 +57,7 @@ fn standard(name: &str) -> Option<&'static str> {
 pub fn state_msg() -> String {
     let mut s = String::from(
         "# One controller cycle of the IRb 6 twin (firmware StateRecord, then the recorder's fields).\n\
-         # header.stamp = time_s; header.frame_id = the base frame of the axis arrays.\n\
+         # header.stamp = experiment time (the CSV t_s: time_s minus its value at the first cycle); frame_id = the base frame of the axis arrays.\n\
          std_msgs/Header header\n",
     );
     for f in state_fields() {

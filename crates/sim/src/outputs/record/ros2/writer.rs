@@ -21,7 +21,7 @@ use std::sync::mpsc::Receiver;
 use firmware::StateRecord;
 
 use super::super::chan::{Chan, McapW, Sink};
-use super::super::events::{self, Level};
+use super::super::events::{self, Level, TimeBase};
 use super::super::writer::{
     Msg, RecordStats, chain, out_err, run_metadata, time_ns, write_options,
 };
@@ -95,6 +95,8 @@ pub(in super::super) struct Ros2Writer {
     variant: usize,
     stats: RecordStats,
     buf: Vec<u8>,
+    /// header stamps and log times = experiment time (the CSV's `t_s`)
+    clock: TimeBase,
 }
 
 impl Ros2Writer {
@@ -177,6 +179,7 @@ impl Ros2Writer {
             variant: 0,
             stats: RecordStats::default(),
             buf,
+            clock: TimeBase::default(),
         })
     }
 
@@ -216,6 +219,7 @@ impl Ros2Writer {
         self.last_time_ns = 0;
         self.index = 0;
         self.variant = index;
+        self.clock.reset();
         Ok(())
     }
 
@@ -236,7 +240,8 @@ impl Ros2Writer {
             ));
         };
         // strictly increasing per channel even if a record repeats a time
-        let t = time_ns(rec.time_s).max(if chs.state.seq == 0 {
+        let t_s = self.clock.record_s(rec.time_s);
+        let t = time_ns(t_s).max(if chs.state.seq == 0 {
             0
         } else {
             self.last_time_ns + 1
@@ -259,8 +264,8 @@ impl Ros2Writer {
         self.stats.wrench_messages += 1;
         self.run_seq += 1;
         self.arm_cycle(t, rec)?;
-        let prev = self.prev;
-        for (lvl, m) in events::cycle_events(prev.as_ref(), rec, self.variant, contact_n) {
+        let (prev, vt) = (self.prev, (self.variant, t_s));
+        for (lvl, m) in events::cycle_events(prev.as_ref(), rec, vt, contact_n) {
             self.log(t, lvl, &m)?;
         }
         self.prev = Some(*rec);
@@ -335,7 +340,7 @@ pub(in super::super) fn writer_thread(
                 }
             }
             Ok(Msg::Command(ev)) => {
-                let t = time_ns(ev.time_s).max(w.last_time_ns);
+                let t = w.clock.event_ns(ev.time_s).max(w.last_time_ns);
                 let (lvl, m) = events::command_line(&ev);
                 w.log(t, lvl, &m)?;
             }
@@ -351,7 +356,7 @@ pub(in super::super) fn writer_thread(
                 message,
             }) => {
                 if w.channels.is_some() {
-                    let t = time_ns(time_s).max(w.last_time_ns);
+                    let t = w.clock.event_ns(time_s).max(w.last_time_ns);
                     w.log(t, level, &message)?;
                 }
             }
