@@ -80,7 +80,8 @@ def test_every_message_decodes_and_agrees_with_the_state(ros2_runs, name):
     modes = set()
     for (t, s), (tw, w), (tr, r) in zip(states, ch["/jr3/wrench"], ch["/jr3/wrench_reference"]):
         assert t == tw == tr == stamp_ns(s.header.stamp) == stamp_ns(w.header.stamp)
-        assert abs(s.time_s * 1e9 - t) <= 0.5
+        # stamps are experiment time (the CSV's t_s): the firmware clock minus its first value
+        assert abs((s.time_s - states[0][1].time_s) * 1e9 - t) <= 1
         assert w.header.frame_id == r.header.frame_id == s.header.frame_id == "base_link"
         sign = -1.0 if s.mode == ONE_DOF else 1.0
         modes.add(s.mode)

@@ -105,9 +105,12 @@ fn record(name: &str, seconds: f64, tag: &str) -> (Vec<u8>, Vec<Vec<StateRecord>
     (bytes, keep.0)
 }
 
-/// Topic → (schema name, messages (log time, data)), after checking the encodings.
-fn channels(bytes: &[u8]) -> BTreeMap<String, (String, Vec<(u64, Vec<u8>)>)> {
-    let mut out: BTreeMap<String, (String, Vec<(u64, Vec<u8>)>)> = BTreeMap::new();
+/// A channel's schema name and its messages (log time, data).
+type Channel = (String, Vec<(u64, Vec<u8>)>);
+
+/// Topic → channel, after checking the encodings.
+fn channels(bytes: &[u8]) -> BTreeMap<String, Channel> {
+    let mut out: BTreeMap<String, Channel> = BTreeMap::new();
     for m in mcap::MessageStream::new(bytes).unwrap() {
         let m = m.unwrap();
         let s = m.channel.schema.as_ref().unwrap();

@@ -3,7 +3,7 @@
 //! cycle — while the record's `time_s` stays the firmware's own clock; the plant's tool point
 //! and the firmware's forward kinematics never share a name.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use sim::outputs::record::{Profile, RecordConfig, state_fields, time_ns};
 use sim::scenario::Scenario;
@@ -22,7 +22,7 @@ fn run(name: &str, seconds: f64, profile: Profile) -> PathBuf {
 }
 
 /// The `t_s` column of `trace_0_*.csv`.
-fn csv_times(dir: &PathBuf) -> Vec<f64> {
+fn csv_times(dir: &Path) -> Vec<f64> {
     let p = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -40,7 +40,7 @@ fn csv_times(dir: &PathBuf) -> Vec<f64> {
 }
 
 /// (log time, `time_s` field) of every message on `topic`.
-fn state_times(dir: &PathBuf, topic: &str) -> Vec<(u64, f64)> {
+fn state_times(dir: &Path, topic: &str) -> Vec<(u64, f64)> {
     let bytes = std::fs::read(dir.join("run.mcap")).unwrap();
     let mut out = Vec::new();
     let mut cache = std::collections::HashMap::new();
