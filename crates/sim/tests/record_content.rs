@@ -1,0 +1,225 @@
+//! What a reader decodes from `run.mcap` is pinned: for one scenario of each kind (chapter-4
+//! model, 1-DOF firmware, 3-axis firmware), recorded briefly, the messages per channel and a
+//! digest of every message as a reader sees it (log time, publish time, sequence, and the
+//! payload decoded with its channel's schema), and a digest of the raw payload bytes.
+//!
+//! The values were taken from the recorder before its cost was cut (issue 16, item 5: lz4
+//! chunks, recycled batches, a faster state encoder): the chunking and compression of the file
+//! changed, the messages did not. A deliberate change of a message (a new field, another
+//! encoding) changes these digests: re-pin them from the table the failing test prints.
+
+use std::collections::{BTreeMap, HashMap};
+
+use sim::outputs::record::{Recorder, decode::decode_message};
+use sim::scenario::Scenario;
+
+/// 64-bit FNV-1a.
+struct Fnv(u64);
+
+impl Fnv {
+    const fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn add(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// Per topic: (messages, digest of the decoded messages, digest of the raw payloads).
+type Table = BTreeMap<String, (u64, u64, u64)>;
+
+fn record(name: &str, seconds: f64) -> Table {
+    let mut sc = Scenario::load(name).unwrap();
+    sc.duration_s = sc.duration_s.min(seconds);
+    let dir = std::env::temp_dir().join(format!("sim-content-{name}-{}", std::process::id()));
+    let path = dir.join("run.mcap");
+    let mut rec = Recorder::start(&path, &sc, 1, Default::default()).unwrap();
+    sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
+    rec.finish().unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let mut cache = HashMap::new();
+    let mut acc: BTreeMap<String, (u64, Fnv, Fnv)> = BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let decoded = decode_message(&mut cache, &m).unwrap();
+        let e = acc
+            .entry(m.channel.topic.clone())
+            .or_insert_with(|| (0, Fnv::new(), Fnv::new()));
+        e.0 += 1;
+        e.1.add(&m.log_time.to_le_bytes());
+        e.1.add(&m.publish_time.to_le_bytes());
+        e.1.add(&m.sequence.to_le_bytes());
+        e.1.add(serde_json::to_string(&decoded).unwrap().as_bytes());
+        e.2.add(&m.data);
+    }
+    acc.into_iter()
+        .map(|(k, (n, d, r))| (k, (n, d.0, r.0)))
+        .collect()
+}
+
+fn check(name: &str, seconds: f64, pinned: &[(&str, u64, u64, u64)]) {
+    let got = record(name, seconds);
+    let want: Table = pinned
+        .iter()
+        .map(|&(t, n, d, r)| (t.to_owned(), (n, d, r)))
+        .collect();
+    let table: String = got
+        .iter()
+        .map(|(t, (n, d, r))| format!("(\"{t}\", {n}, 0x{d:016x}, 0x{r:016x}),\n"))
+        .collect();
+    assert!(
+        got == want,
+        "{name}: the decoded messages changed; now:\n{table}"
+    );
+}
+
+#[test]
+fn chapter4_recording_decodes_to_the_pinned_messages() {
+    check(
+        "fig4_5",
+        0.2,
+        &[
+            ("/irb6/v0/log", 2, 0xe23e3d42c7704d56, 0x12f31dd02463967d),
+            (
+                "/irb6/v0/state",
+                1600,
+                0xceff7359f16a6892,
+                0xe3559d0a14a9bab5,
+            ),
+            (
+                "/irb6/v0/wrench",
+                1600,
+                0x41286c0648bb8011,
+                0x3b51a305b016ea25,
+            ),
+            ("/irb6/v1/log", 2, 0xf28457803178707c, 0x0cb63033d8f174d7),
+            (
+                "/irb6/v1/state",
+                1600,
+                0x50524bfff6579120,
+                0xe1221c73898f80cf,
+            ),
+            (
+                "/irb6/v1/wrench",
+                1600,
+                0x9108c5244ed43bb9,
+                0xd6d788c234f9a025,
+            ),
+            ("/irb6/v2/log", 2, 0xee13ab579ba1d446, 0xc667660259d19721),
+            (
+                "/irb6/v2/state",
+                1600,
+                0x314c1cb49cd3f878,
+                0x1faa6b70a1296292,
+            ),
+            (
+                "/irb6/v2/wrench",
+                1600,
+                0x32613a3439ee5699,
+                0xcd15f1f05638d925,
+            ),
+        ],
+    );
+}
+
+#[test]
+fn one_dof_firmware_recording_decodes_to_the_pinned_messages() {
+    check(
+        "fig5_4",
+        2.0,
+        &[
+            ("/irb6/v0/force", 59, 0x5e4c0dd656e27e08, 0x6f19dbfc5f1324bf),
+            (
+                "/irb6/v0/joints",
+                408,
+                0xfa97067a35fa957e,
+                0x65b50adb5ad87b22,
+            ),
+            ("/irb6/v0/log", 2, 0x5a7938b8516a1b91, 0xdb896bb35ca4649a),
+            ("/irb6/v0/scene", 2, 0x82fec437e9627686, 0x5fb852e02945d40a),
+            (
+                "/irb6/v0/state",
+                408,
+                0x90bf18ab4a858d2d,
+                0xd2228125476bd66d,
+            ),
+            ("/irb6/v0/tf", 59, 0xac56ad47dad63d0a, 0x5582fdf778bb0ba6),
+            (
+                "/irb6/v0/wrench",
+                408,
+                0xc4ae382483e87617,
+                0xa5d4fef93b0fdb34,
+            ),
+            ("/irb6/v1/force", 59, 0x55339c4691317423, 0x0f7a3b015896b920),
+            (
+                "/irb6/v1/joints",
+                408,
+                0xbc4acb8fbc081f07,
+                0xc9ea4b374584581b,
+            ),
+            ("/irb6/v1/log", 2, 0x7534d59902d9c69f, 0xe50954e3f74c77a8),
+            ("/irb6/v1/scene", 2, 0x6cdac66317b3f4cc, 0xd14e6783f9bea8fc),
+            (
+                "/irb6/v1/state",
+                408,
+                0xba02d0e179921a57,
+                0xa119a107b59073e8,
+            ),
+            ("/irb6/v1/tf", 59, 0x95e7ddec2dbbe58f, 0xcac6e824398f1afb),
+            (
+                "/irb6/v1/wrench",
+                408,
+                0x8d8936eb4066a05f,
+                0xaea6659af7d3d94e,
+            ),
+            (
+                "/robot_description",
+                1,
+                0x5c7e95ac43460175,
+                0xb93b5ee8830d3525,
+            ),
+        ],
+    );
+}
+
+#[test]
+fn three_axis_firmware_recording_decodes_to_the_pinned_messages() {
+    check(
+        "fig5_5",
+        1.0,
+        &[
+            ("/irb6/v0/force", 30, 0xa6cec382113e2982, 0xd3154c4114d41348),
+            (
+                "/irb6/v0/joints",
+                120,
+                0xec019c830fdf1f3d,
+                0xe100c7435b4b4f1a,
+            ),
+            ("/irb6/v0/log", 5, 0xb07efcd8cdc16105, 0x80c33c99a8bcaeb9),
+            ("/irb6/v0/scene", 1, 0xb374a86dc5a78d77, 0xba0bbdc790d95a47),
+            (
+                "/irb6/v0/state",
+                120,
+                0x402c9c72c8615869,
+                0xb8d6f0c56c109c79,
+            ),
+            ("/irb6/v0/tf", 30, 0x2891541984803c5a, 0x23930b5fbf15621d),
+            (
+                "/irb6/v0/wrench",
+                120,
+                0xdb0adc53bccc417d,
+                0x35eabd9ea7aa5158,
+            ),
+            (
+                "/robot_description",
+                1,
+                0x5c7e95ac43460175,
+                0xb93b5ee8830d3525,
+            ),
+        ],
+    );
+}
