@@ -78,7 +78,7 @@
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
 use firmware::StateRecord;
@@ -137,8 +137,10 @@ pub struct Recorder {
     path: PathBuf,
     queue_full_waits: u64,
     writer_gone: bool,
-    batch: Batch,
+    batch: Box<Batch>,
     n: usize,
+    /// batches the writer has written, back for reuse
+    free: Receiver<Box<Batch>>,
     /// whether the firmware's bus traffic is recorded, and the segments not yet sent
     bus: Option<Vec<u8>>,
 }
@@ -193,10 +195,12 @@ impl Recorder {
             seed,
             (cfg.chunk_size_bytes, cfg.queue_capacity),
         )?;
-        let (tx, rx) = sync_channel(cfg.queue_capacity.div_ceil(BATCH));
+        let slots = cfg.queue_capacity.div_ceil(BATCH);
+        let (tx, rx) = sync_channel(slots);
+        let (free_tx, free) = sync_channel(slots + 2);
         let handle = std::thread::Builder::new()
             .name("mcap-writer".to_owned())
-            .spawn(move || writer_thread(&rx, writer))
+            .spawn(move || writer_thread(&rx, &free_tx, writer))
             .map_err(|e| out_err(path, e))?;
         Ok(Self {
             tx: Some(tx),
@@ -204,8 +208,9 @@ impl Recorder {
             path: path.to_path_buf(),
             queue_full_waits: 0,
             writer_gone: false,
-            batch: [(StateRecord::default(), 0.0); BATCH],
+            batch: new_batch(),
             n: 0,
+            free,
             bus: None,
         })
     }
@@ -229,8 +234,10 @@ impl Recorder {
             self.send(Msg::Bus(bytes));
         }
         if self.n > 0 {
-            let (batch, n) = (self.batch, self.n);
-            self.n = 0;
+            // a written batch back from the writer, or a new one while the queue fills
+            let next = self.free.try_recv().unwrap_or_else(|_| new_batch());
+            let batch = std::mem::replace(&mut self.batch, next);
+            let n = std::mem::take(&mut self.n);
             self.send(Msg::Cycles { batch, n });
         }
     }
@@ -299,6 +306,11 @@ impl Recorder {
             None => Err(out_err(&self.path, "recorder already finished")),
         }
     }
+}
+
+/// An empty batch, on the heap.
+fn new_batch() -> Box<Batch> {
+    Box::new([(StateRecord::default(), 0.0); BATCH])
 }
 
 impl Drop for Recorder {

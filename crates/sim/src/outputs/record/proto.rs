@@ -99,7 +99,13 @@ pub fn descriptor_set(package: &str, message: &str, fields: &[ProtoField]) -> Ve
 }
 
 /// Appends a base-128 varint.
+#[inline]
 pub fn put_varint(buf: &mut Vec<u8>, mut x: u64) {
+    if x < 0x80 {
+        // field keys, flags, small counts: one byte (the common case)
+        buf.push(x as u8);
+        return;
+    }
     while x >= 0x80 {
         buf.push((x as u8) | 0x80);
         x >>= 7;
@@ -107,17 +113,20 @@ pub fn put_varint(buf: &mut Vec<u8>, mut x: u64) {
     buf.push(x as u8);
 }
 
+#[inline]
 fn key(buf: &mut Vec<u8>, number: u32, wire: u8) {
     put_varint(buf, (u64::from(number) << 3) | u64::from(wire));
 }
 
 /// Field `number`: one `double` (wire type 1, 8 bytes little-endian).
+#[inline]
 pub fn put_double(buf: &mut Vec<u8>, number: u32, x: f64) {
     key(buf, number, 1);
     buf.extend_from_slice(&x.to_le_bytes());
 }
 
 /// Field `number`: one varint (`uint64`, `uint32`, `bool`).
+#[inline]
 pub fn put_uint(buf: &mut Vec<u8>, number: u32, x: u64) {
     key(buf, number, 0);
     put_varint(buf, x);
@@ -127,8 +136,11 @@ pub fn put_uint(buf: &mut Vec<u8>, number: u32, x: u64) {
 pub fn put_doubles(buf: &mut Vec<u8>, number: u32, xs: &[f64]) {
     key(buf, number, 2);
     put_varint(buf, 8 * xs.len() as u64);
-    for x in xs {
-        buf.extend_from_slice(&x.to_le_bytes());
+    // one size check for the whole array, then plain 8-byte stores
+    let start = buf.len();
+    buf.resize(start + 8 * xs.len(), 0);
+    for (out, x) in buf[start..].chunks_exact_mut(8).zip(xs) {
+        out.copy_from_slice(&x.to_le_bytes());
     }
 }
 

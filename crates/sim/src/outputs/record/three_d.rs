@@ -49,6 +49,8 @@ pub(super) struct ThreeD {
     /// frame ids of the current variant
     frames: [String; 7],
     buf: Vec<u8>,
+    /// the joint-states message, reused: names built once, positions and time set per cycle
+    joints: JointStates,
     surface: Option<([f64; 3], [f64; 3])>,
     tf_every: u64,
     scene_every: u64,
@@ -90,6 +92,7 @@ impl ThreeD {
             origins: twin::urdf::joint_origins(&robot),
             frames: scene3d::frame_ids(0),
             buf: Vec::with_capacity(2048),
+            joints: scene3d::joint_states(0, &[0.0; 5]),
             surface: scene3d::surface_of(sc, &robot),
             tf_every: scene3d::decimation(sc.controller_dt_s),
             scene_every: scene3d::scene_every(sc.controller_dt_s),
@@ -132,7 +135,12 @@ impl ThreeD {
         };
         let i = self.index;
         self.index += 1;
-        encode_sdk(&mut self.buf, &scene3d::joint_states(t, &rec.q_rad));
+        // = scene3d::joint_states(t, &rec.q_rad), without building the names every cycle
+        self.joints.timestamp = Some(scene3d::timestamp(t));
+        for (j, &q) in self.joints.joints.iter_mut().zip(&rec.q_rad) {
+            j.position = Some(q);
+        }
+        encode_sdk(&mut self.buf, &self.joints);
         ch.joints.put(w, t, &self.buf)?;
         self.counts.joints += 1;
         if i.is_multiple_of(self.tf_every) {

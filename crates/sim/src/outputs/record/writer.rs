@@ -70,8 +70,9 @@ impl std::fmt::Display for RecordStats {
     }
 }
 
-// records travel by value through the queue: no allocation per cycle (no Box)
-#[allow(clippy::large_enum_variant)]
+/// The loop's messages to the writer. A batch of cycles travels boxed (a pointer, not 23 KB
+/// copied through the queue) and comes back to the loop for reuse: after the first few
+/// batches nothing is allocated per cycle.
 pub(super) enum Msg {
     Begin {
         index: usize,
@@ -79,7 +80,7 @@ pub(super) enum Msg {
     },
     /// `n` cycles (record, contact force) of a batch
     Cycles {
-        batch: Batch,
+        batch: Box<Batch>,
         n: usize,
     },
     End {
@@ -187,13 +188,12 @@ impl Writer {
     ) -> Result<Self, SimError> {
         let e = |e: mcap::McapError| out_err(path, chain(&e));
         let mut w = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
+            // lz4 (level 0, the fast default): ≈ 4× less CPU than zstd level 1 for the 8 kHz
+            // state messages, ≈ 1.6× the bytes; every MCAP reader (Foxglove, PyPI `mcap`, the
+            // `mcap` crate) reads it. Chunks close by uncompressed size only, never by time.
+            .compression(Some(mcap::Compression::Lz4))
             .chunk_size(Some(chunk_size_bytes))
-            // zstd level 1: the fastest (the writer shares the machine with the loop)
-            .compression_level(1)
-            // compress in the writer thread itself: zstd's worker threads (the crate's default,
-            // one per core) cost ≈ 15 % more CPU on fig5_4 and compete with the loop
-            .compression_threads(0)
+            .compression_level(0)
             .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(64 * 1024, sink))
             .map_err(e)?;
@@ -510,7 +510,13 @@ fn run_metadata(
     meta
 }
 
-pub(super) fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordStats, SimError> {
+/// The writer thread: handles the loop's messages in order until `Finish`; each written batch
+/// goes back to the loop on `free` (dropped if that queue is full).
+pub(super) fn writer_thread(
+    rx: &Receiver<Msg>,
+    free: &SyncSender<Box<Batch>>,
+    mut w: Writer,
+) -> Result<RecordStats, SimError> {
     loop {
         match rx.recv() {
             Ok(Msg::Begin { index, label }) => w.begin(index, &label)?,
@@ -518,6 +524,7 @@ pub(super) fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordS
                 for (rec, contact_n) in &batch[..n] {
                     w.cycle(rec, *contact_n)?;
                 }
+                let _ = free.try_send(batch);
             }
             Ok(Msg::End { error }) => w.end(error.as_deref())?,
             Ok(Msg::Command(ev)) => w.command(&ev)?,
