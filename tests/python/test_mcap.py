@@ -3,7 +3,7 @@ every channel's message count equals the run's cycles (the CSV traces; the 3-D c
 firmware scenarios at their documented decimated rates), every protobuf message decodes with
 its channel's schema (PyPI `mcap-protobuf-support`), every JSON message validates against
 its channel's JSON schema (`jsonschema`), log times increase per channel
-(strictly for the state; events of one cycle share its time), chunks are zstd, the summary
+(strictly for the state; events of one cycle share its time), chunks are uncompressed, the summary
 and the metadata records are there.
 
 Needs the `sim` binary: $SIM_BIN, else `cargo build --release -p sim` (honours CARGO_TARGET_DIR).
@@ -63,7 +63,7 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
         reader = make_reader(f)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics is not None
-        assert summary.chunk_indexes and all(c.compression == "zstd" for c in summary.chunk_indexes)
+        assert summary.chunk_indexes and all(c.compression == "" for c in summary.chunk_indexes)
         topics = {c.topic for c in summary.channels.values()}
         kinds = ("state", "log", "wrench")
         if name != "fig4_4":

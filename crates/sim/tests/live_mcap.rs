@@ -101,7 +101,7 @@ fn recording_has_one_state_message_per_cycle_events_and_metadata() {
         summary
             .chunk_indexes
             .iter()
-            .all(|c| c.compression == "zstd")
+            .all(|c| c.compression.is_empty())
     );
     let mut metas = Vec::new();
     for r in mcap::read::LinearReader::new(&buf).unwrap() {
@@ -242,7 +242,9 @@ fn a_sigkilled_run_leaves_a_file_readable_up_to_its_last_finished_chunk() {
         .spawn()
         .unwrap();
     let t0 = Instant::now();
-    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 4 * 16 * 1024 {
+    // (chunks are uncompressed: 4 chunks = 4 × the default 64 KiB)
+    let four_chunks = 4 * sim::outputs::record::DEFAULT_CHUNK_SIZE_BYTES;
+    while std::fs::metadata(&path).map_or(0, |m| m.len()) < four_chunks {
         assert!(t0.elapsed() < Duration::from_secs(60), "no data written");
         assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
         std::thread::sleep(Duration::from_millis(20));

@@ -3,14 +3,14 @@
 //! digest of every message as a reader sees it (log time, publish time, sequence, and the
 //! payload decoded with its channel's schema), and a digest of the raw payload bytes.
 //!
-//! The values were taken from the recorder before its cost was cut (issue 16, item 5: lz4
-//! chunks, recycled batches, a faster state encoder): the chunking and compression of the file
-//! changed, the messages did not. A deliberate change of a message (a new field, another
+//! The values were taken from the recorder before its cost was cut (issue 16, item 5:
+//! uncompressed chunks instead of zstd, recycled batches, the joint-states message reused):
+//! the chunks of the file changed, the messages did not. A deliberate change of a message (a new field, another
 //! encoding) changes these digests: re-pin them from the table the failing test prints.
 
 use std::collections::{BTreeMap, HashMap};
 
-use sim::outputs::record::{Recorder, decode::decode_message};
+use sim::outputs::record::{ChunkCompression, RecordConfig, Recorder, decode::decode_message};
 use sim::scenario::Scenario;
 
 /// 64-bit FNV-1a.
@@ -32,11 +32,23 @@ impl Fnv {
 type Table = BTreeMap<String, (u64, u64, u64)>;
 
 fn record(name: &str, seconds: f64) -> Table {
+    record_with(name, seconds, ChunkCompression::default()).0
+}
+
+/// The table of a recording with `compression`, and the compression its chunk records name.
+fn record_with(name: &str, seconds: f64, compression: ChunkCompression) -> (Table, Vec<String>) {
     let mut sc = Scenario::load(name).unwrap();
     sc.duration_s = sc.duration_s.min(seconds);
-    let dir = std::env::temp_dir().join(format!("sim-content-{name}-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "sim-content-{name}-{compression:?}-{}",
+        std::process::id()
+    ));
     let path = dir.join("run.mcap");
-    let mut rec = Recorder::start(&path, &sc, 1, Default::default()).unwrap();
+    let cfg = RecordConfig {
+        compression,
+        ..RecordConfig::default()
+    };
+    let mut rec = Recorder::start(&path, &sc, 1, cfg).unwrap();
     sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
     rec.finish().unwrap();
     let bytes = std::fs::read(&path).unwrap();
@@ -56,9 +68,31 @@ fn record(name: &str, seconds: f64) -> Table {
         e.1.add(serde_json::to_string(&decoded).unwrap().as_bytes());
         e.2.add(&m.data);
     }
-    acc.into_iter()
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let names = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| c.compression.clone())
+        .collect();
+    let table = acc
+        .into_iter()
         .map(|(k, (n, d, r))| (k, (n, d.0, r.0)))
-        .collect()
+        .collect();
+    (table, names)
+}
+
+#[test]
+fn every_chunk_compression_holds_the_same_messages() {
+    let (plain, names) = record_with("fig5_5", 1.0, ChunkCompression::None);
+    assert!(
+        !names.is_empty() && names.iter().all(String::is_empty),
+        "{names:?}"
+    );
+    for c in [ChunkCompression::Lz4, ChunkCompression::Zstd] {
+        let (t, names) = record_with("fig5_5", 1.0, c);
+        assert!(names.iter().all(|n| n == c.name()), "{c:?}: {names:?}");
+        assert_eq!(t, plain, "{c:?}");
+    }
 }
 
 fn check(name: &str, seconds: f64, pinned: &[(&str, u64, u64, u64)]) {

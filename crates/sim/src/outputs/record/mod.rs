@@ -2,7 +2,8 @@
 //! `mcap` readers (Rust crate, PyPI `mcap`).
 //!
 //! # File layout
-//! - Profile none; zstd-compressed chunks, message indexes, chunk indexes, statistics and the
+//! - Profile none; uncompressed chunks by default ([`RecordConfig::compression`]: lz4 or
+//!   zstd on request), message indexes, chunk indexes, statistics and the
 //!   summary section (written by [`Recorder::finish`]).
 //! - Schemas: the project's own messages in protobuf (schema encoding `protobuf`, the
 //!   `FileDescriptorSet` built from the field list: [`proto`]) — `irb6.State`
@@ -103,7 +104,7 @@ pub use schema::{
     write_state_proto, write_wrench_proto,
 };
 pub use three_d::{ROBOT_DESCRIPTION_TOPIC, URDF_ATTACHMENT};
-pub use writer::{BATCH, RecordStats, time_ns};
+pub use writer::{BATCH, ChunkCompression, RecordStats, time_ns};
 use writer::{Batch, Level, Msg, Writer, out_err, writer_thread};
 
 /// Default uncompressed chunk size, bytes (see the module docs, "A killed run").
@@ -118,6 +119,8 @@ pub struct RecordConfig {
     /// Capacity of the loop → writer queue, records (≥ 1; rounded up to whole batches of
     /// [`BATCH`]).
     pub queue_capacity: usize,
+    /// Chunk compression (default none: the cheapest to write, [`ChunkCompression`]).
+    pub compression: ChunkCompression,
 }
 
 impl Default for RecordConfig {
@@ -125,6 +128,7 @@ impl Default for RecordConfig {
         Self {
             chunk_size_bytes: DEFAULT_CHUNK_SIZE_BYTES,
             queue_capacity: DEFAULT_QUEUE_CAPACITY,
+            compression: ChunkCompression::None,
         }
     }
 }
@@ -193,7 +197,7 @@ impl Recorder {
             sink,
             sc,
             seed,
-            (cfg.chunk_size_bytes, cfg.queue_capacity),
+            (cfg.chunk_size_bytes, cfg.queue_capacity, cfg.compression),
         )?;
         let slots = cfg.queue_capacity.div_ceil(BATCH);
         let (tx, rx) = sync_channel(slots);
@@ -376,6 +380,7 @@ mod tests {
         let cfg = RecordConfig {
             chunk_size_bytes: 10,
             queue_capacity: 1,
+            ..RecordConfig::default()
         };
         assert!(Recorder::start(&p, &sc, 1, cfg).is_err());
         assert!(!p.exists());

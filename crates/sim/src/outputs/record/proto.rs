@@ -136,11 +136,8 @@ pub fn put_uint(buf: &mut Vec<u8>, number: u32, x: u64) {
 pub fn put_doubles(buf: &mut Vec<u8>, number: u32, xs: &[f64]) {
     key(buf, number, 2);
     put_varint(buf, 8 * xs.len() as u64);
-    // one size check for the whole array, then plain 8-byte stores
-    let start = buf.len();
-    buf.resize(start + 8 * xs.len(), 0);
-    for (out, x) in buf[start..].chunks_exact_mut(8).zip(xs) {
-        out.copy_from_slice(&x.to_le_bytes());
+    for x in xs {
+        buf.extend_from_slice(&x.to_le_bytes());
     }
 }
 

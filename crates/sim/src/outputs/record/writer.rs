@@ -157,6 +157,45 @@ pub(super) struct Writer {
     bus: super::bus::BusChannel,
 }
 
+/// How the chunks of `run.mcap` are compressed (`RecordConfig::compression`). Any MCAP
+/// reader (Foxglove, PyPI `mcap`, the `mcap` crate) reads all three; the messages are the
+/// same. Chunks close by their uncompressed size only, never by time, so the file's bytes
+/// depend only on the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ChunkCompression {
+    /// Uncompressed chunks (the default): the cheapest to write. The `mcap` crate passes every
+    /// message to the compressor as 7 small writes (opcode, length, 4 header fields, data),
+    /// and that per-call cost, not the bytes, is most of a compressor's share: on `fig5_4`
+    /// lz4 alone adds ≈ 5 % of the run's instructions, on the 8 kHz `fig4_5` ≈ 35 %.
+    #[default]
+    None,
+    /// lz4 frames, level 0: ≈ 1/4 of zstd's CPU; files ≈ 1.5× zstd's.
+    Lz4,
+    /// zstd level 1 in the writer thread: the smallest files, the most CPU.
+    Zstd,
+}
+
+impl ChunkCompression {
+    /// The name MCAP gives it in a chunk record (`""` = uncompressed).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::None => "",
+            Self::Lz4 => "lz4",
+            Self::Zstd => "zstd",
+        }
+    }
+
+    /// The `mcap` crate's compression and level.
+    const fn mcap(self) -> (Option<mcap::Compression>, u32) {
+        match self {
+            Self::None => (None, 0),
+            Self::Lz4 => (Some(mcap::Compression::Lz4), 0),
+            Self::Zstd => (Some(mcap::Compression::Zstd), 1),
+        }
+    }
+}
+
 /// Log levels of `foxglove.Log`.
 #[derive(Clone, Copy)]
 pub(super) enum Level {
@@ -177,23 +216,23 @@ pub fn time_ns(t_s: f64) -> u64 {
 
 impl Writer {
     /// Creates the MCAP writer on `sink`: header, the state, log and wrench schemas, the 3-D
-    /// schemas and the robot of an experiment with an arm, the `irb6_run` metadata (`queue`:
-    /// the recorder's chunk size and queue capacity).
+    /// schemas and the robot of an experiment with an arm, the `irb6_run` metadata (the
+    /// recorder's chunk size, queue capacity and chunk compression).
     pub(super) fn create(
         path: &Path,
         sink: Box<dyn Sink>,
         sc: &Scenario,
         seed: u64,
-        (chunk_size_bytes, queue_capacity): (u64, usize),
+        (chunk_size_bytes, queue_capacity, compression): (u64, usize, ChunkCompression),
     ) -> Result<Self, SimError> {
         let e = |e: mcap::McapError| out_err(path, chain(&e));
+        let (mcap_compression, level) = compression.mcap();
         let mut w = mcap::WriteOptions::new()
-            // lz4 (level 0, the fast default): ≈ 4× less CPU than zstd level 1 for the 8 kHz
-            // state messages, ≈ 1.6× the bytes; every MCAP reader (Foxglove, PyPI `mcap`, the
-            // `mcap` crate) reads it. Chunks close by uncompressed size only, never by time.
-            .compression(Some(mcap::Compression::Lz4))
+            .compression(mcap_compression)
             .chunk_size(Some(chunk_size_bytes))
-            .compression_level(0)
+            .compression_level(level)
+            // zstd: compress in the writer thread itself (its worker threads cost more CPU)
+            .compression_threads(0)
             .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(64 * 1024, sink))
             .map_err(e)?;
@@ -207,7 +246,7 @@ impl Writer {
         let three_d = ThreeD::add(&mut w, sc).map_err(e)?;
         w.write_metadata(&mcap::records::Metadata {
             name: "irb6_run".to_owned(),
-            metadata: run_metadata(sc, seed, chunk_size_bytes, queue_capacity),
+            metadata: run_metadata(sc, seed, (chunk_size_bytes, queue_capacity, compression)),
         })
         .map_err(e)?;
         Ok(Self {
@@ -486,8 +525,7 @@ impl Writer {
 fn run_metadata(
     sc: &Scenario,
     seed: u64,
-    chunk_size_bytes: u64,
-    queue_capacity: usize,
+    (chunk_size_bytes, queue_capacity, compression): (u64, usize, ChunkCompression),
 ) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
     meta.insert("scenario".to_owned(), sc.name.clone());
@@ -507,6 +545,11 @@ fn run_metadata(
     );
     meta.insert("chunk_size_bytes".to_owned(), chunk_size_bytes.to_string());
     meta.insert("queue_capacity".to_owned(), queue_capacity.to_string());
+    let c = compression.name();
+    meta.insert(
+        "compression".to_owned(),
+        if c.is_empty() { "none" } else { c }.to_owned(),
+    );
     meta
 }
 
