@@ -2,7 +2,8 @@
 //! `mcap` readers (Rust crate, PyPI `mcap`).
 //!
 //! # File layout
-//! - Profile none; zstd-compressed chunks, message indexes, chunk indexes, statistics and the
+//! - Profile none; uncompressed chunks by default ([`RecordConfig::compression`]: lz4 or
+//!   zstd on request), message indexes, chunk indexes, statistics and the
 //!   summary section (written by [`Recorder::finish`]).
 //! - Schemas: the project's own messages in protobuf (schema encoding `protobuf`, the
 //!   `FileDescriptorSet` built from the field list: [`proto`]) — `irb6.State`
@@ -80,7 +81,7 @@
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
 use firmware::StateRecord;
@@ -108,7 +109,7 @@ pub use schema::{
     write_state_proto, write_wrench_proto,
 };
 pub use three_d::{ROBOT_DESCRIPTION_TOPIC, URDF_ATTACHMENT};
-pub use writer::{BATCH, RecordStats, time_ns};
+pub use writer::{BATCH, ChunkCompression, RecordStats, time_ns};
 use writer::{Batch, Level, Msg, Writer, out_err, writer_thread};
 
 /// Default uncompressed chunk size, bytes (see the module docs, "A killed run").
@@ -125,6 +126,8 @@ pub struct RecordConfig {
     pub queue_capacity: usize,
     /// What the file is written for ([`Profile`]; default `foxglove`).
     pub profile: Profile,
+    /// Chunk compression (default none: the cheapest to write, [`ChunkCompression`]).
+    pub compression: ChunkCompression,
 }
 
 /// The recording profile of `run.mcap` (`sim run --profile`).
@@ -143,6 +146,7 @@ impl Default for RecordConfig {
             chunk_size_bytes: DEFAULT_CHUNK_SIZE_BYTES,
             queue_capacity: DEFAULT_QUEUE_CAPACITY,
             profile: Profile::Foxglove,
+            compression: ChunkCompression::None,
         }
     }
 }
@@ -155,8 +159,10 @@ pub struct Recorder {
     path: PathBuf,
     queue_full_waits: u64,
     writer_gone: bool,
-    batch: Batch,
+    batch: Box<Batch>,
     n: usize,
+    /// batches the writer has written, back for reuse
+    free: Receiver<Box<Batch>>,
     /// whether the firmware's bus traffic is recorded, and the segments not yet sent
     bus: Option<Vec<u8>>,
 }
@@ -204,17 +210,19 @@ impl Recorder {
         if cfg.chunk_size_bytes < 1024 || cfg.queue_capacity == 0 {
             return Err(out_err(path, "invalid recorder config"));
         }
-        let sizes = (cfg.chunk_size_bytes, cfg.queue_capacity);
-        let (tx, rx) = sync_channel(cfg.queue_capacity.div_ceil(BATCH));
+        let sizes = (cfg.chunk_size_bytes, cfg.queue_capacity, cfg.compression);
+        let slots = cfg.queue_capacity.div_ceil(BATCH);
+        let (tx, rx) = sync_channel(slots);
+        let (free_tx, free) = sync_channel(slots + 2);
         let thread = std::thread::Builder::new().name("mcap-writer".to_owned());
         let handle = match cfg.profile {
             Profile::Foxglove => {
                 let writer = Writer::create(path, sink, sc, seed, sizes)?;
-                thread.spawn(move || writer_thread(&rx, writer))
+                thread.spawn(move || writer_thread(&rx, &free_tx, writer))
             }
             Profile::Ros2 => {
                 let writer = ros2::writer::Ros2Writer::create(path, sink, sc, seed, sizes)?;
-                thread.spawn(move || ros2::writer::writer_thread(&rx, writer))
+                thread.spawn(move || ros2::writer::writer_thread(&rx, &free_tx, writer))
             }
         }
         .map_err(|e| out_err(path, e))?;
@@ -224,8 +232,9 @@ impl Recorder {
             path: path.to_path_buf(),
             queue_full_waits: 0,
             writer_gone: false,
-            batch: [(StateRecord::default(), 0.0); BATCH],
+            batch: new_batch(),
             n: 0,
+            free,
             bus: None,
         })
     }
@@ -249,8 +258,10 @@ impl Recorder {
             self.send(Msg::Bus(bytes));
         }
         if self.n > 0 {
-            let (batch, n) = (self.batch, self.n);
-            self.n = 0;
+            // a written batch back from the writer, or a new one while the queue fills
+            let next = self.free.try_recv().unwrap_or_else(|_| new_batch());
+            let batch = std::mem::replace(&mut self.batch, next);
+            let n = std::mem::take(&mut self.n);
             self.send(Msg::Cycles { batch, n });
         }
     }
@@ -319,6 +330,11 @@ impl Recorder {
             None => Err(out_err(&self.path, "recorder already finished")),
         }
     }
+}
+
+/// An empty batch, on the heap.
+fn new_batch() -> Box<Batch> {
+    Box::new([(StateRecord::default(), 0.0); BATCH])
 }
 
 impl Drop for Recorder {

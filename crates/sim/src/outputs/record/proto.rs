@@ -99,7 +99,13 @@ pub fn descriptor_set(package: &str, message: &str, fields: &[ProtoField]) -> Ve
 }
 
 /// Appends a base-128 varint.
+#[inline]
 pub fn put_varint(buf: &mut Vec<u8>, mut x: u64) {
+    if x < 0x80 {
+        // field keys, flags, small counts: one byte (the common case)
+        buf.push(x as u8);
+        return;
+    }
     while x >= 0x80 {
         buf.push((x as u8) | 0x80);
         x >>= 7;
@@ -107,17 +113,20 @@ pub fn put_varint(buf: &mut Vec<u8>, mut x: u64) {
     buf.push(x as u8);
 }
 
+#[inline]
 fn key(buf: &mut Vec<u8>, number: u32, wire: u8) {
     put_varint(buf, (u64::from(number) << 3) | u64::from(wire));
 }
 
 /// Field `number`: one `double` (wire type 1, 8 bytes little-endian).
+#[inline]
 pub fn put_double(buf: &mut Vec<u8>, number: u32, x: f64) {
     key(buf, number, 1);
     buf.extend_from_slice(&x.to_le_bytes());
 }
 
 /// Field `number`: one varint (`uint64`, `uint32`, `bool`).
+#[inline]
 pub fn put_uint(buf: &mut Vec<u8>, number: u32, x: u64) {
     key(buf, number, 0);
     put_varint(buf, x);

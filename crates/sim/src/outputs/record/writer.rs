@@ -70,8 +70,9 @@ impl std::fmt::Display for RecordStats {
     }
 }
 
-// records travel by value through the queue: no allocation per cycle (no Box)
-#[allow(clippy::large_enum_variant)]
+/// The loop's messages to the writer. A batch of cycles travels boxed (a pointer, not 23 KB
+/// copied through the queue) and comes back to the loop for reuse: after the first few
+/// batches nothing is allocated per cycle.
 pub(super) enum Msg {
     Begin {
         index: usize,
@@ -79,7 +80,7 @@ pub(super) enum Msg {
     },
     /// `n` cycles (record, contact force) of a batch
     Cycles {
-        batch: Batch,
+        batch: Box<Batch>,
         n: usize,
     },
     End {
@@ -158,6 +159,45 @@ pub(super) struct Writer {
     clock: super::events::TimeBase,
 }
 
+/// How the chunks of `run.mcap` are compressed (`RecordConfig::compression`). Any MCAP
+/// reader (Foxglove, PyPI `mcap`, the `mcap` crate) reads all three; the messages are the
+/// same. Chunks close by their uncompressed size only, never by time, so the file's bytes
+/// depend only on the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ChunkCompression {
+    /// Uncompressed chunks (the default): the cheapest to write. The `mcap` crate passes every
+    /// message to the compressor as 7 small writes (opcode, length, 4 header fields, data),
+    /// and that per-call cost, not the bytes, is most of a compressor's share: on `fig5_4`
+    /// lz4 alone adds ≈ 5 % of the run's instructions, on the 8 kHz `fig4_5` ≈ 35 %.
+    #[default]
+    None,
+    /// lz4 frames, level 0: ≈ 1/4 of zstd's CPU; files ≈ 1.5× zstd's.
+    Lz4,
+    /// zstd level 1 in the writer thread: the smallest files, the most CPU.
+    Zstd,
+}
+
+impl ChunkCompression {
+    /// The name MCAP gives it in a chunk record (`""` = uncompressed).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::None => "",
+            Self::Lz4 => "lz4",
+            Self::Zstd => "zstd",
+        }
+    }
+
+    /// The `mcap` crate's compression and level.
+    const fn mcap(self) -> (Option<mcap::Compression>, u32) {
+        match self {
+            Self::None => (None, 0),
+            Self::Lz4 => (Some(mcap::Compression::Lz4), 0),
+            Self::Zstd => (Some(mcap::Compression::Zstd), 1),
+        }
+    }
+}
+
 /// Log levels of `foxglove.Log` (shared with the ROS 2 profile: [`super::events`]).
 pub(super) use super::events::Level;
 
@@ -165,17 +205,17 @@ pub use super::events::time_ns;
 
 impl Writer {
     /// Creates the MCAP writer on `sink`: header, the state, log and wrench schemas, the 3-D
-    /// schemas and the robot of an experiment with an arm, the `irb6_run` metadata (`queue`:
-    /// the recorder's chunk size and queue capacity).
+    /// schemas and the robot of an experiment with an arm, the `irb6_run` metadata (the
+    /// recorder's chunk size, queue capacity and chunk compression).
     pub(super) fn create(
         path: &Path,
         sink: Box<dyn Sink>,
         sc: &Scenario,
         seed: u64,
-        (chunk_size_bytes, queue_capacity): (u64, usize),
+        (chunk_size_bytes, queue_capacity, compression): (u64, usize, ChunkCompression),
     ) -> Result<Self, SimError> {
         let e = |e: mcap::McapError| out_err(path, chain(&e));
-        let mut w = write_options(chunk_size_bytes)
+        let mut w = write_options(chunk_size_bytes, compression)
             .create(BufWriter::with_capacity(64 * 1024, sink))
             .map_err(e)?;
         let state_schema = w
@@ -188,7 +228,7 @@ impl Writer {
         let three_d = ThreeD::add(&mut w, sc).map_err(e)?;
         w.write_metadata(&mcap::records::Metadata {
             name: "irb6_run".to_owned(),
-            metadata: run_metadata(sc, seed, chunk_size_bytes, queue_capacity),
+            metadata: run_metadata(sc, seed, (chunk_size_bytes, queue_capacity, compression)),
         })
         .map_err(e)?;
         Ok(Self {
@@ -409,14 +449,16 @@ impl Writer {
 }
 
 /// The MCAP writer options of a recording (both profiles).
-pub(super) fn write_options(chunk_size_bytes: u64) -> mcap::WriteOptions {
+pub(super) fn write_options(
+    chunk_size_bytes: u64,
+    compression: ChunkCompression,
+) -> mcap::WriteOptions {
+    let (mcap_compression, level) = compression.mcap();
     mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
+        .compression(mcap_compression)
         .chunk_size(Some(chunk_size_bytes))
-        // zstd level 1: the fastest (the writer shares the machine with the loop)
-        .compression_level(1)
-        // compress in the writer thread itself: zstd's worker threads (the crate's default,
-        // one per core) cost ≈ 15 % more CPU on fig5_4 and compete with the loop
+        .compression_level(level)
+        // zstd: compress in the writer thread itself (its worker threads cost more CPU)
         .compression_threads(0)
         .library(format!("irb6 sim {}", env!("CARGO_PKG_VERSION")))
 }
@@ -425,8 +467,7 @@ pub(super) fn write_options(chunk_size_bytes: u64) -> mcap::WriteOptions {
 pub(super) fn run_metadata(
     sc: &Scenario,
     seed: u64,
-    chunk_size_bytes: u64,
-    queue_capacity: usize,
+    (chunk_size_bytes, queue_capacity, compression): (u64, usize, ChunkCompression),
 ) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
     meta.insert("scenario".to_owned(), sc.name.clone());
@@ -446,10 +487,21 @@ pub(super) fn run_metadata(
     );
     meta.insert("chunk_size_bytes".to_owned(), chunk_size_bytes.to_string());
     meta.insert("queue_capacity".to_owned(), queue_capacity.to_string());
+    let c = compression.name();
+    meta.insert(
+        "compression".to_owned(),
+        if c.is_empty() { "none" } else { c }.to_owned(),
+    );
     meta
 }
 
-pub(super) fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordStats, SimError> {
+/// The writer thread: handles the loop's messages in order until `Finish`; each written batch
+/// goes back to the loop on `free` (dropped if that queue is full).
+pub(super) fn writer_thread(
+    rx: &Receiver<Msg>,
+    free: &SyncSender<Box<Batch>>,
+    mut w: Writer,
+) -> Result<RecordStats, SimError> {
     loop {
         match rx.recv() {
             Ok(Msg::Begin { index, label }) => w.begin(index, &label)?,
@@ -457,6 +509,7 @@ pub(super) fn writer_thread(rx: &Receiver<Msg>, mut w: Writer) -> Result<RecordS
                 for (rec, contact_n) in &batch[..n] {
                     w.cycle(rec, *contact_n)?;
                 }
+                let _ = free.try_send(batch);
             }
             Ok(Msg::End { error }) => w.end(error.as_deref())?,
             Ok(Msg::Command(ev)) => w.command(&ev)?,

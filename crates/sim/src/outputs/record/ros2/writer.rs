@@ -16,14 +16,15 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::Receiver;
+use std::sync::mpsc::{Receiver, SyncSender};
 
 use firmware::StateRecord;
 
 use super::super::chan::{Chan, McapW, Sink};
 use super::super::events::{self, Level, TimeBase};
 use super::super::writer::{
-    Msg, RecordStats, chain, out_err, run_metadata, time_ns, write_options,
+    Batch, ChunkCompression, Msg, RecordStats, chain, out_err, run_metadata, time_ns,
+    write_options,
 };
 use super::msgs::{self, STATE_TYPE};
 use crate::error::SimError;
@@ -107,10 +108,10 @@ impl Ros2Writer {
         sink: Box<dyn Sink>,
         sc: &Scenario,
         seed: u64,
-        (chunk_size_bytes, queue_capacity): (u64, usize),
+        (chunk_size_bytes, queue_capacity, compression): (u64, usize, ChunkCompression),
     ) -> Result<Self, SimError> {
         let e = |e: mcap::McapError| out_err(path, chain(&e));
-        let mut w = write_options(chunk_size_bytes)
+        let mut w = write_options(chunk_size_bytes, compression)
             .profile("ros2")
             .create(std::io::BufWriter::with_capacity(64 * 1024, sink))
             .map_err(e)?;
@@ -157,7 +158,7 @@ impl Ros2Writer {
         } else {
             None
         };
-        let mut meta = run_metadata(sc, seed, chunk_size_bytes, queue_capacity);
+        let mut meta = run_metadata(sc, seed, (chunk_size_bytes, queue_capacity, compression));
         meta.insert("profile".to_owned(), "ros2".to_owned());
         w.write_metadata(&mcap::records::Metadata {
             name: "irb6_run".to_owned(),
@@ -321,6 +322,7 @@ impl Ros2Writer {
 /// The `ros2` profile's writer thread (the queue protocol of the default writer).
 pub(in super::super) fn writer_thread(
     rx: &Receiver<Msg>,
+    free: &SyncSender<Box<Batch>>,
     mut w: Ros2Writer,
 ) -> Result<RecordStats, SimError> {
     loop {
@@ -330,6 +332,7 @@ pub(in super::super) fn writer_thread(
                 for (rec, contact_n) in &batch[..n] {
                     w.cycle(rec, *contact_n)?;
                 }
+                let _ = free.try_send(batch);
             }
             Ok(Msg::End { error }) => {
                 if w.channels.is_some() {
