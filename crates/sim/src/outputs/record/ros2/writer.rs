@@ -23,8 +23,7 @@ use firmware::StateRecord;
 use super::super::chan::{Chan, McapW, Sink};
 use super::super::events::{self, Level, TimeBase};
 use super::super::writer::{
-    Batch, ChunkCompression, Msg, RecordStats, chain, out_err, run_metadata, time_ns,
-    write_options,
+    Batch, ChunkCompression, Msg, RecordStats, chain, out_err, run_metadata, time_ns, write_options,
 };
 use super::msgs::{self, STATE_TYPE};
 use crate::error::SimError;
