@@ -112,6 +112,13 @@ pub enum SimError {
         /// Why.
         message: String,
     },
+    /// The run was interrupted (SIGINT/SIGTERM, `crate::experiments::interrupt`) after a
+    /// whole cycle; what it wrote is complete and says so (`sim run`: exit 130).
+    #[error("interrupted {what}")]
+    Interrupted {
+        /// When (`at t = … s simulated`) and what was written or abandoned.
+        what: String,
+    },
 }
 
 /// The twin's errors are the simulator's, variant for variant (same texts).

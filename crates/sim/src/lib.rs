@@ -40,7 +40,8 @@
 //! convention and changes nothing).
 #![deny(unsafe_code)]
 // the `ZeroCopySend` derives of `live` (state payload) and `command` (request/reply payloads)
-// emit an `unsafe impl`; their modules allow exactly that, nothing else does
+// emit an `unsafe impl`; their modules allow exactly that, nothing else does (but
+// `cli/signals.rs`: `sigaction` and `_exit` for SIGINT/SIGTERM)
 // index loops mirror the matrix formulas (Jᵀ F, ∂p/∂M = J ∂q/∂M)
 #![allow(clippy::needless_range_loop)]
 

@@ -34,6 +34,7 @@ mod monitor;
 mod replay;
 mod report;
 mod run;
+mod signals;
 mod sweep;
 
 /// The ASEA IRb 6 digital twin: runs the thesis's experiments and writes metrics, traces and

@@ -69,6 +69,7 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
             .progress_chars("=> "),
     );
     bar.set_message(sc.name.clone());
+    super::signals::install();
     let t0 = std::time::Instant::now();
     let mut extra = crate::experiments::Tee(Vec::new());
     if let Some(l) = live.as_mut() {
@@ -98,6 +99,7 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         result: res,
         files,
         recording: rec_stats,
+        ends,
     } = recorded.map_err(|e| (e, 1))?;
     print!("{}", res.summary());
     println!("  {rec_stats}");
@@ -118,13 +120,35 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
             s.rejected
         );
     }
-    let sim_s = sc.duration_s * sc.variants.len() as f64;
+    for (i, t) in ends.stopped_at_s.iter().enumerate() {
+        if let Some(t) = t {
+            println!("  variant {i} ended by a stop command at t = {t:.4} s");
+        }
+    }
+    let sim_s: f64 = res
+        .variants
+        .iter()
+        .map(|v| v.rows.last().map_or(0.0, |r| r.t_s + sc.controller_dt_s))
+        .sum();
     println!(
         "  simulated {sim_s:.1} s in {wall:.3} s ({:.0}× real time); {} files in {}",
         sim_s / wall.max(1e-9),
         files.len(),
         dir.display()
     );
+    if let Some(t_s) = ends.interrupted_at_s {
+        let what = format!(
+            "at t = {} s simulated; {} of {} variants run; run.mcap closed, metrics.json marked \"interrupted\" in {}",
+            crate::error::num6(t_s),
+            res.variants.len(),
+            sc.variants.len(),
+            dir.display()
+        );
+        return Err((
+            SimError::Interrupted { what },
+            super::signals::EXIT_INTERRUPTED,
+        ));
+    }
     Ok(())
 }
 

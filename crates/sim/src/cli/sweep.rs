@@ -120,6 +120,7 @@ pub(super) fn sweep(a: SweepArgs) -> Result<(), (SimError, u8)> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
+    super::signals::install();
     let t0 = std::time::Instant::now();
     let res = spec.run(jobs, &|done, _| bar.set_position(done as u64));
     bar.finish_and_clear();
@@ -138,6 +139,17 @@ pub(super) fn sweep(a: SweepArgs) -> Result<(), (SimError, u8)> {
     );
     println!("  {}", res.best_text());
     println!("  {} files in {}", files.len(), dir.display());
+    if crate::experiments::interrupt::requested() {
+        let done = res.rows.iter().filter(|r| r.error.is_none()).count();
+        let what = format!(
+            "(SIGINT/SIGTERM) after {done} finished runs of {total} points: their rows are in {}; the runs in flight were abandoned (error rows), the rest not started",
+            dir.display()
+        );
+        return Err((
+            SimError::Interrupted { what },
+            super::signals::EXIT_INTERRUPTED,
+        ));
+    }
     if failed == res.rows.len() {
         let first = res
             .rows

@@ -190,6 +190,9 @@ pub fn run_variant_observed(
             xm_mm: xm,
             in_contact: s.in_contact,
         });
+        if super::interrupt::requested() {
+            break; // interrupted, after a whole cycle
+        }
         if n % report_every == 0 {
             progress(n as f64 / n_cycles as f64);
         }

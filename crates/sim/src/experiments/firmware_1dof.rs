@@ -177,6 +177,10 @@ pub fn run_variant_with(
             sc.controller_dt_s,
             &mut prev,
         ));
+        if rec.mode == Mode::Stopped.code() || super::interrupt::requested() {
+            // a `stop` command (the variant ends cleanly) or an interrupt, after a whole cycle
+            break;
+        }
         if n % report_every == 0 {
             progress(n as f64 / n_cycles as f64);
         }

@@ -193,6 +193,10 @@ pub fn run_variant_observed(
         let r3 = row3(t, &rec, &st);
         rows.push(row_z(t, &rec, &st, &r3, z_home, dt, &mut prev));
         rows3.push(r3);
+        if rec.mode == Mode::Stopped.code() || super::interrupt::requested() {
+            // a `stop` command (the variant ends cleanly) or an interrupt, after a whole cycle
+            break;
+        }
         if n % report_every == 0 {
             progress(n as f64 / n_cycles as f64);
         }

@@ -28,6 +28,7 @@ mod experiment;
 pub mod external_law;
 pub mod firmware_1dof;
 pub mod firmware_3axis;
+pub mod interrupt;
 mod kinds;
 pub mod metrics;
 mod observe;

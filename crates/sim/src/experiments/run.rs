@@ -84,6 +84,9 @@ pub fn run_observed(
             metrics,
             state_digest,
         });
+        if super::interrupt::requested() {
+            break; // the later variants do not start (`super::interrupt`)
+        }
     }
     progress(1.0);
     Ok(RunResult {

@@ -16,4 +16,4 @@ pub mod record;
 mod run_dir;
 pub mod scene3d;
 
-pub use run_dir::{RecordedRun, run_to_dir, run_to_dir_bus};
+pub use run_dir::{RecordedRun, RunEnds, run_to_dir, run_to_dir_bus};

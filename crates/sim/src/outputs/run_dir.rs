@@ -23,6 +23,10 @@ struct JsonVariant<'a> {
     law: String,
     csv: String,
     metrics: &'a Metrics,
+    /// firmware time of the cycle that showed a `stop` command's `Stopped` mode, s (the
+    /// variant ended there); absent when the variant ran its whole duration
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stopped_at_s: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -35,6 +39,38 @@ struct JsonRun<'a> {
     plant_dt_s: f64,
     expected_f_mm: f64,
     variants: Vec<JsonVariant<'a>>,
+    /// `true` if SIGINT/SIGTERM ended the run early (absent otherwise)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    interrupted: Option<bool>,
+    /// the simulated time the interrupted run reached (its last variant's last cycle), s
+    #[serde(skip_serializing_if = "Option::is_none")]
+    time_reached_s: Option<f64>,
+}
+
+/// How the variants of a run ended, beyond their traces: a `stop` command, an interrupt
+/// (`experiments::interrupt`). Written into `metrics.json` only when something happened, so
+/// the outputs of a run that ran its course do not change.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunEnds {
+    /// Per variant index: the firmware time of the first cycle in mode `Stopped`, s.
+    pub stopped_at_s: Vec<Option<f64>>,
+    /// The simulated time an interrupted run reached, s (`None`: not interrupted).
+    pub interrupted_at_s: Option<f64>,
+}
+
+impl CycleObserver for RunEnds {
+    fn begin_variant(&mut self, index: usize, _variant: &Variant) {
+        if self.stopped_at_s.len() <= index {
+            self.stopped_at_s.resize(index + 1, None);
+        }
+    }
+    fn cycle(&mut self, rec: &firmware::StateRecord, _contact_normal_n: f64) {
+        if rec.mode == firmware::Mode::Stopped.code()
+            && let Some(s @ None) = self.stopped_at_s.last_mut()
+        {
+            *s = Some(rec.time_s);
+        }
+    }
 }
 
 /// What [`run_to_dir`] produced: the run, every file it wrote, and the recording's statistics.
@@ -46,6 +82,8 @@ pub struct RecordedRun {
     pub files: Vec<PathBuf>,
     /// The MCAP recording's message counts and writer back-pressure.
     pub recording: super::record::RecordStats,
+    /// How the variants ended (a `stop` command, an interrupt).
+    pub ends: RunEnds,
 }
 
 /// Runs `sc` and writes everything a run produces into `dir`, as `sim run` does: `run.mcap`
@@ -88,19 +126,34 @@ pub fn run_to_dir_bus(
         super::record::RecordConfig::default(),
     )?;
     recorder.set_record_bus(record_bus);
+    let mut ends = RunEnds::default();
     let res = {
-        let mut obs = Tee(vec![&mut recorder, extra]);
+        let mut obs = Tee(vec![&mut recorder, &mut ends, extra]);
         experiments::run_observed(sc, seed, progress, &mut obs)
     };
+    if experiments::interrupt::requested()
+        && let Ok(r) = &res
+    {
+        let t = r.time_reached_s();
+        ends.interrupted_at_s = Some(t);
+        let m = format!(
+            "run interrupted (SIGINT/SIGTERM) at t = {} s after {} of {} variants",
+            crate::error::num6(t),
+            r.variants.len(),
+            sc.variants.len()
+        );
+        recorder.log_event(t, true, &m);
+    }
     let recording = recorder.finish();
     let result = res?;
     let recording = recording?;
-    let mut files = result.write(dir)?;
+    let mut files = result.write_ends(dir, &ends)?;
     files.push(recording.path.clone());
     Ok(RecordedRun {
         result,
         files,
         recording,
+        ends,
     })
 }
 
@@ -122,9 +175,25 @@ fn slug(s: &str) -> String {
 }
 
 impl RunResult {
+    /// The simulated time of the last variant's last cycle, s (0 without a cycle).
+    #[must_use]
+    pub fn time_reached_s(&self) -> f64 {
+        self.variants
+            .last()
+            .and_then(|v| v.rows.last())
+            .map_or(0.0, |r| r.t_s)
+    }
+
     /// The metrics JSON text.
     #[must_use]
     pub fn metrics_json(&self) -> String {
+        self.metrics_json_ends(&RunEnds::default())
+    }
+
+    /// [`Self::metrics_json`] with how the variants ended (`stopped_at_s` per variant,
+    /// `interrupted` and `time_reached_s`; each only when it happened).
+    #[must_use]
+    pub fn metrics_json_ends(&self, ends: &RunEnds) -> String {
         let sc = &self.scenario;
         let j = JsonRun {
             scenario: &sc.name,
@@ -148,8 +217,11 @@ impl RunResult {
                     law: format!("{:?}", v.variant.law).to_lowercase(),
                     csv: Self::csv_name(i, &v.variant),
                     metrics: &v.metrics,
+                    stopped_at_s: ends.stopped_at_s.get(i).copied().flatten(),
                 })
                 .collect(),
+            interrupted: ends.interrupted_at_s.map(|_| true),
+            time_reached_s: ends.interrupted_at_s,
         };
         serde_json::to_string_pretty(&j).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
     }
@@ -167,6 +239,14 @@ impl RunResult {
     /// # Errors
     /// [`SimError::Output`] on I/O or plotting failures.
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+        self.write_ends(dir, &RunEnds::default())
+    }
+
+    /// [`Self::write`] with how the variants ended ([`Self::metrics_json_ends`]).
+    ///
+    /// # Errors
+    /// As [`Self::write`].
+    pub fn write_ends(&self, dir: &Path, ends: &RunEnds) -> Result<Vec<PathBuf>, SimError> {
         let werr = |p: &Path, e: &dyn std::fmt::Display| SimError::Output {
             path: p.to_path_buf(),
             message: e.to_string(),
@@ -174,7 +254,7 @@ impl RunResult {
         std::fs::create_dir_all(dir).map_err(|e| werr(dir, &e))?;
         let mut files = Vec::new();
         let p = dir.join("metrics.json");
-        std::fs::write(&p, self.metrics_json()).map_err(|e| werr(&p, &e))?;
+        std::fs::write(&p, self.metrics_json_ends(ends)).map_err(|e| werr(&p, &e))?;
         files.push(p);
         for (i, v) in self.variants.iter().enumerate() {
             let p = dir.join(Self::csv_name(i, &v.variant));

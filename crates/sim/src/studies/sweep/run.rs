@@ -41,7 +41,8 @@ impl SweepSpec {
             let mut mine = Vec::new();
             loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
-                if i >= total {
+                if i >= total || crate::experiments::interrupt::requested() {
+                    // interrupted: the points not started are left out
                     break;
                 }
                 mine.push((i, self.run_point(&src, i, &points[i])));
@@ -117,7 +118,14 @@ impl SweepSpec {
             }
             None => (sc, seed),
         };
-        match crate::experiments::run(&sc, seed, &mut |_| {}) {
+        let res = crate::experiments::run(&sc, seed, &mut |_| {});
+        if crate::experiments::interrupt::requested() {
+            // the run in flight was cut short: its metrics are not the point's, so the row is
+            // abandoned (an error row, never `best`)
+            let e = "interrupted (SIGINT/SIGTERM) before this run finished: abandoned";
+            return vec![row(String::new(), Vec::new(), Some(e.to_owned()))];
+        }
+        match res {
             Ok(r) => r
                 .variants
                 .iter()
