@@ -26,13 +26,15 @@ fn start_long_run(out: &Path) -> Child {
         .unwrap()
 }
 
-/// Waits until the run has recorded its first chunk (the loop is running), at most 60 s.
+/// Waits until the run has recorded its first chunk into its partial folder (the loop is
+/// running), at most 60 s.
 fn wait_running(parent: &Path) {
     let t0 = Instant::now();
     loop {
         let recording = std::fs::read_dir(parent).unwrap().flatten().any(|e| {
+            let partial = e.file_name().to_string_lossy().contains(".partial-");
             let p = e.path().join("run.mcap");
-            p.metadata().is_ok_and(|m| m.len() > 64 * 1024)
+            partial && p.metadata().is_ok_and(|m| m.len() > 64 * 1024)
         });
         if recording {
             return;
@@ -174,5 +176,51 @@ fn sigint_during_a_sweep_abandons_the_runs_in_flight() {
         last["error"].as_str().unwrap().contains("abandoned"),
         "{last}"
     );
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn sigkill_leaves_no_file_under_a_final_name() {
+    let d = tmp("kill");
+    let out = d.join("o");
+    // an earlier run of another scenario in the folder
+    let o = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(["run", "fig4_4", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let before: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| (e.path(), std::fs::read(e.path()).unwrap()))
+        .collect();
+    let mut child = start_long_run(&out);
+    wait_running(&d);
+    child.kill().unwrap(); // SIGKILL
+    let _ = child.wait();
+    // the folder is the earlier run's, byte for byte; the killed run's files are only in
+    // its partial folder
+    let mut after: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| (e.path(), std::fs::read(e.path()).unwrap()))
+        .collect();
+    let mut before = before;
+    before.sort();
+    after.sort();
+    assert_eq!(before, after);
+    let partial = format!(".o.partial-{}", child.id());
+    assert!(d.join(&partial).join("run.mcap").is_file());
+    // the next run into the folder removes the leftover
+    let o = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(["run", "fig4_4", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert!(!d.join(&partial).exists());
+    let left: Vec<_> = std::fs::read_dir(&d).unwrap().flatten().collect();
+    assert_eq!(left.len(), 1, "{left:?}");
     std::fs::remove_dir_all(&d).ok();
 }

@@ -34,6 +34,7 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         .map_err(|e| (e, 2))?;
     let seed = o.seed.unwrap_or(sc.seed);
     let dir = o.out.unwrap_or_else(|| PathBuf::from("out").join(&sc.name));
+    crate::outputs::check_output_folder(&dir).map_err(|e| (e, 2))?;
     let mut pacer = o
         .realtime
         .map(super::args::realtime_factor)

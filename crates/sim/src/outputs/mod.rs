@@ -15,5 +15,7 @@ pub mod plot;
 pub mod record;
 mod run_dir;
 pub mod scene3d;
+mod staging;
 
-pub use run_dir::{RecordedRun, RunEnds, run_to_dir, run_to_dir_bus};
+pub use run_dir::{FULL_DISK_HOOK, RecordedRun, RunEnds, run_to_dir, run_to_dir_bus};
+pub use staging::{check_output_folder, is_run_output};

@@ -94,6 +94,12 @@ pub struct RecordedRun {
 /// The recording is closed (its summary written) whether the run succeeded or not, so a failed
 /// run still leaves a readable `run.mcap` up to its last cycle.
 ///
+/// The folder is replaced atomically (module `staging`): everything is written into
+/// `.<name>.partial-<pid>` beside `dir`, which is renamed onto `dir` once complete. A run the
+/// simulation stopped (a fault, exit 1) leaves a folder holding only its `run.mcap`; an
+/// output error (a full disk, a file name too long) leaves `dir` as it was. `dir` must be
+/// absent, empty or a folder of run outputs ([`super::is_run_output`]).
+///
 /// # Errors
 /// Configuration or simulation errors of the variants, or an I/O error writing the outputs.
 pub fn run_to_dir(
@@ -119,8 +125,11 @@ pub fn run_to_dir_bus(
     extra: &mut dyn CycleObserver,
     record_bus: bool,
 ) -> Result<RecordedRun, SimError> {
+    // everything goes into a partial folder beside `dir`, renamed onto it at the end
+    let staging = super::staging::Staging::begin(dir)?;
+    let tmp = staging.path().to_path_buf();
     let mut recorder = super::record::Recorder::start(
-        &dir.join("run.mcap"),
+        &tmp.join("run.mcap"),
         sc,
         seed,
         super::record::RecordConfig::default(),
@@ -145,16 +154,53 @@ pub fn run_to_dir_bus(
         recorder.log_event(t, true, &m);
     }
     let recording = recorder.finish();
-    let result = res?;
-    let recording = recording?;
-    let mut files = result.write_ends(dir, &ends)?;
+    let result = match res {
+        Ok(r) => r,
+        Err(e) => {
+            // the simulation failed: its closed recording (the error in its log) is the
+            // run's only output and replaces the folder; an unreadable one is dropped
+            if recording.is_ok() {
+                staging.commit()?;
+            }
+            return Err(e);
+        }
+    };
+    let mut recording = recording?;
+    let mut files = result.write_ends(&tmp, &ends)?;
     files.push(recording.path.clone());
+    staging.commit()?;
+    // the files under their final names
+    for f in &mut files {
+        if let Some(n) = f.file_name() {
+            *f = dir.join(n);
+        }
+    }
+    recording.path = dir.join("run.mcap");
     Ok(RecordedRun {
         result,
         files,
         recording,
         ends,
     })
+}
+
+/// Test hook of the full-disk test: with this variable set to a file name prefix, writing a
+/// file whose name starts with it writes half its bytes and fails with `ENOSPC`, as a full
+/// disk does (`tests/output_folder.rs`).
+#[doc(hidden)]
+pub const FULL_DISK_HOOK: &str = "IRB6_SIM_TEST_ENOSPC";
+
+/// Writes one output file (`std::fs::write`, or the full-disk hook's half file and error).
+fn put(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(prefix) = std::env::var_os(FULL_DISK_HOOK)
+        && let (Some(name), Some(prefix)) = (path.file_name(), prefix.to_str())
+        && !prefix.is_empty()
+        && name.to_string_lossy().starts_with(prefix)
+    {
+        std::fs::write(path, &bytes[..bytes.len() / 2])?;
+        return Err(std::io::Error::from_raw_os_error(libc::ENOSPC));
+    }
+    std::fs::write(path, bytes)
 }
 
 fn slug(s: &str) -> String {
@@ -234,15 +280,24 @@ impl RunResult {
         format!("axes_{i}_{}.csv", slug(&v.label))
     }
 
-    /// Writes `metrics.json`, one CSV per variant and the plots into `dir` (created).
+    /// Writes one CSV per variant, the plots and `metrics.json` as the folder `dir`
+    /// (created; atomically replaced, as by [`run_to_dir`]: module `staging`).
     ///
     /// # Errors
     /// [`SimError::Output`] on I/O or plotting failures.
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, SimError> {
-        self.write_ends(dir, &RunEnds::default())
+        let staging = super::staging::Staging::begin(dir)?;
+        let files = self.write_ends(staging.path(), &RunEnds::default())?;
+        staging.commit()?;
+        Ok(files
+            .iter()
+            .filter_map(|f| f.file_name().map(|n| dir.join(n)))
+            .collect())
     }
 
-    /// [`Self::write`] with how the variants ended ([`Self::metrics_json_ends`]).
+    /// The files of [`Self::write`] with how the variants ended
+    /// ([`Self::metrics_json_ends`]), written straight into `dir` (not atomic: `dir` is
+    /// the partial folder of [`run_to_dir`] or [`Self::write`]); `metrics.json` last.
     ///
     /// # Errors
     /// As [`Self::write`].
@@ -253,20 +308,21 @@ impl RunResult {
         };
         std::fs::create_dir_all(dir).map_err(|e| werr(dir, &e))?;
         let mut files = Vec::new();
-        let p = dir.join("metrics.json");
-        std::fs::write(&p, self.metrics_json_ends(ends)).map_err(|e| werr(&p, &e))?;
-        files.push(p);
         for (i, v) in self.variants.iter().enumerate() {
             let p = dir.join(Self::csv_name(i, &v.variant));
-            std::fs::write(&p, trace::to_csv(&v.rows)).map_err(|e| werr(&p, &e))?;
+            put(&p, trace::to_csv(&v.rows).as_bytes()).map_err(|e| werr(&p, &e))?;
             files.push(p);
             if !v.axes.is_empty() {
                 let p = dir.join(Self::csv3_name(i, &v.variant));
-                std::fs::write(&p, trace::to_csv3(&v.axes)).map_err(|e| werr(&p, &e))?;
+                put(&p, trace::to_csv3(&v.axes).as_bytes()).map_err(|e| werr(&p, &e))?;
                 files.push(p);
             }
         }
         files.extend(super::plot::draw_all(self, dir)?);
+        // last: it names only files written above
+        let p = dir.join("metrics.json");
+        put(&p, self.metrics_json_ends(ends).as_bytes()).map_err(|e| werr(&p, &e))?;
+        files.push(p);
         Ok(files)
     }
 
