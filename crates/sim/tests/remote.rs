@@ -93,13 +93,13 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
     let recv: usize = field(&ok, "received_run_seq").parse().unwrap();
     assert_eq!(eff, recv + 1);
     // invalid: NaN, out of range, (3.31) violated (wp/wd = 5/0.1 = 50 ≥ 2·1·20 = 40)
+    // NaN is refused by `sim command` itself, before anything is sent (issue 15)
     let (rc, nan) = sim_command(&service, 12, &["set-force", "nan"]);
-    assert_eq!(
-        (rc, field(&nan, "reason")),
-        (3, reason::NON_FINITE.to_string()),
+    assert_eq!(rc, 2, "{nan}");
+    assert!(
+        nan.contains("pressing_force_n = `nan`: not a finite number"),
         "{nan}"
     );
-    assert!(nan.contains("pressing_force_n"), "{nan}");
     let (rc, big) = sim_command(&service, 13, &["set-force", "1000"]);
     assert_eq!(
         (rc, field(&big, "reason")),
@@ -128,7 +128,8 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(stdout.contains("1 accepted, 3 rejected"), "{stdout}");
+    // (the NaN never left `sim command`)
+    assert!(stdout.contains("1 accepted, 2 rejected"), "{stdout}");
 
     // the trace: fR = 10 N up to the cycle the command was read in, 30 N from the next one on
     // (the rejected ones changed nothing: still 30, finite)
@@ -261,11 +262,13 @@ fn rejected_commands_leave_the_run_bit_identical_valid_ones_change_it() {
     ];
     let (rows, res) = run(bad);
     assert_eq!(res.len(), 7);
-    assert_eq!(
-        res[6],
-        Err(command::Rejection::Firmware(
-            firmware::CommandError::WrongMode
-        ))
+    // x gains in 1-DOF: rejected as not fitting the mode, with the reason (issue 15)
+    let r6 = res[6].as_ref().unwrap_err();
+    assert!(matches!(r6, command::Rejection::NotInMode { .. }), "{r6:?}");
+    assert_eq!(r6.code(), reason::FIRMWARE);
+    assert!(
+        r6.to_string().contains("does not fit the running mode"),
+        "{r6}"
     );
     assert!(res.iter().all(Result::is_err), "{res:?}");
     assert_eq!(rows, base, "rejected commands changed the run");
@@ -324,4 +327,6 @@ fn three_axis_force_references_and_a_stop_apply_at_the_next_cycle() {
     let force3 = firmware::Mode::Force3Axis.code();
     assert_eq!(modes.0[119], force3);
     assert_eq!(modes.0[120], firmware::Mode::Stopped.code());
+    // the stop ended the variant cleanly at that cycle (issue 15)
+    assert_eq!(a.len(), 121);
 }

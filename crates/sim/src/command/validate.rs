@@ -83,6 +83,15 @@ pub enum Rejection {
         /// The argument.
         arg: u32,
     },
+    /// The command does not fit the running mode (reason code [`reason::FIRMWARE`]).
+    NotInMode {
+        /// The command.
+        command: &'static str,
+        /// The running mode.
+        mode: &'static str,
+        /// What fits instead.
+        hint: &'static str,
+    },
 }
 
 impl Rejection {
@@ -94,7 +103,7 @@ impl Rejection {
             Self::OutOfRange { .. } => reason::OUT_OF_RANGE,
             Self::Lyapunov { .. } => reason::LYAPUNOV,
             Self::Controller(_) => reason::CONTROLLER,
-            Self::Firmware(_) => reason::FIRMWARE,
+            Self::Firmware(_) | Self::NotInMode { .. } => reason::FIRMWARE,
             Self::UnknownKind(_) => reason::UNKNOWN_KIND,
             Self::BadArg { .. } => reason::BAD_ARG,
         }
@@ -138,6 +147,14 @@ impl std::fmt::Display for Rejection {
             Self::Firmware(e) => write!(f, "firmware: {e}"),
             Self::UnknownKind(k) => write!(f, "unknown command kind {k}"),
             Self::BadArg { kind, arg } => write!(f, "command kind {kind}: invalid arg {arg}"),
+            Self::NotInMode {
+                command,
+                mode,
+                hint,
+            } => write!(
+                f,
+                "`{command}` does not fit the running mode {mode}: {hint}"
+            ),
         }
     }
 }
@@ -348,11 +365,17 @@ pub fn apply(fw: &mut Firmware, rec: &StateRecord, cmd: &RemoteCommand) -> Resul
             fw.set_force_reference_n(fr).map_err(fwe)
         }
         RemoteCommand::SetForceAxes { reference_n } => {
+            if fw.mode() == firmware::Mode::ForceZ1Dof {
+                return Err(one_dof("set-force-axes", "use `set-force F_N` (along -z)"));
+            }
             fw.set_force_reference_n(reference_n).map_err(fwe)
         }
         RemoteCommand::SetImpedance { axis, params } => {
             if fw.mode() == firmware::Mode::ForceZ1Dof && axis != Axis::Z {
-                return Err(fwe(CommandError::WrongMode));
+                return Err(one_dof(
+                    "set-impedance x|y",
+                    "only axis z is force-controlled",
+                ));
             }
             fw.set_impedance(axis, params).map_err(fwe)
         }
@@ -362,6 +385,9 @@ pub fn apply(fw: &mut Firmware, rec: &StateRecord, cmd: &RemoteCommand) -> Resul
             zeta,
             omega_rad_s,
         } => {
+            if fw.mode() == firmware::Mode::ForceZ1Dof && axis != Axis::Z {
+                return Err(one_dof("set-gains x|y", "only axis z is force-controlled"));
+            }
             let current = fw
                 .axis_config(axis)
                 .ok_or(Rejection::Firmware(CommandError::WrongMode))?
@@ -378,6 +404,15 @@ pub fn apply(fw: &mut Firmware, rec: &StateRecord, cmd: &RemoteCommand) -> Resul
             fw.request_stop(kind);
             Ok(())
         }
+    }
+}
+
+/// A command that does not fit the §5.1 1-DOF mode (joint 3 along z only).
+const fn one_dof(command: &'static str, hint: &'static str) -> Rejection {
+    Rejection::NotInMode {
+        command,
+        mode: "ForceZ1Dof (1-DOF along z)",
+        hint,
     }
 }
 

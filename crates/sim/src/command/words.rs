@@ -6,8 +6,8 @@ use crate::error::SimError;
 /// Parses the words of `sim command SERVICE …` into a request with sequence `seq`:
 /// `set-force F_N` | `set-force-axes FX_N FY_N FZ_N` | `set-impedance AXIS M B K` |
 /// `set-gains AXIS a1 a2 b1 b2 c1 c2 wp wd zeta omega` | `stop [smooth|abrupt|motor-off]`
-/// (AXIS = x, y, z). Numbers are Rust `f64` text (`nan`, `inf` accepted: the run rejects
-/// them, which is how the rejection path is exercised).
+/// (AXIS = x, y, z). Numbers are Rust `f64` text and must be finite (`nan`, `inf` are
+/// refused here, before anything is sent; a run still rejects them from any other sender).
 ///
 /// # Errors
 /// [`SimError::Config`] (component `command`) naming the word that is wrong.
@@ -33,9 +33,10 @@ pub fn parse_command(words: &[String], seq: u64) -> Result<Irb6CommandV1, SimErr
         }
         w.iter()
             .zip(names)
-            .map(|(x, n)| {
-                x.parse::<f64>()
-                    .map_err(|e| bad(format!("`{verb}` {n} = `{x}`: {e}")))
+            .map(|(x, n)| match x.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(bad(format!("`{verb}` {n} = `{x}`: not a finite number"))),
+                Err(e) => Err(bad(format!("`{verb}` {n} = `{x}`: {e}"))),
             })
             .collect()
     };
@@ -112,7 +113,10 @@ mod tests {
         assert_eq!((c.kind, c.arg, c.values[2]), (kind::SET_IMPEDANCE, 1, 3.0));
         let c = parse_command(&w("set-gains z 1 2 3 4 5 6 7 8 9 10"), 1).unwrap();
         assert_eq!((c.arg, c.values[9]), (2, 10.0));
-        assert!(parse_command(&w("set-force nan"), 1).unwrap().values[0].is_nan());
+        for nonfinite in ["set-force nan", "set-force inf", "set-force-axes 1 -inf 2"] {
+            let e = parse_command(&w(nonfinite), 1).unwrap_err().to_string();
+            assert!(e.contains("not a finite number"), "{e}");
+        }
         assert_eq!(parse_command(&w("stop motor-off"), 1).unwrap().arg, 2);
         for bad in [
             "set-force",
