@@ -144,6 +144,9 @@ pub(super) struct Writer {
     /// The 3-D channels (firmware scenarios)
     three_d: Option<ThreeD>,
     prev: Option<StateRecord>,
+    /// z contact as the metrics see it (`experiments::metrics`: after the first contact,
+    /// the detector on and the contact force > 0), and whether contact was made yet
+    z_contact: (bool, bool),
     last_time_ns: u64,
     run_seq: u64,
     variant: usize,
@@ -220,6 +223,7 @@ impl Writer {
             commands: None,
             three_d,
             prev: None,
+            z_contact: (false, false),
             last_time_ns: 0,
             run_seq: 0,
             variant: 0,
@@ -262,6 +266,7 @@ impl Writer {
         }
         self.wrench_frame = scene3d::frame_id(index, twin::urdf::LINKS[0]);
         self.prev = None;
+        self.z_contact = (false, false);
         self.last_time_ns = 0;
         self.variant = index;
         self.bus.begin();
@@ -338,11 +343,7 @@ impl Writer {
                     };
                     self.log(t, lvl, &m)?;
                 }
-                for (bit, axis) in [
-                    (flags::CONTACT_X, 'x'),
-                    (flags::CONTACT_Y, 'y'),
-                    (flags::CONTACT_Z, 'z'),
-                ] {
+                for (bit, axis) in [(flags::CONTACT_X, 'x'), (flags::CONTACT_Y, 'y')] {
                     let (was, is) = (p.flags & bit != 0, rec.flags & bit != 0);
                     if was != is {
                         let m = format!(
@@ -357,7 +358,13 @@ impl Writer {
                 }
             }
         }
-        if rec.new_fault_bits != 0 {
+        self.z_contact_event(t, rec, contact_n)?;
+        // fault bits: logged when they change, not every cycle a fault persists
+        let (was_bits, was_new) = self
+            .prev
+            .map_or((0, 0), |p| (p.fault_bits, p.new_fault_bits));
+        if rec.new_fault_bits != 0 && (rec.fault_bits != was_bits || rec.new_fault_bits != was_new)
+        {
             let m = format!(
                 "fault bits 0x{:08x} (latched 0x{:08x}, {} faults in total)",
                 rec.new_fault_bits, rec.fault_bits, rec.faults_total
@@ -371,6 +378,31 @@ impl Writer {
             }
         }
         Ok(())
+    }
+
+    /// "contact z made/lost" when the metrics see it: made at the first cycle of the
+    /// detector's z flag; after that in contact while the flag is on and the plant's contact
+    /// force is > 0 (a bounce the detector rides through is a loss, as `contact_lost`).
+    fn z_contact_event(
+        &mut self,
+        t: u64,
+        rec: &StateRecord,
+        contact_n: f64,
+    ) -> Result<(), SimError> {
+        let flag = rec.flags & flags::CONTACT_Z != 0;
+        let (was, touched) = self.z_contact;
+        let is = flag && (!touched || contact_n > 0.0);
+        self.z_contact = (is, touched || flag);
+        if is == was {
+            return Ok(());
+        }
+        let m = format!(
+            "contact z {} at {:.4} s (F = {:.3} N)",
+            if is { "made" } else { "lost" },
+            rec.time_s,
+            contact_n
+        );
+        self.log(t, if is { Level::Info } else { Level::Warning }, &m)
     }
 
     fn command(&mut self, ev: &crate::command::CommandEvent) -> Result<(), SimError> {
