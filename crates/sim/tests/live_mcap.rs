@@ -231,7 +231,6 @@ fn a_subscriber_in_another_process_receives_every_cycle_in_order() {
 #[test]
 fn a_sigkilled_run_leaves_a_file_readable_up_to_its_last_finished_chunk() {
     let dir = tmp("kill");
-    let path = dir.join("run.mcap");
     // 20 s simulated at 4× real time: ≈ 5 s, killed after ≥ 4 chunks reached the file
     let mut child = Command::new(env!("CARGO_BIN_EXE_sim"))
         .args(["run", "fig5_4", "--quiet", "--realtime", "4"])
@@ -241,6 +240,14 @@ fn a_sigkilled_run_leaves_a_file_readable_up_to_its_last_finished_chunk() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
+    // the run writes into its partial folder beside `dir` (the atomic output folder); a
+    // killed run's recording stays there
+    let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+    let path = dir
+        .parent()
+        .unwrap()
+        .join(format!(".{name}.partial-{}", child.id()))
+        .join("run.mcap");
     let t0 = Instant::now();
     while std::fs::metadata(&path).map_or(0, |m| m.len()) < 4 * 16 * 1024 {
         assert!(t0.elapsed() < Duration::from_secs(60), "no data written");
@@ -268,6 +275,7 @@ fn a_sigkilled_run_leaves_a_file_readable_up_to_its_last_finished_chunk() {
     let logs = msgs.iter().filter(|m| m.0 == "/irb6/v0/log").count();
     assert!(logs >= 1, "the start log is in the first chunk");
     std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(path.parent().unwrap()).ok();
 }
 
 #[test]

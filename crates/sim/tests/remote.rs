@@ -151,7 +151,7 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
         &fr[eff..eff + 2]
     );
 
-    // the recording: four command messages, the state at run_seq eff shows 30 N, a log line each
+    // the recording: three command messages, the state at run_seq eff shows 30 N, a log line each
     let buf = std::fs::read(out_dir.join("run.mcap")).unwrap();
     let mut cmds = Vec::new();
     let mut state_fr = std::collections::BTreeMap::new();
@@ -172,12 +172,14 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
             _ => {}
         }
     }
-    assert_eq!(cmds.len(), 4);
+    // three: the NaN never left `sim command` (the run's own NaN rejection is pinned
+    // in-process by `rejected_commands_leave_the_run_bit_identical_valid_ones_change_it`)
+    assert_eq!(cmds.len(), 3);
     assert_eq!(cmds[0]["accepted"], true);
     assert_eq!(cmds[0]["effective_run_seq"], eff as u64);
     assert!(cmds[1..].iter().all(|c| c["accepted"] == false));
-    assert_eq!(cmds[1]["values"][0], Value::Null);
-    assert_eq!(cmds[3]["reason_code"], reason::LYAPUNOV);
+    assert_eq!(cmds[1]["reason_code"], reason::OUT_OF_RANGE);
+    assert_eq!(cmds[2]["reason_code"], reason::LYAPUNOV);
     // 1-DOF: the record holds the axis's reference in the thesis convention (pressing > 0)
     assert_eq!(state_fr[&(eff as u64 - 1)], 10.0);
     assert_eq!(state_fr[&(eff as u64)], 30.0);

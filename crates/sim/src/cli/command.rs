@@ -39,7 +39,7 @@ pub(super) fn send_command(
         Ok(())
     } else {
         let text = r.message_str();
-        let text = text.strip_prefix("rejected: ").unwrap_or(&text);
+        let text = text.strip_prefix("rejected: ").unwrap_or(text);
         let message = format!("rejected (reason {}): {text}", r.reason);
         Err((
             SimError::Config {

@@ -20,8 +20,9 @@
 //!   `variant`, `run_seq` (cycle index over the whole run) and `contact_normal_n` (the
 //!   plant's true contact normal force, N); `/irb6/v<i>/wrench` — the JR3 force of every
 //!   cycle as scalars (`fz_n`, `fz_ref_n`, …); `/irb6/v<i>/log` — `foxglove.Log` for the
-//!   start and end of the variant, mode changes, contact made/lost (per axis), new fault
-//!   bits and the error that stopped a run, and one line per remote command;
+//!   start and end of the variant, mode changes, contact made/lost (per axis; z as the
+//!   metrics see it: the detector on and the contact force > 0), the fault bits when they
+//!   change and the error that stopped a run, and one line per remote command;
 //!   `/irb6/v<i>/commands` (`irb6.Command`, created at the variant's first remote command:
 //!   [`crate::command`]) — every command handled, accepted or rejected with its reason;
 //!   firmware scenarios also `/irb6/v<i>/tf` (`foxglove.FrameTransforms`, ≈ 30 Hz),
@@ -52,7 +53,9 @@
 //! the state, wrench and joint states). A SIGKILLed run leaves every
 //! finished chunk readable by a streaming reader (no summary, no end magic: the reader
 //! reports the truncation after the last complete chunk); at most the open chunk and the
-//! 64 KiB write buffer are lost.
+//! 64 KiB write buffer are lost. (`sim run` records into the run's partial folder,
+//! `.<name>.partial-<pid>`, so a killed run's file stays there, never under the final name:
+//! `outputs/staging.rs`.)
 //!
 //! ```
 //! let dir = std::env::temp_dir().join(format!("sim-record-doc-{}", std::process::id()));
