@@ -192,6 +192,10 @@ pub fn run_variant_with(
             }
         }
         rows.push(r);
+        if rec.mode == Mode::Stopped.code() || super::interrupt::requested() {
+            // a `stop` command (the variant ends cleanly) or an interrupt, after a whole cycle
+            break;
+        }
         if n % report_every == 0 {
             progress(n as f64 / n_cycles as f64);
         }

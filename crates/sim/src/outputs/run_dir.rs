@@ -23,6 +23,10 @@ struct JsonVariant<'a> {
     law: String,
     csv: String,
     metrics: &'a Metrics,
+    /// firmware time of the cycle that showed a `stop` command's `Stopped` mode, s (the
+    /// variant ended there); absent when the variant ran its whole duration
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stopped_at_s: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -35,6 +39,38 @@ struct JsonRun<'a> {
     plant_dt_s: f64,
     expected_f_mm: f64,
     variants: Vec<JsonVariant<'a>>,
+    /// `true` if SIGINT/SIGTERM ended the run early (absent otherwise)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    interrupted: Option<bool>,
+    /// the simulated time the interrupted run reached (its last variant's last cycle), s
+    #[serde(skip_serializing_if = "Option::is_none")]
+    time_reached_s: Option<f64>,
+}
+
+/// How the variants of a run ended, beyond their traces: a `stop` command, an interrupt
+/// (`experiments::interrupt`). Written into `metrics.json` only when something happened, so
+/// the outputs of a run that ran its course do not change.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunEnds {
+    /// Per variant index: the firmware time of the first cycle in mode `Stopped`, s.
+    pub stopped_at_s: Vec<Option<f64>>,
+    /// The simulated time an interrupted run reached, s (`None`: not interrupted).
+    pub interrupted_at_s: Option<f64>,
+}
+
+impl CycleObserver for RunEnds {
+    fn begin_variant(&mut self, index: usize, _variant: &Variant) {
+        if self.stopped_at_s.len() <= index {
+            self.stopped_at_s.resize(index + 1, None);
+        }
+    }
+    fn cycle(&mut self, rec: &firmware::StateRecord, _contact_normal_n: f64) {
+        if rec.mode == firmware::Mode::Stopped.code()
+            && let Some(s @ None) = self.stopped_at_s.last_mut()
+        {
+            *s = Some(rec.time_s);
+        }
+    }
 }
 
 /// What [`run_to_dir`] produced: the run, every file it wrote, and the recording's statistics.
@@ -46,6 +82,8 @@ pub struct RecordedRun {
     pub files: Vec<PathBuf>,
     /// The MCAP recording's message counts and writer back-pressure.
     pub recording: super::record::RecordStats,
+    /// How the variants ended (a `stop` command, an interrupt).
+    pub ends: RunEnds,
 }
 
 /// Runs `sc` and writes everything a run produces into `dir`, as `sim run` does: `run.mcap`
@@ -55,6 +93,12 @@ pub struct RecordedRun {
 ///
 /// The recording is closed (its summary written) whether the run succeeded or not, so a failed
 /// run still leaves a readable `run.mcap` up to its last cycle.
+///
+/// The folder is replaced atomically (module `staging`): everything is written into
+/// `.<name>.partial-<pid>` beside `dir`, which is renamed onto `dir` once complete. A run the
+/// simulation stopped (a fault, exit 1) leaves a folder holding only its `run.mcap`; an
+/// output error (a full disk, a file name too long) leaves `dir` as it was. `dir` must be
+/// absent, empty or a folder of run outputs ([`super::is_run_output`]).
 ///
 /// # Errors
 /// Configuration or simulation errors of the variants, or an I/O error writing the outputs.
@@ -98,22 +142,77 @@ pub fn run_to_dir_with(
     record_bus: bool,
     cfg: super::record::RecordConfig,
 ) -> Result<RecordedRun, SimError> {
-    let mut recorder = super::record::Recorder::start(&dir.join("run.mcap"), sc, seed, cfg)?;
+    // everything goes into a partial folder beside `dir`, renamed onto it at the end
+    let staging = super::staging::Staging::begin(dir)?;
+    let tmp = staging.path().to_path_buf();
+    let mut recorder = super::record::Recorder::start(&tmp.join("run.mcap"), sc, seed, cfg)?;
     recorder.set_record_bus(record_bus);
+    let mut ends = RunEnds::default();
     let res = {
-        let mut obs = Tee(vec![&mut recorder, extra]);
+        let mut obs = Tee(vec![&mut recorder, &mut ends, extra]);
         experiments::run_observed(sc, seed, progress, &mut obs)
     };
+    if experiments::interrupt::requested()
+        && let Ok(r) = &res
+    {
+        let t = r.time_reached_s();
+        ends.interrupted_at_s = Some(t);
+        let m = format!(
+            "run interrupted (SIGINT/SIGTERM) at t = {} s after {} of {} variants",
+            crate::error::num6(t),
+            r.variants.len(),
+            sc.variants.len()
+        );
+        recorder.log_event(t, true, &m);
+    }
     let recording = recorder.finish();
-    let result = res?;
-    let recording = recording?;
-    let mut files = result.write(dir)?;
+    let result = match res {
+        Ok(r) => r,
+        Err(e) => {
+            // the simulation failed: its closed recording (the error in its log) is the
+            // run's only output and replaces the folder; an unreadable one is dropped
+            if recording.is_ok() {
+                staging.commit()?;
+            }
+            return Err(e);
+        }
+    };
+    let mut recording = recording?;
+    let mut files = result.write_ends(&tmp, &ends)?;
     files.push(recording.path.clone());
+    staging.commit()?;
+    // the files under their final names
+    for f in &mut files {
+        if let Some(n) = f.file_name() {
+            *f = dir.join(n);
+        }
+    }
+    recording.path = dir.join("run.mcap");
     Ok(RecordedRun {
         result,
         files,
         recording,
+        ends,
     })
+}
+
+/// Test hook of the full-disk test: with this variable set to a file name prefix, writing a
+/// file whose name starts with it writes half its bytes and fails with `ENOSPC`, as a full
+/// disk does (`tests/output_folder.rs`).
+#[doc(hidden)]
+pub const FULL_DISK_HOOK: &str = "IRB6_SIM_TEST_ENOSPC";
+
+/// Writes one output file (`std::fs::write`, or the full-disk hook's half file and error).
+fn put(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(prefix) = std::env::var_os(FULL_DISK_HOOK)
+        && let (Some(name), Some(prefix)) = (path.file_name(), prefix.to_str())
+        && !prefix.is_empty()
+        && name.to_string_lossy().starts_with(prefix)
+    {
+        std::fs::write(path, &bytes[..bytes.len() / 2])?;
+        return Err(std::io::Error::from_raw_os_error(libc::ENOSPC));
+    }
+    std::fs::write(path, bytes)
 }
 
 fn slug(s: &str) -> String {
@@ -134,9 +233,25 @@ fn slug(s: &str) -> String {
 }
 
 impl RunResult {
+    /// The simulated time of the last variant's last cycle, s (0 without a cycle).
+    #[must_use]
+    pub fn time_reached_s(&self) -> f64 {
+        self.variants
+            .last()
+            .and_then(|v| v.rows.last())
+            .map_or(0.0, |r| r.t_s)
+    }
+
     /// The metrics JSON text.
     #[must_use]
     pub fn metrics_json(&self) -> String {
+        self.metrics_json_ends(&RunEnds::default())
+    }
+
+    /// [`Self::metrics_json`] with how the variants ended (`stopped_at_s` per variant,
+    /// `interrupted` and `time_reached_s`; each only when it happened).
+    #[must_use]
+    pub fn metrics_json_ends(&self, ends: &RunEnds) -> String {
         let sc = &self.scenario;
         let j = JsonRun {
             scenario: &sc.name,
@@ -160,8 +275,11 @@ impl RunResult {
                     law: format!("{:?}", v.variant.law).to_lowercase(),
                     csv: Self::csv_name(i, &v.variant),
                     metrics: &v.metrics,
+                    stopped_at_s: ends.stopped_at_s.get(i).copied().flatten(),
                 })
                 .collect(),
+            interrupted: ends.interrupted_at_s.map(|_| true),
+            time_reached_s: ends.interrupted_at_s,
         };
         serde_json::to_string_pretty(&j).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
     }
@@ -174,31 +292,49 @@ impl RunResult {
         format!("axes_{i}_{}.csv", slug(&v.label))
     }
 
-    /// Writes `metrics.json`, one CSV per variant and the plots into `dir` (created).
+    /// Writes one CSV per variant, the plots and `metrics.json` as the folder `dir`
+    /// (created; atomically replaced, as by [`run_to_dir`]: module `staging`).
     ///
     /// # Errors
     /// [`SimError::Output`] on I/O or plotting failures.
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+        let staging = super::staging::Staging::begin(dir)?;
+        let files = self.write_ends(staging.path(), &RunEnds::default())?;
+        staging.commit()?;
+        Ok(files
+            .iter()
+            .filter_map(|f| f.file_name().map(|n| dir.join(n)))
+            .collect())
+    }
+
+    /// The files of [`Self::write`] with how the variants ended
+    /// ([`Self::metrics_json_ends`]), written straight into `dir` (not atomic: `dir` is
+    /// the partial folder of [`run_to_dir`] or [`Self::write`]); `metrics.json` last.
+    ///
+    /// # Errors
+    /// As [`Self::write`].
+    pub fn write_ends(&self, dir: &Path, ends: &RunEnds) -> Result<Vec<PathBuf>, SimError> {
         let werr = |p: &Path, e: &dyn std::fmt::Display| SimError::Output {
             path: p.to_path_buf(),
             message: e.to_string(),
         };
         std::fs::create_dir_all(dir).map_err(|e| werr(dir, &e))?;
         let mut files = Vec::new();
-        let p = dir.join("metrics.json");
-        std::fs::write(&p, self.metrics_json()).map_err(|e| werr(&p, &e))?;
-        files.push(p);
         for (i, v) in self.variants.iter().enumerate() {
             let p = dir.join(Self::csv_name(i, &v.variant));
-            std::fs::write(&p, trace::to_csv(&v.rows)).map_err(|e| werr(&p, &e))?;
+            put(&p, trace::to_csv(&v.rows).as_bytes()).map_err(|e| werr(&p, &e))?;
             files.push(p);
             if !v.axes.is_empty() {
                 let p = dir.join(Self::csv3_name(i, &v.variant));
-                std::fs::write(&p, trace::to_csv3(&v.axes)).map_err(|e| werr(&p, &e))?;
+                put(&p, trace::to_csv3(&v.axes).as_bytes()).map_err(|e| werr(&p, &e))?;
                 files.push(p);
             }
         }
         files.extend(super::plot::draw_all(self, dir)?);
+        // last: it names only files written above
+        let p = dir.join("metrics.json");
+        put(&p, self.metrics_json_ends(ends).as_bytes()).map_err(|e| werr(&p, &e))?;
+        files.push(p);
         Ok(files)
     }
 

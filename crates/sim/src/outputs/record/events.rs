@@ -67,13 +67,41 @@ impl Level {
     }
 }
 
+/// The z contact as the metrics see it (`contact_lost`): made at the first cycle of the
+/// detector's z flag; after that in contact while the flag is on and the plant's contact force
+/// is > 0 (a bounce the detector rides through is a loss). `(in contact, touched once)`.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct ZContact(bool, bool);
+
+impl ZContact {
+    /// The new state after `rec`; `Some(made)` when it changed.
+    fn step(&mut self, rec: &StateRecord, contact_n: f64) -> Option<bool> {
+        let flag = rec.flags & flags::CONTACT_Z != 0;
+        let Self(was, touched) = *self;
+        let is = flag && (!touched || contact_n > 0.0);
+        *self = Self(is, touched || flag);
+        (is != was).then_some(is)
+    }
+}
+
+fn contact_line(axis: char, made: bool, t_s: f64, contact_n: f64) -> (Level, String) {
+    let m = format!(
+        "contact {axis} {} at {t_s:.4} s (F = {contact_n:.3} N)",
+        if made { "made" } else { "lost" },
+    );
+    (if made { Level::Info } else { Level::Warning }, m)
+}
+
 /// The log lines of one cycle at experiment time `t_s` ([`TimeBase`]; `prev`: the variant's
-/// previous cycle, `None` at its first); empty (no allocation) for most cycles.
+/// previous cycle, `None` at its first; `z`: the variant's z contact so far); empty (no
+/// allocation) for most cycles. Fault bits are logged when they change, not every cycle a
+/// fault persists.
 pub(super) fn cycle_events(
     prev: Option<&StateRecord>,
     rec: &StateRecord,
     (variant, t_s): (usize, f64),
     contact_n: f64,
+    z: &mut ZContact,
 ) -> Vec<(Level, String)> {
     let mut out = Vec::new();
     match prev {
@@ -95,26 +123,19 @@ pub(super) fn cycle_events(
                 };
                 out.push((lvl, m));
             }
-            for (bit, axis) in [
-                (flags::CONTACT_X, 'x'),
-                (flags::CONTACT_Y, 'y'),
-                (flags::CONTACT_Z, 'z'),
-            ] {
+            for (bit, axis) in [(flags::CONTACT_X, 'x'), (flags::CONTACT_Y, 'y')] {
                 let (was, is) = (p.flags & bit != 0, rec.flags & bit != 0);
                 if was != is {
-                    let m = format!(
-                        "contact {} {} at {:.4} s (F = {:.3} N)",
-                        axis,
-                        if is { "made" } else { "lost" },
-                        t_s,
-                        contact_n
-                    );
-                    out.push((if is { Level::Info } else { Level::Warning }, m));
+                    out.push(contact_line(axis, is, t_s, contact_n));
                 }
             }
         }
     }
-    if rec.new_fault_bits != 0 {
+    if let Some(made) = z.step(rec, contact_n) {
+        out.push(contact_line('z', made, t_s, contact_n));
+    }
+    let (was_bits, was_new) = prev.map_or((0, 0), |p| (p.fault_bits, p.new_fault_bits));
+    if rec.new_fault_bits != 0 && (rec.fault_bits != was_bits || rec.new_fault_bits != was_new) {
         out.push((
             Level::Error,
             format!(

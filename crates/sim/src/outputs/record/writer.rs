@@ -145,6 +145,10 @@ pub(super) struct Writer {
     /// The 3-D channels (firmware scenarios)
     three_d: Option<ThreeD>,
     prev: Option<StateRecord>,
+    /// z contact as the metrics see it (`experiments::metrics`: after the first contact,
+    /// the detector on and the contact force > 0), and whether contact was made yet
+    /// the z contact as the metrics see it ([`super::events::ZContact`])
+    z_contact: super::events::ZContact,
     last_time_ns: u64,
     run_seq: u64,
     variant: usize,
@@ -241,6 +245,7 @@ impl Writer {
             commands: None,
             three_d,
             prev: None,
+            z_contact: super::events::ZContact::default(),
             last_time_ns: 0,
             run_seq: 0,
             variant: 0,
@@ -284,6 +289,7 @@ impl Writer {
         }
         self.wrench_frame = scene3d::frame_id(index, twin::urdf::LINKS[0]);
         self.prev = None;
+        self.z_contact = super::events::ZContact::default();
         self.last_time_ns = 0;
         self.variant = index;
         self.clock.reset();
@@ -349,7 +355,9 @@ impl Writer {
         contact_n: f64,
     ) -> Result<(), SimError> {
         let (prev, vt) = (self.prev, (self.variant, t_s));
-        for (lvl, m) in super::events::cycle_events(prev.as_ref(), rec, vt, contact_n) {
+        let lines =
+            super::events::cycle_events(prev.as_ref(), rec, vt, contact_n, &mut self.z_contact);
+        for (lvl, m) in lines {
             self.log(t, lvl, &m)?;
         }
         if rec.new_fault_bits != 0 {

@@ -89,6 +89,8 @@ pub(in super::super) struct Ros2Writer {
     arm: Option<Arm>,
     frames: [String; 7],
     prev: Option<StateRecord>,
+    /// the z contact as the metrics see it
+    z_contact: events::ZContact,
     last_time_ns: u64,
     index: u64,
     run_seq: u64,
@@ -173,6 +175,7 @@ impl Ros2Writer {
             arm,
             frames: twin::urdf::LINKS.map(|l| frame(0, l)),
             prev: None,
+            z_contact: events::ZContact::default(),
             last_time_ns: 0,
             index: 0,
             run_seq: 0,
@@ -216,6 +219,7 @@ impl Ros2Writer {
         self.channels = Some(chs);
         self.frames = twin::urdf::LINKS.map(|l| frame(index, l));
         self.prev = None;
+        self.z_contact = events::ZContact::default();
         self.last_time_ns = 0;
         self.index = 0;
         self.variant = index;
@@ -265,7 +269,8 @@ impl Ros2Writer {
         self.run_seq += 1;
         self.arm_cycle(t, rec)?;
         let (prev, vt) = (self.prev, (self.variant, t_s));
-        for (lvl, m) in events::cycle_events(prev.as_ref(), rec, vt, contact_n) {
+        for (lvl, m) in events::cycle_events(prev.as_ref(), rec, vt, contact_n, &mut self.z_contact)
+        {
             self.log(t, lvl, &m)?;
         }
         self.prev = Some(*rec);
