@@ -5,7 +5,11 @@
 //!
 //! The values were taken from the recorder before its cost was cut (issue 16, item 5:
 //! uncompressed chunks instead of zstd, recycled batches, the joint-states message reused):
-//! the chunks of the file changed, the messages did not. A deliberate change of a message (a new field, another
+//! the chunks of the file changed, the messages did not. Re-pinned once since, for two
+//! deliberate changes: the log time became experiment time (issue 16, item 6: in the 3-axis
+//! scenarios every log time and the stamps inside the `foxglove.*` payloads moved by the
+//! set-up time; the `irb6.State` and `irb6.Wrench` payloads are unchanged) and the log lines
+//! changed (the time offset in the first line; contact z and fault bits as issue 15 logs them). A deliberate change of a message (a new field, another
 //! encoding) changes these digests: re-pin them from the table the failing test prints.
 
 use std::collections::{BTreeMap, HashMap};
@@ -117,7 +121,7 @@ fn chapter4_recording_decodes_to_the_pinned_messages() {
         "fig4_5",
         0.2,
         &[
-            ("/irb6/v0/log", 2, 0xe23e3d42c7704d56, 0x12f31dd02463967d),
+            ("/irb6/v0/log", 2, 0x084ecb973262388c, 0xf4e28233b6cccd4b),
             (
                 "/irb6/v0/state",
                 1600,
@@ -130,7 +134,7 @@ fn chapter4_recording_decodes_to_the_pinned_messages() {
                 0x41286c0648bb8011,
                 0x3b51a305b016ea25,
             ),
-            ("/irb6/v1/log", 2, 0xf28457803178707c, 0x0cb63033d8f174d7),
+            ("/irb6/v1/log", 2, 0xd4af35cf81620da2, 0xd6bfdb219297527d),
             (
                 "/irb6/v1/state",
                 1600,
@@ -143,7 +147,7 @@ fn chapter4_recording_decodes_to_the_pinned_messages() {
                 0x9108c5244ed43bb9,
                 0xd6d788c234f9a025,
             ),
-            ("/irb6/v2/log", 2, 0xee13ab579ba1d446, 0xc667660259d19721),
+            ("/irb6/v2/log", 2, 0x5c07768bd4703558, 0x9bcca14b5e5dad33),
             (
                 "/irb6/v2/state",
                 1600,
@@ -173,7 +177,7 @@ fn one_dof_firmware_recording_decodes_to_the_pinned_messages() {
                 0xfa97067a35fa957e,
                 0x65b50adb5ad87b22,
             ),
-            ("/irb6/v0/log", 2, 0x5a7938b8516a1b91, 0xdb896bb35ca4649a),
+            ("/irb6/v0/log", 2, 0xb4ccaf2d061a2797, 0x88a781731f013e64),
             ("/irb6/v0/scene", 2, 0x82fec437e9627686, 0x5fb852e02945d40a),
             (
                 "/irb6/v0/state",
@@ -195,7 +199,7 @@ fn one_dof_firmware_recording_decodes_to_the_pinned_messages() {
                 0xbc4acb8fbc081f07,
                 0xc9ea4b374584581b,
             ),
-            ("/irb6/v1/log", 2, 0x7534d59902d9c69f, 0xe50954e3f74c77a8),
+            ("/irb6/v1/log", 2, 0x2e0d36854332fa5d, 0x3626767e7b0929aa),
             ("/irb6/v1/scene", 2, 0x6cdac66317b3f4cc, 0xd14e6783f9bea8fc),
             (
                 "/irb6/v1/state",
@@ -226,26 +230,26 @@ fn three_axis_firmware_recording_decodes_to_the_pinned_messages() {
         "fig5_5",
         1.0,
         &[
-            ("/irb6/v0/force", 30, 0xa6cec382113e2982, 0xd3154c4114d41348),
+            ("/irb6/v0/force", 30, 0x73fb424802ea645e, 0x310ae2fb5f7326b6),
             (
                 "/irb6/v0/joints",
                 120,
-                0xec019c830fdf1f3d,
-                0xe100c7435b4b4f1a,
+                0x2225ba42b552a5ef,
+                0xcaa9fb6c85b49e9e,
             ),
-            ("/irb6/v0/log", 5, 0xb07efcd8cdc16105, 0x80c33c99a8bcaeb9),
-            ("/irb6/v0/scene", 1, 0xb374a86dc5a78d77, 0xba0bbdc790d95a47),
+            ("/irb6/v0/log", 5, 0x5951085cd758ca89, 0xb35d4feadfb86650),
+            ("/irb6/v0/scene", 1, 0x6290a05b049477bb, 0x4cc4506b9c2d3e30),
             (
                 "/irb6/v0/state",
                 120,
-                0x402c9c72c8615869,
+                0xfaf5168fb58fa299,
                 0xb8d6f0c56c109c79,
             ),
-            ("/irb6/v0/tf", 30, 0x2891541984803c5a, 0x23930b5fbf15621d),
+            ("/irb6/v0/tf", 30, 0xb718165f8057eda6, 0x4f8e32059b91954f),
             (
                 "/irb6/v0/wrench",
                 120,
-                0xdb0adc53bccc417d,
+                0x62668edef6b62aed,
                 0x35eabd9ea7aa5158,
             ),
             (

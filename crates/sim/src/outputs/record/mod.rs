@@ -217,6 +217,10 @@ impl Recorder {
         let slots = cfg.queue_capacity.div_ceil(BATCH);
         let (tx, rx) = sync_channel(slots);
         let (free_tx, free) = sync_channel(slots + 2);
+        // the pool of batches is full from the start: the loop never allocates one
+        for _ in 0..slots + 2 {
+            let _ = free_tx.try_send(new_batch());
+        }
         let thread = std::thread::Builder::new().name("mcap-writer".to_owned());
         let handle = match cfg.profile {
             Profile::Foxglove => {
