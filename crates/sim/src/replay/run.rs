@@ -354,7 +354,17 @@ impl Checker<'_> {
             fields = self.state_diff(&rec, recorded)?;
             if access.is_none() && !fields.is_empty() {
                 let raw = raw_numbers::<4>(recorded, "force_raw_n");
-                read = super::suspect::contradicted_read(&seg.accesses, &self.cfg, raw);
+                read = super::suspect::contradicted_read(&seg.accesses, &self.cfg, raw).map(|c| {
+                    AccessDiff {
+                        index: c.index,
+                        port: c.port,
+                        expected: format!(
+                            "read {:#04x} (A/D channel {}: the recorded force_raw_n implies code {})",
+                            c.implied, c.channel, c.code
+                        ),
+                        actual: format!("recorded read {:#04x}", c.recorded),
+                    }
+                });
             }
             self.run_seq += 1;
         }

@@ -9,8 +9,6 @@ use firmware::FirmwareConfig;
 use hal_isreg::adc::ADC_LSB_V;
 use hal_isreg::trace::{BusAccess, Dir};
 
-use super::run::AccessDiff;
-
 /// The A/D code the untared JR3 value `raw` (N or N·m) of a channel with `scale` per volt
 /// came from (`None` if it is not a finite multiple of the LSB).
 fn code_of(raw: f64, scale: f64) -> Option<i16> {
@@ -18,14 +16,30 @@ fn code_of(raw: f64, scale: f64) -> Option<i16> {
     (code.is_finite() && code.abs() <= 2048.0).then_some(code as i16)
 }
 
+/// A recorded read the recorded state contradicts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Contradicted {
+    /// Index of the access in its segment.
+    pub index: usize,
+    /// Its port.
+    pub port: u16,
+    /// The byte recorded.
+    pub recorded: u8,
+    /// The byte the recorded state implies.
+    pub implied: u8,
+    /// The A/D channel.
+    pub channel: u8,
+    /// The A/D code the recorded state implies.
+    pub code: i16,
+}
+
 /// The first A/D result byte read in `accesses` (one cycle) that differs from what the
-/// recorded `force_raw_n` implies, as an [`AccessDiff`]; `None` if every JR3 result byte is
-/// consistent with it.
+/// recorded `force_raw_n` implies; `None` if every JR3 result byte is consistent with it.
 pub(super) fn contradicted_read(
     accesses: &[BusAccess],
     cfg: &FirmwareConfig,
     recorded_raw: [f64; 4],
-) -> Option<AccessDiff> {
+) -> Option<Contradicted> {
     let s = &cfg.sensor.scaling;
     let scales = [s.fx_n_per_v, s.fy_n_per_v, s.fz_n_per_v, s.mz_nm_per_v];
     let base = cfg.ports.adc_base;
@@ -40,18 +54,22 @@ pub(super) fn contradicted_read(
             2 => 1,
             _ => continue,
         };
-        let k = channel.and_then(|c| s.channels.iter().position(|&x| x == c))?;
-        let code = code_of(recorded_raw[k], scales[k])?;
+        // a channel that is not the JR3's, or a recorded value that is no A/D code: unchecked
+        let Some(k) = channel.and_then(|c| s.channels.iter().position(|&x| x == c)) else {
+            continue;
+        };
+        let Some(code) = code_of(recorded_raw[k], scales[k]) else {
+            continue;
+        };
         let implied = code.to_le_bytes()[byte];
         if a.dir == Dir::Read && a.value != implied {
-            return Some(AccessDiff {
+            return Some(Contradicted {
                 index,
                 port: a.port,
-                expected: format!(
-                    "read {implied:#04x} (A/D channel {}: the recorded force_raw_n implies code {code})",
-                    s.channels[k]
-                ),
-                actual: format!("recorded read {:#04x}", a.value),
+                recorded: a.value,
+                implied,
+                channel: s.channels[k],
+                code,
             });
         }
     }
