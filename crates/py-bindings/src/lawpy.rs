@@ -54,6 +54,15 @@ fn fault_dict<'py>(
 /// Runs ``scenario`` (a ``firmware_1dof`` scenario) with ``controller`` as its force law: see
 /// ``irb6.sim.run``. Returns the dict of ``Scenario.run`` plus, per variant, ``fault``
 /// (``None`` or a dict ``kind, name, value, t_s, message``).
+/// Where a law run with `out_dir` records `run.mcap` until the folder is written: a hidden
+/// file beside `dir` (its name, the process id).
+fn staging_mcap(dir: &std::path::Path) -> PathBuf {
+    let name = dir
+        .file_name()
+        .map_or_else(|| "out".to_owned(), |n| n.to_string_lossy().into_owned());
+    dir.with_file_name(format!(".{name}.law-{}.mcap", std::process::id()))
+}
+
 #[pyfunction]
 #[pyo3(signature = (scenario, controller, seed=None, out_dir=None, max_step_mm=DEFAULT_MAX_STEP_MM))]
 fn _run_with_controller<'py>(
@@ -106,8 +115,11 @@ fn _run_with_controller<'py>(
     };
     let out = match &out_dir {
         Some(dir) => {
+            // `RunResult::write` replaces `dir` atomically: the recording is made beside it and
+            // moved in after
+            let tmp = staging_mcap(dir);
             let mut rec = sim::outputs::record::Recorder::start(
-                &dir.join("run.mcap"),
+                &tmp,
                 &sc,
                 seed,
                 sim::outputs::record::RecordConfig::default(),
@@ -121,12 +133,21 @@ fn _run_with_controller<'py>(
                 &mut law,
             );
             let stats = rec.finish();
-            r.and_then(|r| {
+            let out = r.and_then(|r| {
                 let stats = stats?;
                 let mut files = r.result.write(dir)?;
-                files.push(stats.path);
+                let mcap = dir.join("run.mcap");
+                std::fs::rename(&stats.path, &mcap).map_err(|e| sim::SimError::Output {
+                    path: mcap.clone(),
+                    message: e.to_string(),
+                })?;
+                files.push(mcap);
                 Ok((r, files))
-            })
+            });
+            if out.is_err() {
+                let _ = std::fs::remove_file(&tmp);
+            }
+            out
         }
         None => sim::experiments::stepping::run_with_law(&sc, seed, max_step_mm, &mut (), &mut law)
             .map(|r| (r, Vec::new())),
