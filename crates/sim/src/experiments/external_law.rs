@@ -14,10 +14,14 @@ pub const DEFAULT_MAX_STEP_MM: f64 = 0.5;
 /// The firmware command of a law run: external setpoints on the §5.1 axis.
 #[must_use]
 pub const fn external_command(max_step_mm: f64) -> Command {
-    Command::External(External {
-        axes: ExternalAxes::OneDofZ,
-        max_step_mm,
-    })
+    external_command_for(ExternalAxes::OneDofZ, max_step_mm)
+}
+
+/// The firmware command of external setpoints on `axes` (the §5.1 axis, or `XC` in base axes
+/// by velocity control), accepting steps up to `max_step_mm` per cycle and axis.
+#[must_use]
+pub const fn external_command_for(axes: ExternalAxes, max_step_mm: f64) -> Command {
+    Command::External(External { axes, max_step_mm })
 }
 
 /// What a law sees each cycle: the firmware's inputs of the cycle and the scenario's

@@ -19,7 +19,7 @@ use twin::robot::RobotFile;
 use super::experiment::{Experiment, Traces};
 use super::metrics::{self, Metrics};
 use super::observe::{CycleObserver, between_cycles};
-use super::rig::{self, RigSpec, SETUP_MAX_S, SetupMove, fw_err};
+use super::rig::{self, RigSpec, fw_err};
 use super::trace::{Row, Row3};
 use crate::error::SimError;
 use crate::scenario::{ForceLaw, Kind, Scenario, Task3, Variant};
@@ -41,7 +41,7 @@ pub const RIG: RigSpec = RigSpec {
 };
 
 /// The `[task]` table of a `firmware_3axis` scenario.
-fn task(sc: &Scenario) -> Result<Task3, SimError> {
+pub(crate) fn task(sc: &Scenario) -> Result<Task3, SimError> {
     sc.task
         .ok_or_else(|| fw_err("scenario has no [task] table"))
 }
@@ -152,26 +152,7 @@ pub fn run_variant_observed(
 ) -> Result<(Vec<Row>, Vec<Row3>), SimError> {
     // --- set-up (not recorded): a joint move to the tool-down pose, then a short rest
     let (mut rig, setup) = rig::start_recorded(sc, robot, seed, &RIG, |_| {}, obs.wants_bus())?;
-    match setup {
-        SetupMove::Done => {}
-        SetupMove::Fault { t_ns } => {
-            return Err(SimError::Diverged {
-                t_s: t_ns as f64 * 1e-9,
-                message: format!(
-                    "set-up move: firmware fault: {:?}",
-                    rig.fw.fault_log().last()
-                ),
-            });
-        }
-        SetupMove::Unfinished => {
-            return Err(SimError::Diverged {
-                t_s: rig.t0_ns as f64 * 1e-9,
-                message: format!(
-                    "set-up move to the tool-down pose did not finish in {SETUP_MAX_S} s"
-                ),
-            });
-        }
-    }
+    setup.ensure_done(&rig)?;
     rig.fw.command(command(sc, v)?).map_err(fw_err)?;
     let n_cycles = (sc.duration_s / sc.controller_dt_s).round() as usize;
     let mut rows = Vec::with_capacity(n_cycles);
@@ -205,7 +186,7 @@ pub fn run_variant_observed(
 }
 
 /// The three-axis row of one cycle (the force the tool exerts on the table, base axes).
-fn row3(t: f64, rec: &StateRecord, st: &PlantState) -> Row3 {
+pub(crate) fn row3(t: f64, rec: &StateRecord, st: &PlantState) -> Row3 {
     let fo = st.contact.force_on_tool_n;
     Row3 {
         t_s: t,

@@ -35,6 +35,7 @@ mod observe;
 pub mod rig;
 mod run;
 pub mod stepping;
+pub mod stepping3;
 pub mod trace;
 
 pub use budget::{MAX_RUN_BYTES, RunBudget};

@@ -138,6 +138,32 @@ pub enum SetupMove {
     Unfinished,
 }
 
+impl SetupMove {
+    /// `Ok` if the set-up move is [`SetupMove::Done`], else the runners' error for it (the
+    /// fault log's last entry, or the move not finishing in [`SETUP_MAX_S`]).
+    ///
+    /// # Errors
+    /// [`SimError::Diverged`] for a faulted or unfinished set-up move.
+    pub fn ensure_done(self, rig: &Rig) -> Result<(), SimError> {
+        match self {
+            Self::Done => Ok(()),
+            Self::Fault { t_ns } => Err(SimError::Diverged {
+                t_s: t_ns as f64 * 1e-9,
+                message: format!(
+                    "set-up move: firmware fault: {:?}",
+                    rig.fw.fault_log().last()
+                ),
+            }),
+            Self::Unfinished => Err(SimError::Diverged {
+                t_s: rig.t0_ns as f64 * 1e-9,
+                message: format!(
+                    "set-up move to the tool-down pose did not finish in {SETUP_MAX_S} s"
+                ),
+            }),
+        }
+    }
+}
+
 /// The twin and the started firmware of a firmware experiment.
 #[derive(Debug, Clone)]
 pub struct Rig {

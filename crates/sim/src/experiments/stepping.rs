@@ -13,29 +13,40 @@
 //!
 //! The axis is the thesis's `X` (downwards from the home height), the force the pressing force
 //! (`−F_z`, positive pressing), as in `ForceZ1Dof`.
+//!
+//! The stepping engine ([`Stepping`]) is generic over the axes ([`StepAxes`]): [`OneDof`] here,
+//! the three Cartesian axes of the `firmware_3axis` scenarios in [`super::stepping3`].
 
-use firmware::{FaultKind, Mode, StateRecord};
+use firmware::{ExternalAxes, FaultKind, Mode, StateRecord};
+use twin::PlantState;
 use twin::robot::RobotFile;
 
 use super::chapter4_model::axis_config;
-use super::external_law::{LawFault, LawObservation, LawRun, external_command, reference_force_at};
+use super::external_law::{
+    LawFault, LawObservation, LawRun, external_command_for, reference_force_at,
+};
 use super::firmware_1dof::{RIG, row, run_variant_with};
 use super::metrics::Metrics;
 use super::observe::CycleObserver;
-use super::rig::{self, Rig, fw_err};
+use super::rig::{self, Rig, RigSpec, fw_err};
 use super::run::{RunResult, VariantResult};
 use super::trace::Row;
 use crate::error::SimError;
-use crate::scenario::{Kind, Scenario};
+use crate::scenario::{Kind, Scenario, Variant};
 
-fn check_kind(sc: &Scenario) -> Result<(), SimError> {
-    if sc.kind == Kind::Firmware1dof {
+/// A configuration error unless `sc` is of kind `kind` (`what` runs on that kind only).
+fn check_kind(sc: &Scenario, kind: Kind, what: &str) -> Result<(), SimError> {
+    if sc.kind == kind {
         Ok(())
     } else {
+        let name = match kind {
+            Kind::Firmware3axis => "firmware_3axis",
+            _ => "firmware_1dof",
+        };
         Err(SimError::Config {
             component: "controller",
             message: format!(
-                "scenario `{}` is of kind {:?}: an external law runs on `firmware_1dof` scenarios",
+                "scenario `{}` is of kind {:?}: {what} runs on `{name}` scenarios",
                 sc.name, sc.kind
             ),
         })
@@ -68,7 +79,7 @@ pub fn run_with_law(
     obs: &mut dyn CycleObserver,
     law: &mut dyn FnMut(usize, &LawObservation) -> [f64; 3],
 ) -> Result<LawRunResult, SimError> {
-    check_kind(sc)?;
+    check_kind(sc, Kind::Firmware1dof, "an external law")?;
     super::budget::RunBudget::of(sc).check()?;
     let robot = RobotFile::irb6()?;
     let experiment = super::kinds::of(sc.kind);
@@ -140,99 +151,165 @@ pub struct Observation {
     pub fault: Option<(FaultKind, f64)>,
 }
 
-/// A result of [`Stepper::step`].
+/// A result of [`Stepping::step`] (`O`: the observation of the stepper's axes).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepOutcome {
+pub struct StepOutcome<O = Observation> {
     /// The cycle's observation.
-    pub observation: Observation,
+    pub observation: O,
     /// The supervisor faulted (its fault is in the observation).
     pub terminated: bool,
     /// The scenario's duration is reached.
     pub truncated: bool,
 }
 
-/// A `firmware_1dof` scenario stepped one cycle at a time with external setpoints.
+/// One experiment cycle as the axes of a stepper see it ([`StepAxes::observe`],
+/// [`StepAxes::row`]).
+#[derive(Debug, Clone, Copy)]
+pub struct CycleView<'a, O> {
+    /// Experiment time at the start of the cycle, s.
+    pub t_s: f64,
+    /// The firmware's record of the cycle.
+    pub rec: &'a StateRecord,
+    /// The plant after the cycle.
+    pub st: &'a PlantState,
+    /// The supervisor's fault of this cycle (kind, value), if it faulted.
+    pub fault: Option<(FaultKind, f64)>,
+    /// The previous cycle's observation (`None` in the episode's first cycle).
+    pub prev: Option<&'a O>,
+    /// The scenario.
+    pub sc: &'a Scenario,
+}
+
+/// The rate of `x` since `prev` over one cycle of `dt_s` (0 without a previous value), per s.
+#[must_use]
+pub fn rate(x: f64, prev: Option<f64>, dt_s: f64) -> f64 {
+    prev.map_or(0.0, |p| (x - p) / dt_s)
+}
+
+/// What differs between the steppers of the 1-DOF (§5.1, [`OneDof`]) and the 3-axis (§5.2,
+/// `super::stepping3::ThreeAxis`) scenarios: the kind, the set-up, the output the setpoints
+/// drive, the setpoint's form and the observation. Everything else (start, the external mode,
+/// the cycle, the fault, termination, truncation) is [`Stepping`]'s.
+pub trait StepAxes: Sized + Clone + core::fmt::Debug {
+    /// The setpoint of one step.
+    type Setpoint: Copy;
+    /// One cycle's observation.
+    type Obs: Copy + PartialEq + core::fmt::Debug;
+    /// The trace row of one cycle.
+    type Row: Clone + core::fmt::Debug;
+    /// The scenario kind stepped.
+    const KIND: Kind;
+    /// The set-up (the 3-axis one includes the set-up move to the start pose).
+    const RIG: RigSpec;
+    /// The output the external setpoints drive.
+    const AXES: ExternalAxes;
+
+    /// The per-episode constants of variant `v` (the rig started, before the first cycle).
+    ///
+    /// # Errors
+    /// Configuration errors of the variant.
+    fn new(sc: &Scenario, v: &Variant, rig: &Rig) -> Result<Self, SimError>;
+    /// The setpoint as the firmware takes it ([`firmware::Firmware::set_external_setpoint`]).
+    fn xc_mm(sp: Self::Setpoint) -> [f64; 3];
+    /// The observation of a cycle.
+    fn observe(&self, c: &CycleView<'_, Self::Obs>) -> Self::Obs;
+    /// The trace row of a cycle.
+    fn row(&mut self, c: &CycleView<'_, Self::Obs>) -> Self::Row;
+    /// A placeholder observation (before the first cycle).
+    fn empty() -> Self::Obs;
+}
+
+/// A firmware scenario stepped one cycle at a time with external setpoints: the firmware in its
+/// external-setpoint mode on the output of `A` ([`StepAxes::AXES`]), the caller giving the
+/// setpoint of each next cycle ([`Stepper`]: 1-DOF, `super::stepping3::Stepper3`: 3 axes).
 #[derive(Debug, Clone)]
-pub struct Stepper {
+pub struct Stepping<A: StepAxes> {
     sc: Scenario,
     rig: Rig,
+    axes: A,
     /// The next experiment cycle.
     n: usize,
     n_cycles: usize,
-    z_home_mm: f64,
-    contact_on_n: f64,
-    prev_tool_mm: f64,
-    last: Observation,
+    last: A::Obs,
     done: bool,
-    rows: Vec<Row>,
-    prev_row: Option<(f64, f64, f64)>,
+    rows: Vec<A::Row>,
 }
 
-impl Stepper {
+/// A `firmware_1dof` scenario stepped one cycle at a time with external setpoints (`XC` on the
+/// axis `X`, mm).
+pub type Stepper = Stepping<OneDof>;
+
+/// Variant `variant` of `sc`, or a configuration error naming it.
+///
+/// # Errors
+/// A missing variant.
+pub fn variant_of(sc: &Scenario, variant: usize) -> Result<&Variant, SimError> {
+    sc.variants.get(variant).ok_or_else(|| SimError::Config {
+        component: "controller",
+        message: format!(
+            "variant {variant} does not exist (scenario `{}` has {})",
+            sc.name,
+            sc.variants.len()
+        ),
+    })
+}
+
+impl<A: StepAxes> Stepping<A> {
     /// A fresh episode of variant `variant` of `sc` with noise seed `seed`: the twin and the
-    /// firmware started, the external mode commanded (`max_step_mm` per cycle), and the
-    /// observation of the first cycle (run with no setpoint: `XC` held at the start point).
+    /// firmware started (and moved to the start pose where the kind has a set-up move), the
+    /// external mode commanded (`max_step_mm` per cycle and axis), and the observation of the
+    /// first cycle (run with no setpoint: `XC` held at the start point).
     ///
     /// # Errors
-    /// A scenario of another kind, a missing variant, configuration or start-up errors.
+    /// A scenario of another kind, a missing variant, configuration or start-up errors, a
+    /// set-up move that faulted or did not finish.
     pub fn reset(
         sc: &Scenario,
         variant: usize,
         seed: u64,
         max_step_mm: f64,
-    ) -> Result<(Self, Observation), SimError> {
-        check_kind(sc)?;
-        let v = sc.variants.get(variant).ok_or_else(|| SimError::Config {
-            component: "controller",
-            message: format!(
-                "variant {variant} does not exist (scenario `{}` has {})",
-                sc.name,
-                sc.variants.len()
-            ),
-        })?;
-        let contact_on_n = axis_config(sc, v)?.contact.on_threshold_n();
+    ) -> Result<(Self, A::Obs), SimError> {
+        check_kind(sc, A::KIND, "this stepper")?;
+        let v = variant_of(sc, variant)?;
         let robot = RobotFile::irb6()?;
-        let (mut rig, _) = rig::start(sc, &robot, seed, &RIG, |_| {})?;
+        let (mut rig, setup) = rig::start(sc, &robot, seed, &A::RIG, |_| {})?;
+        setup.ensure_done(&rig)?;
         rig.fw
-            .command(external_command(max_step_mm))
+            .command(external_command_for(A::AXES, max_step_mm))
             .map_err(fw_err)?;
-        let z_home_mm = rig.start_tool_mm[2];
+        let axes = A::new(sc, v, &rig)?;
         let n_cycles = (sc.duration_s / sc.controller_dt_s).round() as usize;
         let mut s = Self {
             sc: sc.clone(),
             rig,
+            axes,
             n: 0,
             n_cycles,
-            z_home_mm,
-            contact_on_n,
-            prev_tool_mm: 0.0,
-            last: empty(),
+            last: A::empty(),
             done: false,
             rows: Vec::with_capacity(n_cycles),
-            prev_row: None,
         };
         let first = s.advance(None)?;
-        s.prev_tool_mm = first.observation.tool_mm;
         Ok((s, first.observation))
     }
 
-    /// One cycle with the setpoint `xc_mm` (the axis `X`) for it.
+    /// One cycle with the setpoint `sp` for it.
     ///
     /// # Errors
     /// A step after the episode ended (terminated or truncated: reset first), plant errors.
-    pub fn step(&mut self, xc_mm: f64) -> Result<StepOutcome, SimError> {
-        self.advance(Some(xc_mm))
+    pub fn step(&mut self, sp: A::Setpoint) -> Result<StepOutcome<A::Obs>, SimError> {
+        self.advance(Some(sp))
     }
 
     /// The last observation.
     #[must_use]
-    pub const fn observation(&self) -> &Observation {
+    pub const fn observation(&self) -> &A::Obs {
         &self.last
     }
 
-    /// The trace rows of the cycles so far (the `sim run` trace of a `firmware_1dof` run).
+    /// The trace rows of the cycles so far (the `sim run` trace of the kind).
     #[must_use]
-    pub fn rows(&self) -> &[Row] {
+    pub fn rows(&self) -> &[A::Row] {
         &self.rows
     }
 
@@ -242,36 +319,47 @@ impl Stepper {
         self.n_cycles
     }
 
-    fn advance(&mut self, xc_mm: Option<f64>) -> Result<StepOutcome, SimError> {
+    /// The scenario stepped.
+    #[must_use]
+    pub const fn scenario(&self) -> &Scenario {
+        &self.sc
+    }
+
+    fn advance(&mut self, sp: Option<A::Setpoint>) -> Result<StepOutcome<A::Obs>, SimError> {
         if self.done {
             return Err(SimError::Config {
                 component: "controller",
                 message: "the episode is over (terminated or truncated): reset first".into(),
             });
         }
-        if let Some(x) = xc_mm {
+        if let Some(x) = sp {
             self.rig
                 .fw
-                .set_external_setpoint([0.0, 0.0, x])
+                .set_external_setpoint(A::xc_mm(x))
                 .map_err(fw_err)?;
         }
         let t = self.n as f64 * self.sc.controller_dt_s;
         let rec = self.rig.cycle(self.n)?;
         self.n += 1;
-        let obs = self.observe(t, &rec);
         let st = self.rig.twin.state();
-        self.rows.push(row(
-            t,
-            &rec,
-            &st,
-            self.z_home_mm,
-            self.sc.controller_dt_s,
-            &mut self.prev_row,
-        ));
-        let terminated = obs.fault.is_some();
+        let fault = if rec.mode == Mode::Fault.code() {
+            self.rig.fw.fault_log().last().map(|e| (e.kind, e.value))
+        } else {
+            None
+        };
+        let view = CycleView {
+            t_s: t,
+            rec: &rec,
+            st: &st,
+            fault,
+            prev: (self.n > 1).then_some(&self.last),
+            sc: &self.sc,
+        };
+        let obs = self.axes.observe(&view);
+        self.rows.push(self.axes.row(&view));
+        let terminated = fault.is_some();
         let truncated = !terminated && self.n >= self.n_cycles;
         self.done = terminated || truncated;
-        self.prev_tool_mm = obs.tool_mm;
         self.last = obs;
         Ok(StepOutcome {
             observation: obs,
@@ -279,46 +367,78 @@ impl Stepper {
             truncated,
         })
     }
+}
 
-    fn observe(&self, t: f64, rec: &StateRecord) -> Observation {
-        let st = self.rig.twin.state();
-        let fault = if rec.mode == Mode::Fault.code() {
-            self.rig.fw.fault_log().last().map(|e| (e.kind, e.value))
-        } else {
-            None
-        };
+/// The §5.1 axis of a `firmware_1dof` scenario ([`Stepper`]): `XC` on `X` (downwards from the
+/// home height), the pressing force `−F_z`, the trace row of `sim run`.
+#[derive(Debug, Clone)]
+pub struct OneDof {
+    z_home_mm: f64,
+    contact_on_n: f64,
+    prev_row: Option<(f64, f64, f64)>,
+}
+
+impl StepAxes for OneDof {
+    type Setpoint = f64;
+    type Obs = Observation;
+    type Row = Row;
+    const KIND: Kind = Kind::Firmware1dof;
+    const RIG: RigSpec = RIG;
+    const AXES: ExternalAxes = ExternalAxes::OneDofZ;
+
+    fn new(sc: &Scenario, v: &Variant, rig: &Rig) -> Result<Self, SimError> {
+        Ok(Self {
+            z_home_mm: rig.start_tool_mm[2],
+            contact_on_n: axis_config(sc, v)?.contact.on_threshold_n(),
+            prev_row: None,
+        })
+    }
+
+    fn xc_mm(sp: f64) -> [f64; 3] {
+        [0.0, 0.0, sp]
+    }
+
+    fn observe(&self, c: &CycleView<'_, Observation>) -> Observation {
+        let rec = c.rec;
         let tool_mm = self.z_home_mm - rec.x_mm[2];
         let f = -rec.force_filtered_n[2];
         Observation {
-            t_s: t,
+            t_s: c.t_s,
             force_filtered_n: f,
             force_raw_n: -rec.force_n[2],
-            reference_force_n: reference_force_at(&self.sc, t),
+            reference_force_n: reference_force_at(c.sc, c.t_s),
             xc_mm: rec.xc_mm[2],
             tool_mm,
-            tool_velocity_mm_s: if self.n > 1 {
-                (tool_mm - self.prev_tool_mm) / self.sc.controller_dt_s
-            } else {
-                0.0
-            },
+            tool_velocity_mm_s: rate(tool_mm, c.prev.map(|p| p.tool_mm), c.sc.controller_dt_s),
             in_contact: f >= self.contact_on_n,
-            dac_v: st.dac_v,
-            fault,
+            dac_v: c.st.dac_v,
+            fault: c.fault,
         }
     }
-}
 
-const fn empty() -> Observation {
-    Observation {
-        t_s: 0.0,
-        force_filtered_n: 0.0,
-        force_raw_n: 0.0,
-        reference_force_n: 0.0,
-        xc_mm: 0.0,
-        tool_mm: 0.0,
-        tool_velocity_mm_s: 0.0,
-        in_contact: false,
-        dac_v: [0.0; 5],
-        fault: None,
+    fn row(&mut self, c: &CycleView<'_, Observation>) -> Row {
+        row(
+            c.t_s,
+            c.rec,
+            c.st,
+            self.z_home_mm,
+            c.sc.controller_dt_s,
+            &mut self.prev_row,
+        )
+    }
+
+    fn empty() -> Observation {
+        Observation {
+            t_s: 0.0,
+            force_filtered_n: 0.0,
+            force_raw_n: 0.0,
+            reference_force_n: 0.0,
+            xc_mm: 0.0,
+            tool_mm: 0.0,
+            tool_velocity_mm_s: 0.0,
+            in_contact: false,
+            dac_v: [0.0; 5],
+            fault: None,
+        }
     }
 }
