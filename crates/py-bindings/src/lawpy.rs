@@ -180,8 +180,7 @@ fn _run_with_controller<'py>(
 #[pyfunction]
 #[pyo3(signature = (scenario, variant=0))]
 fn _law_config(scenario: &Scenario, variant: usize) -> PyResult<(AxisConfig, f64)> {
-    let (cfg, speed) =
-        crate::stepperpy::law_of(scenario.parsed(), variant).map_err(|e| sim_err(&e))?;
+    let (cfg, speed) = crate::envs::law_of(scenario.parsed(), variant).map_err(|e| sim_err(&e))?;
     Ok((AxisConfig::from_inner(cfg), speed))
 }
 

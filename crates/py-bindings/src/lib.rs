@@ -28,9 +28,10 @@
 //! - [`lawpy`]: `irb6.sim.run(scenario, controller=...)`, a Python force law in the
 //!   firmware's external-setpoint mode (`sim::experiments::stepping::run_with_law`), and the
 //!   built-in §5.1 law's configuration (`law_config`).
-//! - [`stepperpy`]: the stepping core of `irb6.sim.ContactEnv` / `ContactVectorEnv`
-//!   (`sim::experiments::stepping::Stepper`; the vector version steps N twins in one call,
-//!   GIL released, over the cores).
+//! - [`envs`] and [`stepperpy`]: the environments of `irb6.sim.ContactEnv` / `ContactVectorEnv`
+//!   (`sim::experiments::stepping::Stepper` on `firmware_1dof` scenarios,
+//!   `sim::experiments::stepping3::Stepper3` on `firmware_3axis` ones; the vector version
+//!   steps N twins in one call, GIL released, over the cores).
 //! - One exception class per error family ([`errors`]).
 //!
 //! The batch engine [`par::par_rows`] is plain Rust and is what the criterion bench measures:
@@ -50,6 +51,7 @@
 //! ```
 
 pub mod array;
+pub mod envs;
 pub mod errors;
 pub mod force;
 pub mod ident;

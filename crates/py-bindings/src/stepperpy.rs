@@ -1,11 +1,7 @@
 //! The stepping core of `irb6.sim.ContactEnv` / `ContactVectorEnv` (`python/irb6/env.py`): a
-//! thin skin over `sim::experiments::stepping::Stepper` (a `firmware_1dof` scenario, one
-//! firmware cycle per step, the GIL released). The action of a step becomes the external `XC`
-//! of the next cycle, directly (`correction_mm`) or through the built-in §5.1 adaptive law
-//! (`force_reference_n`: the action is its reference force; `impedance`: its M, B, K). A
-//! non-finite or invalid action is sent as a NaN setpoint, which the firmware rejects with its
-//! `Controller` fault (the episode terminates; nothing reaches a DAC). 1-DOF only: the Stepper
-//! drives the §5.1 axis.
+//! thin skin over [`crate::envs::Env`] (a `firmware_1dof` scenario on the §5.1 axis or a
+//! `firmware_3axis` scenario on the three Cartesian axes, one firmware cycle per step, the GIL
+//! released). An action of the wrong length is a `ValueError` naming the expected shape.
 
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -13,233 +9,26 @@ use numpy::{
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use sim::SimError;
-use sim::experiments::stepping::{Observation, StepOutcome, Stepper};
-use sim::scenario::Scenario as SimScenario;
 
 use std::sync::Arc;
 
+use crate::envs::{Action, Env, OBS_FIELDS, OBS3_FIELDS, Outcome, check_action};
 use crate::pool::Pool;
 use crate::simpy::{Scenario, sim_err};
 
-/// The fields of an observation vector, in order (units in the names; `in_contact` 0 or 1).
-pub const OBS_FIELDS: [&str; 8] = [
-    "force_filtered_n",
-    "force_raw_n",
-    "reference_force_n",
-    "xc_mm",
-    "tool_mm",
-    "tool_velocity_mm_s",
-    "in_contact",
-    "t_s",
-];
-
-/// The observation vector of `o` (order [`OBS_FIELDS`]).
-fn obs_vec(o: &Observation) -> [f64; 8] {
-    [
-        o.force_filtered_n,
-        o.force_raw_n,
-        o.reference_force_n,
-        o.xc_mm,
-        o.tool_mm,
-        o.tool_velocity_mm_s,
-        f64::from(u8::from(o.in_contact)),
-        o.t_s,
-    ]
-}
-
-/// What an action sets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Action {
-    /// `XC` = last `XC` + action, mm.
-    Correction,
-    /// The adaptive law's reference force, N.
-    ForceReference,
-    /// The adaptive law's impedance M (N·s²/mm), B (N·s/mm), K (N/mm).
-    Impedance,
-}
-
-impl Action {
-    fn parse(s: &str) -> PyResult<Self> {
-        match s {
-            "correction_mm" => Ok(Self::Correction),
-            "force_reference_n" => Ok(Self::ForceReference),
-            "impedance" => Ok(Self::Impedance),
-            _ => Err(PyValueError::new_err(format!(
-                "action = {s:?}: expected \"correction_mm\", \"force_reference_n\" or \"impedance\""
-            ))),
-        }
-    }
-
-    const fn dim(self) -> usize {
-        match self {
-            Self::Correction | Self::ForceReference => 1,
-            Self::Impedance => 3,
-        }
-    }
-}
-
-/// The built-in §5.1 law of variant `variant` outside the firmware: its axis configuration
-/// (the force filter the identity: the firmware filters) and approach speed, mm/s.
-pub(crate) fn law_of(
-    sc: &SimScenario,
-    variant: usize,
-) -> Result<(mrac::AxisConfig, f64), SimError> {
-    let v = sc.variants.get(variant).ok_or_else(|| SimError::Config {
-        component: "controller",
-        message: format!(
-            "variant {variant} does not exist (scenario `{}` has {})",
-            sc.name,
-            sc.variants.len()
-        ),
-    })?;
-    match sim::experiments::firmware_1dof::command(sc, v)? {
-        firmware::Command::ForceZ1Dof(c) => {
-            let mut cfg = c.axis;
-            cfg.force_filter = mrac::Iir::identity();
-            Ok((cfg, c.approach_speed_mm_s))
-        }
-        _ => Err(SimError::Config {
-            component: "controller",
-            message: "not a §5.1 command".into(),
-        }),
-    }
-}
-
-/// One episode in progress.
-#[derive(Debug, Clone)]
-struct Episode {
-    stepper: Stepper,
-    law: Option<mrac::AxisController>,
-    x0_mm: f64,
-    last: Observation,
-}
-
-/// One environment: the scenario, the action kind, the episode.
-#[derive(Debug, Clone)]
-pub struct Env {
-    sc: SimScenario,
-    variant: usize,
-    max_step_mm: f64,
-    action: Action,
-    law: Option<(mrac::AxisConfig, f64)>,
-    ep: Option<Episode>,
-}
-
-impl Env {
-    fn new(
-        sc: &SimScenario,
-        action: Action,
-        variant: usize,
-        max_step_mm: f64,
-    ) -> Result<Self, SimError> {
-        let law = match action {
-            Action::Correction => None,
-            _ => Some(law_of(sc, variant)?),
-        };
-        // refuses other kinds and missing variants now, not at the first reset
-        Stepper::reset(sc, variant, sc.seed, max_step_mm)?;
-        Ok(Self {
-            sc: sc.clone(),
-            variant,
-            max_step_mm,
-            action,
-            law,
-            ep: None,
-        })
-    }
-
-    fn reset(&mut self, seed: u64) -> Result<Observation, SimError> {
-        let (stepper, o) = Stepper::reset(&self.sc, self.variant, seed, self.max_step_mm)?;
-        let law = match self.law {
-            Some((cfg, _)) => {
-                Some(
-                    mrac::AxisController::new(cfg, o.xc_mm).map_err(|e| SimError::Config {
-                        component: "controller",
-                        message: e.to_string(),
-                    })?,
-                )
-            }
-            None => None,
-        };
-        self.ep = Some(Episode {
-            stepper,
-            law,
-            x0_mm: o.xc_mm,
-            last: o,
-        });
-        Ok(o)
-    }
-
-    /// The `XC` an action asks for (NaN for a non-finite or invalid one).
-    fn setpoint(&self, ep: &mut Episode, a: &[f64]) -> f64 {
-        if a.iter().any(|x| !x.is_finite()) {
-            return f64::NAN;
-        }
-        let o = ep.last;
-        let Some(law) = ep.law.as_mut() else {
-            return o.xc_mm + a[0];
-        };
-        let dt = self.sc.controller_dt_s;
-        let speed = self.law.map_or(0.0, |l| l.1);
-        let reference = match self.action {
-            Action::ForceReference => a[0],
-            _ => match mrac::ImpedanceParams::new(a[0], a[1], a[2]) {
-                Ok(p) => {
-                    law.set_impedance(p);
-                    o.reference_force_n
-                }
-                Err(_) => return f64::NAN,
-            },
-        };
-        let t_next = o.t_s + dt;
-        let s = mrac::ForceLaw::step(
-            law,
-            &mrac::LawInput {
-                force_n: o.force_filtered_n,
-                reference_force_n: reference,
-                x_desired_mm: ep.x0_mm + speed * (t_next + dt),
-                dt_s: dt,
-            },
-        );
-        if s.rejected { f64::NAN } else { s.xc_mm }
-    }
-
-    fn step(&mut self, a: &[f64]) -> Result<StepOutcome, SimError> {
-        let mut ep = self.ep.take().ok_or_else(|| SimError::Config {
-            component: "controller",
-            message: "step before reset: call reset(seed) first".into(),
-        })?;
-        let xc = self.setpoint(&mut ep, a);
-        let r = ep.stepper.step(xc);
-        if let Ok(out) = &r {
-            ep.last = out.observation;
-        }
-        self.ep = Some(ep);
-        r
-    }
-}
-
 /// `(kind, value)` of a fault, `kind` the firmware's `FaultKind` name (`"SpeedLimit"` …).
-fn fault_of(o: &Observation) -> Option<(String, f64)> {
+fn fault_of(o: &Outcome) -> Option<(String, f64)> {
     o.fault.map(|(k, v)| (format!("{k:?}"), v))
 }
 
-fn action_row(a: &[f64], action: Action) -> PyResult<()> {
-    if a.len() == action.dim() {
-        Ok(())
-    } else {
-        Err(PyValueError::new_err(format!(
-            "action has {} values; this action space takes {}",
-            a.len(),
-            action.dim()
-        )))
-    }
+fn parse_action(s: &str) -> PyResult<Action> {
+    Action::parse(s).map_err(PyValueError::new_err)
 }
 
-/// One ``firmware_1dof`` episode stepped from Python (the core of ``irb6.sim.ContactEnv``;
-/// use that). ``reset(seed)`` returns the first observation (order ``OBS_FIELDS``);
-/// ``step(action)`` returns ``(obs, terminated, truncated, fault, dac_v)`` with ``fault``
-/// ``None`` or ``(kind, value)``.
+/// One episode stepped from Python (the core of ``irb6.sim.ContactEnv``; use that): a
+/// ``firmware_1dof`` or ``firmware_3axis`` scenario. ``reset(seed)`` returns the first
+/// observation (order ``fields``); ``step(action)`` returns ``(obs, terminated, truncated,
+/// fault, dac_v)`` with ``fault`` ``None`` or ``(kind, value)``.
 #[pyclass(module = "irb6")]
 pub struct _ContactStepper {
     env: Env,
@@ -250,35 +39,53 @@ impl _ContactStepper {
     #[new]
     #[pyo3(signature = (scenario, action="correction_mm", variant=0, max_step_mm=0.5))]
     fn new(scenario: &Scenario, action: &str, variant: usize, max_step_mm: f64) -> PyResult<Self> {
-        let action = Action::parse(action)?;
+        let action = parse_action(action)?;
         let env =
             Env::new(scenario.parsed(), action, variant, max_step_mm).map_err(|e| sim_err(&e))?;
         Ok(Self { env })
     }
 
-    /// The fields of an observation vector, in order.
+    /// The fields of a 1-DOF observation vector, in order.
     #[staticmethod]
     fn obs_fields() -> Vec<&'static str> {
         OBS_FIELDS.to_vec()
     }
 
+    /// The fields of a 3-axis observation vector, in order (base axes).
+    #[staticmethod]
+    fn obs_fields_3axis() -> Vec<&'static str> {
+        OBS3_FIELDS.to_vec()
+    }
+
+    /// The fields of this environment's observation vector, in order.
+    #[getter]
+    fn fields(&self) -> Vec<&'static str> {
+        self.env.obs_fields().to_vec()
+    }
+
+    /// Number of axes stepped: 1 (``firmware_1dof``) or 3 (``firmware_3axis``).
+    #[getter]
+    fn axes(&self) -> usize {
+        self.env.axes()
+    }
+
     /// Number of values of an action.
     #[getter]
     fn action_dim(&self) -> usize {
-        self.env.action.dim()
+        self.env.action_dim()
     }
 
     /// Cycles of an episode (the scenario's duration).
     #[getter]
     fn episode_cycles(&self) -> usize {
-        (self.env.sc.duration_s / self.env.sc.controller_dt_s).round() as usize
+        self.env.episode_cycles()
     }
 
     /// A new episode with noise seed ``seed``: the first observation.
     fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let env = &mut self.env;
         let o = py.detach(|| env.reset(seed)).map_err(|e| sim_err(&e))?;
-        Ok(PyArray1::from_slice(py, &obs_vec(&o)))
+        Ok(PyArray1::from_slice(py, o.obs()))
     }
 
     /// One cycle with ``action``: ``(obs, terminated, truncated, fault, dac_v)``.
@@ -295,22 +102,21 @@ impl _ContactStepper {
         [f64; 5],
     )> {
         let a = action.as_slice()?.to_vec();
-        action_row(&a, self.env.action)?;
+        check_action(&a, self.env.action_dim()).map_err(PyValueError::new_err)?;
         let env = &mut self.env;
         let out = py.detach(|| env.step(&a)).map_err(|e| sim_err(&e))?;
-        let o = &out.observation;
         Ok((
-            PyArray1::from_slice(py, &obs_vec(o)),
+            PyArray1::from_slice(py, out.obs()),
             out.terminated,
             out.truncated,
-            fault_of(o),
-            o.dac_v,
+            fault_of(&out),
+            out.dac_v,
         ))
     }
 }
 
 /// One result slot of a vector step.
-type Slot = Result<StepOutcome, SimError>;
+type Slot = Result<Outcome, SimError>;
 
 /// A pool slot as a step's slot (a panic or a stopped thread as a `SimError`).
 fn slot_of(s: crate::pool::Slot<Slot>) -> Slot {
@@ -322,24 +128,22 @@ fn slot_of(s: crate::pool::Slot<Slot>) -> Slot {
     })
 }
 
-fn as_outcome(o: Observation) -> StepOutcome {
-    StepOutcome {
-        observation: o,
-        terminated: false,
-        truncated: false,
-    }
-}
-
 /// ``num_envs`` episodes stepped together in one call with the GIL released, on persistent
-/// threads (one per core, each owning a fixed slice of the environments) (the core of ``irb6.sim.ContactVectorEnv``; use that). ``reset(seeds)`` returns the
-/// ``(N, 8)`` observations; ``step(actions, reset_seeds)`` steps every environment whose
+/// threads (one per core, each owning a fixed slice of the environments) (the core of
+/// ``irb6.sim.ContactVectorEnv``; use that). ``reset(seeds)`` returns the ``(N, obs_dim)``
+/// observations; ``step(actions, reset_seeds)`` steps every environment whose
 /// ``reset_seeds[i]`` is ``None`` and resets the others with that seed, returning ``(obs,
 /// terminated, truncated, faults, dac_v)``.
 #[pyclass(module = "irb6")]
 pub struct _ContactVectorStepper {
     /// The environments, each owned by one persistent thread (started here, joined on drop).
     pool: Pool<Env, Slot>,
-    action: Action,
+    /// Values of one action.
+    action_dim: usize,
+    /// Values of one observation.
+    obs_dim: usize,
+    /// Axes stepped (1 or 3).
+    axes: usize,
 }
 
 impl _ContactVectorStepper {
@@ -356,18 +160,18 @@ impl _ContactVectorStepper {
         Bound<'py, PyArray2<f64>>,
     )> {
         let n = slots.len();
-        let (mut obs, mut dac) = (Vec::with_capacity(n * 8), Vec::with_capacity(n * 5));
+        let k = self.obs_dim;
+        let (mut obs, mut dac) = (Vec::with_capacity(n * k), Vec::with_capacity(n * 5));
         let (mut term, mut trunc, mut faults) = (Vec::new(), Vec::new(), Vec::new());
         for s in slots {
             let out = s.map_err(|e| sim_err(&e))?;
-            let o = &out.observation;
-            obs.extend_from_slice(&obs_vec(o));
-            dac.extend_from_slice(&o.dac_v);
+            obs.extend_from_slice(out.obs());
+            dac.extend_from_slice(&out.dac_v);
             term.push(out.terminated);
             trunc.push(out.truncated);
-            faults.push(fault_of(o));
+            faults.push(fault_of(&out));
         }
-        let obs = PyArray1::from_vec(py, obs).reshape([n, 8])?;
+        let obs = PyArray1::from_vec(py, obs).reshape([n, k])?;
         let dac = PyArray1::from_vec(py, dac).reshape([n, 5])?;
         Ok((obs, term, trunc, faults, dac))
     }
@@ -389,14 +193,20 @@ impl _ContactVectorStepper {
                 "num_envs = 0: at least one environment",
             ));
         }
-        let action = Action::parse(action)?;
+        let action = parse_action(action)?;
         let env =
             Env::new(scenario.parsed(), action, variant, max_step_mm).map_err(|e| sim_err(&e))?;
+        let (action_dim, obs_dim, axes) = (env.action_dim(), env.obs_fields().len(), env.axes());
         let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
         let pool = Pool::new(vec![env; num_envs], cores).map_err(|e| {
             pyo3::exceptions::PyOSError::new_err(format!("cannot start the stepping threads: {e}"))
         })?;
-        Ok(Self { pool, action })
+        Ok(Self {
+            pool,
+            action_dim,
+            obs_dim,
+            axes,
+        })
     }
 
     /// Number of environments.
@@ -411,7 +221,14 @@ impl _ContactVectorStepper {
         self.pool.threads()
     }
 
-    /// New episodes, environment ``i`` with noise seed ``seeds[i]``: ``(N, 8)`` observations.
+    /// Number of axes stepped: 1 (``firmware_1dof``) or 3 (``firmware_3axis``).
+    #[getter]
+    fn axes(&self) -> usize {
+        self.axes
+    }
+
+    /// New episodes, environment ``i`` with noise seed ``seeds[i]``: ``(N, obs_dim)``
+    /// observations.
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
@@ -425,11 +242,7 @@ impl _ContactVectorStepper {
             )));
         }
         let pool = &mut self.pool;
-        let slots = py.detach(|| {
-            pool.run(Arc::new(move |i, e: &mut Env| {
-                e.reset(seeds[i]).map(as_outcome)
-            }))
-        });
+        let slots = py.detach(|| pool.run(Arc::new(move |i, e: &mut Env| e.reset(seeds[i]))));
         let slots = slots.into_iter().map(slot_of).collect();
         Ok(self.pack(py, slots)?.0)
     }
@@ -450,7 +263,7 @@ impl _ContactVectorStepper {
         Bound<'py, PyArray2<f64>>,
     )> {
         let n = self.pool.len();
-        let k = self.action.dim();
+        let k = self.action_dim;
         let shape = actions.shape();
         if shape != [n, k] || reset_seeds.len() != n {
             return Err(PyValueError::new_err(format!(
@@ -463,7 +276,7 @@ impl _ContactVectorStepper {
         let pool = &mut self.pool;
         let slots = py.detach(|| {
             pool.run(Arc::new(move |i, e: &mut Env| match reset_seeds[i] {
-                Some(s) => e.reset(s).map(as_outcome),
+                Some(s) => e.reset(s),
                 None => e.step(&a[i * k..(i + 1) * k]),
             }))
         });

@@ -67,6 +67,18 @@ pub(crate) fn force3_controller(
         .ok()
 }
 
+impl Force3Axis {
+    /// The §5.2 law of this task at rest at the tool point `x_mm`, as the firmware's
+    /// `Force3Axis` mode builds it (identity force filters: the firmware filters the force
+    /// itself; `fR` per axis from `reference_n`; the lateral law by `path`), for running it
+    /// outside the firmware (e.g. in front of the external-setpoint mode). `None` if the
+    /// configuration is refused.
+    #[must_use]
+    pub fn controller(&self, x_mm: [f64; 3]) -> Option<CartesianForceController> {
+        force3_controller(self, x_mm)
+    }
+}
+
 /// The online changes on the running force controller (per axis: reference, impedance, gains).
 pub(super) fn apply_changes(motion: &mut Motion, c: &Changes) {
     match motion {

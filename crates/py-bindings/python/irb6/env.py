@@ -1,14 +1,18 @@
-"""Gymnasium environments of the twin's §5.1 contact task (``irb6.sim.ContactEnv``,
-``irb6.sim.ContactVectorEnv``; needs ``gymnasium>=1.0``).
+"""Gymnasium environments of the twin's contact tasks (``irb6.sim.ContactEnv``,
+``irb6.sim.ContactVectorEnv``; needs ``gymnasium>=1.0``): the §5.1 1-DOF task
+(``firmware_1dof`` scenarios, e.g. ``fig5_2``) and the §5.2 3-axis tasks (``firmware_3axis``
+scenarios, e.g. ``fig5_5``), chosen by the scenario's kind.
 
-One step is one controller cycle (4.9 ms) of a ``firmware_1dof`` scenario (e.g. ``fig5_2``):
-the real firmware in its external-setpoint mode against the emulated PC and the five-axis
-plant, the table, the JR3 and its noise. The action of a step becomes the external setpoint
-``XC`` of the next cycle; the firmware keeps sensing, the joint-3 output, the limits and the
-whole supervisor. **1-DOF only**: the stepper drives the §5.1 axis ``X`` (downwards from the
-home height), so every action space is for that one axis.
+One step is one controller cycle (4.9 ms in §5.1, 8.33 ms in §5.2): the real firmware in its
+external-setpoint mode against the emulated PC and the five-axis plant, the table, the JR3
+and its noise. The action of a step becomes the external setpoint ``XC`` of the next cycle;
+the firmware keeps sensing, its output stage (the joint-3 output in §5.1; the LU velocity
+resolution in §5.2), the limits and the whole supervisor.
 
-Action spaces (``action=``):
+1-DOF scenarios (``firmware_1dof``)
+-----------------------------------
+The stepper drives the §5.1 axis ``X`` (downwards from the home height); every action space
+is for that one axis. Action spaces (``action=``):
 
 ``"correction_mm"``
     ``(1,)`` mm: ``XC = last XC + action`` (a per-cycle correction; the box is
@@ -29,17 +33,50 @@ applied), ``xc_mm`` (the last accepted ``XC``), ``tool_mm`` and ``tool_velocity_
 tool point read back, on ``X``), ``in_contact`` (1.0 when the filtered force is at or above
 the variant's ``contact_on_n``, else 0.0), ``t_s`` (experiment time).
 
-Reward: by default ``-|force_filtered_n - reference_force_n| / (1 N) - effort_weight_per_mm *
-|ΔXC| / (1 mm)`` (the force error plus the action effort, ``ΔXC`` the change of the accepted
-``XC`` over the step). ``reward_fn(obs, prev_obs, action, info) -> float`` replaces it.
+3-axis scenarios (``firmware_3axis``)
+-------------------------------------
+The episode starts as ``sim run`` does: the set-up move from home to the tool-down start
+pose (not a step), the table under it; then ``XC`` is a point in the robot's **base frame**
+(x, y, z; z up), resolved by the firmware's velocity control with the orientation held.
+Every vector below is in base axes; forces are the force the tool exerts on the table (the
+firmware's convention: pressing down reads ``F_z < 0``, the thesis's ``(0, 0, -40)`` N
+presses 40 N). Action spaces, per axis x, y, z:
+
+``"correction_mm"``
+    ``(3,)`` mm: ``XC = last XC + action`` (box ``±max_step_mm`` on every axis, the
+    firmware's step limit per axis).
+``"force_reference_n"``
+    ``(3,)`` N: the reference force ``fR`` of the built-in §5.2 adaptive law (the variant's
+    configuration on all three axes, contact decided by z, following the approach ramp; the
+    scenario's path is not run: x, y are force-controlled like z, as in Fig. 5.6), which then
+    computes ``XC``; box ``[-20, -20, -60]`` to ``[20, 20, 0]`` N.
+``"impedance"``
+    ``(9,)``: that law's impedance per axis, ``[M_x, B_x, K_x, M_y, B_y, K_y, M_z, B_z,
+    K_z]`` (N·s²/mm, N·s/mm, N/mm), set every step (bumpless), the law holding the scenario's
+    ``fR``; box ``[0.1, 0, 0.1]`` to ``[10, 100, 100]`` per axis.
+
+Observation: a float64 ``Box`` of 20 values in the order of ``OBS3_FIELDS`` (bounds
+``OBS3_BOUNDS``): ``force_filtered_{x,y,z}_n``, ``force_raw_{x,y,z}_n``,
+``reference_force_{x,y,z}_n`` (the scenario's ``[task] reference_n``), ``xc_{x,y,z}_mm``,
+``tool_{x,y,z}_mm``, ``tool_velocity_{x,y,z}_mm_s``, ``in_contact`` (1.0 when the filtered
+pressing force ``-F_z`` is at or above the z axis's contact threshold), ``t_s``.
+
+Reward, termination, seeding (both)
+-----------------------------------
+Reward: by default ``-‖F - Fr‖ / (1 N) - effort_weight_per_mm * ‖ΔXC‖ / (1 mm)``, the
+Euclidean norms over the axes (on one axis the absolute values): ``F`` the filtered force,
+``Fr`` the observation's reference force, ``ΔXC`` the change of the accepted ``XC`` over the
+step. ``reward_fn(obs, prev_obs, action, info) -> float`` replaces it.
 
 ``terminated`` when the supervisor faults: a non-finite or invalid action (a NaN, an
-impedance the law refuses) is sent as a NaN setpoint and rejected with the ``Controller``
-fault, a step above ``max_step_mm`` with ``SpeedLimit``, a setpoint out of joint 3's range with
-``JointLimit``; ``info["fault"]`` is then ``(kind, value)`` (else ``None``) and
-``info["dac_v"]`` the five DAC outputs, V (finite: the firmware sends nothing of a rejected
-setpoint). ``truncated`` at the scenario's duration. ``reset(seed=s)`` seeds the twin's noise
-with ``s``: the same seed gives the same episode bit for bit, another seed other noise.
+impedance the law refuses) is rejected with the ``Controller`` fault (its value: the first
+non-finite axis of the setpoint, 0…2; a law action is sent as NaN on every axis), a step above ``max_step_mm`` with ``SpeedLimit``, a setpoint out of joint 3's range
+with ``JointLimit`` (1-DOF), out of the workspace box with ``Workspace`` (3-axis);
+``info["fault"]`` is then ``(kind, value)`` (else ``None``) and ``info["dac_v"]`` the five DAC
+outputs, V (finite: the firmware sends nothing of a rejected setpoint). ``truncated`` at the
+scenario's duration. An action with the wrong number of values is a ``ValueError`` naming
+the expected shape. ``reset(seed=s)`` seeds the twin's noise with ``s``: the same seed gives
+the same episode bit for bit, another seed other noise.
 """
 
 import numpy as np
@@ -50,17 +87,29 @@ from gymnasium.vector.utils import batch_space
 
 from ._irb6 import Scenario, _ContactStepper, _ContactVectorStepper
 
-__all__ = ["ContactEnv", "ContactVectorEnv", "OBS_FIELDS", "OBS_BOUNDS", "ACTIONS", "default_reward"]
+__all__ = ["ContactEnv", "ContactVectorEnv", "OBS_FIELDS", "OBS_BOUNDS", "ACTIONS",
+           "OBS3_FIELDS", "OBS3_BOUNDS", "ACTIONS3", "default_reward"]
 
-#: The observation vector's fields, in order (units in the names).
+#: The observation vector's fields of a 1-DOF scenario, in order (units in the names).
 OBS_FIELDS = tuple(_ContactStepper.obs_fields())
 _F, _FR, _XC = OBS_FIELDS.index("force_filtered_n"), OBS_FIELDS.index("reference_force_n"), OBS_FIELDS.index("xc_mm")
+#: The observation vector's fields of a 3-axis scenario, in order (base axes x, y, z).
+OBS3_FIELDS = tuple(_ContactStepper.obs_fields_3axis())
+_F3, _FR3, _XC3 = (slice(OBS3_FIELDS.index(f), OBS3_FIELDS.index(f) + 3)
+                   for f in ("force_filtered_x_n", "reference_force_x_n", "xc_x_mm"))
 
 #: The action spaces: name -> (low, high) of the box.
 ACTIONS = {
     "correction_mm": None,  # ± max_step_mm
     "force_reference_n": ([0.0], [40.0]),
     "impedance": ([0.1, 0.0, 0.1], [10.0, 100.0, 100.0]),
+}
+
+#: The action spaces of a 3-axis scenario (per axis x, y, z): name -> (low, high).
+ACTIONS3 = {
+    "correction_mm": None,  # ± max_step_mm per axis
+    "force_reference_n": ([-20.0, -20.0, -60.0], [20.0, 20.0, 0.0]),
+    "impedance": ([0.1, 0.0, 0.1] * 3, [10.0, 100.0, 100.0] * 3),
 }
 
 
@@ -81,27 +130,45 @@ OBS_BOUNDS = {
     "t_s": (0.0, np.inf),
 }
 
+#: Bounds of the 3-axis observation box, per field: those of the 1-DOF field of the same
+#: quantity (base-frame positions are inside ±2 m too: the workspace box is ±1.4 m).
+OBS3_BOUNDS = {
+    f: OBS_BOUNDS[f.replace("_x_", "_").replace("_y_", "_").replace("_z_", "_")]
+    for f in OBS3_FIELDS
+}
 
-def _spaces(action, max_step_mm, duration_s):
+
+def _check_action(action):
     if action not in ACTIONS:
         raise ValueError(f"action = {action!r}: expected one of {sorted(ACTIONS)}")
+
+
+def _spaces(action, max_step_mm, duration_s, axes=1):
+    _check_action(action)
+    fields, bounds, actions = ((OBS_FIELDS, OBS_BOUNDS, ACTIONS) if axes == 1
+                               else (OBS3_FIELDS, OBS3_BOUNDS, ACTIONS3))
     if action == "correction_mm":
-        act = spaces.Box(-max_step_mm, max_step_mm, (1,), np.float64)
+        act = spaces.Box(-max_step_mm, max_step_mm, (axes,), np.float64)
     else:
-        low, high = ACTIONS[action]
+        low, high = actions[action]
         act = spaces.Box(np.array(low), np.array(high), dtype=np.float64)
-    low = np.array([OBS_BOUNDS[f][0] for f in OBS_FIELDS])
-    high = np.array([OBS_BOUNDS[f][1] if f != "t_s" else duration_s for f in OBS_FIELDS])
+    low = np.array([bounds[f][0] for f in fields])
+    high = np.array([bounds[f][1] if f != "t_s" else duration_s for f in fields])
     obs = spaces.Box(low, high, dtype=np.float64)
     return act, obs
 
 
 def default_reward(obs, prev_obs, effort_weight_per_mm=10.0):
-    """The default reward: ``-|F - Fr| / 1 N - effort_weight_per_mm * |ΔXC| / 1 mm`` (works
-    on one observation or on ``(N, 8)`` batches)."""
+    """The default reward: ``-‖F - Fr‖ / 1 N - effort_weight_per_mm * ‖ΔXC‖ / 1 mm``, the
+    Euclidean norms over the axes (one axis: absolute values). Works on one observation or on
+    ``(N, obs_dim)`` batches, of either layout (``OBS_FIELDS``, ``OBS3_FIELDS``)."""
     obs, prev_obs = np.asarray(obs), np.asarray(prev_obs)
-    return -np.abs(obs[..., _F] - obs[..., _FR]) - effort_weight_per_mm * np.abs(
-        obs[..., _XC] - prev_obs[..., _XC]
+    if obs.shape[-1] == len(OBS_FIELDS):
+        return -np.abs(obs[..., _F] - obs[..., _FR]) - effort_weight_per_mm * np.abs(
+            obs[..., _XC] - prev_obs[..., _XC]
+        )
+    return -np.linalg.norm(obs[..., _F3] - obs[..., _FR3], axis=-1) - effort_weight_per_mm * (
+        np.linalg.norm(obs[..., _XC3] - prev_obs[..., _XC3], axis=-1)
     )
 
 
@@ -110,12 +177,14 @@ def _fault(f):
 
 
 class ContactEnv(gymnasium.Env):
-    """The §5.1 contact task as a Gymnasium environment (module docs for the action spaces,
-    the observation, the reward, termination and seeding).
+    """A contact task as a Gymnasium environment (module docs for the action spaces, the
+    observation, the reward, termination and seeding).
 
     ``ContactEnv(scenario, action="correction_mm", *, variant=0, max_step_mm=0.5,
-    reward_fn=None, effort_weight_per_mm=10.0)``; ``scenario`` a ``firmware_1dof``
-    ``Scenario`` or its name (other kinds raise ``SimError``)."""
+    reward_fn=None, effort_weight_per_mm=10.0)``; ``scenario`` a ``firmware_1dof`` (§5.1,
+    one axis) or ``firmware_3axis`` (§5.2, three axes in the base frame) ``Scenario`` or its
+    name (other kinds raise ``SimError``). ``axes`` is 1 or 3, ``obs_fields`` the order of
+    the observation vector."""
 
     metadata = {"render_modes": []}
 
@@ -123,9 +192,12 @@ class ContactEnv(gymnasium.Env):
                  max_step_mm=0.5, reward_fn=None, effort_weight_per_mm=10.0):
         self.scenario = _scenario(scenario)
         self.action_kind = action
-        self.action_space, self.observation_space = _spaces(action, max_step_mm,
-                                                          self.scenario.duration_s)
+        _check_action(action)
         self._core = _ContactStepper(self.scenario, action, variant, max_step_mm)
+        self.axes = self._core.axes
+        self.obs_fields = tuple(self._core.fields)
+        self.action_space, self.observation_space = _spaces(action, max_step_mm,
+                                                          self.scenario.duration_s, self.axes)
         self.reward_fn = reward_fn
         self.effort_weight_per_mm = effort_weight_per_mm
         self._obs = None
@@ -157,7 +229,7 @@ class ContactEnv(gymnasium.Env):
 
 
 class ContactVectorEnv(VectorEnv):
-    """``num_envs`` copies of ``ContactEnv`` stepped in one Rust call with the GIL released,
+    """``num_envs`` copies of ``ContactEnv`` (1-DOF or 3-axis) stepped in one Rust call with the GIL released,
     on persistent threads (one per core, started with the env; each owns a fixed slice of
     the environments, so results do not depend on the thread count; a failure in one
     environment is raised as ``SimError``) (``gymnasium.vector.VectorEnv`` API, autoreset
@@ -176,12 +248,14 @@ class ContactVectorEnv(VectorEnv):
                  max_step_mm=0.5, reward_fn=None, effort_weight_per_mm=10.0):
         self.scenario = _scenario(scenario)
         self.num_envs = int(num_envs)
-        self.single_action_space, self.single_observation_space = _spaces(
-            action, max_step_mm, self.scenario.duration_s)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        _check_action(action)
         self._core = _ContactVectorStepper(self.scenario, self.num_envs, action, variant,
                                            max_step_mm)
+        self.axes = self._core.axes
+        self.single_action_space, self.single_observation_space = _spaces(
+            action, max_step_mm, self.scenario.duration_s, self.axes)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.reward_fn = reward_fn
         self.effort_weight_per_mm = effort_weight_per_mm
         self._obs = None
@@ -189,7 +263,7 @@ class ContactVectorEnv(VectorEnv):
         self._np_random = None
 
     def reset(self, *, seed=None, options=None):
-        """New episodes for every environment: ``(obs (N, 8), infos)``."""
+        """New episodes for every environment: ``(obs (N, obs_dim), infos)``."""
         if isinstance(seed, (list, tuple)):
             seeds = [int(s) for s in seed]
             self._np_random, _ = gymnasium.utils.seeding.np_random(seeds[0])

@@ -13,12 +13,17 @@ RewardFn = Callable[[F64, F64, F64, dict[str, Any]], float]
 OBS_FIELDS: tuple[str, ...]
 ACTIONS: dict[str, Any]
 OBS_BOUNDS: dict[str, tuple[float, float]]
+OBS3_FIELDS: tuple[str, ...]
+ACTIONS3: dict[str, Any]
+OBS3_BOUNDS: dict[str, tuple[float, float]]
 
 def default_reward(obs: F64, prev_obs: F64, effort_weight_per_mm: float = 10.0) -> Any: ...
 
 class ContactEnv(gymnasium.Env):
     scenario: Scenario
     action_kind: str
+    axes: int
+    obs_fields: tuple[str, ...]
     reward_fn: Optional[RewardFn]
     effort_weight_per_mm: float
     def __init__(
@@ -40,6 +45,7 @@ class ContactEnv(gymnasium.Env):
 
 class ContactVectorEnv(VectorEnv):
     scenario: Scenario
+    axes: int
     reward_fn: Optional[RewardFn]
     effort_weight_per_mm: float
     def __init__(
