@@ -576,3 +576,50 @@ impl Env {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fig5_5() -> SimScenario {
+        let mut sc = SimScenario::load("fig5_5").unwrap();
+        sc.duration_s = 0.2;
+        sc
+    }
+
+    #[test]
+    fn action_sizes_and_the_shape_message() {
+        assert_eq!(Action::Correction.dim(3), 3);
+        assert_eq!(Action::ForceReference.dim(1), 1);
+        assert_eq!(Action::Impedance.dim(3), 9);
+        assert_eq!(
+            check_action(&[1.0, 2.0], 3).unwrap_err(),
+            "action has 2 values; this action space takes 3 (shape (3,))"
+        );
+        assert!(
+            Action::parse("torque")
+                .unwrap_err()
+                .contains("\"correction_mm\"")
+        );
+    }
+
+    #[test]
+    fn a_3_axis_env_lays_out_its_observation_and_refuses_a_wrong_action() {
+        let mut env = Env::new(&fig5_5(), Action::Impedance, 0, 0.5).unwrap();
+        assert_eq!((env.axes(), env.action_dim()), (3, 9));
+        assert_eq!(env.obs_fields(), &OBS3_FIELDS[..]);
+        let o = env.reset(4).unwrap();
+        assert_eq!(o.obs().len(), 20);
+        assert_eq!(o.obs()[6..9], [0.0, 0.0, -40.0]); // the reference force
+        assert_eq!(o.obs()[19], 0.0); // t_s
+        let e = env.step(&[1.0; 3]).unwrap_err().to_string();
+        assert!(e.contains("takes 9"), "{e}");
+        let out = env.step(&[1.0, 6.32, 10.0].repeat(3)).unwrap();
+        assert!(!out.terminated && out.fault.is_none());
+        // an impedance the law refuses: the Controller fault, nothing on the DACs
+        let out = env.step(&[1.0, 6.32, -10.0].repeat(3)).unwrap();
+        assert!(out.terminated);
+        assert_eq!(out.fault.map(|f| f.0), Some(FaultKind::Controller));
+        assert!(out.dac_v.iter().all(|v| v.is_finite()));
+    }
+}

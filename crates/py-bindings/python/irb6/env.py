@@ -229,18 +229,17 @@ class ContactEnv(gymnasium.Env):
 
 
 class ContactVectorEnv(VectorEnv):
-    """``num_envs`` copies of ``ContactEnv`` (1-DOF or 3-axis) stepped in one Rust call with the GIL released,
-    on persistent threads (one per core, started with the env; each owns a fixed slice of
-    the environments, so results do not depend on the thread count; a failure in one
-    environment is raised as ``SimError``) (``gymnasium.vector.VectorEnv`` API, autoreset
-    mode ``NEXT_STEP``:
-    the step after an episode ended resets that environment and returns its first
-    observation, reward 0).
+    """``num_envs`` copies of ``ContactEnv`` (1-DOF or 3-axis) stepped in one Rust call with
+    the GIL released, on persistent threads (one per core, started with the env; each owns a
+    fixed slice of the environments, so results do not depend on the thread count; a failure
+    in one environment is raised as ``SimError``) (``gymnasium.vector.VectorEnv`` API,
+    autoreset mode ``NEXT_STEP``: the step after an episode ended resets that environment and
+    returns its first observation, reward 0).
 
     ``reset(seed=s)`` seeds environment ``i`` with ``s + i`` (or ``seed`` a list of one seed
     per environment), so environment ``i`` equals ``ContactEnv(...).reset(seed=s + i)``.
     ``infos``: ``fault`` (an object array: ``None`` or ``(kind, value)``), ``dac_v``
-    ``(N, 5)`` V."""
+    ``(N, 5)`` V. Observations ``(N, 8)`` (1-DOF) or ``(N, 20)`` (3-axis)."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
