@@ -20,15 +20,29 @@ impl Chan {
 
     /// Writes one message at `t_ns` (log time = publish time) and counts it.
     pub(super) fn put(&mut self, w: &mut McapW, t_ns: u64, data: &[u8]) -> mcap::McapResult<()> {
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: self.id,
-                sequence: self.seq,
-                log_time: t_ns,
-                publish_time: t_ns,
-            },
-            data,
-        )?;
+        self.put_encoded(w, t_ns, data.len(), |b| {
+            b.copy_from_slice(data);
+            data.len()
+        })
+    }
+
+    /// As [`Self::put`], with the payload encoded by `encode` straight into the file's chunk
+    /// (a slice of `max_len` bytes; it returns the bytes written).
+    #[inline]
+    pub(super) fn put_encoded(
+        &mut self,
+        w: &mut McapW,
+        t_ns: u64,
+        max_len: usize,
+        encode: impl FnOnce(&mut [u8]) -> usize,
+    ) -> mcap::McapResult<()> {
+        let h = mcap::records::MessageHeader {
+            channel_id: self.id,
+            sequence: self.seq,
+            log_time: t_ns,
+            publish_time: t_ns,
+        };
+        w.write_encoded(&h, max_len, encode)?;
         self.seq = self.seq.wrapping_add(1);
         Ok(())
     }

@@ -1,8 +1,8 @@
 //! The open chunk of `run.mcap` (the MCAP spec's Chunk record, op 0x06) and the record
 //! serialisation shared with [`super::mcap_file`].
 //!
-//! A message costs one 31-byte header write and one copy of its payload into a reused buffer,
-//! plus one entry in its channel's reused message index. When the file closes the chunk, the
+//! A message costs one 31-byte header write and its payload, encoded straight into a reused
+//! buffer (or copied there once), plus one entry in its channel's reused message index. When the file closes the chunk, the
 //! whole chunk is compressed in **one** call (lz4 frame or zstd level 1, or stored as it is),
 //! written as one Chunk record followed by one MessageIndex record (op 0x07) per channel with
 //! messages in it, and its [`ChunkIndex`] is kept for the summary. The bytes are those the
@@ -167,8 +167,11 @@ impl ChunkIndex {
 /// The open chunk: its records (uncompressed), time bounds and per-channel message indexes,
 /// all in buffers reused from chunk to chunk.
 pub(super) struct ChunkBuf {
-    /// the chunk's records, uncompressed
+    /// the chunk's records, uncompressed: `records[..used]` (the bytes past `used` are
+    /// initialised scratch kept from earlier chunks, so a message is encoded straight into
+    /// place with no copy and no clearing)
     records: Vec<u8>,
+    used: usize,
     /// a chunk is open (a record was added since the last [`ChunkBuf::finish`])
     open: bool,
     bounds: Option<(u64, u64)>,
@@ -191,6 +194,7 @@ impl ChunkBuf {
         };
         Ok(Self {
             records: Vec::with_capacity(cap),
+            used: 0,
             open: false,
             bounds: None,
             index: Vec::new(),
@@ -207,19 +211,44 @@ impl ChunkBuf {
     }
 
     /// Size of the open chunk's records, bytes (uncompressed).
-    pub(super) fn len(&self) -> u64 {
-        self.records.len() as u64
+    pub(super) const fn len(&self) -> u64 {
+        self.used as u64
+    }
+
+    /// The open chunk's records.
+    fn bytes(&self) -> &[u8] {
+        &self.records[..self.used]
+    }
+
+    /// Makes `records[used..used + n]` writable: grows the initialised scratch (at most to
+    /// the reserved capacity at once, so only the first chunk of a file pays for clearing).
+    #[inline]
+    fn room(&mut self, n: usize) -> &mut [u8] {
+        let end = self.used + n;
+        if self.records.len() < end {
+            self.records.resize(end.max(self.records.capacity()), 0);
+        }
+        &mut self.records[self.used..end]
     }
 
     /// Appends a non-message record (a schema, a channel) to the chunk, opening it.
     pub(super) fn record(&mut self, opcode: u8, body: impl FnOnce(&mut Vec<u8>)) {
         self.open = true;
+        self.records.truncate(self.used);
         put_record(&mut self.records, opcode, body);
+        self.used = self.records.len();
     }
 
-    /// Appends a Message record (op 0x05) and indexes it: one header write, one copy.
+    /// Appends a Message record whose payload `encode` writes straight into the chunk (into
+    /// a slice of `max_len` bytes; it returns the bytes it wrote, at most `max_len`), and
+    /// indexes it: the payload is never copied.
     #[inline]
-    pub(super) fn message(&mut self, h: &mcap::records::MessageHeader, data: &[u8]) {
+    pub(super) fn message_with(
+        &mut self,
+        h: &mcap::records::MessageHeader,
+        max_len: usize,
+        encode: impl FnOnce(&mut [u8]) -> usize,
+    ) {
         self.open = true;
         let t = h.log_time;
         self.bounds = Some(self.bounds.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
@@ -227,17 +256,17 @@ impl ChunkBuf {
         if self.index.len() <= ch {
             self.index.resize_with(ch + 1, Vec::new);
         }
-        self.index[ch].push((t, self.records.len() as u64));
-        let mut head = [0u8; 31];
+        self.index[ch].push((t, self.used as u64));
+        let b = self.room(31 + max_len);
+        let (head, body) = b.split_at_mut(31);
+        let n = encode(body).min(max_len);
         head[0] = op::MESSAGE;
-        head[1..9].copy_from_slice(&(22 + data.len() as u64).to_le_bytes());
+        head[1..9].copy_from_slice(&(22 + n as u64).to_le_bytes());
         head[9..11].copy_from_slice(&h.channel_id.to_le_bytes());
         head[11..15].copy_from_slice(&h.sequence.to_le_bytes());
         head[15..23].copy_from_slice(&h.log_time.to_le_bytes());
         head[23..31].copy_from_slice(&h.publish_time.to_le_bytes());
-        self.records.reserve(31 + data.len());
-        self.records.extend_from_slice(&head);
-        self.records.extend_from_slice(data);
+        self.used += 31 + n;
     }
 
     /// Compresses the chunk's records in one call (or not at all): the chunk's data.
@@ -246,10 +275,10 @@ impl ChunkBuf {
         match self.compression {
             ChunkCompression::None => {}
             ChunkCompression::Zstd => {
-                let bound = zstd::zstd_safe::compress_bound(self.records.len());
+                let bound = zstd::zstd_safe::compress_bound(self.used);
                 self.zbuf.reserve(bound);
                 if let Some(z) = &mut self.zstd {
-                    z.compress_to_buffer(&self.records, &mut self.zbuf)?;
+                    z.compress_to_buffer(&self.records[..self.used], &mut self.zbuf)?;
                 }
             }
             ChunkCompression::Lz4 => {
@@ -257,7 +286,7 @@ impl ChunkBuf {
                     .level(0)
                     .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
                     .build(std::mem::take(&mut self.zbuf))?;
-                enc.write_all(&self.records)?;
+                enc.write_all(self.bytes())?;
                 let (buf, r) = enc.finish();
                 self.zbuf = buf;
                 r?;
@@ -270,12 +299,12 @@ impl ChunkBuf {
     /// channel id), empties the buffers for the next chunk and returns the chunk's index.
     pub(super) fn finish<W: Write>(&mut self, out: &mut Out<W>) -> io::Result<ChunkIndex> {
         self.compress()?;
-        let uncompressed_size = self.records.len() as u64;
+        let uncompressed_size = self.used as u64;
         let mut hashed = crc32fast::Hasher::new();
-        hashed.update(&self.records);
+        hashed.update(self.bytes());
         let uncompressed_crc = hashed.clone().finalize();
         let data = if self.compression == ChunkCompression::None {
-            &self.records
+            &self.records[..self.used]
         } else {
             &self.zbuf
         };
@@ -319,7 +348,7 @@ impl ChunkBuf {
             entries.clear();
         }
         out.put(&self.tail)?;
-        self.records.clear();
+        self.used = 0;
         self.open = false;
         self.bounds = None;
         Ok(ChunkIndex {

@@ -92,12 +92,34 @@ fn contact_line(axis: char, made: bool, t_s: f64, contact_n: f64) -> (Level, Str
     (if made { Level::Info } else { Level::Warning }, m)
 }
 
+/// What [`cycle_events`] compares of the variant's previous cycle (a few words, not the
+/// whole record: the writer keeps it every cycle).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct PrevCycle {
+    pub(super) mode: u32,
+    pub(super) flags: u32,
+    pub(super) fault_bits: u32,
+    pub(super) new_fault_bits: u32,
+}
+
+impl PrevCycle {
+    /// The fields of `r` the events compare.
+    pub(super) const fn of(r: &StateRecord) -> Self {
+        Self {
+            mode: r.mode,
+            flags: r.flags,
+            fault_bits: r.fault_bits,
+            new_fault_bits: r.new_fault_bits,
+        }
+    }
+}
+
 /// The log lines of one cycle at experiment time `t_s` ([`TimeBase`]; `prev`: the variant's
 /// previous cycle, `None` at its first; `z`: the variant's z contact so far); empty (no
 /// allocation) for most cycles. Fault bits are logged when they change, not every cycle a
 /// fault persists.
 pub(super) fn cycle_events(
-    prev: Option<&StateRecord>,
+    prev: Option<PrevCycle>,
     rec: &StateRecord,
     (variant, t_s): (usize, f64),
     contact_n: f64,

@@ -234,6 +234,24 @@ impl McapFile {
         h: &MessageHeader,
         data: &[u8],
     ) -> McapResult<()> {
+        self.write_encoded(h, data.len(), |b| {
+            b.copy_from_slice(data);
+            data.len()
+        })
+    }
+
+    /// As [`Self::write_to_known_channel`], with the payload encoded by `encode` straight into
+    /// the chunk: it gets `max_len` bytes and returns how many it wrote (no copy).
+    ///
+    /// # Errors
+    /// As [`Self::write_to_known_channel`].
+    #[inline]
+    pub(super) fn write_encoded(
+        &mut self,
+        h: &MessageHeader,
+        max_len: usize,
+        encode: impl FnOnce(&mut [u8]) -> usize,
+    ) -> McapResult<()> {
         let ch = usize::from(h.channel_id);
         if ch == 0 || ch > self.channels.len() {
             return Err(McapError::UnknownChannel(h.sequence, h.channel_id));
@@ -250,7 +268,7 @@ impl McapFile {
         if self.chunk.is_open() && self.chunk.len() > self.opts.chunk_size_bytes {
             self.io(Self::close_chunk)?;
         }
-        self.chunk.message(h, data);
+        self.chunk.message_with(h, max_len, encode);
         Ok(())
     }
 

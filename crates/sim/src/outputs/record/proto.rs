@@ -239,8 +239,18 @@ impl<'a> Packed<'a> {
 
     /// Field `number`: packed repeated varints.
     #[inline]
-    pub fn uints(&mut self, number: u32, xs: impl Iterator<Item = u64> + Clone) {
+    pub fn uints(&mut self, number: u32, xs: impl ExactSizeIterator<Item = u64> + Clone) {
         self.varint((u64::from(number) << 3) | 2);
+        if xs.len() <= 12 {
+            // ≤ 120 bytes: the length is one byte, filled in after the values (one pass)
+            let at = self.pos;
+            self.pos += 1;
+            for x in xs {
+                self.varint(x);
+            }
+            self.out[at] = (self.pos - at - 1) as u8;
+            return;
+        }
         self.varint(xs.clone().map(varint_len).sum());
         for x in xs {
             self.varint(x);
@@ -310,6 +320,16 @@ mod tests {
         put_double(&mut a, 2047, -0.0);
         put_uint(&mut a, 300, u64::MAX);
         assert_eq!(big[..n], a[..]);
+        // packed varints past the one-pass limit (two-byte length) and at it (one byte)
+        for count in [12usize, 13, 40] {
+            let xs: Vec<u64> = (0..count as u64).map(|i| u64::MAX >> i).collect();
+            let (mut a, mut big) = (Vec::new(), vec![0u8; max_field_bytes(count)]);
+            put_uints(&mut a, 9, xs.iter().copied());
+            let mut p = Packed::new(&mut big);
+            p.uints(9, xs.iter().copied());
+            let n = p.len();
+            assert_eq!(big[..n], a[..], "{count} elements");
+        }
         let back = M::decode(buf.as_slice()).unwrap();
         assert_eq!(back.a, m.a);
         assert_eq!(back.b, 300);

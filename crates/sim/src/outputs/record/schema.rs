@@ -275,13 +275,14 @@ impl FieldVisitor for ProtoFields<'_> {
     fn field(&mut self, info: &FieldInfo, value: FieldValue<'_>) {
         self.number += 1;
         let (w, n) = (&mut self.w, self.number);
+        // a scalar is a one-element slice: written as a single value (no loop)
         match (value, info.scalar) {
-            (FieldValue::F64(v), true) => v.iter().for_each(|&x| w.double(n, x)),
-            (FieldValue::F64(v), false) => w.doubles(n, v),
-            (FieldValue::U64(v), true) => v.iter().for_each(|&x| w.uint(n, x)),
-            (FieldValue::U64(v), false) => w.uints(n, v.iter().copied()),
-            (FieldValue::U32(v), true) => v.iter().for_each(|&x| w.uint(n, u64::from(x))),
-            (FieldValue::U32(v), false) => w.uints(n, v.iter().map(|&x| u64::from(x))),
+            (FieldValue::F64(&[x]), true) => w.double(n, x),
+            (FieldValue::U64(&[x]), true) => w.uint(n, x),
+            (FieldValue::U32(&[x]), true) => w.uint(n, u64::from(x)),
+            (FieldValue::F64(v), _) => w.doubles(n, v),
+            (FieldValue::U64(v), _) => w.uints(n, v.iter().copied()),
+            (FieldValue::U32(v), _) => w.uints(n, v.iter().map(|&x| u64::from(x))),
         }
     }
 }

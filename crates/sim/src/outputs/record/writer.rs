@@ -144,7 +144,8 @@ pub(super) struct Writer {
     commands: Option<(Chan, u64)>,
     /// The 3-D channels (firmware scenarios)
     three_d: Option<ThreeD>,
-    prev: Option<StateRecord>,
+    /// what the events need of the variant's previous cycle
+    prev: Option<super::events::PrevCycle>,
     /// z contact as the metrics see it (`experiments::metrics`: after the first contact,
     /// the detector on and the contact force > 0), and whether contact was made yet
     /// the z contact as the metrics see it ([`super::events::ZContact`])
@@ -157,8 +158,6 @@ pub(super) struct Writer {
     stats: RecordStats,
     /// reused message buffer
     buf: Vec<u8>,
-    /// the state message's buffer ([`STATE_MAX_BYTES`], written over every cycle)
-    state_buf: Vec<u8>,
     /// the bus channel (`/irb6/v<i>/bus`)
     bus: super::bus::BusChannel,
     /// log time = experiment time (the CSV's `t_s`)
@@ -217,7 +216,6 @@ impl Writer {
             wrench_frame: String::new(),
             stats: RecordStats::default(),
             buf: Vec::with_capacity(4096),
-            state_buf: vec![0; STATE_MAX_BYTES],
             bus: super::bus::BusChannel::default(),
             clock: super::events::TimeBase::default(),
         })
@@ -294,14 +292,12 @@ impl Writer {
             self.last_time_ns + 1
         });
         self.last_time_ns = t;
-        let n = encode_state(
-            &mut self.state_buf,
-            rec,
-            self.variant,
-            self.run_seq,
-            contact_n,
-        );
-        let r = chs.state.put(&mut self.w, t, &self.state_buf[..n]);
+        let (variant, run_seq) = (self.variant, self.run_seq);
+        let r = chs
+            .state
+            .put_encoded(&mut self.w, t, STATE_MAX_BYTES, |out| {
+                encode_state(out, rec, variant, run_seq, contact_n)
+            });
         r.map_err(|e| out_err(&self.path, chain(&e)))?;
         write_wrench_proto(&mut self.buf, &self.wrench_frame, rec);
         let r = chs.wrench.put(&mut self.w, t, &self.buf);
@@ -314,7 +310,7 @@ impl Writer {
                 .map_err(|e| out_err(&self.path, chain(&e)))?;
         }
         self.events((t, t_s), rec, contact_n)?;
-        self.prev = Some(*rec);
+        self.prev = Some(super::events::PrevCycle::of(rec));
         Ok(())
     }
 
@@ -327,8 +323,7 @@ impl Writer {
         contact_n: f64,
     ) -> Result<(), SimError> {
         let (prev, vt) = (self.prev, (self.variant, t_s));
-        let lines =
-            super::events::cycle_events(prev.as_ref(), rec, vt, contact_n, &mut self.z_contact);
+        let lines = super::events::cycle_events(prev, rec, vt, contact_n, &mut self.z_contact);
         for (lvl, m) in lines {
             self.log(t, lvl, &m)?;
         }

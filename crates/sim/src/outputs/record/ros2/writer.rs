@@ -90,7 +90,7 @@ pub(in super::super) struct Ros2Writer {
     channels: Option<Channels>,
     arm: Option<Arm>,
     frames: [String; 7],
-    prev: Option<StateRecord>,
+    prev: Option<events::PrevCycle>,
     /// the z contact as the metrics see it
     z_contact: events::ZContact,
     last_time_ns: u64,
@@ -275,11 +275,10 @@ impl Ros2Writer {
         self.run_seq += 1;
         self.arm_cycle(t, rec)?;
         let (prev, vt) = (self.prev, (self.variant, t_s));
-        for (lvl, m) in events::cycle_events(prev.as_ref(), rec, vt, contact_n, &mut self.z_contact)
-        {
+        for (lvl, m) in events::cycle_events(prev, rec, vt, contact_n, &mut self.z_contact) {
             self.log(t, lvl, &m)?;
         }
-        self.prev = Some(*rec);
+        self.prev = Some(events::PrevCycle::of(rec));
         Ok(())
     }
 
