@@ -72,7 +72,8 @@
 //! | file | what |
 //! |---|---|
 //! | `mod.rs` | [`Recorder`] (the loop's side: copies records into batches), [`RecordConfig`] |
-//! | `writer.rs` | the writer thread: channels, events, the 3-D channels, the summary; [`RecordStats`] |
+//! | `queue.rs` | the loop → writer protocol: messages, batches, the writer thread's loop |
+//! | `writer.rs` | the foxglove profile's writer: channels, events, the 3-D channels, the summary; [`RecordStats`] |
 //! | `schema.rs` | the state, wrench and command messages (protobuf) and their field lists |
 //! | `proto.rs` | protobuf wire helpers and the `FileDescriptorSet` of a field list |
 //! | `chan.rs` | a channel and its sequence numbers; SDK schema and encoding helpers |
@@ -102,6 +103,7 @@ pub mod decode;
 mod events;
 mod mcap_file;
 pub mod proto;
+mod queue;
 pub mod ros2;
 mod schema;
 mod three_d;
@@ -110,14 +112,16 @@ mod writer;
 pub use bus::{BUS_MESSAGE_ENCODING, BUS_SCHEMA, BUS_SCHEMA_ENCODING, BUS_SCHEMA_NAME, bus_topic};
 pub use chan::Sink;
 pub use events::TimeBase;
+pub use queue::BATCH;
+use queue::{Batch, Msg, writer_thread};
 pub use schema::{
     COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, WRENCH_SCHEMA_NAME, command_descriptor, command_fields,
     state_descriptor, state_fields, wrench_descriptor, wrench_fields, write_command_proto,
     write_state_proto, write_wrench_proto,
 };
 pub use three_d::{ROBOT_DESCRIPTION_TOPIC, URDF_ATTACHMENT};
-pub use writer::{BATCH, ChunkCompression, RecordStats, time_ns};
-use writer::{Batch, Level, Msg, Writer, out_err, writer_thread};
+pub use writer::{ChunkCompression, RecordStats, time_ns};
+use writer::{Level, Writer, out_err};
 
 /// Default uncompressed chunk size, bytes (see the module docs, "A killed run").
 pub const DEFAULT_CHUNK_SIZE_BYTES: u64 = 64 * 1024;
@@ -166,10 +170,10 @@ pub struct Recorder {
     path: PathBuf,
     queue_full_waits: u64,
     writer_gone: bool,
-    batch: Box<Batch>,
-    n: usize,
+    /// the cycles not yet sent (capacity [`BATCH`], never exceeded)
+    batch: Batch,
     /// batches the writer has written, back for reuse
-    free: Receiver<Box<Batch>>,
+    free: Receiver<Batch>,
     /// whether the firmware's bus traffic is recorded, and the segments not yet sent
     bus: Option<Vec<u8>>,
 }
@@ -221,7 +225,8 @@ impl Recorder {
         let slots = cfg.queue_capacity.div_ceil(BATCH);
         let (tx, rx) = sync_channel(slots);
         let (free_tx, free) = sync_channel(slots + 2);
-        // the pool of batches is full from the start: the loop never allocates one
+        // the pool of batches is full from the start: the loop never allocates one (reserved,
+        // not cleared: a batch's memory is first touched when a cycle is pushed into it)
         for _ in 0..slots + 2 {
             let _ = free_tx.try_send(new_batch());
         }
@@ -233,7 +238,7 @@ impl Recorder {
             }
             Profile::Ros2 => {
                 let writer = ros2::writer::Ros2Writer::create(path, sink, sc, seed, sizes)?;
-                thread.spawn(move || ros2::writer::writer_thread(&rx, &free_tx, writer))
+                thread.spawn(move || writer_thread(&rx, &free_tx, writer))
             }
         }
         .map_err(|e| out_err(path, e))?;
@@ -244,7 +249,6 @@ impl Recorder {
             queue_full_waits: 0,
             writer_gone: false,
             batch: new_batch(),
-            n: 0,
             free,
             bus: None,
         })
@@ -268,12 +272,11 @@ impl Recorder {
             let bytes = std::mem::replace(b, Vec::with_capacity(b.capacity()));
             self.send(Msg::Bus(bytes));
         }
-        if self.n > 0 {
+        if !self.batch.is_empty() {
             // a written batch back from the writer, or a new one while the queue fills
             let next = self.free.try_recv().unwrap_or_else(|_| new_batch());
             let batch = std::mem::replace(&mut self.batch, next);
-            let n = std::mem::take(&mut self.n);
-            self.send(Msg::Cycles { batch, n });
+            self.send(Msg::Cycles { batch });
         }
     }
 
@@ -343,9 +346,9 @@ impl Recorder {
     }
 }
 
-/// An empty batch, on the heap.
-fn new_batch() -> Box<Batch> {
-    Box::new([(StateRecord::default(), 0.0); BATCH])
+/// An empty batch with room for [`BATCH`] cycles, on the heap.
+fn new_batch() -> Batch {
+    Vec::with_capacity(BATCH)
 }
 
 impl Drop for Recorder {
@@ -373,9 +376,8 @@ impl CycleObserver for Recorder {
         });
     }
     fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
-        self.batch[self.n] = (*rec, contact_normal_n);
-        self.n += 1;
-        if self.n == BATCH {
+        self.batch.push((*rec, contact_normal_n));
+        if self.batch.len() >= BATCH {
             self.flush_batch();
         }
     }

@@ -168,6 +168,52 @@ pub const fn max_field_bytes(elems: usize) -> usize {
     4 + 10 * elems
 }
 
+/// The constant bytes that open a field's encoding: its key, and for packed `double`s also
+/// their byte length. A message written every cycle copies them from a table built at compile
+/// time ([`FieldHead::new`]) instead of encoding them again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FieldHead {
+    bytes: [u8; 4],
+    len: u8,
+}
+
+impl FieldHead {
+    /// The head of field `number` of type `ty` with `elems` elements (0: a single value):
+    /// the key, plus the length of packed doubles (packed varints get their length when
+    /// written). Fails to compile in a `const` if the head needs more than 4 bytes (field
+    /// numbers ≥ 2048, or more than 2047 packed doubles).
+    #[must_use]
+    pub const fn new(number: u32, ty: ProtoType, elems: usize) -> Self {
+        let wire = match (ty, elems) {
+            (ProtoType::Double, 0) => 1,
+            (_, 0) => 0,
+            _ => 2,
+        };
+        let mut h = Self {
+            bytes: [0; 4],
+            len: 0,
+        };
+        h = h.push_varint(((number as u64) << 3) | wire);
+        if elems > 0 && matches!(ty, ProtoType::Double) {
+            h = h.push_varint(8 * elems as u64);
+        }
+        h
+    }
+
+    const fn push_varint(mut self, mut x: u64) -> Self {
+        loop {
+            assert!(self.len < 4, "a field head longer than 4 bytes");
+            let more = x >= 0x80;
+            self.bytes[self.len as usize] = if more { (x as u8) | 0x80 } else { x as u8 };
+            self.len += 1;
+            x >>= 7;
+            if !more {
+                return self;
+            }
+        }
+    }
+}
+
 /// A protobuf message written into a buffer already sized for its largest encoding
 /// ([`max_field_bytes`]): each field is a few stores, with no capacity check per byte (the
 /// state message of every cycle). The bytes are those of [`put_double`], [`put_uint`],
@@ -206,6 +252,45 @@ impl<'a> Packed<'a> {
         self.pos += 1;
     }
 
+    /// Writes a field head ([`FieldHead`]; it may store 4 bytes, within the field's
+    /// [`max_field_bytes`]).
+    #[inline(always)]
+    pub fn head(&mut self, h: FieldHead) {
+        self.out[self.pos..self.pos + 4].copy_from_slice(&h.bytes);
+        self.pos += h.len as usize;
+    }
+
+    /// After a head: the value of a varint field.
+    #[inline(always)]
+    pub fn varint_value(&mut self, x: u64) {
+        self.varint(x);
+    }
+
+    /// After a head: the value(s) of a `double` field (packed: the head holds the length).
+    #[inline(always)]
+    pub fn f64_values(&mut self, xs: &[f64]) {
+        self.f64s(xs);
+    }
+
+    /// After a head: the length and values of a packed varint field.
+    #[inline]
+    pub fn packed_varint_values(&mut self, xs: impl ExactSizeIterator<Item = u64> + Clone) {
+        if xs.len() <= 12 {
+            // ≤ 120 bytes: the length is one byte, filled in after the values (one pass)
+            let at = self.pos;
+            self.pos += 1;
+            for x in xs {
+                self.varint(x);
+            }
+            self.out[at] = (self.pos - at - 1) as u8;
+            return;
+        }
+        self.varint(xs.clone().map(varint_len).sum());
+        for x in xs {
+            self.varint(x);
+        }
+    }
+
     #[inline(always)]
     fn f64s(&mut self, xs: &[f64]) {
         let end = self.pos + 8 * xs.len();
@@ -241,20 +326,7 @@ impl<'a> Packed<'a> {
     #[inline]
     pub fn uints(&mut self, number: u32, xs: impl ExactSizeIterator<Item = u64> + Clone) {
         self.varint((u64::from(number) << 3) | 2);
-        if xs.len() <= 12 {
-            // ≤ 120 bytes: the length is one byte, filled in after the values (one pass)
-            let at = self.pos;
-            self.pos += 1;
-            for x in xs {
-                self.varint(x);
-            }
-            self.out[at] = (self.pos - at - 1) as u8;
-            return;
-        }
-        self.varint(xs.clone().map(varint_len).sum());
-        for x in xs {
-            self.varint(x);
-        }
+        self.packed_varint_values(xs);
     }
 }
 
@@ -330,6 +402,24 @@ mod tests {
             let n = p.len();
             assert_eq!(big[..n], a[..], "{count} elements");
         }
+        // a field head + values gives the helpers' bytes (scalars, packed, 1- and 2-byte keys)
+        let mut by_heads = vec![0u8; 8 * max_field_bytes(5)];
+        let mut p = Packed::new(&mut by_heads);
+        p.head(FieldHead::new(1, ProtoType::Double, 0));
+        p.f64_values(&[m.a]);
+        p.head(FieldHead::new(2, ProtoType::Uint64, 0));
+        p.varint_value(m.b);
+        p.head(FieldHead::new(3, ProtoType::Double, 3));
+        p.f64_values(&m.c);
+        p.head(FieldHead::new(4, ProtoType::Uint32, 4));
+        p.packed_varint_values(m.d.iter().map(|&x| u64::from(x)));
+        let ad = p.len();
+        p.head(FieldHead::new(300, ProtoType::Double, 5));
+        p.f64_values(&[1.0, 2.0, 3.0, 4.0, 5.0]);
+        let n = p.len();
+        let mut want = buf[..ad].to_vec();
+        put_doubles(&mut want, 300, &[1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(by_heads[..n], want[..]);
         let back = M::decode(buf.as_slice()).unwrap();
         assert_eq!(back.a, m.a);
         assert_eq!(back.b, 300);

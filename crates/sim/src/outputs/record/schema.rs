@@ -5,8 +5,8 @@
 use firmware::{Elem, FieldInfo, FieldValue, FieldVisitor, Mode, StateRecord, flags};
 
 use super::proto::{
-    Packed, ProtoField, ProtoType, descriptor_set, max_field_bytes, put_double, put_doubles,
-    put_string, put_uint,
+    FieldHead, Packed, ProtoField, ProtoType, descriptor_set, max_field_bytes, put_double,
+    put_doubles, put_string, put_uint,
 };
 
 /// Name of the state schema (protobuf message `irb6.State`).
@@ -263,26 +263,62 @@ pub(super) const STATE_MAX_BYTES: usize = {
     n
 };
 
+/// Number of fields of `irb6.State`: the record's, then the six of [`extra_fields`].
+const STATE_FIELD_COUNT: usize = StateRecord::FIELDS.len() + 6;
+
+/// The head of every `irb6.State` field, in field order, built at compile time from the
+/// record's field table (the one source) and the extra fields' types.
+const STATE_HEADS: [FieldHead; STATE_FIELD_COUNT] = {
+    let (f, mut heads, mut k) = (
+        StateRecord::FIELDS,
+        [FieldHead::new(1, ProtoType::Double, 0); STATE_FIELD_COUNT],
+        0,
+    );
+    while k < f.len() {
+        let ty = match f[k].elem {
+            Elem::F64 => ProtoType::Double,
+            Elem::U64 => ProtoType::Uint64,
+            Elem::U32 => ProtoType::Uint32,
+        };
+        let elems = if f[k].scalar { 0 } else { f[k].len };
+        heads[k] = FieldHead::new(k as u32 + 1, ty, elems);
+        k += 1;
+    }
+    // contact_z, in_fault, motors_off, variant, run_seq (uint64), contact_normal_n (double)
+    while k < STATE_FIELD_COUNT {
+        let ty = if k + 1 == STATE_FIELD_COUNT {
+            ProtoType::Double
+        } else {
+            ProtoType::Uint64
+        };
+        heads[k] = FieldHead::new(k as u32 + 1, ty, 0);
+        k += 1;
+    }
+    heads
+};
+
 /// Writes each record field as it is visited (the field table is the one source).
 struct ProtoFields<'a> {
     w: Packed<'a>,
-    number: u32,
+    index: usize,
 }
 
 impl FieldVisitor for ProtoFields<'_> {
-    // inlined into `StateRecord::visit`: each field's kind, number and key are constants there
+    // inlined into `StateRecord::visit`: each field's head is a table constant there
     #[inline(always)]
     fn field(&mut self, info: &FieldInfo, value: FieldValue<'_>) {
-        self.number += 1;
-        let (w, n) = (&mut self.w, self.number);
+        let w = &mut self.w;
+        w.head(STATE_HEADS[self.index]);
+        self.index += 1;
         // a scalar is a one-element slice: written as a single value (no loop)
         match (value, info.scalar) {
-            (FieldValue::F64(&[x]), true) => w.double(n, x),
-            (FieldValue::U64(&[x]), true) => w.uint(n, x),
-            (FieldValue::U32(&[x]), true) => w.uint(n, u64::from(x)),
-            (FieldValue::F64(v), _) => w.doubles(n, v),
-            (FieldValue::U64(v), _) => w.uints(n, v.iter().copied()),
-            (FieldValue::U32(v), _) => w.uints(n, v.iter().map(|&x| u64::from(x))),
+            (FieldValue::U64(&[x]), true) => w.varint_value(x),
+            (FieldValue::U32(&[x]), true) => w.varint_value(u64::from(x)),
+            (FieldValue::F64(v), _) => w.f64_values(v),
+            (FieldValue::U64(v), _) => w.packed_varint_values(v.iter().copied()),
+            (FieldValue::U32(v), _) => {
+                w.packed_varint_values(v.iter().map(|&x| u64::from(x)));
+            }
         }
     }
 }
@@ -315,15 +351,16 @@ pub(super) fn encode_state(
 ) -> usize {
     let mut v = ProtoFields {
         w: Packed::new(out),
-        number: 0,
+        index: 0,
     };
     rec.visit(&mut v);
-    let (mut w, mut n) = (v.w, v.number);
+    let (mut w, mut k) = (v.w, v.index);
     for (_, value, _) in extra_fields(rec, variant, run_seq, contact_n) {
-        n += 1;
+        w.head(STATE_HEADS[k]);
+        k += 1;
         match value {
-            Extra::U(x) => w.uint(n, x),
-            Extra::F(x) => w.double(n, x),
+            Extra::U(x) => w.varint_value(x),
+            Extra::F(x) => w.f64_values(&[x]),
         }
     }
     w.len()
@@ -333,6 +370,17 @@ pub(super) fn encode_state(
 mod tests {
     use super::super::decode::Descriptors;
     use super::*;
+
+    /// The compile-time heads are those of the schema's field list (numbers, types, lengths).
+    #[test]
+    fn the_state_heads_follow_the_field_list() {
+        let fields = state_fields();
+        assert_eq!(fields.len(), STATE_HEADS.len());
+        for (k, f) in fields.iter().enumerate() {
+            let want = FieldHead::new(k as u32 + 1, f.ty, f.len);
+            assert_eq!(STATE_HEADS[k], want, "field {} ({})", k + 1, f.name);
+        }
+    }
 
     #[test]
     fn the_state_message_decodes_with_its_schema_and_keeps_nan() {

@@ -5,7 +5,6 @@
 use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, SyncSender};
 
 use firmware::StateRecord;
 use foxglove::schemas::Log;
@@ -69,42 +68,6 @@ impl std::fmt::Display for RecordStats {
         }
     }
 }
-
-/// The loop's messages to the writer. A batch of cycles travels boxed (a pointer, not 23 KB
-/// copied through the queue) and comes back to the loop for reuse: after the first few
-/// batches nothing is allocated per cycle.
-pub(super) enum Msg {
-    Begin {
-        index: usize,
-        label: String,
-    },
-    /// `n` cycles (record, contact force) of a batch
-    Cycles {
-        batch: Box<Batch>,
-        n: usize,
-    },
-    End {
-        error: Option<String>,
-    },
-    Command(crate::command::CommandEvent),
-    /// encoded bus trace segments (`super::bus`)
-    Bus(Vec<u8>),
-    /// an event of the simulator (fault injection, rejected command) for the log channel
-    Event {
-        time_s: f64,
-        level: Level,
-        message: String,
-    },
-    Finish {
-        queue_full_waits: u64,
-    },
-    /// close the open chunk, flush the file, then acknowledge
-    Sync(SyncSender<bool>),
-}
-
-/// Records per queue entry: batching spares the writer a wake-up per cycle.
-pub const BATCH: usize = 32;
-pub(super) type Batch = [(StateRecord, f64); BATCH];
 
 /// An error with its sources (`mcap` wraps the I/O error that says what went wrong).
 pub(super) fn chain(e: &dyn std::error::Error) -> String {
@@ -463,48 +426,36 @@ pub(super) fn run_metadata(
     meta
 }
 
-/// The writer thread: handles the loop's messages in order until `Finish`; each written batch
-/// goes back to the loop on `free` (dropped if that queue is full).
-pub(super) fn writer_thread(
-    rx: &Receiver<Msg>,
-    free: &SyncSender<Box<Batch>>,
-    mut w: Writer,
-) -> Result<RecordStats, SimError> {
-    loop {
-        match rx.recv() {
-            Ok(Msg::Begin { index, label }) => w.begin(index, &label)?,
-            Ok(Msg::Cycles { batch, n }) => {
-                for (rec, contact_n) in &batch[..n] {
-                    w.cycle(rec, *contact_n)?;
-                }
-                let _ = free.try_send(batch);
-            }
-            Ok(Msg::End { error }) => w.end(error.as_deref())?,
-            Ok(Msg::Command(ev)) => w.command(&ev)?,
-            Ok(Msg::Bus(bytes)) => {
-                let v = w.variant;
-                w.bus
-                    .write(&mut w.w, v, &bytes)
-                    .map_err(|e| out_err(&w.path, e))?;
-            }
-            Ok(Msg::Event {
-                time_s,
-                level,
-                message,
-            }) => {
-                if w.channels.is_some() {
-                    let t = w.clock.event_ns(time_s).max(w.last_time_ns);
-                    w.log(t, level, &message)?;
-                }
-            }
-            Ok(Msg::Sync(ack)) => {
-                let r = w.w.flush().map_err(|e| w.err(chain(&e)));
-                let _ = ack.send(r.is_ok());
-                r?;
-            }
-            Ok(Msg::Finish { queue_full_waits }) => return w.finish(queue_full_waits),
-            // cannot happen (`finish` and `Drop` send `Finish` first); close the file anyway
-            Err(_) => return w.finish(0),
+impl super::queue::RecordWriter for Writer {
+    fn begin_variant(&mut self, index: usize, label: &str) -> Result<(), SimError> {
+        self.begin(index, label)
+    }
+    fn record_cycle(&mut self, rec: &StateRecord, contact_n: f64) -> Result<(), SimError> {
+        self.cycle(rec, contact_n)
+    }
+    fn end_variant(&mut self, error: Option<&str>) -> Result<(), SimError> {
+        self.end(error)
+    }
+    fn record_command(&mut self, ev: &crate::command::CommandEvent) -> Result<(), SimError> {
+        self.command(ev)
+    }
+    fn record_bus(&mut self, bytes: &[u8]) -> Result<(), SimError> {
+        let v = self.variant;
+        self.bus
+            .write(&mut self.w, v, bytes)
+            .map_err(|e| out_err(&self.path, e))
+    }
+    fn record_event(&mut self, time_s: f64, level: Level, message: &str) -> Result<(), SimError> {
+        if self.channels.is_none() {
+            return Ok(());
         }
+        let t = self.clock.event_ns(time_s).max(self.last_time_ns);
+        self.log(t, level, message)
+    }
+    fn flush(&mut self) -> Result<(), SimError> {
+        self.w.flush().map_err(|e| self.err(chain(&e)))
+    }
+    fn close(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
+        self.finish(queue_full_waits)
     }
 }

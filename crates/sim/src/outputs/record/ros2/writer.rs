@@ -17,14 +17,14 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, SyncSender};
 
 use firmware::StateRecord;
 
 use super::super::chan::{Chan, McapW, Sink};
 use super::super::events::{self, Level, TimeBase};
+use super::super::queue::RecordWriter;
 use super::super::writer::{
-    Batch, ChunkCompression, Msg, RecordStats, chain, out_err, run_metadata, time_ns, write_options,
+    ChunkCompression, RecordStats, chain, out_err, run_metadata, time_ns, write_options,
 };
 use super::msgs::{self, STATE_TYPE};
 use super::qos;
@@ -328,57 +328,44 @@ impl Ros2Writer {
     }
 }
 
-/// The `ros2` profile's writer thread (the queue protocol of the default writer).
-pub(in super::super) fn writer_thread(
-    rx: &Receiver<Msg>,
-    free: &SyncSender<Box<Batch>>,
-    mut w: Ros2Writer,
-) -> Result<RecordStats, SimError> {
-    loop {
-        match rx.recv() {
-            Ok(Msg::Begin { index, .. }) => w.begin(index)?,
-            Ok(Msg::Cycles { batch, n }) => {
-                for (rec, contact_n) in &batch[..n] {
-                    w.cycle(rec, *contact_n)?;
-                }
-                let _ = free.try_send(batch);
-            }
-            Ok(Msg::End { error }) => {
-                if w.channels.is_some() {
-                    let t = w.last_time_ns + 1;
-                    w.last_time_ns = t;
-                    let (lvl, m) = events::end_line(w.variant, error.as_deref());
-                    w.log(t, lvl, &m)?;
-                }
-            }
-            Ok(Msg::Command(ev)) => {
-                let t = w.clock.event_ns(ev.time_s).max(w.last_time_ns);
-                let (lvl, m) = events::command_line(&ev);
-                w.log(t, lvl, &m)?;
-            }
-            Ok(Msg::Bus(_)) => {
-                return Err(out_err(
-                    &w.path,
-                    "the bus trace (--record-bus) is recorded in the foxglove profile only",
-                ));
-            }
-            Ok(Msg::Event {
-                time_s,
-                level,
-                message,
-            }) => {
-                if w.channels.is_some() {
-                    let t = w.clock.event_ns(time_s).max(w.last_time_ns);
-                    w.log(t, level, &message)?;
-                }
-            }
-            Ok(Msg::Sync(ack)) => {
-                let r = w.w.flush().map_err(|e| w.err(&e));
-                let _ = ack.send(r.is_ok());
-                r?;
-            }
-            Ok(Msg::Finish { queue_full_waits }) => return w.finish(queue_full_waits),
-            Err(_) => return w.finish(0),
+impl RecordWriter for Ros2Writer {
+    fn begin_variant(&mut self, index: usize, _label: &str) -> Result<(), SimError> {
+        self.begin(index)
+    }
+    fn record_cycle(&mut self, rec: &StateRecord, contact_n: f64) -> Result<(), SimError> {
+        self.cycle(rec, contact_n)
+    }
+    fn end_variant(&mut self, error: Option<&str>) -> Result<(), SimError> {
+        if self.channels.is_some() {
+            let t = self.last_time_ns + 1;
+            self.last_time_ns = t;
+            let (lvl, m) = events::end_line(self.variant, error);
+            self.log(t, lvl, &m)?;
         }
+        Ok(())
+    }
+    fn record_command(&mut self, ev: &crate::command::CommandEvent) -> Result<(), SimError> {
+        let t = self.clock.event_ns(ev.time_s).max(self.last_time_ns);
+        let (lvl, m) = events::command_line(ev);
+        self.log(t, lvl, &m)
+    }
+    fn record_bus(&mut self, _bytes: &[u8]) -> Result<(), SimError> {
+        Err(out_err(
+            &self.path,
+            "the bus trace (--record-bus) is recorded in the foxglove profile only",
+        ))
+    }
+    fn record_event(&mut self, time_s: f64, level: Level, message: &str) -> Result<(), SimError> {
+        if self.channels.is_none() {
+            return Ok(());
+        }
+        let t = self.clock.event_ns(time_s).max(self.last_time_ns);
+        self.log(t, level, message)
+    }
+    fn flush(&mut self) -> Result<(), SimError> {
+        self.w.flush().map_err(|e| self.err(&e))
+    }
+    fn close(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
+        self.finish(queue_full_waits)
     }
 }

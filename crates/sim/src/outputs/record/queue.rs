@@ -1,0 +1,107 @@
+//! The protocol between the loop ([`super::Recorder`]) and the writer thread: the queue's
+//! messages ([`Msg`]), the batches of cycles that travel in it and come back for reuse, and
+//! the one writer-thread loop both profiles share ([`writer_thread`] over a [`RecordWriter`]).
+
+use std::sync::mpsc::{Receiver, SyncSender};
+
+use firmware::StateRecord;
+
+use super::events::Level;
+use super::writer::RecordStats;
+use crate::command::CommandEvent;
+use crate::error::SimError;
+
+/// Records per queue entry: batching spares the writer a wake-up per cycle.
+pub const BATCH: usize = 32;
+
+/// Cycles (record, contact force) in order; created with room for [`BATCH`] and never grown.
+pub(super) type Batch = Vec<(StateRecord, f64)>;
+
+/// The loop's messages to the writer. A batch of cycles travels as a `Vec` (a pointer, not
+/// 23 KB copied through the queue) and comes back to the loop, emptied, for reuse: the loop
+/// allocates no batch once the pool is full.
+pub(super) enum Msg {
+    Begin {
+        index: usize,
+        label: String,
+    },
+    /// cycles (record, contact force) in order
+    Cycles {
+        batch: Batch,
+    },
+    End {
+        error: Option<String>,
+    },
+    Command(CommandEvent),
+    /// encoded bus trace segments (`super::bus`)
+    Bus(Vec<u8>),
+    /// an event of the simulator (fault injection, rejected command) for the log channel
+    Event {
+        time_s: f64,
+        level: Level,
+        message: String,
+    },
+    Finish {
+        queue_full_waits: u64,
+    },
+    /// close the open chunk, flush the file, then acknowledge
+    Sync(SyncSender<bool>),
+}
+
+/// What a profile's writer does with each message of the queue (the foxglove profile:
+/// [`super::writer::Writer`], the ROS 2 profile: `super::ros2::writer::Ros2Writer`).
+pub(super) trait RecordWriter {
+    /// Variant `index` (labelled `label`) begins.
+    fn begin_variant(&mut self, index: usize, label: &str) -> Result<(), SimError>;
+    /// One cycle of the current variant.
+    fn record_cycle(&mut self, rec: &StateRecord, contact_n: f64) -> Result<(), SimError>;
+    /// The current variant ended (`error`: what stopped it).
+    fn end_variant(&mut self, error: Option<&str>) -> Result<(), SimError>;
+    /// A handled remote command.
+    fn record_command(&mut self, ev: &CommandEvent) -> Result<(), SimError>;
+    /// Bus trace segments.
+    fn record_bus(&mut self, bytes: &[u8]) -> Result<(), SimError>;
+    /// An event of the simulator at firmware time `time_s` (ignored before a variant began).
+    fn record_event(&mut self, time_s: f64, level: Level, message: &str) -> Result<(), SimError>;
+    /// Closes the open chunk and flushes the file to the OS.
+    fn flush(&mut self) -> Result<(), SimError>;
+    /// Writes the summary and closes the file.
+    fn close(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError>;
+}
+
+/// The writer thread: handles the loop's messages in order until `Finish`; each written batch
+/// goes back to the loop on `free`, emptied (dropped if that queue is full).
+pub(super) fn writer_thread<W: RecordWriter>(
+    rx: &Receiver<Msg>,
+    free: &SyncSender<Batch>,
+    mut w: W,
+) -> Result<RecordStats, SimError> {
+    loop {
+        match rx.recv() {
+            Ok(Msg::Begin { index, label }) => w.begin_variant(index, &label)?,
+            Ok(Msg::Cycles { mut batch }) => {
+                for (rec, contact_n) in &batch {
+                    w.record_cycle(rec, *contact_n)?;
+                }
+                batch.clear();
+                let _ = free.try_send(batch);
+            }
+            Ok(Msg::End { error }) => w.end_variant(error.as_deref())?,
+            Ok(Msg::Command(ev)) => w.record_command(&ev)?,
+            Ok(Msg::Bus(bytes)) => w.record_bus(&bytes)?,
+            Ok(Msg::Event {
+                time_s,
+                level,
+                message,
+            }) => w.record_event(time_s, level, &message)?,
+            Ok(Msg::Sync(ack)) => {
+                let r = w.flush();
+                let _ = ack.send(r.is_ok());
+                r?;
+            }
+            Ok(Msg::Finish { queue_full_waits }) => return w.close(queue_full_waits),
+            // cannot happen (`finish` and `Drop` send `Finish` first); close the file anyway
+            Err(_) => return w.close(0),
+        }
+    }
+}
