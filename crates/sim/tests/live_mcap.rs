@@ -323,7 +323,22 @@ fn sim_monitor_prints_the_live_values_of_a_run() {
     );
     // a header and value lines
     assert!(text.lines().next().unwrap().contains("Fz_n"));
+    assert!(text.lines().next().unwrap().ends_with("lat_ms"));
     assert!(text.lines().count() > 5, "{text}");
+    // the latency summary: 0 <= median <= p99 <= max, and below 5 s on any machine
+    let last = text.lines().last().unwrap();
+    let ms: Vec<f64> = last
+        .split(' ')
+        .filter_map(|w| w.parse::<f64>().ok())
+        .collect();
+    assert!(
+        last.starts_with("latency publish -> receive: median"),
+        "{last}"
+    );
+    assert!(
+        ms.len() >= 3 && 0.0 <= ms[0] && ms[0] <= ms[1] && ms[1] <= ms[2] && ms[2] < 5000.0,
+        "{last}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -344,8 +344,9 @@ impl LiveSubscriber {
             .map_err(live_err)
     }
 
-    /// Receives until `stop(&record)` returns `true` or nothing arrived for `idle`, polling
-    /// every `poll`; calls `each` for every record.
+    /// Receives until `each(&record, &header)` returns `true` or nothing arrived for `idle`,
+    /// polling every `poll`; calls `each` for every record with its user header
+    /// ([`LiveSubscriber::try_recv_stamped`]).
     ///
     /// # Errors
     /// As [`LiveSubscriber::try_recv`].
@@ -353,14 +354,14 @@ impl LiveSubscriber {
         &self,
         idle: Option<Duration>,
         poll: Duration,
-        each: &mut dyn FnMut(&Irb6StateRecordV1) -> bool,
+        each: &mut dyn FnMut(&Irb6StateRecordV1, &Irb6LiveHeaderV1) -> bool,
     ) -> Result<(), SimError> {
         let mut last = Instant::now();
         loop {
             let mut got = false;
-            while let Some(r) = self.try_recv()? {
+            while let Some((r, h)) = self.try_recv_stamped()? {
                 got = true;
-                if each(&r) {
+                if each(&r, &h) {
                     return Ok(());
                 }
             }
