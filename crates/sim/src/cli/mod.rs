@@ -72,7 +72,9 @@ pub(crate) enum Command {
         #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1")]
         realtime: Option<f64>,
         /// Serve the run live to Foxglove over WebSocket on HOST:PORT (default
-        /// 127.0.0.1:8765): channels, simulation time, command services, parameters.
+        /// 127.0.0.1:8765): channels, simulation time, command services, parameters. The
+        /// channels are always the foxglove profile's (Foxglove's own schemas), whatever
+        /// `--profile` makes `run.mcap`.
         #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = "")]
         foxglove: Option<String>,
         /// Record the firmware's every port access in `run.mcap` (`/irb6/v<i>/bus`, for

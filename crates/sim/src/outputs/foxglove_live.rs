@@ -8,7 +8,11 @@
 //!   `/irb6/v<i>/log` (`foxglove.Log`: the variant's start and every command) and, for the
 //!   firmware scenarios, `/irb6/v<i>/joints` (every cycle), `/irb6/v<i>/tf` and
 //!   `/irb6/v<i>/force` (≈ 30 Hz), `/irb6/v<i>/scene` (≈ 1 Hz). Log time = the record's
-//!   simulated time, ns.
+//!   simulated time, ns. These are the foxglove profile's channels whatever `--profile`
+//!   says: with `--profile ros2`, `run.mcap` holds the ROS 2 channels and the live server
+//!   still serves these (Foxglove decodes both, but its panels and the shipped layout are
+//!   built on the `foxglove.*` schemas; a ROS 2 user watching live uses Foxglove, not RViz,
+//!   since nothing here speaks DDS).
 //! - `/irb6/live_clock` ([`LIVE_CLOCK_TOPIC`], one channel for the run, JSON, schema
 //!   [`LIVE_CLOCK_SCHEMA_NAME`] = [`LIVE_CLOCK_SCHEMA`]): per cycle, sent after that cycle's
 //!   state message, `{"sim_time_ns", "wall_time_ns", "run_seq", "variant"}`. `sim_time_ns`
