@@ -14,7 +14,7 @@
 //! whole-process CPU ratio (`/usr/bin/time` of `sim run` against the `metrics_only` example)
 //! counts the writer's CPU too.
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use sim::outputs::record::{RecordConfig, Recorder};
 use sim::scenario::Scenario;
 
@@ -33,11 +33,17 @@ fn record_cost(c: &mut Criterion) {
             b.iter(|| sim::experiments::run(&sc, 1, &mut |_| {}).unwrap());
         });
         g.bench_function(format!("{kind}/{name}/recorded"), |b| {
-            b.iter(|| {
-                let mut r = Recorder::start(&path, &sc, 1, RecordConfig::default()).unwrap();
-                sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut r).unwrap();
-                r.finish().unwrap()
-            });
+            // each timed run writes a new file, as `sim run` does (the last run's file is
+            // removed untimed: truncating tens of MB in the kernel is no part of recording)
+            b.iter_batched(
+                || std::fs::remove_file(&path).ok(),
+                |_| {
+                    let mut r = Recorder::start(&path, &sc, 1, RecordConfig::default()).unwrap();
+                    sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut r).unwrap();
+                    r.finish().unwrap()
+                },
+                BatchSize::PerIteration,
+            );
         });
     }
     g.finish();
