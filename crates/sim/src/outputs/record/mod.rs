@@ -72,6 +72,7 @@
 //! | file | what |
 //! |---|---|
 //! | `mod.rs` | [`Recorder`] (the loop's side: copies records into batches), [`RecordConfig`] |
+//! | `stats.rs` | [`RecordStats`]: what a finished recording wrote |
 //! | `queue.rs` | the loop → writer protocol: messages, batches, the writer thread's loop |
 //! | `writer.rs` | the foxglove profile's writer: channels, events, the 3-D channels, the summary; [`RecordStats`] |
 //! | `schema.rs` | the state, wrench and command messages (protobuf) and their field lists |
@@ -106,6 +107,7 @@ pub mod proto;
 mod queue;
 pub mod ros2;
 mod schema;
+mod stats;
 mod three_d;
 mod writer;
 

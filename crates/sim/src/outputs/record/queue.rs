@@ -7,7 +7,7 @@ use std::sync::mpsc::{Receiver, SyncSender};
 use firmware::StateRecord;
 
 use super::events::Level;
-use super::writer::RecordStats;
+use super::stats::RecordStats;
 use crate::command::CommandEvent;
 use crate::error::SimError;
 
