@@ -129,11 +129,22 @@ fn sigint_closes_the_recording_and_marks_metrics_interrupted() {
 fn a_second_sigint_exits_at_once() {
     let d = tmp("twice");
     let out = d.join("o");
-    let child = start_long_run(&out);
+    let mut child = start_long_run(&out);
     wait_running(&d);
     signal(&child, "-INT");
-    signal(&child, "-INT");
+    // Standard signals do not queue: a second SIGINT sent while the first is still pending
+    // (the child not yet scheduled, as on a loaded CI machine) merges with it, and the run
+    // takes the graceful path. So signal again every 2 ms until the child is gone: the first
+    // SIGINT delivered asks for the graceful stop, the next one delivered exits at once,
+    // long before the graceful path has written the run's files.
     let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() && t0.elapsed() < Duration::from_secs(20) {
+        let _ = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .stderr(Stdio::null())
+            .status();
+        std::thread::sleep(Duration::from_millis(2));
+    }
     let o = child.wait_with_output().unwrap();
     assert_eq!(
         o.status.code(),
