@@ -2,8 +2,8 @@
 //! serialisation shared with [`super::mcap_file`].
 //!
 //! A message costs one 31-byte header write and its payload, encoded straight into a reused
-//! buffer (or copied there once), plus one entry in its channel's reused message index. When the file closes the chunk, the
-//! whole chunk is compressed in **one** call (lz4 frame or zstd level 1, or stored as it is),
+//! buffer (or copied there once), plus one entry in its channel's reused message index. When
+//! the file closes the chunk, the whole chunk is compressed in **one** call (lz4 frame or zstd level 1, or stored as it is),
 //! written as one Chunk record followed by one MessageIndex record (op 0x07) per channel with
 //! messages in it, and its [`ChunkIndex`] is kept for the summary. The bytes are those the
 //! `mcap` crate 0.26 writes for the same calls when uncompressed (`tests` in
@@ -259,7 +259,9 @@ impl ChunkBuf {
         self.index[ch].push((t, self.used as u64));
         let b = self.room(31 + max_len);
         let (head, body) = b.split_at_mut(31);
-        let n = encode(body).min(max_len);
+        let n = encode(body);
+        debug_assert!(n <= max_len, "an encoder wrote {n} bytes into {max_len}");
+        let n = n.min(max_len);
         head[0] = op::MESSAGE;
         head[1..9].copy_from_slice(&(22 + n as u64).to_le_bytes());
         head[9..11].copy_from_slice(&h.channel_id.to_le_bytes());

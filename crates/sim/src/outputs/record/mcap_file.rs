@@ -7,7 +7,8 @@
 //! It has the calls of the `mcap` crate's `Writer` that the recorders use (same names, same
 //! errors, same deduplication of schemas and channels) and, for uncompressed chunks, writes
 //! the same bytes; what it saves is the per-message cost: a message is one header write and
-//! one copy into the open chunk (no per-field serialiser, no per-write CRC, no seek-back),
+//! its payload encoded straight into the open chunk, or copied there once (no per-field
+//! serialiser, no per-write CRC, no seek-back),
 //! and a chunk is compressed in one call. Chunks close by their uncompressed size only.
 
 use std::collections::BTreeMap;

@@ -79,7 +79,7 @@
 //! | `proto.rs` | protobuf wire helpers and the `FileDescriptorSet` of a field list |
 //! | `chan.rs` | a channel and its sequence numbers; SDK schema and encoding helpers |
 //! | `mcap_file.rs` | the MCAP file writer of both profiles: header, schemas, channels, attachments, metadata, summary, footer |
-//! | `chunk.rs` | the open chunk (one header write + one payload copy per message, one compressor call per chunk) and the record encoding |
+//! | `chunk.rs` | the open chunk (one header write per message, the payload encoded in place, one compressor call per chunk) and the record encoding |
 //! | `three_d.rs` | the 3-D channels, the URDF attachment and `/robot_description` |
 //! | `decode.rs` | any message of the file back to JSON by its schema (tests, tools) |
 //! | `events.rs` | the log lines of both profiles (start, mode, contact, faults, commands, end) |
