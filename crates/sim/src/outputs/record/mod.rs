@@ -94,7 +94,7 @@
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
 use firmware::StateRecord;
@@ -121,7 +121,7 @@ pub use bus::{BUS_MESSAGE_ENCODING, BUS_SCHEMA, BUS_SCHEMA_ENCODING, BUS_SCHEMA_
 pub use chan::Sink;
 pub use events::TimeBase;
 pub use queue::BATCH;
-use queue::{Batch, Msg, writer_thread};
+use queue::{Batch, Msg, Pool, new_batch, writer_thread};
 pub use schema::{
     COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, StateAt, StateFields, WRENCH_SCHEMA_NAME,
     command_descriptor, command_fields, state_descriptor, state_fields, wrench_descriptor,
@@ -180,8 +180,8 @@ pub struct Recorder {
     writer_gone: bool,
     /// the cycles not yet sent (capacity [`BATCH`], never exceeded)
     batch: Batch,
-    /// batches the writer has written, back for reuse
-    free: Receiver<Batch>,
+    /// the batches not in use (the writer gives each written one back)
+    pool: Pool,
     /// whether the firmware's bus traffic is recorded, and the segments not yet sent
     bus: Option<Vec<u8>>,
 }
@@ -232,21 +232,19 @@ impl Recorder {
         let sizes = (cfg.chunk_size_bytes, cfg.queue_capacity, cfg.compression);
         let slots = cfg.queue_capacity.div_ceil(BATCH);
         let (tx, rx) = sync_channel(slots);
-        let (free_tx, free) = sync_channel(slots + 2);
-        // the pool of batches is full from the start: the loop never allocates one (reserved,
-        // not cleared: a batch's memory is first touched when a cycle is pushed into it)
-        for _ in 0..slots + 2 {
-            let _ = free_tx.try_send(new_batch());
-        }
+        // full from the start: the loop never allocates a batch (`slots` queued, one being
+        // written, one being filled)
+        let pool = Pool::new(slots + 2);
+        let writer_pool = pool.clone();
         let thread = std::thread::Builder::new().name("mcap-writer".to_owned());
         let handle = match cfg.profile {
             Profile::Foxglove => {
                 let writer = Writer::create(path, sink, sc, seed, sizes)?;
-                thread.spawn(move || writer_thread(&rx, &free_tx, writer))
+                thread.spawn(move || writer_thread(&rx, &writer_pool, writer))
             }
             Profile::Ros2 => {
                 let writer = ros2::writer::Ros2Writer::create(path, sink, sc, seed, sizes)?;
-                thread.spawn(move || writer_thread(&rx, &free_tx, writer))
+                thread.spawn(move || writer_thread(&rx, &writer_pool, writer))
             }
         }
         .map_err(|e| out_err(path, e))?;
@@ -257,7 +255,7 @@ impl Recorder {
             queue_full_waits: 0,
             writer_gone: false,
             batch: new_batch(),
-            free,
+            pool,
             bus: None,
         })
     }
@@ -281,8 +279,7 @@ impl Recorder {
             self.send(Msg::Bus(bytes));
         }
         if !self.batch.is_empty() {
-            // a written batch back from the writer, or a new one while the queue fills
-            let next = self.free.try_recv().unwrap_or_else(|_| new_batch());
+            let next = self.pool.take();
             let batch = std::mem::replace(&mut self.batch, next);
             self.send(Msg::Cycles { batch });
         }
@@ -352,11 +349,6 @@ impl Recorder {
             None => Err(out_err(&self.path, "recorder already finished")),
         }
     }
-}
-
-/// An empty batch with room for [`BATCH`] cycles, on the heap.
-fn new_batch() -> Batch {
-    Vec::with_capacity(BATCH)
 }
 
 impl Drop for Recorder {

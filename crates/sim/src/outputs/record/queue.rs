@@ -3,6 +3,7 @@
 //! the one writer-thread loop both profiles share ([`writer_thread`] over a [`RecordWriter`]).
 
 use std::sync::mpsc::{Receiver, SyncSender};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use firmware::StateRecord;
 
@@ -18,6 +19,46 @@ pub const BATCH: usize = 128;
 
 /// Cycles (record, contact force) in order; created with room for [`BATCH`] and never grown.
 pub(super) type Batch = Vec<(StateRecord, f64)>;
+
+/// The batches not in use, shared by the loop (takes one to fill) and the writer (gives each
+/// written batch back). Last in, first out: the loop refills the batch the writer has just
+/// emptied, still in the cache, so a run touches a few batches (≈ 92 KB each) instead of
+/// cycling through the whole pool (a first-in-first-out pool of 34 batches streamed 3 MB
+/// through the cache and page-faulted every batch in).
+#[derive(Debug, Clone)]
+pub(super) struct Pool {
+    free: Arc<Mutex<Vec<Batch>>>,
+}
+
+impl Pool {
+    /// A pool of `n` empty batches (reserved, not touched: a batch's memory is first touched
+    /// when a cycle is pushed into it).
+    pub(super) fn new(n: usize) -> Self {
+        let free = (0..n).map(|_| new_batch()).collect();
+        Self {
+            free: Arc::new(Mutex::new(free)),
+        }
+    }
+
+    /// The batch given back last (a new one if none were free, which cannot happen: the pool
+    /// starts with one batch more than the queue, the writer and the loop can hold).
+    pub(super) fn take(&self) -> Batch {
+        let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
+        free.pop().unwrap_or_else(new_batch)
+    }
+
+    /// Gives `batch` back, emptied.
+    pub(super) fn give(&self, mut batch: Batch) {
+        batch.clear();
+        let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
+        free.push(batch);
+    }
+}
+
+/// An empty batch with room for [`BATCH`] cycles, on the heap.
+pub(super) fn new_batch() -> Batch {
+    Vec::with_capacity(BATCH)
+}
 
 /// The loop's messages to the writer. A batch of cycles travels as a `Vec` (a pointer, not
 /// 23 KB copied through the queue) and comes back to the loop, emptied, for reuse: the loop
@@ -72,21 +113,20 @@ pub(super) trait RecordWriter {
 }
 
 /// The writer thread: handles the loop's messages in order until `Finish`; each written batch
-/// goes back to the loop on `free`, emptied (dropped if that queue is full).
+/// goes back to the loop through `pool`, emptied.
 pub(super) fn writer_thread<W: RecordWriter>(
     rx: &Receiver<Msg>,
-    free: &SyncSender<Batch>,
+    pool: &Pool,
     mut w: W,
 ) -> Result<RecordStats, SimError> {
     loop {
         match rx.recv() {
             Ok(Msg::Begin { index, label }) => w.begin_variant(index, &label)?,
-            Ok(Msg::Cycles { mut batch }) => {
+            Ok(Msg::Cycles { batch }) => {
                 for (rec, contact_n) in &batch {
                     w.record_cycle(rec, *contact_n)?;
                 }
-                batch.clear();
-                let _ = free.try_send(batch);
+                pool.give(batch);
             }
             Ok(Msg::End { error }) => w.end_variant(error.as_deref())?,
             Ok(Msg::Command(ev)) => w.record_command(&ev)?,
@@ -105,5 +145,28 @@ pub(super) fn writer_thread<W: RecordWriter>(
             // cannot happen (`finish` and `Drop` send `Finish` first); close the file anyway
             Err(_) => return w.close(0),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The loop refills the batch given back last (the one still in the cache), emptied; a
+    /// pool with none free makes a new batch instead of waiting.
+    #[test]
+    fn the_pool_gives_back_the_last_batch_first_and_emptied() {
+        let pool = Pool::new(0);
+        let (mut a, mut b) = (pool.take(), pool.take());
+        assert!(a.capacity() >= BATCH && b.capacity() >= BATCH);
+        a.push((StateRecord::default(), 1.0));
+        b.push((StateRecord::default(), 2.0));
+        b.push((StateRecord::default(), 3.0));
+        let (pa, pb) = (a.as_ptr(), b.as_ptr());
+        pool.give(a);
+        pool.give(b);
+        let first = pool.take();
+        assert_eq!((first.as_ptr(), first.len()), (pb, 0));
+        assert_eq!(pool.take().as_ptr(), pa);
     }
 }
