@@ -15,7 +15,7 @@ gymnasium = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from irb6 import sim  # noqa: E402
-from irb6.env import OBS_FIELDS, default_reward  # noqa: E402
+from irb6.env import OBS_FIELDS, _reward_1dof, default_reward  # noqa: E402
 
 ACTIONS = ["correction_mm", "force_reference_n", "impedance"]
 I = {n: i for i, n in enumerate(OBS_FIELDS)}
@@ -144,6 +144,16 @@ def test_a_bad_action_terminates_with_the_fault_and_finite_dacs(action, bad, max
     assert not env.step(np.array(good))[2]
 
 
+def test_the_scalar_reward_is_default_reward_bit_for_bit():
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        obs, prev = (rng.standard_normal(len(OBS_FIELDS)) * 10.0 ** rng.integers(-6, 6)
+                     for _ in range(2))
+        w = float(rng.choice([0.0, 1e-3, 10.0, 37.5]))
+        fast = _reward_1dof(obs, prev, w)
+        assert type(fast) is float and fast == float(default_reward(obs, prev, w))
+
+
 def test_the_default_reward_and_a_replaced_one():
     env = sim.ContactEnv(near_table(0.5))
     obs0, _ = env.reset(seed=2)
@@ -152,7 +162,8 @@ def test_the_default_reward_and_a_replaced_one():
     dxc = obs1[I["xc_mm"]] - obs0[I["xc_mm"]]
     assert dxc == pytest.approx(0.1)
     assert r == pytest.approx(-abs(f - fr) - 10.0 * abs(dxc))
-    assert r == pytest.approx(float(default_reward(obs1, obs0)))
+    # the step's scalar fast path gives default_reward's own bits
+    assert r == float(default_reward(obs1, obs0))
     calls = []
 
     def mine(obs, prev, action, info):

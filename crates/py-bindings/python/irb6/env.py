@@ -172,6 +172,22 @@ def default_reward(obs, prev_obs, effort_weight_per_mm=10.0):
     )
 
 
+def _reward_1dof(obs, prev_obs, effort_weight_per_mm):
+    """``default_reward`` of one 1-DOF observation on Python floats: the same operations in
+    the same order, so the same bits, at a fifth of the cost of the array form (a step's
+    hot path)."""
+    return -abs(obs.item(_F) - obs.item(_FR)) - effort_weight_per_mm * abs(
+        obs.item(_XC) - prev_obs.item(_XC)
+    )
+
+
+def _as_action(action):
+    """The action as a flat float64 array (a flat float64 array as it is: not copied)."""
+    if type(action) is np.ndarray and action.dtype == np.float64 and action.ndim == 1:
+        return action
+    return np.asarray(action, dtype=np.float64).reshape(-1)
+
+
 def _fault(f):
     return None if f is None else (f[0], f[1])
 
@@ -217,11 +233,13 @@ class ContactEnv(gymnasium.Env):
 
     def step(self, action):
         """One controller cycle: ``(obs, reward, terminated, truncated, info)``."""
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        a = _as_action(action)
         obs, terminated, truncated, fault, dac = self._core.step(a)
         info = {"fault": _fault(fault), "dac_v": np.asarray(dac)}
         prev, self._obs = self._obs, obs
-        if self.reward_fn is None:
+        if self.reward_fn is None and self.axes == 1:
+            reward = _reward_1dof(obs, prev, self.effort_weight_per_mm)
+        elif self.reward_fn is None:
             reward = float(default_reward(obs, prev, self.effort_weight_per_mm))
         else:
             reward = float(self.reward_fn(obs, prev, a, info))
