@@ -167,6 +167,7 @@ mod tests {
         pool.give(b);
         let first = pool.take();
         assert_eq!((first.as_ptr(), first.len()), (pb, 0));
-        assert_eq!(pool.take().as_ptr(), pa);
+        let second = pool.take();
+        assert_eq!(second.as_ptr(), pa);
     }
 }
