@@ -612,6 +612,30 @@ fn wraparound_flag_both_widths() {
     assert_eq!(c.actual_position(), (1 << 30) - 1);
 }
 
+/// The twin leaves out `add_counts(0)` (a converter step without counts): it must change
+/// nothing, whatever the counter width and position.
+#[test]
+fn adding_zero_counts_changes_nothing() {
+    for wrap in [CounterWrap::Bits32, CounterWrap::Bits31] {
+        let (mut bus, _) = bus_with(Lm628Config {
+            counter_wrap: wrap,
+            ..Lm628Config::default()
+        });
+        let c = bus.chip_mut(0).unwrap();
+        for start in [0, -5, (1 << 30) - 1, -(1 << 30), i32::MAX, i32::MIN] {
+            c.set_actual_position(start);
+            c.add_counts(3);
+            let (pos, flags) = (c.actual_position(), c.flags());
+            c.add_counts(0);
+            assert_eq!(
+                (c.actual_position(), c.flags()),
+                (pos, flags),
+                "{wrap:?} {start}"
+            );
+        }
+    }
+}
+
 #[test]
 fn index_capture_sip_rdip() {
     let (mut bus, drv) = bus_and_driver(0);

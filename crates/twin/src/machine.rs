@@ -508,11 +508,11 @@ impl Twin {
             return;
         }
         let before = self.drive_rest[k]
-            .repeats(&inputs)
+            .check_due(&inputs)
             .then(|| self.axes[k].state_bits());
         self.axes[k].step_dac(dac, tau, dt);
-        let unchanged = before.is_some_and(|b| b == self.axes[k].state_bits());
-        self.drive_rest[k].record(inputs, unchanged);
+        let checked = before.map(|b| b == self.axes[k].state_bits());
+        self.drive_rest[k].record(inputs, checked);
     }
 
     /// Motor `k`'s resolver module over one tick: the converter's counts into the LM628, the
@@ -524,12 +524,10 @@ impl Twin {
         let inputs = [theta.to_bits()];
         let ideal = self.resolver_gain[k].is_none();
         if ideal && self.resolver_rest[k].skips(&inputs) {
-            if let Some(chip) = self.bus.chip_mut(k) {
-                chip.add_counts(0);
-            }
+            // no counts: adding 0 to the LM628's counter would change nothing
             return;
         }
-        let before = (ideal && self.resolver_rest[k].repeats(&inputs))
+        let before = (ideal && self.resolver_rest[k].check_due(&inputs))
             .then(|| self.converters[k].state_bits());
         let step = match self.resolver_gain[k] {
             None => self.converters[k].step(theta, dt),
@@ -542,10 +540,12 @@ impl Twin {
                 self.converters[k].step_envelope(env, dt)
             }
         };
-        let mut unchanged = false;
+        let mut checked = before.map(|_| false);
         match step {
             Ok(out) => {
-                if let Some(chip) = self.bus.chip_mut(k) {
+                if out.counts_delta != 0
+                    && let Some(chip) = self.bus.chip_mut(k)
+                {
                     chip.add_counts(out.counts_delta);
                 }
                 // the comparator sees the tracking error modulo one turn (as
@@ -558,13 +558,13 @@ impl Twin {
                 if !on && !self.los_tripped[k] {
                     self.trip_loss_of_track(k);
                 }
-                unchanged = out.counts_delta == 0
-                    && before.is_some_and(|b| b == self.converters[k].state_bits());
+                checked =
+                    before.map(|b| out.counts_delta == 0 && b == self.converters[k].state_bits());
             }
             Err(_) => self.trip_loss_of_track(k),
         }
         if ideal {
-            self.resolver_rest[k].record(inputs, unchanged);
+            self.resolver_rest[k].record(inputs, checked);
         }
     }
 

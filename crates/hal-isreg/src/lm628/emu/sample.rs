@@ -8,7 +8,8 @@ impl Lm628Emu {
     // ------------------------------------------------------------------ encoder input
 
     /// Adds `delta` encoder counts (fast path for 4×-decoded quadrature). Sets the wrap-around
-    /// flag when the counter wraps.
+    /// flag when the counter wraps. Adding 0 changes nothing (the counter always holds a
+    /// wrapped value), so a caller may leave it out.
     #[inline]
     pub fn add_counts(&mut self, delta: i32) {
         let sum = i64::from(self.actual) + i64::from(delta);
