@@ -74,9 +74,7 @@ impl Surface {
         if !(kt > 0.0 && kt.is_finite()) {
             return self.contact(p_mm, v_mm_s);
         }
-        let mut frictionless = *self;
-        frictionless.friction_coefficient = 0.0;
-        let mut c = frictionless.contact(p_mm, v_mm_s);
+        let mut c = self.contact_with_friction(p_mm, v_mm_s, 0.0);
         if c.normal_n <= 0.0 || !c.depth_mm.is_finite() {
             self.anchor_mm = None;
             return c;
@@ -119,6 +117,13 @@ impl Surface {
     /// Contact force for a tool point at `p_mm` moving with `v_mm_s` (3.2 + damping + friction).
     #[must_use]
     pub fn contact(&self, p_mm: &[f64; 3], v_mm_s: &[f64; 3]) -> Contact {
+        self.contact_with_friction(p_mm, v_mm_s, self.friction_coefficient)
+    }
+
+    /// [`Surface::contact`] with the Coulomb coefficient `mu` in place of the surface's (0 for
+    /// the normal force and viscous friction alone, without copying the surface).
+    #[inline]
+    fn contact_with_friction(&self, p_mm: &[f64; 3], v_mm_s: &[f64; 3], mu: f64) -> Contact {
         let n = &self.normal;
         let r = [
             p_mm[0] - self.point_mm[0],
@@ -142,7 +147,7 @@ impl Surface {
         let speed = dot(&vt, &vt).sqrt();
         let mut f = [fnorm * n[0], fnorm * n[1], fnorm * n[2]];
         if speed > 0.0 {
-            let coul = self.friction_coefficient * fnorm * (speed / self.stick_speed_mm_s).min(1.0);
+            let coul = mu * fnorm * (speed / self.stick_speed_mm_s).min(1.0);
             let mag = coul + self.viscous_n_s_per_mm * speed;
             for k in 0..3 {
                 f[k] -= mag * vt[k] / speed;
