@@ -192,6 +192,10 @@ pub struct Twin {
     /// per motor: the last converter step's input (motor angle) and whether it was a no-op
     /// with zero counts
     resolver_rest: [Rest<1>; 5],
+    /// the DAC voltages as the bus gives them, cached between the events that can change
+    /// them (an LM628 sample, the firmware's cycle, any mutable access to the bus); `None`:
+    /// to be read again
+    dac_v: Option<[f64; 5]>,
 }
 
 /// Distance from the surface below which the contact is evaluated every plant tick, mm. Far
@@ -284,6 +288,7 @@ impl Twin {
             los_tripped: [false; 5],
             drive_rest: [Rest::new(); 5],
             resolver_rest: [Rest::new(); 5],
+            dac_v: None,
         };
         if let Some(line) = cfg.servo_enable_line {
             if line >= hal_isreg::dio::DIO_LINES || cfg.loss_of_track_lines.contains(&line) {
@@ -302,6 +307,7 @@ impl Twin {
 
     /// The bus (for the firmware).
     pub fn bus_mut(&mut self) -> &mut XtBus {
+        self.dac_v = None;
         &mut self.bus
     }
 
@@ -369,12 +375,10 @@ impl Twin {
             .cfg_kin
             .motor_deg_to_joint_rad(&m_deg)
             .map_err(|e| kin_err(t_s, e))?;
-        let (frame, j) = self
-            .cfg_kin
-            .fk_and_jacobian(&q)
-            .map_err(|e| kin_err(t_s, e))?;
         if !jacobian {
-            // pose only: re-anchor the extrapolation at the new pose, keep ∂p/∂M
+            // pose only: re-anchor the extrapolation at the new pose, keep ∂p/∂M (the frame
+            // alone: `fk_and_jacobian`'s frame is this one, its Jacobian is not needed)
+            let frame = self.cfg_kin.fk_frame(&q).map_err(|e| kin_err(t_s, e))?;
             for r in 0..3 {
                 self.p_at_kin_mm[r] = frame.position_mm[r];
                 for c in 0..3 {
@@ -386,6 +390,10 @@ impl Twin {
             self.refresh_loads();
             return Ok(());
         }
+        let (frame, j) = self
+            .cfg_kin
+            .fk_and_jacobian(&q)
+            .map_err(|e| kin_err(t_s, e))?;
         // dq/dM by central differences of the motor → joint map (rad per motor rad)
         let h_deg = 1e-3;
         let mut dq_dm = [[0.0; 5]; 5];
@@ -478,10 +486,10 @@ impl Twin {
                 }
             }
         }
-        for k in 0..5 {
+        let dac_v = self.dac_volts();
+        for (k, &dac) in dac_v.iter().enumerate() {
             let tau = (self.dp_dm[0][k] * f[0] + self.dp_dm[1][k] * f[1] + self.dp_dm[2][k] * f[2])
                 * 1e-3;
-            let dac = self.bus.dac_output_v(k).unwrap_or(0.0);
             self.step_drive(k, dac, tau, dt);
             self.step_resolver(k, dt);
         }
@@ -497,6 +505,18 @@ impl Twin {
             self.update_jr3();
         }
         Ok(())
+    }
+
+    /// The DAC voltage of each motor's channel (0 V for a channel the bus does not have), read
+    /// from the bus only after something may have changed it (`Twin::dac_v`).
+    #[inline]
+    fn dac_volts(&mut self) -> [f64; 5] {
+        if let Some(v) = self.dac_v {
+            return v;
+        }
+        let v = core::array::from_fn(|k| self.bus.dac_output_v(k).unwrap_or(0.0));
+        self.dac_v = Some(v);
+        v
     }
 
     /// Motor `k`'s power stage and motor over one tick, skipped when it is at rest under the
@@ -597,6 +617,7 @@ impl Twin {
                 self.tick()?;
             } else if task == self.lm_task {
                 self.bus.sample();
+                self.dac_v = None;
             }
         }
     }
@@ -618,6 +639,7 @@ impl Twin {
         while t < t0 + duration_ns {
             self.advance_to_ns(t)?;
             self.bus.advance_to_ns(t);
+            self.dac_v = None;
             cycle(&mut self.bus, t).map_err(|e| TwinError::Diverged {
                 t_s: t as f64 * 1e-9,
                 message: format!("firmware: {e}"),
@@ -648,5 +670,43 @@ impl Twin {
             servo_on: core::array::from_fn(|i| self.axes[i].enabled()),
             dac_v: core::array::from_fn(|i| self.bus.dac_output_v(i).unwrap_or(0.0)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drive::{P_ONLY, init_channels, move_to};
+
+    /// The DAC voltages the bus gives now.
+    fn bus_volts(t: &Twin) -> [f64; 5] {
+        core::array::from_fn(|k| t.bus.dac_output_v(k).unwrap_or(0.0))
+    }
+
+    /// The cached DAC voltages are the bus's after an LM628 sample and after a change made
+    /// through `bus_mut` between two samples (a chip reset: zero output at once).
+    #[test]
+    fn the_dac_cache_follows_samples_and_bus_writes() {
+        let mut cfg = TwinConfig::new().unwrap();
+        cfg.motor0_deg = [0.0, 0.0, -300.0, 0.0, 0.0];
+        let mut t = Twin::new(&cfg).unwrap();
+        init_channels(t.bus_mut(), 5, P_ONLY).unwrap();
+        move_to(t.bus_mut(), 2, 20_000, 3600.0, 36_000.0).unwrap();
+        // on a plant tick between two samples (every 1.5625 ms), the move under way
+        t.advance_to_ns(10_000_000).unwrap();
+        let moving = t.dac_volts();
+        assert_eq!(moving, bus_volts(&t));
+        assert!(moving[2].abs() > 0.01, "{moving:?}");
+        let ports = t.bus.channel_ports(2).unwrap();
+        hal_isreg::lm628::driver::Lm628Driver::new(ports)
+            .reset(t.bus_mut())
+            .unwrap();
+        t.advance_to_ns(10_050_000).unwrap();
+        let after_reset = t.dac_volts();
+        assert_eq!(after_reset, bus_volts(&t));
+        assert_ne!(after_reset[2], moving[2]);
+        // a sample changes the other channels' outputs (they hold against gravity sag)
+        t.advance_to_ns(40_000_000).unwrap();
+        assert_eq!(t.dac_volts(), bus_volts(&t));
     }
 }
