@@ -449,17 +449,24 @@ impl<A: EnvAxes> EnvOf<A> {
     }
 
     /// The `XC` an action asks for (a correction's non-finite values stay non-finite on their
-    /// axes; NaN for a law action that is non-finite or invalid).
-    fn setpoint(&self, ep: &mut Episode<A>, a: &[f64]) -> A::Setpoint {
-        match (ep.law.as_mut(), &self.law) {
+    /// axes; NaN for a law action that is non-finite or invalid), for the episode `ep` of an
+    /// environment with the law `cfg`, the action kind `action` and the cycle `dt_s`.
+    fn setpoint(
+        cfg: Option<&A::LawConfig>,
+        action: Action,
+        dt_s: f64,
+        ep: &mut Episode<A>,
+        a: &[f64],
+    ) -> A::Setpoint {
+        match (ep.law.as_mut(), cfg) {
             (Some(_), Some(_)) if a.iter().any(|x| !x.is_finite()) => A::nan(),
             (Some(law), Some(cfg)) => {
                 let c = LawStep {
-                    action: self.action,
+                    action,
                     cfg,
                     x0: ep.x0,
                     last: &ep.last,
-                    dt_s: self.sc.controller_dt_s,
+                    dt_s,
                 };
                 A::law_setpoint(law, &c, a)
             }
@@ -467,17 +474,24 @@ impl<A: EnvAxes> EnvOf<A> {
         }
     }
 
+    /// One cycle, the episode stepped where it is (it holds the twin: tens of kB, not to be
+    /// moved out and back every step).
     fn step(&mut self, a: &[f64]) -> Result<Outcome, SimError> {
-        let mut ep = self
+        let ep = self
             .ep
-            .take()
+            .as_mut()
             .ok_or_else(|| law_err("step before reset: call reset(seed) first"))?;
-        let xc = self.setpoint(&mut ep, a);
+        let xc = Self::setpoint(
+            self.law.as_ref(),
+            self.action,
+            self.sc.controller_dt_s,
+            ep,
+            a,
+        );
         let r = ep.stepper.step(xc);
         if let Ok(out) = &r {
             ep.last = out.observation;
         }
-        self.ep = Some(ep);
         r.map(|out| A::outcome(&out.observation).ended(out.terminated, out.truncated))
     }
 }
