@@ -1,6 +1,10 @@
 //! A persistent worker pool over a fixed set of items (the environments of
 //! `irb6.sim.ContactVectorEnv`): the threads are started once, when the pool is built, and
-//! wait on a channel between jobs. Each thread owns a fixed, contiguous slice of the items for
+//! wait on a channel between jobs. The calling thread runs the first slice itself while the
+//! workers run theirs (a job wakes one thread fewer, and the wake-ups overlap the caller's
+//! own work: on a VM, waking an idle core costs about as much as a step), and a thread polls
+//! briefly for its next message before it sleeps ([`SPIN`]). Each thread (the
+//! caller included) owns a fixed, contiguous slice of the items for
 //! the pool's whole life, so which thread runs an item never depends on timing, and a job's
 //! results come back in item order whatever the thread count. A panic while running an item
 //! becomes that item's [`PoolError`]; a worker that is gone gives [`PoolError`] for its items
@@ -9,9 +13,29 @@
 //! Pure Rust (no Python): the binding layer calls [`Pool::run`] with the GIL released.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How long a thread polls for the next message before it sleeps: a loop that steps the
+/// environments back to back (the Python work between two steps takes tens of µs) finds
+/// its next job or result without the wake-up of a sleeping thread, which on a VM costs
+/// about as much as a step. Bounded: an idle pool sleeps after this.
+const SPIN: Duration = Duration::from_micros(200);
+
+/// The next message of `rx`: polled for up to [`SPIN`], then waited for.
+fn recv_spinning<M>(rx: &Receiver<M>) -> Option<M> {
+    let t0 = Instant::now();
+    loop {
+        match rx.try_recv() {
+            Ok(m) => return Some(m),
+            Err(TryRecvError::Disconnected) => return None,
+            Err(TryRecvError::Empty) if t0.elapsed() < SPIN => std::hint::spin_loop(),
+            Err(TryRecvError::Empty) => return rx.recv().ok(),
+        }
+    }
+}
 
 /// A job: run on every item with the item's index in the pool.
 pub type Job<T, R> = Arc<dyn Fn(usize, &mut T) -> R + Send + Sync>;
@@ -44,9 +68,10 @@ struct Worker<T, R> {
     handle: Option<JoinHandle<()>>,
 }
 
-/// Items split over persistent threads, or kept on the calling thread when one is enough.
+/// Items split over the calling thread and persistent threads (only the calling thread when
+/// one is enough).
 pub struct Pool<T, R> {
-    /// The items themselves when the pool runs inline (one thread).
+    /// The first slice of the items: run on the calling thread.
     local: Vec<T>,
     workers: Vec<Worker<T, R>>,
     len: usize,
@@ -87,8 +112,9 @@ fn stopped<R>(start: usize, len: usize) -> Vec<Slot<R>> {
 }
 
 impl<T: Send + 'static, R: Send + 'static> Pool<T, R> {
-    /// A pool over `items` on `min(threads, items.len())` threads (at least one). With one
-    /// thread the items stay on the calling thread and jobs run inline.
+    /// A pool over `items` on `min(threads, items.len())` threads (at least one): the calling
+    /// thread keeps the first slice, and a worker thread is started for each other slice. With
+    /// one thread every item stays on the calling thread.
     ///
     /// # Errors
     /// The OS refused to start a thread.
@@ -103,9 +129,10 @@ impl<T: Send + 'static, R: Send + 'static> Pool<T, R> {
             });
         }
         let chunk = len.div_ceil(threads);
-        let mut workers = Vec::with_capacity(threads);
+        let mut workers = Vec::with_capacity(threads - 1);
         let mut rest = items.into_iter();
-        let mut start = 0;
+        let local: Vec<T> = rest.by_ref().take(chunk).collect();
+        let mut start = local.len();
         while start < len {
             let mut part: Vec<T> = rest.by_ref().take(chunk).collect();
             let n = part.len();
@@ -114,7 +141,7 @@ impl<T: Send + 'static, R: Send + 'static> Pool<T, R> {
             let handle = std::thread::Builder::new()
                 .name(format!("irb6-env-{start}"))
                 .spawn(move || {
-                    while let Ok(job) = job_rx.recv() {
+                    while let Some(job) = recv_spinning(&job_rx) {
                         if res_tx.send(run_slice(&job, start, &mut part)).is_err() {
                             break;
                         }
@@ -130,7 +157,7 @@ impl<T: Send + 'static, R: Send + 'static> Pool<T, R> {
             start += n;
         }
         Ok(Self {
-            local: Vec::new(),
+            local,
             workers,
             len,
         })
@@ -148,14 +175,14 @@ impl<T: Send + 'static, R: Send + 'static> Pool<T, R> {
         self.len == 0
     }
 
-    /// Number of threads that run the items (1: inline on the calling thread).
+    /// Number of threads that run the items: the calling thread and the workers.
     #[must_use]
     pub fn threads(&self) -> usize {
-        self.workers.len().max(1)
+        self.workers.len() + 1
     }
 
-    /// Runs `job` on every item (all workers at once) and waits for all of them: one result
-    /// per item, in item order.
+    /// Runs `job` on every item (the workers' slices while the calling thread runs its own)
+    /// and waits for all of them: one result per item, in item order.
     pub fn run(&mut self, job: Job<T, R>) -> Vec<Slot<R>> {
         if self.workers.is_empty() {
             return run_slice(&job, 0, &mut self.local);
@@ -169,14 +196,15 @@ impl<T: Send + 'static, R: Send + 'static> Pool<T, R> {
                     .is_some_and(|tx| tx.send(job.clone()).is_ok())
             })
             .collect();
-        drop(job);
         let mut out = Vec::with_capacity(self.len);
+        out.extend(run_slice(&job, 0, &mut self.local));
+        drop(job);
         for (w, ok) in self.workers.iter_mut().zip(sent) {
             let rx = w
                 .results
                 .get_mut()
                 .unwrap_or_else(std::sync::PoisonError::into_inner);
-            match ok.then(|| rx.recv().ok()).flatten() {
+            match ok.then(|| recv_spinning(rx)).flatten() {
                 Some(r) if r.len() == w.len => out.extend(r),
                 _ => out.extend(stopped(w.start, w.len)),
             }

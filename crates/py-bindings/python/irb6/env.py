@@ -248,8 +248,9 @@ class ContactEnv(gymnasium.Env):
 
 class ContactVectorEnv(VectorEnv):
     """``num_envs`` copies of ``ContactEnv`` (1-DOF or 3-axis) stepped in one Rust call with
-    the GIL released, on persistent threads (one per core, started with the env; each owns a
-    fixed slice of the environments, so results do not depend on the thread count; a failure
+    the GIL released, on the calling thread and persistent threads (one per core in all,
+    started with the env; each owns a fixed slice of the environments, so results do not
+    depend on the thread count; a failure
     in one environment is raised as ``SimError``) (``gymnasium.vector.VectorEnv`` API,
     autoreset mode ``NEXT_STEP``: the step after an episode ended resets that environment and
     returns its first observation, reward 0).
