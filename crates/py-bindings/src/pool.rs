@@ -273,6 +273,22 @@ mod tests {
     }
 
     #[test]
+    fn the_calling_thread_steps_the_first_slice_and_workers_the_rest() {
+        let caller = std::thread::current().id();
+        let on_caller: Job<u64, bool> = Arc::new(move |_, _| std::thread::current().id() == caller);
+        let mut p = Pool::new(vec![0u64; 5], 2).unwrap();
+        assert_eq!(p.threads(), 2);
+        let r: Vec<bool> = p
+            .run(on_caller.clone())
+            .into_iter()
+            .map(Result::unwrap)
+            .collect();
+        assert_eq!(r, [true, true, true, false, false]);
+        let mut inline = Pool::new(vec![0u64; 3], 1).unwrap();
+        assert!(inline.run(on_caller).into_iter().all(|x| x == Ok(true)));
+    }
+
+    #[test]
     fn drop_joins_the_threads() {
         let alive = Arc::new(());
         let mut p: Pool<Arc<()>, u64> = Pool::new(vec![alive.clone(); 4], 2).unwrap();
