@@ -11,8 +11,9 @@ on every axis):
 - `irb6.sim.ContactEnv.step` (Gymnasium API, default reward): steps/s, the real-time ratio
   (steps/s x the cycle) and the Python overhead ratio `(t_env - t_core) / t_core`;
 - `ContactVectorEnv` with 1 and 2 environments: environment-steps/s, the cost of one
-  environment-step (us, wall clock / (N x steps)) and the scaling 2 vs 1 (the environments
-  run on persistent threads, one per core: 2 vs 1 reaches 2x only if the second core is free).
+  environment-step (us, wall clock / (N x steps)) and the scaling 2 vs 1 (the calling thread
+  steps the first slice, a persistent thread per other core the rest: 2 vs 1 reaches 2x only
+  if the second core is free).
 Targets (issue 18): >= 20 000 steps/s, >= 100x real time, Python overhead <= 30 %.
 Wall-clock figures on a shared machine: run it on a quiet one, several times.
 """

@@ -128,15 +128,17 @@ fn slot_of(s: crate::pool::Slot<Slot>) -> Slot {
     })
 }
 
-/// ``num_envs`` episodes stepped together in one call with the GIL released, on persistent
-/// threads (one per core, each owning a fixed slice of the environments) (the core of
+/// ``num_envs`` episodes stepped together in one call with the GIL released, on the calling
+/// thread and persistent threads (one per core in all, each owning a fixed slice of the
+/// environments) (the core of
 /// ``irb6.sim.ContactVectorEnv``; use that). ``reset(seeds)`` returns the ``(N, obs_dim)``
 /// observations; ``step(actions, reset_seeds)`` steps every environment whose
 /// ``reset_seeds[i]`` is ``None`` and resets the others with that seed, returning ``(obs,
 /// terminated, truncated, faults, dac_v)``.
 #[pyclass(module = "irb6")]
 pub struct _ContactVectorStepper {
-    /// The environments, each owned by one persistent thread (started here, joined on drop).
+    /// The environments, each owned by the calling thread (the first slice) or by one
+    /// persistent thread (started here, joined on drop).
     pool: Pool<Env, Slot>,
     /// Values of one action.
     action_dim: usize,
