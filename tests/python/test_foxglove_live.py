@@ -145,8 +145,8 @@ def test_two_clients_stream_states_call_services_and_read_parameters(server):
             eff = r["ok"]["effective_run_seq"]
             await ca.pump_until(lambda: any(m.run_seq >= eff + 1 for _, m in ca.states(1, cls)))
             by_seq = {m.run_seq: m for _, m in ca.states(1, cls)}
-            assert by_seq[eff].force_ref_n[2] == 30.0 or by_seq[eff + 1].force_ref_n[2] == 30.0
-            assert by_seq[eff - 1].force_ref_n[2] != 30.0
+            assert by_seq[eff].force_ref_n.z == 30.0 or by_seq[eff + 1].force_ref_n.z == 30.0
+            assert by_seq[eff - 1].force_ref_n.z != 30.0
             # rejected values return their reason
             r = await ca.call("set-force", 42, ["nan"])
             assert "error" in r and "rejected" in r["error"] and "finite" in r["error"].lower(), r

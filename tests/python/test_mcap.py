@@ -102,17 +102,17 @@ def test_every_channel_counts_validates_and_is_monotonic(runs, name):
         for i, r in rows.items():
             state = msgs[f"/irb6/v{i}/state"]
             assert counts[f"/irb6/v{i}/state"] == len(r), "one state message per cycle"
-            # the recorded values are the run's: f and e of the 1-DOF axis (index 2), the flag
+            # the recorded values are the run's: f and e of the 1-DOF axis (z), the flag
             # (the 3-axis trace turns z into the 1-DOF form: compared through the time only)
             for k in range(0, len(r), max(1, len(r) // 50)):
                 if SCENARIOS[name] == "Force3Axis":
                     assert state[k]["variant"] == i
                     continue
-                assert state[k]["f_mm"][2] == pytest.approx(float(r[k]["f_mm"]), rel=1e-12, abs=1e-12)
-                assert state[k]["e_n"][2] == pytest.approx(float(r[k]["e_n"]), rel=1e-12, abs=1e-12)
+                assert state[k]["f_mm"]["z"] == pytest.approx(float(r[k]["f_mm"]), rel=1e-12, abs=1e-12)
+                assert state[k]["e_n"]["z"] == pytest.approx(float(r[k]["e_n"]), rel=1e-12, abs=1e-12)
                 assert state[k]["contact_z"] == int(r[k]["in_contact"])
                 assert state[k]["variant"] == i
-            assert all(math.isfinite(s["f_mm"][2]) for s in state), "no non-finite values"
+            assert all(math.isfinite(s["f_mm"]["z"]) for s in state), "no non-finite values"
             check_absent_fields(summary, i, state, chapter4=name == "fig4_4")
             logs = [m["message"] for m in msgs[f"/irb6/v{i}/log"]]
             assert logs[0].startswith(f"variant {i} starts in mode {SCENARIOS[name]} (t = 0 s is"), logs
@@ -139,16 +139,21 @@ CHAPTER4_ABSENT = {
 
 def check_absent_fields(summary, i, state, chapter4):
     """A chapter-4 state channel names the fields it leaves out, and they read back empty (an
-    array) or 0; every other array has its full length. A firmware channel leaves none out."""
+    array), unset (a vector of named components) or 0; every other array has its full length
+    and every other vector all its components. A firmware channel leaves none out."""
     ch = next(c for c in summary.channels.values() if c.topic == f"/irb6/v{i}/state")
     absent = set(filter(None, ch.metadata.get("absent_fields", "").split(",")))
     assert absent == (CHAPTER4_ABSENT if chapter4 else set()), absent
-    lengths = {"q_rad": 5, "motor_deg": 5, "x_mm": 3, "force_n": 4, "motor_target_deg": 5,
-               "velocity_word": 5, "lm628_status": 5}
+    lengths = {"q_rad": 5, "motor_deg": 5, "motor_target_deg": 5, "velocity_word": 5,
+               "lm628_status": 5}
+    vectors = {"x_mm": {"x", "y", "z"}, "rpy_rad": {"x", "y", "z"},
+               "force_n": {"fx", "fy", "fz", "mz"}}
     for s in state[:: max(1, len(state) // 20)]:
         for k, n in lengths.items():
             assert len(s[k]) == (0 if k in absent else n), (k, s[k])
-        for k in absent - lengths.keys():
+        for k, names in vectors.items():
+            assert (s[k] is None) if k in absent else (set(s[k]) == names), (k, s[k])
+        for k in absent - lengths.keys() - vectors.keys():
             assert s[k] == ([] if isinstance(s[k], list) else 0), (k, s[k])
 
 
@@ -223,7 +228,7 @@ def check_3d(msgs, rows, name):
             assert abs(stamp["seconds"] * 10**9 + stamp["nanos"] - t_exp_ns) <= 1
             p = compose(ts)
             for a in range(3):
-                worst = max(worst, abs(p[a] * 1000 - st["x_mm"][a]))
+                worst = max(worst, abs(p[a] * 1000 - st["x_mm"]["xyz"[a]]))
         assert worst < 1e-6, f"composed tool frame vs recorded x_mm: {worst} mm"
         # the table: its top face (cube centre + half thickness along its z axis) touches the
         # composed tool point while the run is in contact

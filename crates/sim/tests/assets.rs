@@ -78,7 +78,8 @@ fn the_foxglove_layout_shows_channels_and_fields_the_recording_has() {
         match p.split('!').next().unwrap() {
             "Plot" => {
                 for path in c["paths"].as_array().unwrap() {
-                    // "/irb6/v0/state.force_ref_n[2]": a state field, in range if indexed
+                    // "/irb6/v0/state.force_ref_n.z": a state field; a component of a vector,
+                    // an index in range of an array, or a single value
                     let v = path["value"].as_str().unwrap();
                     let (topic, field) = v.split_once('.').unwrap();
                     let variants = ["/irb6/v0/state", "/irb6/v1/state", "/irb6/v2/state"];
@@ -86,18 +87,25 @@ fn the_foxglove_layout_shows_channels_and_fields_the_recording_has() {
                     // variants are told apart: every series is labelled with its variant
                     let label = path["label"].as_str().unwrap_or_default();
                     assert!(label.starts_with(&topic[6..8]), "{v}: label {label:?}");
-                    let (name, idx) = match field.split_once('[') {
-                        Some((n, i)) => (n, Some(i.trim_end_matches(']').parse::<u64>().unwrap())),
+                    let (name, component) = match field.split_once('.') {
+                        Some((n, c)) => (n, Some(c)),
                         None => (field, None),
+                    };
+                    let (name, idx) = match name.split_once('[') {
+                        Some((n, i)) => (n, Some(i.trim_end_matches(']').parse::<u64>().unwrap())),
+                        None => (name, None),
                     };
                     let f = fields
                         .iter()
                         .find(|f| f.name == name)
                         .unwrap_or_else(|| panic!("{v}: no field {name}"));
-                    if let Some(i) = idx {
-                        assert!(i < f.len as u64, "{v}");
-                    } else {
-                        assert_eq!(f.len, 0, "{v}: an array");
+                    match (f.composite, component, idx) {
+                        (Some(c), Some(k), None) => {
+                            assert!(c.components.contains(&k), "{v}: no component {k}");
+                        }
+                        (None, None, Some(i)) => assert!(i < f.len as u64, "{v}"),
+                        (None, None, None) => assert_eq!(f.len, 0, "{v}: an array"),
+                        _ => panic!("{v}: not a path of field {name}"),
                     }
                     n_paths += 1;
                 }

@@ -122,9 +122,9 @@ fn a_firmware_run_carries_the_robot_and_official_messages() {
             assert_eq!(j["joints"][a]["position"], s["q_rad"][a], "cycle {k}");
         }
         let w = &wrench[k];
-        assert_eq!(w["fz_n"], s["force_n"][2]);
-        assert_eq!(w["fx_ref_n"], s["force_ref_n"][0]);
-        assert_eq!(w["fy_filtered_n"], s["force_filtered_n"][1]);
+        assert_eq!(w["fz_n"], s["force_n"]["fz"]);
+        assert_eq!(w["fx_ref_n"], s["force_ref_n"]["x"]);
+        assert_eq!(w["fy_filtered_n"], s["force_filtered_n"]["y"]);
         assert_eq!(w["frame_id"], "v0/base_link");
     }
     // force arrows with the transforms: measured and reference, from the tool point
@@ -142,14 +142,14 @@ fn a_firmware_run_carries_the_robot_and_official_messages() {
     let s = &state[last * n as usize];
     let arrow = &force[last]["entities"][1]["arrows"][0];
     let p = &arrow["pose"]["position"];
-    for (a, k) in ["x", "y", "z"].iter().enumerate() {
+    for k in ["x", "y", "z"] {
         let x = p[k].as_f64().unwrap() * 1e3;
-        assert!((x - s["x_mm"][a].as_f64().unwrap()).abs() < 1e-6, "{k}");
+        assert!((x - s["x_mm"][k].as_f64().unwrap()).abs() < 1e-6, "{k}");
     }
-    let fr = s["force_ref_n"].as_array().unwrap();
-    let fr_n = fr
+    let fr = &s["force_ref_n"];
+    let fr_n = ["x", "y", "z"]
         .iter()
-        .map(|x| x.as_f64().unwrap().powi(2))
+        .map(|k| fr[k].as_f64().unwrap().powi(2))
         .sum::<f64>()
         .sqrt();
     let len = arrow["shaft_length"].as_f64().unwrap() + arrow["head_length"].as_f64().unwrap();

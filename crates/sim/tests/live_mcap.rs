@@ -67,9 +67,9 @@ fn recording_has_one_state_message_per_cycle_events_and_metadata() {
     for (i, (m, row)) in state.iter().zip(rows).enumerate() {
         assert_eq!(m.1 as usize, i, "sequence");
         assert_eq!(m.3["run_seq"], i);
-        // the recorded values are the run's (index 2 = the 1-DOF axis)
-        assert!(close(&m.3["f_mm"][2], row.f_mm));
-        assert!(close(&m.3["e_n"][2], row.e_n));
+        // the recorded values are the run's (z = the 1-DOF axis)
+        assert!(close(&m.3["f_mm"]["z"], row.f_mm));
+        assert!(close(&m.3["e_n"]["z"], row.e_n));
         assert_eq!(m.3["contact_z"] == 1, row.in_contact);
     }
     assert!(
@@ -218,9 +218,9 @@ fn a_subscriber_in_another_process_receives_every_cycle_in_order() {
     assert_eq!(state.len(), expected);
     for m in state.iter().step_by(97) {
         let r = &got[m.3["run_seq"].as_u64().unwrap() as usize];
-        assert!(close(&m.3["f_mm"][2], r.record.f_mm[2]));
+        assert!(close(&m.3["f_mm"]["z"], r.record.f_mm[2]));
         assert!(close(
-            &m.3["force_filtered_n"][2],
+            &m.3["force_filtered_n"]["z"],
             r.record.force_filtered_n[2]
         ));
         assert!(close(&m.3["contact_normal_n"], r.contact_normal_n));

@@ -16,13 +16,21 @@
 //! the `irb6.State` and `irb6.Wrench` channels and none of their decoded digests (what a
 //! reader decodes is the same); a chapter-4 state message also leaves out the fields the
 //! model has no counterpart for (`chapter4_model::ABSENT_FIELDS`), which changed the decoded
-//! digest of the chapter-4 state channels alone. A deliberate change of a message (a new
+//! digest of the chapter-4 state channels alone. The state message's axis and force vectors
+//! then became nested messages of named components (`x_mm.z`, `force_n.fz`; issue 16, item
+//! 5): the raw digests of the state channels changed, and their decoded digests did not,
+//! because the digest reads each vector back as the array it was ([`as_arrays`]: the values
+//! a reader decodes are the same). A deliberate change of a message (a new
 //! field, another encoding) changes these digests: re-pin them from the table the failing
 //! test prints.
 
 use std::collections::{BTreeMap, HashMap};
 
-use sim::outputs::record::{ChunkCompression, RecordConfig, Recorder, decode::decode_message};
+use serde_json::Value;
+use sim::outputs::record::{
+    ChunkCompression, RecordConfig, Recorder, STATE_SCHEMA_NAME, decode::decode_message,
+    state_fields,
+};
 use sim::scenario::Scenario;
 
 /// 64-bit FNV-1a.
@@ -69,7 +77,14 @@ fn record_with(name: &str, seconds: f64, compression: ChunkCompression) -> (Tabl
     let mut acc: BTreeMap<String, (u64, Fnv, Fnv)> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        let decoded = decode_message(&mut cache, &m).unwrap();
+        let mut decoded = decode_message(&mut cache, &m).unwrap();
+        if m.channel
+            .schema
+            .as_ref()
+            .is_some_and(|s| s.name == STATE_SCHEMA_NAME)
+        {
+            as_arrays(&mut decoded);
+        }
         let e = acc
             .entry(m.channel.topic.clone())
             .or_insert_with(|| (0, Fnv::new(), Fnv::new()));
@@ -91,6 +106,23 @@ fn record_with(name: &str, seconds: f64, compression: ChunkCompression) -> (Tabl
         .map(|(k, (n, d, r))| (k, (n, d.0, r.0)))
         .collect();
     (table, names)
+}
+
+/// A decoded state message with each vector of named components (`{x, y, z}`,
+/// `{fx, fy, fz, mz}`) replaced by the array of its components in order, and an absent
+/// vector (a chapter-4 `rpy_rad`: `null`) by the empty array: the form the decoded digests
+/// were pinned in.
+fn as_arrays(state: &mut Value) {
+    for f in state_fields() {
+        let (Some(c), Some(v)) = (f.composite, state.get_mut(f.name)) else {
+            continue;
+        };
+        let names = c.components;
+        *v = match v {
+            Value::Object(m) => Value::Array(names.iter().map(|k| m[*k].clone()).collect()),
+            _ => Value::Array(Vec::new()),
+        };
+    }
 }
 
 #[test]
@@ -134,7 +166,7 @@ fn chapter4_recording_decodes_to_the_pinned_messages() {
                 "/irb6/v0/state",
                 1600,
                 0xbfe3cbc115bdaaee,
-                0x2d39ce4e920fae79,
+                0x60384bc28ab9601b,
             ),
             (
                 "/irb6/v0/wrench",
@@ -147,7 +179,7 @@ fn chapter4_recording_decodes_to_the_pinned_messages() {
                 "/irb6/v1/state",
                 1600,
                 0x5b075bf9a1053d2c,
-                0x36903637b7ebb059,
+                0x3fd5f5b60f22ae8f,
             ),
             (
                 "/irb6/v1/wrench",
@@ -160,7 +192,7 @@ fn chapter4_recording_decodes_to_the_pinned_messages() {
                 "/irb6/v2/state",
                 1600,
                 0x021170e4dd627982,
-                0x332a571dacdb7bc6,
+                0x8bc8fff0fcf975f4,
             ),
             (
                 "/irb6/v2/wrench",
@@ -191,7 +223,7 @@ fn one_dof_firmware_recording_decodes_to_the_pinned_messages() {
                 "/irb6/v0/state",
                 408,
                 0x90bf18ab4a858d2d,
-                0x5cd655b28dc0e8d3,
+                0xcc1647a7e7195367,
             ),
             ("/irb6/v0/tf", 59, 0xac56ad47dad63d0a, 0x5582fdf778bb0ba6),
             (
@@ -213,7 +245,7 @@ fn one_dof_firmware_recording_decodes_to_the_pinned_messages() {
                 "/irb6/v1/state",
                 408,
                 0xba02d0e179921a57,
-                0x44ff60d7cd2be608,
+                0xe869d82b637a2408,
             ),
             ("/irb6/v1/tf", 59, 0x95e7ddec2dbbe58f, 0xcac6e824398f1afb),
             (
@@ -251,7 +283,7 @@ fn three_axis_firmware_recording_decodes_to_the_pinned_messages() {
                 "/irb6/v0/state",
                 120,
                 0xfaf5168fb58fa299,
-                0xbc71d6067e86641d,
+                0xcb79788814970921,
             ),
             ("/irb6/v0/tf", 30, 0xb718165f8057eda6, 0x4f8e32059b91954f),
             (

@@ -145,7 +145,7 @@ fn a_force_change_from_another_process_takes_effect_in_the_next_cycle_invalid_on
             "/irb6/v0/state" => {
                 let s = v["run_seq"].as_u64().unwrap();
                 if s + 1 >= eff as u64 && s <= eff as u64 {
-                    state_fr.insert(s, v["force_ref_n"][2].as_f64().unwrap());
+                    state_fr.insert(s, v["force_ref_n"]["z"].as_f64().unwrap());
                 }
             }
             "/irb6/v0/log" => logs.push(v["message"].as_str().unwrap().to_owned()),

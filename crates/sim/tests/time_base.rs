@@ -141,7 +141,7 @@ fn the_plant_tool_point_and_the_firmware_fk_have_different_names() {
         let m = m.unwrap();
         if m.channel.topic == "/irb6/v0/state" {
             let v = sim::outputs::record::decode::decode_message(&mut cache, &m).unwrap();
-            worst = worst.max((v["x_mm"][2].as_f64().unwrap() - plant_z[i]).abs());
+            worst = worst.max((v["x_mm"]["z"].as_f64().unwrap() - plant_z[i]).abs());
             i += 1;
         }
     }

@@ -11,7 +11,7 @@ use serde_json::Value;
 
 use crate::error::SimError;
 use crate::outputs::record::decode::Descriptors;
-use crate::outputs::record::{STATE_SCHEMA_NAME, state_descriptor};
+use crate::outputs::record::{STATE_SCHEMA_NAME, composite_of, state_descriptor};
 use crate::scenario::MAX_RECORDING_BYTES;
 
 /// One trace segment: its header and its accesses.
@@ -129,8 +129,8 @@ pub fn raw_field(state: &Value, key: &str) -> Option<String> {
     state.get(key).map(Value::to_string)
 }
 
-/// The numbers of field `key` (a scalar or an array) of a state message (`null` = NaN;
-/// missing, or a message that does not decode = NaN).
+/// The numbers of field `key` (a scalar, an array or a vector of named components) of a
+/// state message (`null` = NaN; missing, or a message that does not decode = NaN).
 #[must_use]
 pub fn raw_numbers<const N: usize>(msg: &[u8], key: &str) -> [f64; N] {
     let mut out = [f64::NAN; N];
@@ -143,8 +143,22 @@ pub fn raw_numbers<const N: usize>(msg: &[u8], key: &str) -> [f64; N] {
                 *o = x.as_f64().unwrap_or(f64::NAN);
             }
         }
+        // an axis or force vector: its components in the record's order
+        Some(Value::Object(m)) => {
+            for (o, k) in out.iter_mut().zip(components(key)) {
+                *o = m.get(*k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+            }
+        }
         Some(x) => out[0] = x.as_f64().unwrap_or(f64::NAN),
         None => {}
     }
     out
+}
+
+/// The component names of record field `key` when the state message writes it as a vector
+/// of named components (`x_mm` → `x`, `y`, `z`); empty for another field.
+fn components(key: &str) -> &'static [&'static str] {
+    let f = firmware::StateRecord::FIELDS.iter().find(|f| f.name == key);
+    f.and_then(|f| composite_of(f.elem, f.scalar, f.len))
+        .map_or(&[], |c| c.components)
 }

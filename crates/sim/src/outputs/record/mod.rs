@@ -60,7 +60,8 @@
 //! finished chunk readable by a streaming reader (no summary, no end magic: the reader
 //! reports the truncation after the last complete chunk); lost are the open chunk, the
 //! 64 KiB write buffer and the cycles not yet handed to the writer (the loop's batch of at
-//! most [`BATCH`] cycles, and the queued batches if the writer had fallen behind). (`sim run` records into the run's partial folder,
+//! most [`BATCH`] cycles or [`BATCH_SPAN_S`] of controller time, and the queued batches if the
+//! writer had fallen behind). (`sim run` records into the run's partial folder,
 //! `.<name>.partial-<pid>`, so a killed run's file stays there, never under the final name:
 //! `outputs/staging.rs`.)
 //!
@@ -120,12 +121,13 @@ mod writer;
 pub use bus::{BUS_MESSAGE_ENCODING, BUS_SCHEMA, BUS_SCHEMA_ENCODING, BUS_SCHEMA_NAME, bus_topic};
 pub use chan::Sink;
 pub use events::TimeBase;
-pub use queue::BATCH;
-use queue::{Batch, Msg, Pool, new_batch, writer_thread};
+pub use queue::{BATCH, BATCH_SPAN_S, batch_cycles};
+use queue::{Batch, Msg, Pool, writer_thread};
 pub use schema::{
-    COMMAND_SCHEMA_NAME, STATE_SCHEMA_NAME, StateAt, StateFields, WRENCH_SCHEMA_NAME,
-    command_descriptor, command_fields, state_descriptor, state_fields, wrench_descriptor,
-    wrench_fields, write_command_proto, write_state_proto, write_wrench_proto,
+    COMMAND_SCHEMA_NAME, FORCE_TORQUE, STATE_SCHEMA_NAME, StateAt, StateFields, VEC3,
+    WRENCH_SCHEMA_NAME, command_descriptor, command_fields, composite_of, state_descriptor,
+    state_fields, wrench_descriptor, wrench_fields, write_command_proto, write_state_proto,
+    write_wrench_proto,
 };
 pub use three_d::{ROBOT_DESCRIPTION_TOPIC, URDF_ATTACHMENT};
 pub use writer::{ChunkCompression, RecordStats, time_ns};
@@ -141,7 +143,7 @@ pub struct RecordConfig {
     /// Target uncompressed chunk size, bytes (≥ 1024).
     pub chunk_size_bytes: u64,
     /// Capacity of the loop → writer queue, records (≥ 1; rounded up to whole batches of
-    /// [`BATCH`]).
+    /// [`batch_cycles`] of the scenario's controller period).
     pub queue_capacity: usize,
     /// What the file is written for ([`Profile`]; default `foxglove`).
     pub profile: Profile,
@@ -178,8 +180,10 @@ pub struct Recorder {
     path: PathBuf,
     queue_full_waits: u64,
     writer_gone: bool,
-    /// the cycles not yet sent (capacity [`BATCH`], never exceeded)
+    /// the cycles not yet sent (capacity `batch_cycles`, never exceeded)
     batch: Batch,
+    /// cycles per batch ([`batch_cycles`] of the scenario's controller period)
+    batch_cycles: usize,
     /// the batches not in use (the writer gives each written one back)
     pool: Pool,
     /// whether the firmware's bus traffic is recorded, and the segments not yet sent
@@ -230,11 +234,12 @@ impl Recorder {
             return Err(out_err(path, "invalid recorder config"));
         }
         let sizes = (cfg.chunk_size_bytes, cfg.queue_capacity, cfg.compression);
-        let slots = cfg.queue_capacity.div_ceil(BATCH);
+        let cycles = batch_cycles(sc.controller_dt_s);
+        let slots = cfg.queue_capacity.div_ceil(cycles);
         let (tx, rx) = sync_channel(slots);
         // full from the start: the loop never allocates a batch (`slots` queued, one being
         // written, one being filled)
-        let pool = Pool::new(slots + 2);
+        let pool = Pool::new(slots + 2, cycles);
         let writer_pool = pool.clone();
         let thread = std::thread::Builder::new().name("mcap-writer".to_owned());
         let handle = match cfg.profile {
@@ -254,7 +259,8 @@ impl Recorder {
             path: path.to_path_buf(),
             queue_full_waits: 0,
             writer_gone: false,
-            batch: new_batch(),
+            batch: Batch::with_capacity(cycles),
+            batch_cycles: cycles,
             pool,
             bus: None,
         })
@@ -279,9 +285,12 @@ impl Recorder {
             self.send(Msg::Bus(bytes));
         }
         if !self.batch.is_empty() {
-            let next = self.pool.take();
-            let batch = std::mem::replace(&mut self.batch, next);
+            // sent first, then the next one taken: once the send is through, the queue holds
+            // at most `slots` batches and the writer one, so the pool has one left (taken
+            // before the send, a full queue left the pool empty and `take` allocated)
+            let batch = std::mem::take(&mut self.batch);
             self.send(Msg::Cycles { batch });
+            self.batch = self.pool.take();
         }
     }
 
@@ -377,7 +386,7 @@ impl CycleObserver for Recorder {
     }
     fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
         self.batch.push((*rec, contact_normal_n));
-        if self.batch.len() >= BATCH {
+        if self.batch.len() >= self.batch_cycles {
             self.flush_batch();
         }
     }

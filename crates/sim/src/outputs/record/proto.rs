@@ -14,8 +14,10 @@
 //! `false`, the empty string) is left out, and every reader (Foxglove, Lichtblick,
 //! `mcap-protobuf-support`, [`super::decode`]) gives that default back, so leaving it out loses
 //! nothing (`-0.0` and every NaN are written). Repeated fields are always written whole, zeros
-//! included: their length is part of the value. The bytes depend only on the values (the file
-//! stays byte-identical for the same run).
+//! included: their length is part of the value. A vector of named components ([`Composite`]:
+//! `x_mm.z`, `force_n.mz`) is a nested message that is always written, its components at
+//! `+0.0` left out: a 1-DOF axis vector `(0, 0, z)` costs 11 bytes instead of a packed array's
+//! 26. The bytes depend only on the values (the file stays byte-identical for the same run).
 
 use prost::Message as _;
 use prost_types::field_descriptor_proto::{Label, Type};
@@ -36,15 +38,29 @@ pub enum ProtoType {
     String,
 }
 
+/// A small vector of `double`s written as a nested message with one named field per
+/// component (`irb6.Vec3 { x, y, z }`): a plot path names the component (`.f_mm.z`), and a
+/// component at `+0.0` costs nothing (proto3's canonical form).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Composite {
+    /// Message name in the schema's package (`Vec3`).
+    pub name: &'static str,
+    /// Component names, in field-number order (field `k + 1` = component `k`).
+    pub components: &'static [&'static str],
+}
+
 /// One field of a project message: its number is its position in the list + 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ProtoField {
     /// Field name (units in the name: `_s`, `_mm`, `_n`, …).
     pub name: &'static str,
-    /// Element type.
+    /// Element type (of the components, for a [`Composite`]).
     pub ty: ProtoType,
-    /// `repeated` (packed for numbers) with this many elements, or 0 for a single value.
+    /// `repeated` (packed for numbers) with this many elements, or 0 for a single value; for a
+    /// [`Composite`], its number of components.
     pub len: usize,
+    /// `Some`: the `len` doubles are the components of this nested message, not an array.
+    pub composite: Option<&'static Composite>,
     /// What it is, with its unit.
     pub description: &'static str,
 }
@@ -57,46 +73,86 @@ impl ProtoField {
             name,
             ty,
             len: 0,
+            composite: None,
             description,
         }
     }
 }
 
-/// The `FileDescriptorSet` (protobuf-encoded) of message `package.message` with `fields`, in
-/// file `package/message.proto` (proto3, no imports): the MCAP schema data of a `protobuf`
-/// channel whose schema name is `package.message`.
-#[must_use]
-pub fn descriptor_set(package: &str, message: &str, fields: &[ProtoField]) -> Vec<u8> {
-    let field = fields
-        .iter()
-        .enumerate()
-        .map(|(k, f)| FieldDescriptorProto {
-            name: Some(f.name.to_owned()),
-            number: Some(k as i32 + 1),
-            label: Some(if f.len > 0 {
+/// The descriptor of field `number` of message `package.…`: `f` (a [`Composite`] is a field
+/// of message type `.package.Name`).
+fn field_descriptor(package: &str, number: usize, f: &ProtoField) -> FieldDescriptorProto {
+    let (label, ty, type_name) = match f.composite {
+        Some(c) => (
+            Label::Optional,
+            Type::Message,
+            Some(format!(".{package}.{}", c.name)),
+        ),
+        None => (
+            if f.len > 0 {
                 Label::Repeated
             } else {
                 Label::Optional
-            } as i32),
-            r#type: Some(match f.ty {
+            },
+            match f.ty {
                 ProtoType::Double => Type::Double,
                 ProtoType::Uint64 => Type::Uint64,
                 ProtoType::Uint32 => Type::Uint32,
                 ProtoType::Bool => Type::Bool,
                 ProtoType::String => Type::String,
-            } as i32),
-            json_name: Some(f.name.to_owned()),
-            ..Default::default()
-        })
-        .collect();
+            },
+            None,
+        ),
+    };
+    FieldDescriptorProto {
+        name: Some(f.name.to_owned()),
+        number: Some(number as i32),
+        label: Some(label as i32),
+        r#type: Some(ty as i32),
+        type_name,
+        json_name: Some(f.name.to_owned()),
+        ..Default::default()
+    }
+}
+
+/// The message of a [`Composite`]: one `double` per component.
+fn composite_descriptor(c: &Composite) -> DescriptorProto {
+    let field = c.components.iter().enumerate().map(|(k, name)| {
+        let one = ProtoField::one(name, ProtoType::Double, "");
+        field_descriptor("", k + 1, &one)
+    });
+    DescriptorProto {
+        name: Some(c.name.to_owned()),
+        field: field.collect(),
+        ..Default::default()
+    }
+}
+
+/// The `FileDescriptorSet` (protobuf-encoded) of message `package.message` with `fields`, in
+/// file `package/message.proto` (proto3, no imports; the [`Composite`]s its fields use are
+/// messages of the same file): the MCAP schema data of a `protobuf` channel whose schema name
+/// is `package.message`.
+#[must_use]
+pub fn descriptor_set(package: &str, message: &str, fields: &[ProtoField]) -> Vec<u8> {
+    let field = fields.iter().enumerate();
+    let mut message_type = vec![DescriptorProto {
+        name: Some(message.to_owned()),
+        field: field
+            .map(|(k, f)| field_descriptor(package, k + 1, f))
+            .collect(),
+        ..Default::default()
+    }];
+    let mut used: Vec<&Composite> = Vec::new();
+    for c in fields.iter().filter_map(|f| f.composite) {
+        if !used.contains(&c) {
+            used.push(c);
+            message_type.push(composite_descriptor(c));
+        }
+    }
     let file = FileDescriptorProto {
         name: Some(format!("{package}/{message}.proto")),
         package: Some(package.to_owned()),
-        message_type: vec![DescriptorProto {
-            name: Some(message.to_owned()),
-            field,
-            ..Default::default()
-        }],
+        message_type,
         syntax: Some("proto3".to_owned()),
         ..Default::default()
     };
@@ -215,6 +271,17 @@ impl FieldHead {
         h
     }
 
+    /// The head of field `number` holding a nested message (a [`Composite`]): its key only (the
+    /// length follows the components, [`Packed::components`]).
+    #[must_use]
+    pub const fn message(number: u32) -> Self {
+        let h = Self {
+            bytes: [0; 4],
+            len: 0,
+        };
+        h.push_varint(((number as u64) << 3) | 2)
+    }
+
     const fn push_varint(mut self, mut x: u64) -> Self {
         loop {
             assert!(self.len < 4, "a field head longer than 4 bytes");
@@ -305,6 +372,24 @@ impl<'a> Packed<'a> {
     #[inline(always)]
     pub fn f64_values(&mut self, xs: &[f64]) {
         self.f64s(xs);
+    }
+
+    /// After a [`FieldHead::message`] head: the length and the components of a [`Composite`]
+    /// (component `k` is field `k + 1`, a `double`; one at `+0.0` is left out). At most 14
+    /// components, so the length is one byte.
+    #[inline(always)]
+    pub fn components(&mut self, xs: &[f64]) {
+        debug_assert!(xs.len() <= 14, "a composite of {} components", xs.len());
+        let at = self.pos;
+        self.pos += 1;
+        for (k, x) in xs.iter().enumerate() {
+            if x.to_bits() != 0 {
+                self.out[self.pos] = ((k as u8 + 1) << 3) | 1;
+                self.pos += 1;
+                self.f64s(core::slice::from_ref(x));
+            }
+        }
+        self.out[at] = (self.pos - at - 1) as u8;
     }
 
     /// After a head: the length and values of a packed varint field.
@@ -536,6 +621,7 @@ mod tests {
                 name: "q_rad",
                 ty: ProtoType::Double,
                 len: 5,
+                composite: None,
                 description: "rad",
             },
         ];
@@ -546,5 +632,73 @@ mod tests {
         assert_eq!(msg.field[1].name.as_deref(), Some("q_rad"));
         assert_eq!(msg.field[1].number, Some(2));
         assert_eq!(msg.field[1].label, Some(Label::Repeated as i32));
+    }
+
+    /// A nested message of two doubles, as `prost` writes it when set.
+    #[derive(Clone, PartialEq, prost::Message)]
+    struct V2 {
+        #[prost(double, tag = "1")]
+        x: f64,
+        #[prost(double, tag = "2")]
+        y: f64,
+    }
+
+    #[derive(Clone, PartialEq, prost::Message)]
+    struct WithV2 {
+        #[prost(message, optional, tag = "3")]
+        v: Option<V2>,
+        #[prost(message, optional, tag = "300")]
+        w: Option<V2>,
+    }
+
+    const XY: Composite = Composite {
+        name: "Xy",
+        components: &["x", "y"],
+    };
+
+    /// A composite is `prost`'s set nested message, byte for byte: always written, components
+    /// at `+0.0` left out, NaN and `-0.0` kept; its descriptor is a message field of the
+    /// package's own type, declared once in the same file.
+    #[test]
+    fn a_composite_is_a_nested_message_with_its_zero_components_left_out() {
+        for (x, y) in [(0.0, 0.0), (0.0, -3.5), (1.25, 0.0), (f64::NAN, 2.0)] {
+            let want = WithV2 {
+                v: Some(V2 { x, y }),
+                w: Some(V2 { x: y, y: x }),
+            }
+            .encode_to_vec();
+            let mut out = [0u8; 64];
+            let mut p = Packed::new(&mut out);
+            p.head(FieldHead::message(3));
+            p.components(&[x, y]);
+            p.head(FieldHead::message(300));
+            p.components(&[y, x]);
+            let n = p.len();
+            assert_eq!(out[..n], want[..], "({x}, {y})");
+        }
+        let mut out = [0u8; 16];
+        let mut p = Packed::new(&mut out);
+        p.head(FieldHead::message(1));
+        p.components(&[-0.0, 0.0]);
+        let n = p.len();
+        assert_eq!(out[..n], [10, 9, 9, 0, 0, 0, 0, 0, 0, 0, 128]);
+        let f = |name| ProtoField {
+            name,
+            ty: ProtoType::Double,
+            len: 2,
+            composite: Some(&XY),
+            description: "",
+        };
+        let set = descriptor_set("irb6", "T", &[f("a_mm"), f("b_mm")]);
+        let set = FileDescriptorSet::decode(set.as_slice()).unwrap();
+        let types = &set.file[0].message_type;
+        assert_eq!(types.len(), 2, "the composite is declared once");
+        assert_eq!(types[0].field[1].r#type, Some(Type::Message as i32));
+        assert_eq!(types[0].field[1].label, Some(Label::Optional as i32));
+        assert_eq!(types[0].field[1].type_name.as_deref(), Some(".irb6.Xy"));
+        assert_eq!(types[1].name.as_deref(), Some("Xy"));
+        let names: Vec<_> = types[1].field.iter().map(|f| f.name.clone()).collect();
+        assert_eq!(names, [Some("x".to_owned()), Some("y".to_owned())]);
+        assert_eq!(types[1].field[1].number, Some(2));
     }
 }

@@ -12,12 +12,32 @@ use super::stats::RecordStats;
 use crate::command::CommandEvent;
 use crate::error::SimError;
 
-/// Records per queue entry: batching spares the writer a wake-up per cycle (at 8 kHz, 128
-/// cycles per batch cut a recorded fig4_5's context switches from ≈ 3 600 with 32 to ≈ 1 100,
-/// and its CPU time over the metrics-only run from 1.16 to 1.13 on one core).
-pub const BATCH: usize = 128;
+/// Records per queue entry at most: batching spares the writer a wake-up per cycle (at
+/// 8 kHz, a recorded fig4_5 switches threads ≈ 3 600 times with batches of 32, ≈ 1 100 with
+/// 128 and ≈ 350 with 512; each switch costs the loop its caches).
+pub const BATCH: usize = 512;
 
-/// Cycles (record, contact force) in order; created with room for [`BATCH`] and never grown.
+/// Controller time a batch spans at most, s ([`batch_cycles`]): at 8 kHz the count decides
+/// (512 cycles = 64 ms); at the 4.9 ms firmware cycle a batch is 20 cycles, so a killed run
+/// loses at most 0.1 s of cycles the writer had not seen.
+pub const BATCH_SPAN_S: f64 = 0.1;
+
+/// Cycles per batch for a controller period of `dt_s`: [`BATCH_SPAN_S`] of cycles, at least
+/// 1 and at most [`BATCH`] (a period that is not a positive number: [`BATCH`]).
+#[must_use]
+pub fn batch_cycles(dt_s: f64) -> usize {
+    let n = (BATCH_SPAN_S / dt_s).floor();
+    if dt_s.is_nan() || dt_s <= 0.0 || n >= BATCH as f64 {
+        BATCH
+    } else if n >= 1.0 {
+        n as usize
+    } else {
+        1
+    }
+}
+
+/// Cycles (record, contact force) in order; created with room for a recorder's
+/// [`batch_cycles`] and never grown.
 pub(super) type Batch = Vec<(StateRecord, f64)>;
 
 /// The batches not in use, shared by the loop (takes one to fill) and the writer (gives each
@@ -28,15 +48,18 @@ pub(super) type Batch = Vec<(StateRecord, f64)>;
 #[derive(Debug, Clone)]
 pub(super) struct Pool {
     free: Arc<Mutex<Vec<Batch>>>,
+    /// the room of each batch, cycles
+    cycles: usize,
 }
 
 impl Pool {
-    /// A pool of `n` empty batches (reserved, not touched: a batch's memory is first touched
-    /// when a cycle is pushed into it).
-    pub(super) fn new(n: usize) -> Self {
-        let free = (0..n).map(|_| new_batch()).collect();
+    /// A pool of `n` empty batches with room for `cycles` each (reserved, not touched: a
+    /// batch's memory is first touched when a cycle is pushed into it).
+    pub(super) fn new(n: usize, cycles: usize) -> Self {
+        let free = (0..n).map(|_| Batch::with_capacity(cycles)).collect();
         Self {
             free: Arc::new(Mutex::new(free)),
+            cycles,
         }
     }
 
@@ -44,7 +67,8 @@ impl Pool {
     /// starts with one batch more than the queue, the writer and the loop can hold).
     pub(super) fn take(&self) -> Batch {
         let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
-        free.pop().unwrap_or_else(new_batch)
+        free.pop()
+            .unwrap_or_else(|| Batch::with_capacity(self.cycles))
     }
 
     /// Gives `batch` back, emptied.
@@ -53,11 +77,6 @@ impl Pool {
         let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
         free.push(batch);
     }
-}
-
-/// An empty batch with room for [`BATCH`] cycles, on the heap.
-pub(super) fn new_batch() -> Batch {
-    Vec::with_capacity(BATCH)
 }
 
 /// The loop's messages to the writer. A batch of cycles travels as a `Vec` (a pointer, not
@@ -154,11 +173,25 @@ mod tests {
 
     /// The loop refills the batch given back last (the one still in the cache), emptied; a
     /// pool with none free makes a new batch instead of waiting.
+    /// A batch is [`BATCH`] cycles at 8 kHz, [`BATCH_SPAN_S`] of cycles at the firmware
+    /// periods, one cycle at a period longer than the span, and [`BATCH`] for a period that
+    /// is not a positive number.
+    #[test]
+    fn a_batch_spans_at_most_its_count_and_its_time() {
+        assert_eq!(batch_cycles(1.0 / 8000.0), BATCH);
+        assert_eq!(batch_cycles(0.0049), 20);
+        assert_eq!(batch_cycles(0.0083), 12);
+        assert_eq!(batch_cycles(0.5), 1);
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(batch_cycles(bad), if bad.is_infinite() { 1 } else { BATCH });
+        }
+    }
+
     #[test]
     fn the_pool_gives_back_the_last_batch_first_and_emptied() {
-        let pool = Pool::new(0);
+        let pool = Pool::new(0, 7);
         let (mut a, mut b) = (pool.take(), pool.take());
-        assert!(a.capacity() >= BATCH && b.capacity() >= BATCH);
+        assert!(a.capacity() >= 7 && b.capacity() >= 7);
         a.push((StateRecord::default(), 1.0));
         b.push((StateRecord::default(), 2.0));
         b.push((StateRecord::default(), 3.0));

@@ -5,8 +5,8 @@
 use firmware::{Elem, FieldInfo, FieldValue, FieldVisitor, Mode, StateRecord, flags};
 
 use super::proto::{
-    FieldHead, Packed, ProtoField, ProtoType, descriptor_set, max_field_bytes, put_double,
-    put_doubles, put_string, put_uint,
+    Composite, FieldHead, Packed, ProtoField, ProtoType, descriptor_set, max_field_bytes,
+    put_double, put_doubles, put_string, put_uint,
 };
 
 /// Name of the state schema (protobuf message `irb6.State`).
@@ -49,6 +49,7 @@ pub fn command_fields() -> [ProtoField; 11] {
             name: "values",
             ty: Double,
             len: 10,
+            composite: None,
             description: "raw parameters as received (non-finite kept as is)",
         },
         one(
@@ -254,8 +255,35 @@ pub(super) fn extra_fields(
     ]
 }
 
+/// The axis vectors of the state message (`x_mm`, `f_mm`, … `[x, y, z]` in the record):
+/// message `irb6.Vec3`, plotted as `.x_mm.z`.
+pub const VEC3: Composite = Composite {
+    name: "Vec3",
+    components: &["x", "y", "z"],
+};
+
+/// The JR3 force vectors of the state message (`force_n`, `force_raw_n`: `[Fx, Fy, Fz, Mz]`
+/// in the record, N and N·m): message `irb6.ForceTorque`, plotted as `.force_n.fz`.
+pub const FORCE_TORQUE: Composite = Composite {
+    name: "ForceTorque",
+    components: &["fx", "fy", "fz", "mz"],
+};
+
+/// How a record field of `len` `f64`s is written: as a [`Composite`] of named components
+/// (the 3-entry axis vectors, the 4-entry force vectors), or `None` (a packed array: the
+/// 5-entry joint and motor vectors, or a single value).
+#[must_use]
+pub const fn composite_of(elem: Elem, scalar: bool, len: usize) -> Option<&'static Composite> {
+    match (elem, scalar, len) {
+        (Elem::F64, false, 3) => Some(&VEC3),
+        (Elem::F64, false, 4) => Some(&FORCE_TORQUE),
+        _ => None,
+    }
+}
+
 /// The fields of an `irb6.State` message: every [`StateRecord`] field in order (field
-/// `k + 1` = `StateRecord::FIELDS[k]`), then the recorder's fields (`contact_z`, `in_fault`,
+/// `k + 1` = `StateRecord::FIELDS[k]`; the axis and force vectors as [`Composite`]s, the
+/// joint vectors as packed arrays), then the recorder's fields (`contact_z`, `in_fault`,
 /// `motors_off`, `variant`, `run_seq`, `contact_normal_n`).
 #[must_use]
 pub fn state_fields() -> Vec<ProtoField> {
@@ -269,6 +297,7 @@ pub fn state_fields() -> Vec<ProtoField> {
                 Elem::U32 => ProtoType::Uint32,
             },
             len: if f.scalar { 0 } else { f.len },
+            composite: composite_of(f.elem, f.scalar, f.len),
             description: f.description,
         })
         .collect();
@@ -317,7 +346,11 @@ const STATE_HEADS: [FieldHead; STATE_FIELD_COUNT] = {
             Elem::U32 => ProtoType::Uint32,
         };
         let elems = if f[k].scalar { 0 } else { f[k].len };
-        heads[k] = FieldHead::new(k as u32 + 1, ty, elems);
+        heads[k] = if composite_of(f[k].elem, f[k].scalar, f[k].len).is_some() {
+            FieldHead::message(k as u32 + 1)
+        } else {
+            FieldHead::new(k as u32 + 1, ty, elems)
+        };
         k += 1;
     }
     // contact_z, in_fault, motors_off, variant, run_seq (uint64), contact_normal_n (double)
@@ -409,6 +442,12 @@ impl FieldVisitor for ProtoFields<'_> {
             (FieldValue::U64(&[x]), true) => w.varint_field(head, x),
             (FieldValue::U32(&[x]), true) => w.varint_field(head, u64::from(x)),
             (FieldValue::F64(&[x]), true) => w.f64_field(head, x),
+            // an axis or force vector: always written (a reader sees 0, not a missing
+            // vector), its zero components left out
+            (FieldValue::F64(v), false) if composite_of(info.elem, false, v.len()).is_some() => {
+                w.head(head);
+                w.components(v);
+            }
             (FieldValue::F64(v), _) => {
                 w.head(head);
                 w.f64_values(v);
@@ -485,7 +524,11 @@ mod tests {
         let fields = state_fields();
         assert_eq!(fields.len(), STATE_HEADS.len());
         for (k, f) in fields.iter().enumerate() {
-            let want = FieldHead::new(k as u32 + 1, f.ty, f.len);
+            let want = if f.composite.is_some() {
+                FieldHead::message(k as u32 + 1)
+            } else {
+                FieldHead::new(k as u32 + 1, f.ty, f.len)
+            };
             assert_eq!(STATE_HEADS[k], want, "field {} ({})", k + 1, f.name);
         }
     }
@@ -528,7 +571,9 @@ mod tests {
                 assert_eq!(v[f.name], w[f.name], "{}", f.name);
             }
         }
-        assert_eq!(w["x_mm"], serde_json::json!([0.0, 0.0, 3.0]));
+        assert_eq!(w["x_mm"], serde_json::json!({"x": 0.0, "y": 0.0, "z": 3.0}));
+        // an all-zero vector is written (two bytes) and reads back as zeros, not as missing
+        assert_eq!(w["f_mm"], serde_json::json!({"x": 0.0, "y": 0.0, "z": 0.0}));
         assert_eq!(
             (w["cycle"].as_u64(), w["variant"].as_u64()),
             (Some(7), Some(0))
@@ -566,24 +611,33 @@ mod tests {
         let fields = state_fields();
         assert_eq!(obj.len(), fields.len());
         for f in &fields {
-            if f.len > 0 {
-                assert_eq!(obj[f.name].as_array().unwrap().len(), f.len, "{}", f.name);
+            match f.composite {
+                Some(c) => {
+                    let names: Vec<_> = obj[f.name].as_object().unwrap().keys().collect();
+                    assert_eq!(names.len(), c.components.len(), "{}", f.name);
+                    assert!(c.components.iter().all(|k| obj[f.name].get(k).is_some()));
+                }
+                None if f.len > 0 => {
+                    assert_eq!(obj[f.name].as_array().unwrap().len(), f.len, "{}", f.name);
+                }
+                None => {}
             }
         }
         assert_eq!(v["time_s"], 1.5);
-        assert_eq!(v["f_mm"][2], serde_json::Value::Null); // NaN: no JSON number
-        assert_eq!(v["e_n"][1].as_f64(), Some(r.e_n[1])); // exact bits
+        assert_eq!(v["f_mm"]["z"], serde_json::Value::Null); // NaN: no JSON number
+        assert_eq!(v["e_n"]["y"].as_f64(), Some(r.e_n[1])); // exact bits
         assert_eq!(v["velocity_word"][3].as_u64(), Some(u64::from(u32::MAX)));
         assert_eq!(v["run_seq"].as_u64(), Some(u64::MAX));
         assert_eq!(v["variant"], 1);
         assert_eq!(v["contact_normal_n"], 2.0);
         // the NaN itself is in the bytes (protobuf double keeps every bit pattern)
         let k = fields.iter().position(|f| f.name == "f_mm").unwrap() as u8 + 1;
+        // f_mm = (0, 0, NaN): the vector holds its z component only (key 3, wire type 1)
         let at = buf
-            .windows(2)
-            .position(|w| w == [(k << 3) | 2, 24])
+            .windows(3)
+            .position(|w| w == [(k << 3) | 2, 9, (3 << 3) | 1])
             .unwrap();
-        let z = f64::from_le_bytes(buf[at + 18..at + 26].try_into().unwrap());
+        let z = f64::from_le_bytes(buf[at + 3..at + 11].try_into().unwrap());
         assert!(z.is_nan());
         assert_eq!(mode_name(Mode::Fault.code()), "Fault");
         assert_eq!(mode_name(Mode::External.code()), "External");

@@ -27,7 +27,7 @@ pub struct RecordStats {
     /// Bus trace segments (`/irb6/v<i>/bus`, recorded with `--record-bus`).
     pub bus_messages: u64,
     /// Times the loop found the queue full and waited for the writer (one per batch of
-    /// [`super::BATCH`] cycles; 0 = the writer always kept up).
+    /// [`super::batch_cycles`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
 }
 
