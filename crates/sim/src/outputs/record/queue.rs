@@ -18,9 +18,11 @@ use crate::error::SimError;
 pub const BATCH: usize = 512;
 
 /// Controller time a batch spans at most, s ([`batch_cycles`]): at 8 kHz the count decides
-/// (512 cycles = 64 ms); at the 4.9 ms firmware cycle a batch is 20 cycles, so a killed run
-/// loses at most 0.1 s of cycles the writer had not seen.
-pub const BATCH_SPAN_S: f64 = 0.1;
+/// (512 cycles = 64 ms); at the 4.9 ms firmware cycle a batch is 102 cycles, so a killed run
+/// loses at most 0.5 s of cycles the writer had not seen (besides the open chunk's, ≈ 0.3 s
+/// there). Shorter spans cost thread switches and buy little: 0.1 s (20 cycles) switched a
+/// recorded fig5_4 ≈ 1 570 times instead of ≈ 270.
+pub const BATCH_SPAN_S: f64 = 0.5;
 
 /// Cycles per batch for a controller period of `dt_s`: [`BATCH_SPAN_S`] of cycles, at least
 /// 1 and at most [`BATCH`] (a period that is not a positive number: [`BATCH`]).
@@ -179,9 +181,10 @@ mod tests {
     #[test]
     fn a_batch_spans_at_most_its_count_and_its_time() {
         assert_eq!(batch_cycles(1.0 / 8000.0), BATCH);
-        assert_eq!(batch_cycles(0.0049), 20);
-        assert_eq!(batch_cycles(0.0083), 12);
+        assert_eq!(batch_cycles(0.0049), 102);
+        assert_eq!(batch_cycles(0.0083), 60);
         assert_eq!(batch_cycles(0.5), 1);
+        assert_eq!(batch_cycles(2.0), 1);
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert_eq!(batch_cycles(bad), if bad.is_infinite() { 1 } else { BATCH });
         }
