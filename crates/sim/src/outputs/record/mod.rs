@@ -237,8 +237,9 @@ impl Recorder {
         let cycles = batch_cycles(sc.controller_dt_s);
         let slots = cfg.queue_capacity.div_ceil(cycles);
         let (tx, rx) = sync_channel(slots);
-        // full from the start: the loop never allocates a batch (`slots` queued, one being
-        // written, one being filled)
+        // full from the start: the loop never allocates a batch (`slots` queued and one being
+        // written leave one spare when the loop takes its next, after each send; the loop's
+        // first batch is its own)
         let pool = Pool::new(slots + 2, cycles);
         let writer_pool = pool.clone();
         let thread = std::thread::Builder::new().name("mcap-writer".to_owned());
