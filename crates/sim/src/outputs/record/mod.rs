@@ -59,7 +59,8 @@
 //! the state, wrench and joint states). A SIGKILLed run leaves every
 //! finished chunk readable by a streaming reader (no summary, no end magic: the reader
 //! reports the truncation after the last complete chunk); lost are the open chunk, the
-//! 64 KiB write buffer and the cycles not yet handed to the writer (the loop's batch of at
+//! 64 KiB write buffer, the file's block buffer (less than [`DIRECT_WRITE_BYTES`] + 4 KiB:
+//! `direct.rs`) and the cycles not yet handed to the writer (the loop's batch of at
 //! most [`BATCH`] cycles or [`BATCH_SPAN_S`] of controller time, and the queued batches if the
 //! writer had fallen behind). (`sim run` records into the run's partial folder,
 //! `.<name>.partial-<pid>`, so a killed run's file stays there, never under the final name:
@@ -85,6 +86,7 @@
 //! | `schema.rs` | the state, wrench and command messages (protobuf) and their field lists |
 //! | `proto.rs` | protobuf wire helpers and the `FileDescriptorSet` of a field list |
 //! | `chan.rs` | a channel and its sequence numbers; SDK schema and encoding helpers |
+//! | `direct.rs` | [`DirectFile`]: the file itself, written in whole 4 KiB blocks past the page cache (`O_DIRECT`) where the OS allows it |
 //! | `mcap_file.rs` | the MCAP file writer of both profiles: header, schemas, channels, attachments, metadata, summary, footer |
 //! | `chunk.rs` | the open chunk (one header write per message, the payload encoded in place, one compressor call per chunk) and the record encoding |
 //! | `three_d.rs` | the 3-D channels, the URDF attachment and `/robot_description` |
@@ -93,7 +95,6 @@
 //! | `ros2/` | the `ros2` profile ([`Profile::Ros2`]): CDR, `.msg` schemas, its writer |
 //! | `bus.rs` | the `/irb6/v<i>/bus` channel: the firmware's port accesses (`--record-bus`, `docs/bus-trace.md`) |
 
-use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
@@ -108,6 +109,7 @@ mod bus;
 mod chan;
 mod chunk;
 pub mod decode;
+mod direct;
 mod events;
 mod mcap_file;
 pub mod proto;
@@ -120,6 +122,7 @@ mod writer;
 
 pub use bus::{BUS_MESSAGE_ENCODING, BUS_SCHEMA, BUS_SCHEMA_ENCODING, BUS_SCHEMA_NAME, bus_topic};
 pub use chan::Sink;
+pub use direct::{DIRECT_WRITE_BYTES, DirectFile};
 pub use events::TimeBase;
 pub use queue::{BATCH, BATCH_SPAN_S, batch_cycles};
 use queue::{Batch, Msg, Pool, writer_thread};
@@ -214,7 +217,7 @@ impl Recorder {
         if let Some(d) = path.parent() {
             std::fs::create_dir_all(d).map_err(|e| out_err(d, e))?;
         }
-        let file = File::create(path).map_err(|e| out_err(path, e))?;
+        let file = DirectFile::create(path).map_err(|e| out_err(path, e))?;
         Self::start_with_sink(path, Box::new(file), sc, seed, cfg)
     }
 

@@ -1,0 +1,250 @@
+//! The file `run.mcap` is written into: whole 4 KiB blocks go to the disk with `O_DIRECT`
+//! (Linux), past the page cache, so the kernel copies none of the recording's bytes.
+//!
+//! Buffered writes cost the run's CPU per byte: the kernel copies every byte into a fresh
+//! page-cache page and does its block bookkeeping page by page. A recorded `fig4_5` writes
+//! 16.6 MB; through the page cache that was ≈ 1.5 % of the whole run's CPU time in the writer
+//! thread's kernel copy alone. Here the bytes gather in one 4 KiB-aligned buffer, and each time
+//! it holds [`DIRECT_WRITE_BYTES`], its whole blocks are written straight from it to the file
+//! (one `pwrite` with `O_DIRECT`) and the last partial block moves to the front.
+//!
+//! - **[`std::io::Write::flush`]** (the recorder's: a newly latched fault, `Recorder::sync`, the
+//!   file's end) writes the partial tail too, through a second, ordinary descriptor, so every
+//!   byte reaches the OS. The next direct write rewrites that tail's block whole; the kernel
+//!   keeps the two paths coherent.
+//! - **Where `O_DIRECT` is refused** (a file system without it, such as an older tmpfs, or an
+//!   alignment the device does not take: `EINVAL`), the file is written through the ordinary
+//!   descriptor instead, from the same buffer: the same bytes, at the cost of the page cache.
+//! - **A killed run** loses what the buffer held: less than [`DIRECT_WRITE_BYTES`] + 4 KiB
+//!   (before: the 64 KiB write buffer), besides the open chunk and the queued cycles.
+//! - The file's bytes do not depend on the path taken: tests compare them with an ordinary
+//!   file's.
+
+use std::fs::{File, OpenOptions};
+use std::io::{self, Seek, SeekFrom, Write};
+use std::os::unix::fs::FileExt;
+use std::path::Path;
+
+/// The block size direct writes are aligned to (address, length and file offset), bytes.
+const BLOCK: usize = 4096;
+
+/// Bytes gathered before the whole blocks among them are written: fewer, larger writes cost
+/// less per byte (64 KiB writes saved nothing in `fig4_5`; 256 KiB and 1 MiB saved about the
+/// same), and at the firmware rates 256 KiB is about the 0.5 s a queued batch holds.
+pub const DIRECT_WRITE_BYTES: usize = 256 * 1024;
+
+/// Room of the buffer: a write of up to this much beyond [`DIRECT_WRITE_BYTES`] is taken
+/// whole (a chunk of the default 64 KiB and its indexes).
+const ROOM: usize = 2 * DIRECT_WRITE_BYTES;
+
+/// A new file written in whole blocks with `O_DIRECT` where the OS allows it (module docs).
+pub struct DirectFile {
+    /// the `O_DIRECT` descriptor (`None`: refused, everything goes through `plain`)
+    direct: Option<File>,
+    /// the ordinary descriptor (the tail at a flush; everything without `direct`)
+    plain: File,
+    /// `ROOM + BLOCK` bytes; the buffer proper starts at `at`, 4 KiB-aligned
+    raw: Vec<u8>,
+    at: usize,
+    /// bytes held in the buffer (file bytes `base..base + len`)
+    len: usize,
+    /// file offset of the buffer's first byte (a multiple of [`BLOCK`])
+    base: u64,
+    /// bytes were written since the last flush
+    unflushed: bool,
+}
+
+impl DirectFile {
+    /// Creates (or truncates) the file at `path`.
+    ///
+    /// # Errors
+    /// The OS's error if the file cannot be created; a refused `O_DIRECT` is not one.
+    pub fn create(path: &Path) -> io::Result<Self> {
+        let plain = File::create(path)?;
+        let direct = open_direct(path);
+        let raw = vec![0u8; ROOM + BLOCK];
+        let at = raw.as_ptr().align_offset(BLOCK).min(BLOCK);
+        Ok(Self {
+            direct,
+            plain,
+            raw,
+            at,
+            len: 0,
+            base: 0,
+            unflushed: false,
+        })
+    }
+
+    /// Whether whole blocks go past the page cache (`false`: `O_DIRECT` was refused).
+    #[must_use]
+    pub const fn is_direct(&self) -> bool {
+        self.direct.is_some()
+    }
+
+    /// Writes the buffer's whole blocks at `base` and keeps the partial last one.
+    fn write_blocks(&mut self) -> io::Result<()> {
+        let whole = self.len / BLOCK * BLOCK;
+        if whole == 0 {
+            return Ok(());
+        }
+        let bytes = &self.raw[self.at..self.at + whole];
+        let refused = match &self.direct {
+            Some(d) => match d.write_all_at(bytes, self.base) {
+                Ok(()) => false,
+                Err(e) if e.raw_os_error() == Some(libc::EINVAL) => true,
+                Err(e) => return Err(e),
+            },
+            None => {
+                self.plain.write_all_at(bytes, self.base)?;
+                false
+            }
+        };
+        if refused {
+            // the device takes no direct write here: this and every later write go through
+            // the page cache
+            self.direct = None;
+            self.plain.write_all_at(bytes, self.base)?;
+        }
+        self.raw
+            .copy_within(self.at + whole..self.at + self.len, self.at);
+        self.len -= whole;
+        self.base += whole as u64;
+        Ok(())
+    }
+}
+
+/// The file opened again with `O_DIRECT` (Linux), or `None` where it is refused.
+#[cfg(target_os = "linux")]
+fn open_direct(path: &Path) -> Option<File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    OpenOptions::new()
+        .write(true)
+        .custom_flags(libc::O_DIRECT)
+        .open(path)
+        .ok()
+}
+
+/// No `O_DIRECT` outside Linux: the file goes through the page cache.
+#[cfg(not(target_os = "linux"))]
+fn open_direct(_path: &Path) -> Option<File> {
+    let _ = OpenOptions::new;
+    None
+}
+
+impl Write for DirectFile {
+    fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+        let n = b.len().min(ROOM - self.len);
+        self.raw[self.at + self.len..self.at + self.len + n].copy_from_slice(&b[..n]);
+        self.len += n;
+        self.unflushed |= n > 0;
+        if self.len >= DIRECT_WRITE_BYTES {
+            self.write_blocks()?;
+        }
+        Ok(n)
+    }
+
+    /// Every byte to the OS: the whole blocks, then the partial tail (kept in the buffer, so
+    /// the next direct write rewrites its block whole).
+    fn flush(&mut self) -> io::Result<()> {
+        if !self.unflushed {
+            return Ok(());
+        }
+        self.write_blocks()?;
+        self.plain
+            .write_all_at(&self.raw[self.at..self.at + self.len], self.base)?;
+        self.unflushed = false;
+        Ok(())
+    }
+}
+
+/// Only the position can be asked (`SeekFrom::Current(0)`): the file is written in order.
+impl Seek for DirectFile {
+    fn seek(&mut self, to: SeekFrom) -> io::Result<u64> {
+        match to {
+            SeekFrom::Current(0) => Ok(self.base + self.len as u64),
+            _ => Err(io::Error::new(
+                io::ErrorKind::Unsupported,
+                "run.mcap is written in order: only its position can be asked",
+            )),
+        }
+    }
+}
+
+impl Drop for DirectFile {
+    /// What is still held reaches the OS (as an ordinary file's write buffer would on drop).
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bytes(n: usize, seed: u8) -> Vec<u8> {
+        (0..n)
+            .map(|i| (i as u8).wrapping_mul(31).wrapping_add(seed))
+            .collect()
+    }
+
+    /// Writes of every size (tiny, a chunk, more than the room at once), flushes in between
+    /// and at odd lengths: the file holds exactly the bytes written, in order, after each
+    /// flush and at the end.
+    #[test]
+    fn the_file_is_the_bytes_written_whatever_the_writes_and_flushes() {
+        let d = std::env::temp_dir().join(format!("irb6-direct-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("a.bin");
+        let mut f = DirectFile::create(&p).unwrap();
+        let mut want = Vec::new();
+        let sizes = [1, 31, 4096, 65_536 + 17, 3 * DIRECT_WRITE_BYTES, 5, 200_000];
+        for (k, &n) in sizes.iter().enumerate() {
+            let b = bytes(n, k as u8);
+            f.write_all(&b).unwrap();
+            want.extend_from_slice(&b);
+            assert_eq!(f.stream_position().unwrap(), want.len() as u64);
+            if k % 2 == 1 {
+                f.flush().unwrap();
+                assert_eq!(std::fs::read(&p).unwrap(), want, "after write {k}");
+            }
+        }
+        drop(f);
+        assert_eq!(std::fs::read(&p).unwrap(), want);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    /// Between flushes the file grows by whole blocks only, and a seek other than asking the
+    /// position is refused with its reason.
+    #[test]
+    fn whole_blocks_reach_the_file_and_only_the_position_can_be_asked() {
+        let d = std::env::temp_dir().join(format!("irb6-direct-b-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("b.bin");
+        let mut f = DirectFile::create(&p).unwrap();
+        f.write_all(&bytes(DIRECT_WRITE_BYTES + 1000, 3)).unwrap();
+        let on_disk = std::fs::metadata(&p).unwrap().len();
+        assert_eq!(on_disk % BLOCK as u64, 0);
+        assert_eq!(on_disk, (DIRECT_WRITE_BYTES + 1000) as u64 / 4096 * 4096);
+        let e = f.seek(SeekFrom::Start(0)).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::Unsupported);
+        assert!(e.to_string().contains("only its position"));
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    /// Without `O_DIRECT` (as where it is refused) the same bytes reach the file.
+    #[test]
+    fn without_direct_writes_the_file_is_the_same() {
+        let d = std::env::temp_dir().join(format!("irb6-direct-c-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("c.bin");
+        let mut f = DirectFile::create(&p).unwrap();
+        f.direct = None;
+        let b = bytes(2 * DIRECT_WRITE_BYTES + 12_345, 9);
+        for part in b.chunks(70_000) {
+            f.write_all(part).unwrap();
+        }
+        f.flush().unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
