@@ -20,7 +20,7 @@
 //! - The file's bytes do not depend on the path taken: tests compare them with an ordinary
 //!   file's.
 
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{self, Seek, SeekFrom, Write};
 use std::os::unix::fs::FileExt;
 use std::path::Path;
@@ -63,6 +63,8 @@ impl DirectFile {
         let plain = File::create(path)?;
         let direct = open_direct(path);
         let raw = vec![0u8; ROOM + BLOCK];
+        // (an offset the allocator cannot give, `usize::MAX`, leaves the buffer unaligned:
+        // the first direct write is then refused and the file goes through the page cache)
         let at = raw.as_ptr().align_offset(BLOCK).min(BLOCK);
         Ok(Self {
             direct,
@@ -117,7 +119,7 @@ impl DirectFile {
 #[cfg(target_os = "linux")]
 fn open_direct(path: &Path) -> Option<File> {
     use std::os::unix::fs::OpenOptionsExt;
-    OpenOptions::new()
+    std::fs::OpenOptions::new()
         .write(true)
         .custom_flags(libc::O_DIRECT)
         .open(path)
@@ -127,7 +129,6 @@ fn open_direct(path: &Path) -> Option<File> {
 /// No `O_DIRECT` outside Linux: the file goes through the page cache.
 #[cfg(not(target_os = "linux"))]
 fn open_direct(_path: &Path) -> Option<File> {
-    let _ = OpenOptions::new;
     None
 }
 
@@ -181,6 +182,19 @@ impl Drop for DirectFile {
 mod tests {
     use super::*;
 
+    /// A new file `name` in a folder of this test process, and that folder (removed after).
+    fn new_file(name: &str) -> (std::path::PathBuf, DirectFile) {
+        let d = std::env::temp_dir().join(format!("irb6-direct-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join(name);
+        let f = DirectFile::create(&p).unwrap();
+        (p, f)
+    }
+
+    fn remove(p: &Path) {
+        let _ = std::fs::remove_dir_all(p.parent().unwrap());
+    }
+
     fn bytes(n: usize, seed: u8) -> Vec<u8> {
         (0..n)
             .map(|i| (i as u8).wrapping_mul(31).wrapping_add(seed))
@@ -192,10 +206,7 @@ mod tests {
     /// flush and at the end.
     #[test]
     fn the_file_is_the_bytes_written_whatever_the_writes_and_flushes() {
-        let d = std::env::temp_dir().join(format!("irb6-direct-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        let p = d.join("a.bin");
-        let mut f = DirectFile::create(&p).unwrap();
+        let (p, mut f) = new_file("a.bin");
         let mut want = Vec::new();
         let sizes = [1, 31, 4096, 65_536 + 17, 3 * DIRECT_WRITE_BYTES, 5, 200_000];
         for (k, &n) in sizes.iter().enumerate() {
@@ -210,17 +221,14 @@ mod tests {
         }
         drop(f);
         assert_eq!(std::fs::read(&p).unwrap(), want);
-        let _ = std::fs::remove_dir_all(&d);
+        remove(&p);
     }
 
     /// Between flushes the file grows by whole blocks only, and a seek other than asking the
     /// position is refused with its reason.
     #[test]
     fn whole_blocks_reach_the_file_and_only_the_position_can_be_asked() {
-        let d = std::env::temp_dir().join(format!("irb6-direct-b-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        let p = d.join("b.bin");
-        let mut f = DirectFile::create(&p).unwrap();
+        let (p, mut f) = new_file("b.bin");
         f.write_all(&bytes(DIRECT_WRITE_BYTES + 1000, 3)).unwrap();
         let on_disk = std::fs::metadata(&p).unwrap().len();
         assert_eq!(on_disk % BLOCK as u64, 0);
@@ -228,16 +236,13 @@ mod tests {
         let e = f.seek(SeekFrom::Start(0)).unwrap_err();
         assert_eq!(e.kind(), io::ErrorKind::Unsupported);
         assert!(e.to_string().contains("only its position"));
-        let _ = std::fs::remove_dir_all(&d);
+        remove(&p);
     }
 
     /// Without `O_DIRECT` (as where it is refused) the same bytes reach the file.
     #[test]
     fn without_direct_writes_the_file_is_the_same() {
-        let d = std::env::temp_dir().join(format!("irb6-direct-c-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        let p = d.join("c.bin");
-        let mut f = DirectFile::create(&p).unwrap();
+        let (p, mut f) = new_file("c.bin");
         f.direct = None;
         let b = bytes(2 * DIRECT_WRITE_BYTES + 12_345, 9);
         for part in b.chunks(70_000) {
@@ -245,6 +250,6 @@ mod tests {
         }
         f.flush().unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b);
-        let _ = std::fs::remove_dir_all(&d);
+        remove(&p);
     }
 }
