@@ -12,25 +12,35 @@ the given CPUs (`taskset -c`: `0` puts the writer thread on the loop's core, `0,
 the other one). The CPU time is `perf stat`'s task-clock when `perf` is there (exact), else
 the process's rusage (the kernel's tick accounting: coarser).
 
+The binaries are those of `$CARGO_TARGET_DIR/release` (else `target/release`), named at the
+start with their build times: a stale build is measured as readily as a new one.
+
 Prints each run, then per command the median ratio to the metrics-only run and the mean of
 the lowest quarter (the steadier figure on a shared machine, whose speed swings within
-seconds: a 2 % difference needs about 100 runs).
+seconds: a 2 % difference needs about 100 runs), and the median share of the writer thread's
+own CPU time (from the run's summary line, `writer thread CPU … ms`) in the metrics-only
+run's CPU time.
 """
 
 import argparse
 import os
+import re
+import resource
 import shutil
 import statistics
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-RELEASE = ROOT / "target" / "release"
+RELEASE = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release"
+WRITER_CPU = re.compile(r"writer thread CPU ([0-9.]+) ms")
 
 
 def cpu_ms(cmd, core):
-    """CPU time of `cmd` in ms (task-clock, or rusage), and its context switches (or None)."""
+    """CPU time of `cmd` in ms (task-clock, or rusage), its context switches (or None) and
+    the writer thread's CPU ms its output names (or None)."""
     pinned = ["taskset", "-c", core, *cmd] if core else cmd
     if shutil.which("perf"):
         ev = "task-clock,context-switches"
@@ -40,12 +50,25 @@ def cpu_ms(cmd, core):
             raise SystemExit(f"{' '.join(cmd)} failed:\n{out.stderr}")
         v = {p[2]: float(p[0]) for p in (line.split(",") for line in out.stderr.splitlines())
              if len(p) > 3 and p[0].replace(".", "", 1).isdigit()}
-        return v["task-clock"], v.get("context-switches")
-    p = subprocess.Popen(pinned, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT)
-    _, status, ru = os.wait4(p.pid, 0)
-    if status != 0:
-        raise SystemExit(f"{' '.join(cmd)} failed: {p.stderr.read().decode()}")
-    return 1e3 * (ru.ru_utime + ru.ru_stime), None
+        return v["task-clock"], v.get("context-switches"), writer_ms(out.stdout)
+    p = subprocess.Popen(pinned, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
+                         text=True)
+    stdout, stderr = p.communicate()
+    if p.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed: {stderr}")
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    total = 1e3 * (ru.ru_utime + ru.ru_stime)
+    ms, cpu_ms.children = total - cpu_ms.children, total
+    return ms, None, writer_ms(stdout)
+
+
+cpu_ms.children = 0.0
+
+
+def writer_ms(stdout):
+    """The writer thread's CPU ms from a recorded run's summary line (None if not named)."""
+    m = WRITER_CPU.search(stdout)
+    return float(m.group(1)) if m else None
 
 
 def one_round(scenario, sims, core):
@@ -61,16 +84,21 @@ def one_round(scenario, sims, core):
 
 
 def report(scenario, rows, names):
-    """The median and lowest-quarter ratios of each recorder to the metrics-only run."""
+    """The median and lowest-quarter ratios of each recorder to the metrics-only run, and
+    the median share of its writer thread."""
     base = [r[0][0] for r in rows]
     q = max(1, len(rows) // 4)
     for k, name in enumerate(names, start=1):
         t = [r[k][0] for r in rows]
         ratios = [a / b for a, b in zip(t, base)]
         low = sum(sorted(t)[:q]) / sum(sorted(base)[:q])
+        shares = [r[k][2] / r[0][0] for r in rows if r[k][2] is not None]
+        writer = (f", writer thread {statistics.median(shares):.4f} of the metrics-only CPU"
+                  if shares else "")
         print(f"{scenario} {name}: median {statistics.median(ratios):.3f} "
               f"(min {min(ratios):.3f}, max {max(ratios):.3f}), lowest quarter {low:.3f}, "
-              f"median CPU {statistics.median(t):.1f} ms against {statistics.median(base):.1f} ms")
+              f"median CPU {statistics.median(t):.1f} ms against {statistics.median(base):.1f} ms"
+              f"{writer}")
 
 
 def main():
@@ -86,12 +114,15 @@ def main():
         if not Path(s).is_file():
             raise SystemExit(f"{s}: not built (cargo build --release -p sim --bin sim "
                              "--example metrics_only)")
+        built = time.strftime("%Y-%m-%d %H:%M", time.localtime(Path(s).stat().st_mtime))
+        print(f"binary {s} (built {built})")
     for scenario in a.scenarios:
         rows = []
         for i in range(a.runs):
             rows.append(one_round(scenario, sims, a.core))
             cells = " | ".join(f"{ms:.1f} ms" + (f" cs {cs:.0f}" if cs is not None else "")
-                               for ms, cs in rows[-1])
+                               + (f" writer {w:.1f} ms" if w is not None else "")
+                               for ms, cs, w in rows[-1])
             print(f"{scenario} {i}: metrics-only | {' | '.join(names)}: {cells}", flush=True)
         report(scenario, rows, names)
 

@@ -162,11 +162,18 @@ pub(super) fn writer_thread<W: RecordWriter>(
                 let _ = ack.send(r.is_ok());
                 r?;
             }
-            Ok(Msg::Finish { queue_full_waits }) => return w.close(queue_full_waits),
+            Ok(Msg::Finish { queue_full_waits }) => return closed(w, queue_full_waits),
             // cannot happen (`finish` and `Drop` send `Finish` first); close the file anyway
-            Err(_) => return w.close(0),
+            Err(_) => return closed(w, 0),
         }
     }
+}
+
+/// Closes the file and adds the writer thread's CPU time to its stats.
+fn closed<W: RecordWriter>(mut w: W, queue_full_waits: u64) -> Result<RecordStats, SimError> {
+    let mut stats = w.close(queue_full_waits)?;
+    stats.writer_cpu_ns = super::stats::thread_cpu_ns();
+    Ok(stats)
 }
 
 #[cfg(test)]

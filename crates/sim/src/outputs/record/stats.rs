@@ -29,6 +29,18 @@ pub struct RecordStats {
     /// Times the loop found the queue full and waited for the writer (one per batch of
     /// [`super::batch_cycles`] cycles; 0 = the writer always kept up).
     pub queue_full_waits: u64,
+    /// CPU time the writer thread used, ns (encoding and writing the whole file; Linux:
+    /// `/proc/thread-self/schedstat`, `None` elsewhere). Like `queue_full_waits` it depends
+    /// on the machine, so it is reported, never written into the file.
+    pub writer_cpu_ns: Option<u64>,
+}
+
+/// CPU time the calling thread has used so far, ns (Linux: the scheduler's own account in
+/// `/proc/thread-self/schedstat`; `None` where that cannot be read).
+#[must_use]
+pub fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
 }
 
 impl std::fmt::Display for RecordStats {
@@ -41,13 +53,48 @@ impl std::fmt::Display for RecordStats {
             self.path.display()
         )?;
         if self.queue_full_waits == 0 {
-            write!(f, "the writer kept up (no waits)")
+            write!(f, "the writer kept up (no waits)")?;
         } else {
             write!(
                 f,
                 "WRITER FELL BEHIND: the loop waited for it {} times (nothing dropped)",
                 self.queue_full_waits
-            )
+            )?;
+        }
+        match self.writer_cpu_ns {
+            Some(ns) => write!(f, "; writer thread CPU {:.1} ms", ns as f64 / 1e6),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The summary line names the writer's CPU time in ms when it is known, and nothing
+    /// otherwise; on Linux a thread's CPU time is read and grows with work.
+    #[test]
+    fn the_summary_line_gives_the_writer_cpu_time_when_known() {
+        let mut s = RecordStats {
+            path: PathBuf::from("r.mcap"),
+            state_messages: 3,
+            ..RecordStats::default()
+        };
+        assert!(s.to_string().ends_with("the writer kept up (no waits)"));
+        s.writer_cpu_ns = Some(23_750_000);
+        assert!(
+            s.to_string()
+                .ends_with("(no waits); writer thread CPU 23.8 ms"),
+            "{s}"
+        );
+        if cfg!(target_os = "linux") {
+            let a = thread_cpu_ns().unwrap();
+            let mut x = 0u64;
+            for i in 0..3_000_000u64 {
+                x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(i));
+            }
+            assert!(thread_cpu_ns().unwrap() > a, "{x}");
         }
     }
 }
