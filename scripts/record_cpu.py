@@ -1,24 +1,27 @@
 #!/usr/bin/env python3
 """CPU cost of recording `run.mcap` (issue 16, item 5): the CPU time (user + system, every
-thread) of `sim run S --out A --quiet` over that of `examples/metrics_only S B` (the same run,
-CSV, PNG and `metrics.json`, no recorder), alternating, each run into a new folder.
+thread) of `sim run S --out A --quiet` over that of `sim run S --out B --quiet --no-record`
+(the same binary and run, CSV, PNG and `metrics.json`, no recorder), alternating, each run
+into a new folder.
 
-    cargo build --release -p sim --bin sim --example metrics_only
+    cargo build --release -p sim --bin sim
     python3 scripts/record_cpu.py fig4_5 [fig4_4 ...] [--runs 30] [--core 0] [--vs OTHER_SIM]
 
-`--vs` adds a third command, another `sim` binary (e.g. the previous version's) recording
-the same scenario, so two recorders are compared in the same runs. `--core` pins every run to
-the given CPUs (`taskset -c`: `0` puts the writer thread on the loop's core, `0,1` gives it
-the other one). The CPU time is `perf stat`'s task-clock when `perf` is there (exact), else
-the process's rusage (the kernel's tick accounting: coarser).
+`--vs` adds a command: another `sim` binary (e.g. the previous version's) recording the same
+scenario, so two recorders are compared in the same runs. (Before `--no-record` existed the
+comparison run was a separate, smaller example binary, whose faster start-up counted as
+recording cost: ≈ 2 % on `fig4_4`.) `--core` pins every run to the given CPUs (`taskset -c`: `0` puts the writer
+thread on the loop's core, `0,1` gives it the other one). The CPU time is `perf stat`'s
+task-clock when `perf` is there (exact), else the process's rusage (the kernel's tick
+accounting: coarser).
 
 The binaries are those of `$CARGO_TARGET_DIR/release` (else `target/release`), named at the
 start with their build times: a stale build is measured as readily as a new one.
 
-Prints each run, then per command the median ratio to the metrics-only run and the mean of
+Prints each run, then per command the median ratio to the `--no-record` run and the mean of
 the lowest quarter (the steadier figure on a shared machine, whose speed swings within
 seconds: a 2 % difference needs about 100 runs), and the median share of the writer thread's
-own CPU time (from the run's summary line, `writer thread CPU … ms`) in the metrics-only
+own CPU time (from the run's summary line, `writer thread CPU … ms`) in the `--no-record`
 run's CPU time.
 """
 
@@ -71,29 +74,38 @@ def writer_ms(stdout):
     return float(m.group(1)) if m else None
 
 
-def one_round(scenario, sims, core):
-    """CPU ms of the metrics-only run, then of each recorder, each into a new folder."""
+def one_round(scenario, cmds, core):
+    """CPU ms of each command of `cmds` (the `--no-record` run first), each into a new
+    folder."""
     d = Path(tempfile.mkdtemp(prefix="record-cpu-"))
     try:
-        row = [cpu_ms([str(RELEASE / "examples" / "metrics_only"), scenario, str(d / "m")], core)]
-        for k, s in enumerate(sims):
-            row.append(cpu_ms([s, "run", scenario, "--out", str(d / f"r{k}"), "--quiet"], core))
-        return row
+        return [cpu_ms(c(scenario, d / f"o{k}"), core) for k, c in enumerate(cmds)]
     finally:
         shutil.rmtree(d, ignore_errors=True)
 
 
+def commands(sim, vs):
+    """The commands (scenario, folder -> argv) and their names: the `--no-record` run, the
+    recorded run, then the `--vs` binary recording if asked."""
+    def run(binary, *more):
+        return lambda s, d: [binary, "run", s, "--out", str(d), "--quiet", *more]
+    cmds = [("no-record", run(sim, "--no-record")), ("recorded", run(sim))]
+    if vs:
+        cmds.append(("recorded (--vs)", run(vs)))
+    return cmds
+
+
 def report(scenario, rows, names):
-    """The median and lowest-quarter ratios of each recorder to the metrics-only run, and
+    """The median and lowest-quarter ratios of each command to the `--no-record` run, and
     the median share of its writer thread."""
     base = [r[0][0] for r in rows]
     q = max(1, len(rows) // 4)
-    for k, name in enumerate(names, start=1):
+    for k, name in enumerate(names[1:], start=1):
         t = [r[k][0] for r in rows]
         ratios = [a / b for a, b in zip(t, base)]
         low = sum(sorted(t)[:q]) / sum(sorted(base)[:q])
         shares = [r[k][2] / r[0][0] for r in rows if r[k][2] is not None]
-        writer = (f", writer thread {statistics.median(shares):.4f} of the metrics-only CPU"
+        writer = (f", writer thread {statistics.median(shares):.4f} of the no-record CPU"
                   if shares else "")
         print(f"{scenario} {name}: median {statistics.median(ratios):.3f} "
               f"(min {min(ratios):.3f}, max {max(ratios):.3f}), lowest quarter {low:.3f}, "
@@ -106,24 +118,24 @@ def main():
     ap.add_argument("scenarios", nargs="+")
     ap.add_argument("--runs", type=int, default=30)
     ap.add_argument("--core", default="0", help="taskset CPU list ('' = not pinned)")
-    ap.add_argument("--vs", help="another sim binary, run as a third command")
+    ap.add_argument("--vs", help="another sim binary, recording, as one more command")
     a = ap.parse_args()
-    sims = [str(RELEASE / "sim")] + ([a.vs] if a.vs else [])
-    names = ["recorded"] + (["recorded (--vs)"] if a.vs else [])
-    for s in [*sims, str(RELEASE / "examples" / "metrics_only")]:
+    sim = str(RELEASE / "sim")
+    needed = [sim] + ([a.vs] if a.vs else [])
+    for s in needed:
         if not Path(s).is_file():
-            raise SystemExit(f"{s}: not built (cargo build --release -p sim --bin sim "
-                             "--example metrics_only)")
+            raise SystemExit(f"{s}: not built (cargo build --release -p sim --bin sim)")
         built = time.strftime("%Y-%m-%d %H:%M", time.localtime(Path(s).stat().st_mtime))
         print(f"binary {s} (built {built})")
+    names, cmds = zip(*commands(sim, a.vs))
     for scenario in a.scenarios:
         rows = []
         for i in range(a.runs):
-            rows.append(one_round(scenario, sims, a.core))
+            rows.append(one_round(scenario, cmds, a.core))
             cells = " | ".join(f"{ms:.1f} ms" + (f" cs {cs:.0f}" if cs is not None else "")
                                + (f" writer {w:.1f} ms" if w is not None else "")
                                for ms, cs, w in rows[-1])
-            print(f"{scenario} {i}: metrics-only | {' | '.join(names)}: {cells}", flush=True)
+            print(f"{scenario} {i}: {' | '.join(names)}: {cells}", flush=True)
         report(scenario, rows, names)
 
 

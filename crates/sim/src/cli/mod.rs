@@ -89,6 +89,10 @@ pub(crate) enum Command {
         /// or `zstd` (smaller files; one compressor call per chunk).
         #[arg(long, value_enum, default_value_t = crate::outputs::record::ChunkCompression::None)]
         record_compression: crate::outputs::record::ChunkCompression,
+        /// Write no `run.mcap`: the same run, `metrics.json`, CSV traces and plots (sweeps by
+        /// hand; the comparison run of `scripts/record_cpu.py`, which times the recording).
+        #[arg(long, conflicts_with_all = ["record_bus", "profile", "record_compression"])]
+        no_record: bool,
     },
     /// Sweep scenario fields over a grid or a random sample, in parallel; writes `sweep.csv`,
     /// `sweep.json`, `best.txt` and summary plots (see `sim::sweep`).
@@ -180,6 +184,7 @@ pub fn main() -> ExitCode {
                 record_bus: false,
                 profile: crate::outputs::record::Profile::Foxglove,
                 record_compression: crate::outputs::record::ChunkCompression::None,
+                no_record: false,
             },
         ),
         Some(Command::List) => {
@@ -201,6 +206,7 @@ pub fn main() -> ExitCode {
             record_bus,
             profile,
             record_compression,
+            no_record,
         }) => run::run(
             &scenario,
             run::RunOpts {
@@ -213,6 +219,7 @@ pub fn main() -> ExitCode {
                 record_bus,
                 profile,
                 record_compression,
+                no_record,
             },
         ),
         Some(Command::Sweep(a)) => sweep::sweep(a),

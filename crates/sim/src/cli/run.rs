@@ -22,6 +22,8 @@ pub(super) struct RunOpts {
     pub(super) profile: crate::outputs::record::Profile,
     /// `--record-compression`: the chunk compression of `run.mcap`
     pub(super) record_compression: crate::outputs::record::ChunkCompression,
+    /// `--no-record`: no `run.mcap`
+    pub(super) no_record: bool,
 }
 
 /// Runs scenario `name` into its folder with the live observers `o` asks for (a scenario with
@@ -105,15 +107,13 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         compression: o.record_compression,
         ..Default::default()
     };
-    let recorded = crate::outputs::run_to_dir_with(
-        &sc,
-        seed,
-        &dir,
-        &mut |f| bar.set_position((f * 1000.0) as u64),
-        &mut extra,
-        o.record_bus,
-        cfg,
-    );
+    let mut progress = |f: f64| bar.set_position((f * 1000.0) as u64);
+    let recorded = if o.no_record {
+        crate::outputs::run_to_dir_unrecorded(&sc, seed, &dir, &mut progress, &mut extra)
+    } else {
+        let bus = o.record_bus;
+        crate::outputs::run_to_dir_with(&sc, seed, &dir, &mut progress, &mut extra, bus, cfg)
+    };
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let crate::outputs::RecordedRun {
@@ -123,7 +123,10 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         ends,
     } = recorded.map_err(|e| (e, 1))?;
     print!("{}", res.summary());
-    println!("  {rec_stats}");
+    match &rec_stats {
+        Some(r) => println!("  {r}"),
+        None => println!("  no run.mcap (--no-record)"),
+    }
     if let Some(l) = &live {
         println!("  {}", l.stats());
     }
@@ -159,10 +162,15 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     );
     if let Some(t_s) = ends.interrupted_at_s {
         let what = format!(
-            "at t = {} s simulated; {} of {} variants run; run.mcap closed, metrics.json marked \"interrupted\" in {}",
+            "at t = {} s simulated; {} of {} variants run; {}metrics.json marked \"interrupted\" in {}",
             crate::error::num6(t_s),
             res.variants.len(),
             sc.variants.len(),
+            if rec_stats.is_some() {
+                "run.mcap closed, "
+            } else {
+                ""
+            },
             dir.display()
         );
         return Err((

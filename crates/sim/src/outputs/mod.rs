@@ -18,6 +18,7 @@ pub mod scene3d;
 mod staging;
 
 pub use run_dir::{
-    FULL_DISK_HOOK, RecordedRun, RunEnds, run_to_dir, run_to_dir_bus, run_to_dir_with,
+    FULL_DISK_HOOK, RecordedRun, RunEnds, run_to_dir, run_to_dir_bus, run_to_dir_unrecorded,
+    run_to_dir_with,
 };
 pub use staging::{check_output_folder, is_run_output};

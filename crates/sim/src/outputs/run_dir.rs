@@ -78,10 +78,11 @@ impl CycleObserver for RunEnds {
 pub struct RecordedRun {
     /// The simulated run (traces, metrics).
     pub result: RunResult,
-    /// Every file written into the output folder, `run.mcap` last.
+    /// Every file written into the output folder, `run.mcap` last (when recorded).
     pub files: Vec<PathBuf>,
-    /// The MCAP recording's message counts and writer back-pressure.
-    pub recording: super::record::RecordStats,
+    /// The MCAP recording's message counts and writer back-pressure (`None`: a run of
+    /// [`run_to_dir_unrecorded`], no `run.mcap`).
+    pub recording: Option<super::record::RecordStats>,
     /// How the variants ended (a `stop` command, an interrupt).
     pub ends: RunEnds,
 }
@@ -144,12 +145,46 @@ pub fn run_to_dir_with(
 ) -> Result<RecordedRun, SimError> {
     // everything goes into a partial folder beside `dir`, renamed onto it at the end
     let staging = super::staging::Staging::begin(dir)?;
-    let tmp = staging.path().to_path_buf();
-    let mut recorder = super::record::Recorder::start(&tmp.join("run.mcap"), sc, seed, cfg)?;
+    let mut recorder =
+        super::record::Recorder::start(&staging.path().join("run.mcap"), sc, seed, cfg)?;
     recorder.set_record_bus(record_bus);
+    run_staged(sc, seed, (staging, dir), progress, extra, Some(recorder))
+}
+
+/// [`run_to_dir`] without the recorder (`sim run --no-record`): the same run, `metrics.json`,
+/// CSV traces and plots, and no `run.mcap` ([`RecordedRun::recording`] is `None`). A run the
+/// simulation stopped leaves `dir` as it was (there is no recording to keep).
+///
+/// # Errors
+/// As [`run_to_dir`].
+pub fn run_to_dir_unrecorded(
+    sc: &Scenario,
+    seed: u64,
+    dir: &Path,
+    progress: &mut dyn FnMut(f64),
+    extra: &mut dyn CycleObserver,
+) -> Result<RecordedRun, SimError> {
+    let staging = super::staging::Staging::begin(dir)?;
+    run_staged(sc, seed, (staging, dir), progress, extra, None)
+}
+
+/// Runs `sc` with `recorder` (if any) and `extra` observing, into the partial folder of
+/// `staging`, then renames it onto `dir` (`dir` of [`run_to_dir_with`]).
+fn run_staged(
+    sc: &Scenario,
+    seed: u64,
+    (staging, dir): (super::staging::Staging, &Path),
+    progress: &mut dyn FnMut(f64),
+    extra: &mut dyn CycleObserver,
+    mut recorder: Option<super::record::Recorder>,
+) -> Result<RecordedRun, SimError> {
+    let tmp = staging.path().to_path_buf();
     let mut ends = RunEnds::default();
     let res = {
-        let mut obs = Tee(vec![&mut recorder, &mut ends, extra]);
+        let mut obs = Tee(vec![&mut ends, extra]);
+        if let Some(r) = recorder.as_mut() {
+            obs.0.insert(0, r);
+        }
         experiments::run_observed(sc, seed, progress, &mut obs)
     };
     if experiments::interrupt::requested()
@@ -163,15 +198,17 @@ pub fn run_to_dir_with(
             r.variants.len(),
             sc.variants.len()
         );
-        recorder.log_event(t, true, &m);
+        if let Some(rec) = recorder.as_mut() {
+            rec.log_event(t, true, &m);
+        }
     }
-    let recording = recorder.finish();
+    let recording = recorder.map(super::record::Recorder::finish).transpose();
     let result = match res {
         Ok(r) => r,
         Err(e) => {
             // the simulation failed: its closed recording (the error in its log) is the
             // run's only output and replaces the folder; an unreadable one is dropped
-            if recording.is_ok() {
+            if matches!(recording, Ok(Some(_))) {
                 staging.commit()?;
             }
             return Err(e);
@@ -179,7 +216,9 @@ pub fn run_to_dir_with(
     };
     let mut recording = recording?;
     let mut files = result.write_ends(&tmp, &ends)?;
-    files.push(recording.path.clone());
+    if let Some(r) = &recording {
+        files.push(r.path.clone());
+    }
     staging.commit()?;
     // the files under their final names
     for f in &mut files {
@@ -187,7 +226,9 @@ pub fn run_to_dir_with(
             *f = dir.join(n);
         }
     }
-    recording.path = dir.join("run.mcap");
+    if let Some(r) = &mut recording {
+        r.path = dir.join("run.mcap");
+    }
     Ok(RecordedRun {
         result,
         files,
