@@ -7,13 +7,13 @@ into a new folder.
     cargo build --release -p sim --bin sim
     python3 scripts/record_cpu.py fig4_5 [fig4_4 ...] [--runs 30] [--core 0] [--vs OTHER_SIM]
 
-`--vs` adds a command: another `sim` binary (e.g. the previous version's) recording the same
-scenario, so two recorders are compared in the same runs. (Before `--no-record` existed the
-comparison run was a separate, smaller example binary, whose faster start-up counted as
-recording cost: ≈ 2 % on `fig4_4`.) `--core` pins every run to the given CPUs (`taskset -c`: `0` puts the writer
-thread on the loop's core, `0,1` gives it the other one). The CPU time is `perf stat`'s
-task-clock when `perf` is there (exact), else the process's rusage (the kernel's tick
-accounting: coarser).
+`--vs` (repeatable) adds a command: another `sim` binary (e.g. the previous version's)
+recording the same scenario, so several recorders are compared in the same runs. (Before
+`--no-record` existed the comparison run was a separate, smaller example binary, whose faster
+start-up counted as recording cost: ≈ 2 % on `fig4_4`.) `--core` pins every run to the given
+CPUs (`taskset -c`: `0` puts the writer thread on the loop's core, `0,1` gives it the other
+one). The CPU time is `perf stat`'s task-clock when `perf` is there (exact), else the
+process's rusage (the kernel's tick accounting: coarser).
 
 The binaries are those of `$CARGO_TARGET_DIR/release` (else `target/release`), named at the
 start with their build times: a stale build is measured as readily as a new one.
@@ -22,7 +22,7 @@ Prints each run, then per command the median ratio to the `--no-record` run and 
 the lowest quarter (the steadier figure on a shared machine, whose speed swings within
 seconds: a 2 % difference needs about 100 runs), and the median share of the writer thread's
 own CPU time (from the run's summary line, `writer thread CPU … ms`) in the `--no-record`
-run's CPU time.
+run's CPU time, and the rest of the recorded run's (the loop thread's) over it.
 """
 
 import argparse
@@ -86,12 +86,12 @@ def one_round(scenario, cmds, core):
 
 def commands(sim, vs):
     """The commands (scenario, folder -> argv) and their names: the `--no-record` run, the
-    recorded run, then the `--vs` binary recording if asked."""
+    recorded run, then each `--vs` binary recording."""
     def run(binary, *more):
         return lambda s, d: [binary, "run", s, "--out", str(d), "--quiet", *more]
     cmds = [("no-record", run(sim, "--no-record")), ("recorded", run(sim))]
-    if vs:
-        cmds.append(("recorded (--vs)", run(vs)))
+    for k, other in enumerate(vs):
+        cmds.append((f"recorded (--vs {k + 1})", run(other)))
     return cmds
 
 
@@ -105,8 +105,9 @@ def report(scenario, rows, names):
         ratios = [a / b for a, b in zip(t, base)]
         low = sum(sorted(t)[:q]) / sum(sorted(base)[:q])
         shares = [r[k][2] / r[0][0] for r in rows if r[k][2] is not None]
-        writer = (f", writer thread {statistics.median(shares):.4f} of the no-record CPU"
-                  if shares else "")
+        loop = [(r[k][0] - r[k][2]) / r[0][0] for r in rows if r[k][2] is not None]
+        writer = (f", writer thread {statistics.median(shares):.4f} of the no-record CPU, "
+                  f"the other threads {statistics.median(loop):.3f} of it" if shares else "")
         print(f"{scenario} {name}: median {statistics.median(ratios):.3f} "
               f"(min {min(ratios):.3f}, max {max(ratios):.3f}), lowest quarter {low:.3f}, "
               f"median CPU {statistics.median(t):.1f} ms against {statistics.median(base):.1f} ms"
@@ -118,10 +119,11 @@ def main():
     ap.add_argument("scenarios", nargs="+")
     ap.add_argument("--runs", type=int, default=30)
     ap.add_argument("--core", default="0", help="taskset CPU list ('' = not pinned)")
-    ap.add_argument("--vs", help="another sim binary, recording, as one more command")
+    ap.add_argument("--vs", action="append", default=[],
+                    help="another sim binary, recording, as one more command (repeatable)")
     a = ap.parse_args()
     sim = str(RELEASE / "sim")
-    needed = [sim] + ([a.vs] if a.vs else [])
+    needed = [sim, *a.vs]
     for s in needed:
         if not Path(s).is_file():
             raise SystemExit(f"{s}: not built (cargo build --release -p sim --bin sim)")
