@@ -94,3 +94,34 @@ fn a_stopped_unrecorded_run_leaves_the_old_folder_as_it_was() {
     assert_eq!(left.len(), 2, "a partial folder was left: {left:?}");
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// A scenario with `[[faults]]` runs the fault campaign, which records every fault's run and
+/// serves no live observer: `--no-record` (and the other options it would ignore) is refused
+/// with the reason, and nothing is written.
+#[test]
+fn a_fault_campaign_refuses_the_options_it_would_ignore() {
+    let d = tmp("campaign");
+    let fault = "[[faults]]\ntime_s = 1.0\nkind = \"sensor_spike\"\nchannel = 2\nvolts = -6.0\n";
+    let text = format!("{}\n{fault}", include_str!("../scenarios/fig5_8.toml"));
+    let p = d.join("with_fault.toml");
+    std::fs::write(&p, text).unwrap();
+    for extra in [
+        ["--no-record", ""],
+        ["--profile", "ros2"],
+        ["--record-bus", ""],
+        ["--realtime", "2"],
+    ] {
+        let mut args = vec![p.to_str().unwrap()];
+        args.extend(extra.iter().filter(|s| !s.is_empty()));
+        let o = sim(&args, &d.join("o"));
+        assert_eq!(o.status.code(), Some(2), "{extra:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(&format!("{} does not apply", extra[0])),
+            "{err}"
+        );
+        assert!(err.contains("[[faults]] runs the fault campaign"), "{err}");
+        assert!(!d.join("o").exists(), "{extra:?}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -3,7 +3,7 @@
 //!
 //! | command | file | runs |
 //! |---|---|---|
-//! | `sim [run] SCENARIO` | `run.rs` | `crate::outputs::run_to_dir` with the live observers |
+//! | `sim [run] SCENARIO` | `run.rs` | `crate::outputs::run_to_dir_with` (`run_to_dir_unrecorded` with `--no-record`) with the live observers |
 //! | `sim list`, `sim urdf` | `mod.rs` | the built-in scenarios, `twin::urdf::urdf` |
 //! | `sim sweep` | `sweep.rs` | `crate::studies::sweep` |
 //! | `sim report` | `report.rs` | `crate::studies::report` |

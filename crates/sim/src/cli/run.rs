@@ -32,6 +32,18 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
     let sc = Scenario::load(name).map_err(|e| (e, 2))?;
     if !sc.faults.is_empty() {
         // a scenario with `[[faults]]` runs through the fault injector
+        if let Some(flag) = campaign_ignores(&o) {
+            let message = format!(
+                "{flag} does not apply to `{}`: a scenario with [[faults]] runs the fault \
+                 campaign (one recorded run.mcap per fault, no live observers)",
+                sc.name
+            );
+            let e = SimError::Config {
+                component: "sim run",
+                message,
+            };
+            return Err((e, 2));
+        }
         let out = o.out.or_else(|| Some(PathBuf::from("out").join(&sc.name)));
         return faults(Some(name), out, o.seed.unwrap_or(sc.seed));
     }
@@ -179,6 +191,26 @@ pub(super) fn run(name: &str, o: RunOpts) -> Result<(), (SimError, u8)> {
         ));
     }
     Ok(())
+}
+
+/// The first option of `o` a fault campaign would ignore (it records every fault's run in the
+/// default profile and serves no live observer), or `None`.
+fn campaign_ignores(o: &RunOpts) -> Option<&'static str> {
+    use crate::outputs::record::{ChunkCompression, Profile};
+    [
+        (o.no_record, "--no-record"),
+        (o.record_bus, "--record-bus"),
+        (o.profile != Profile::Foxglove, "--profile"),
+        (
+            o.record_compression != ChunkCompression::None,
+            "--record-compression",
+        ),
+        (o.live.is_some(), "--live"),
+        (o.realtime.is_some(), "--realtime"),
+        (o.foxglove.is_some(), "--foxglove"),
+    ]
+    .into_iter()
+    .find_map(|(set, flag)| set.then_some(flag))
 }
 
 #[cfg(feature = "foxglove-live")]
