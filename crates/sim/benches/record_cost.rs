@@ -16,10 +16,11 @@
 //! * `record_cpu/<kind>/<scenario>/recorded`: `sim::outputs::run_to_dir` (what `sim run`
 //!   does: the same and `run.mcap`).
 //!
-//! After the groups, one line per kind gives `recorded / unrecorded` of the medians of every
-//! timed run of the pair (warm-up included; the two halves of a pair run one after the
-//! other, so a change of the machine's speed between them shows in the ratio:
-//! `scripts/record_cpu.py` alternates whole processes instead).
+//! Criterion times the two halves of a pair a few seconds apart, so a change of the machine's
+//! speed between them shows in their ratio. After the groups, the bench therefore runs
+//! `RECORD_CPU_PAIRS` (default 20; 1 with `--test`) alternating unrecorded/recorded pairs of
+//! each kind and prints one line per kind: the median of the pairs' ratios and the ratio of
+//! their lowest quarters (`scripts/record_cpu.py` does the same with whole processes).
 //!
 //! Kinds: `chapter4` = `fig4_5` (chapter-4 model, 0.125 ms controller = 8 kHz, 3 variants,
 //! 48 000 state messages), `firmware_1dof` = `fig5_4` (§5.1 1-DOF through the firmware,

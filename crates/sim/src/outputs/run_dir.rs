@@ -168,8 +168,8 @@ pub fn run_to_dir_unrecorded(
     run_staged(sc, seed, (staging, dir), progress, extra, None)
 }
 
-/// Runs `sc` with `recorder` (if any) and `extra` observing, into the partial folder of
-/// `staging`, then renames it onto `dir` (`dir` of [`run_to_dir_with`]).
+/// Runs `sc` with `recorder` (if any) and `extra` observing, writes the outputs into the
+/// partial folder of `staging` and commits it onto `dir` (the rules of [`run_to_dir`]).
 fn run_staged(
     sc: &Scenario,
     seed: u64,
