@@ -11,8 +11,8 @@ into a new folder.
 recording the same scenario, so several recorders are compared in the same runs. (Before
 `--no-record` existed the comparison run was a separate, smaller example binary, whose faster
 start-up counted as recording cost: ≈ 2 % on `fig4_4`.) `--core` pins every run to the given
-CPUs (`taskset -c`: `0` puts the writer thread on the loop's core, `0,1` gives it the other
-one). The CPU time is `perf stat`'s task-clock when `perf` is there (exact), else the
+CPUs (`taskset -c`: `0` puts the recorder's `mcap-io` thread on the loop's core, `0,1` gives
+it the other one). The CPU time is `perf stat`'s task-clock when `perf` is there (exact), else the
 process's rusage (the kernel's tick accounting: coarser).
 
 The binaries are those of `$CARGO_TARGET_DIR/release` (else `target/release`), named at the
@@ -20,9 +20,11 @@ start with their build times: a stale build is measured as readily as a new one.
 
 Prints each run, then per command the median ratio to the `--no-record` run and the mean of
 the lowest quarter (the steadier figure on a shared machine, whose speed swings within
-seconds: a 2 % difference needs about 100 runs), and the median share of the writer thread's
-own CPU time (from the run's summary line, `writer thread CPU … ms`) in the `--no-record`
-run's CPU time, and the rest of the recorded run's (the loop thread's) over it.
+seconds: a 2 % difference needs about 100 runs), and the median share of the recorder's second
+thread's own CPU time (from the run's summary line: `I/O thread CPU … ms`, the `mcap-io`
+thread that writes the file; in a binary before it, `writer thread CPU … ms`, the thread that
+encoded and wrote) in the `--no-record` run's CPU time, and the rest of the recorded run's
+(the loop thread's, which now encodes every message) over it.
 """
 
 import argparse
@@ -38,7 +40,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RELEASE = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release"
-WRITER_CPU = re.compile(r"writer thread CPU ([0-9.]+) ms")
+# the recorder's second thread: `mcap-io` (it writes the file; the encoding runs on the loop's
+# thread), or, in a `--vs` binary older than that, the writer thread (encoding and writing)
+SECOND_CPU = re.compile(r"(?:I/O|writer) thread CPU ([0-9.]+) ms")
 
 
 def cpu_ms(cmd, core):
@@ -53,7 +57,7 @@ def cpu_ms(cmd, core):
             raise SystemExit(f"{' '.join(cmd)} failed:\n{out.stderr}")
         v = {p[2]: float(p[0]) for p in (line.split(",") for line in out.stderr.splitlines())
              if len(p) > 3 and p[0].replace(".", "", 1).isdigit()}
-        return v["task-clock"], v.get("context-switches"), writer_ms(out.stdout)
+        return v["task-clock"], v.get("context-switches"), second_ms(out.stdout)
     p = subprocess.Popen(pinned, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
                          text=True)
     stdout, stderr = p.communicate()
@@ -62,15 +66,16 @@ def cpu_ms(cmd, core):
     ru = resource.getrusage(resource.RUSAGE_CHILDREN)
     total = 1e3 * (ru.ru_utime + ru.ru_stime)
     ms, cpu_ms.children = total - cpu_ms.children, total
-    return ms, None, writer_ms(stdout)
+    return ms, None, second_ms(stdout)
 
 
 cpu_ms.children = 0.0
 
 
-def writer_ms(stdout):
-    """The writer thread's CPU ms from a recorded run's summary line (None if not named)."""
-    m = WRITER_CPU.search(stdout)
+def second_ms(stdout):
+    """The recorder's second thread's CPU ms from a recorded run's summary line (None if not
+    named)."""
+    m = SECOND_CPU.search(stdout)
     return float(m.group(1)) if m else None
 
 
@@ -97,7 +102,7 @@ def commands(sim, vs):
 
 def report(scenario, rows, names):
     """The median and lowest-quarter ratios of each command to the `--no-record` run, and
-    the median share of its writer thread."""
+    the median share of the recorder's second thread and of the rest (the loop's)."""
     base = [r[0][0] for r in rows]
     q = max(1, len(rows) // 4)
     for k, name in enumerate(names[1:], start=1):
@@ -106,8 +111,8 @@ def report(scenario, rows, names):
         low = sum(sorted(t)[:q]) / sum(sorted(base)[:q])
         shares = [r[k][2] / r[0][0] for r in rows if r[k][2] is not None]
         loop = [(r[k][0] - r[k][2]) / r[0][0] for r in rows if r[k][2] is not None]
-        writer = (f", writer thread {statistics.median(shares):.4f} of the no-record CPU, "
-                  f"the other threads {statistics.median(loop):.3f} of it" if shares else "")
+        writer = (f", second thread {statistics.median(shares):.4f} of the no-record CPU, "
+                  f"the loop's {statistics.median(loop):.3f} of it" if shares else "")
         print(f"{scenario} {name}: median {statistics.median(ratios):.3f} "
               f"(min {min(ratios):.3f}, max {max(ratios):.3f}), lowest quarter {low:.3f}, "
               f"median CPU {statistics.median(t):.1f} ms against {statistics.median(base):.1f} ms"
@@ -135,7 +140,7 @@ def main():
         for i in range(a.runs):
             rows.append(one_round(scenario, cmds, a.core))
             cells = " | ".join(f"{ms:.1f} ms" + (f" cs {cs:.0f}" if cs is not None else "")
-                               + (f" writer {w:.1f} ms" if w is not None else "")
+                               + (f" second {w:.1f} ms" if w is not None else "")
                                for ms, cs, w in rows[-1])
             print(f"{scenario} {i}: {' | '.join(names)}: {cells}", flush=True)
         report(scenario, rows, names)

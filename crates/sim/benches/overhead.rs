@@ -1,9 +1,10 @@
-//! Overhead of recording (MCAP writer thread: state, log, 3-D channels) and of the live path
+//! Overhead of recording (MCAP: state, log, 3-D channels) and of the live path
 //! (iceoryx2 publishing + the command server polled every cycle) on a run's wall time.
 //! Target (issue 9): recording + publishing ≤ 10 % over the plain run.
 //!
 //! * `overhead/<scenario>/plain`: `sim::experiments::run`, no observer.
-//! * `overhead/<scenario>/record`: + `run.mcap` through the writer thread.
+//! * `overhead/<scenario>/record`: + `run.mcap` (encoded on the loop's thread, written by the
+//!   recorder's `mcap-io` thread).
 //! * `overhead/<scenario>/record_live`: + iceoryx2 publisher + command server (`sim run
 //!   --live`), nobody listening.
 //!

@@ -3,14 +3,15 @@
 //!
 //! Group `record_cost` (wall time):
 //! * `record_cost/<kind>/<scenario>/metrics_only`: `sim::experiments::run`, no recorder.
-//! * `record_cost/<kind>/<scenario>/recorded`: the same run with the recorder (writer thread,
-//!   every channel, the default uncompressed chunks), finished (summary written).
+//! * `record_cost/<kind>/<scenario>/recorded`: the same run with the recorder (encoding on
+//!   the loop's thread, the file written by its `mcap-io` thread, every channel, the default
+//!   uncompressed chunks), finished (summary written).
 //!
-//! These are wall times: the writer thread runs beside the loop, so on an idle second core
-//! they show the loop's own slow-down.
+//! These are wall times: the `mcap-io` thread runs beside the loop, so on an idle second core
+//! its part is hidden.
 //!
 //! Group `record_cpu` (the process's CPU time, every thread: `CLOCK_PROCESS_CPUTIME_ID`),
-//! what item 5 bounds: the writer thread's CPU counts, wherever it ran.
+//! what item 5 bounds: the `mcap-io` thread's CPU counts, wherever it ran.
 //! * `record_cpu/<kind>/<scenario>/unrecorded`: `sim::outputs::run_to_dir_unrecorded` (what
 //!   `sim run --no-record` does: the run, CSV, plots, `metrics.json`) into a new folder.
 //! * `record_cpu/<kind>/<scenario>/recorded`: `sim::outputs::run_to_dir` (what `sim run`

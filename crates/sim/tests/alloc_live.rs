@@ -1,5 +1,6 @@
-//! The recorder's per-cycle path allocates nothing on the loop's thread (counting global
-//! allocator, per thread; the MCAP writer thread is not counted); the live publisher's
+//! The recorder's per-cycle path allocates nothing on the loop's thread, where it encodes
+//! every message, the 3-D ones included, in both profiles (counting global allocator, per
+//! thread; the `mcap-io` thread, which only writes the file, is not counted); the live publisher's
 //! allocates only what iceoryx2 0.10 allocates per loan (one small block), and neither blocks
 //! with a subscriber that never reads.
 
@@ -9,6 +10,10 @@ use sim::scenario::Scenario;
 
 #[global_allocator]
 static GLOBAL: testkit::alloc::Counting = testkit::alloc::Counting;
+
+/// Cycles before the counted ones (≈ 2.4 s of 4.9 ms cycles: a few chunks, a segment handed
+/// to the `mcap-io` thread).
+const WARM_UP: u32 = 500;
 
 fn allocations(f: impl FnOnce()) -> usize {
     testkit::alloc::count(f).1
@@ -28,21 +33,25 @@ fn recorder_cycles_do_not_allocate_publisher_only_iceoryx2s_loan() {
     rec.begin_variant(0, &sc.variants[0]);
     live.begin_variant(0, &sc.variants[0]);
     let mut r = StateRecord::default();
-    // warm-up: first loans and the first queue entries
-    for n in 0..64 {
+    // warm-up: first loans; the first chunks, whose buffers grow to their room once; the
+    // first scene; and the contact-made log line (a log line is a formatted string: events
+    // allocate, and are rare)
+    for n in 0..WARM_UP {
         r.time_s = f64::from(n) * 0.0049;
-        rec.cycle(&r, 0.0);
-        live.cycle(&r, 0.0);
+        rec.cycle(&r, 1.0);
+        live.cycle(&r, 1.0);
     }
     let n_rec = allocations(|| {
-        for n in 64..1064 {
+        for n in WARM_UP..WARM_UP + 1000 {
             r.time_s = f64::from(n) * 0.0049;
             r.cycle = n as u64;
+            r.q_rad = [0.001 * f64::from(n); 5];
+            r.force_n = [1.0, 2.0, f64::from(n) * 0.01, 0.0];
             rec.cycle(&r, 1.0);
         }
     });
     let n_live = allocations(|| {
-        for n in 1064..2064 {
+        for n in WARM_UP + 1000..WARM_UP + 2000 {
             r.time_s = f64::from(n) * 0.0049;
             r.cycle = n as u64;
             live.cycle(&r, 1.0);
@@ -55,10 +64,50 @@ fn recorder_cycles_do_not_allocate_publisher_only_iceoryx2s_loan() {
         n_live <= 1000,
         "publisher allocations in 1000 cycles: {n_live}"
     );
-    assert_eq!(live.stats().published, 1064, "{}", live.stats());
-    rec.end_variant(0, Ok(1064));
+    assert_eq!(
+        live.stats().published,
+        u64::from(WARM_UP) + 1000,
+        "{}",
+        live.stats()
+    );
+    rec.end_variant(0, Ok(WARM_UP as usize + 1000));
     let stats = rec.finish().unwrap();
-    assert_eq!(stats.state_messages, 1064);
+    assert_eq!(stats.state_messages, u64::from(WARM_UP) + 1000);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// 1 000 firmware cycles (4.9 ms: the transforms every 7th) of the `ros2` profile's recorder
+/// allocate nothing on the loop's thread.
+#[test]
+fn ros2_recorder_cycles_do_not_allocate() {
+    let sc = Scenario::load("fig5_5").unwrap();
+    let dir = std::env::temp_dir().join(format!("sim-alloc-ros2-{}", std::process::id()));
+    let cfg = sim::outputs::record::RecordConfig {
+        profile: sim::outputs::record::Profile::Ros2,
+        ..Default::default()
+    };
+    let mut rec =
+        sim::outputs::record::Recorder::start(&dir.join("run.mcap"), &sc, 1, cfg).unwrap();
+    rec.begin_variant(0, &sc.variants[0]);
+    let mut r = StateRecord::default();
+    for n in 0..WARM_UP {
+        r.time_s = f64::from(n) * 0.0049;
+        rec.cycle(&r, 1.0);
+    }
+    let n_rec = allocations(|| {
+        for n in WARM_UP..WARM_UP + 1000 {
+            r.time_s = f64::from(n) * 0.0049;
+            r.cycle = n as u64;
+            r.q_rad = [0.001 * f64::from(n); 5];
+            r.force_n = [1.0, 2.0, f64::from(n) * 0.01, 0.0];
+            rec.cycle(&r, 1.0);
+        }
+    });
+    assert_eq!(n_rec, 0, "ros2 recorder allocations in 1000 cycles");
+    rec.end_variant(0, Ok(WARM_UP as usize + 1000));
+    let stats = rec.finish().unwrap();
+    assert_eq!(stats.state_messages, u64::from(WARM_UP) + 1000);
+    assert!(stats.transform_messages >= 1000 / 7, "{stats:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

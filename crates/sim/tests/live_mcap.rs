@@ -118,21 +118,42 @@ fn recording_has_one_state_message_per_cycle_events_and_metadata() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A file that takes 10 ms for every write: a disk slower than the loop.
+struct SlowFile(std::fs::File);
+
+impl std::io::Write for SlowFile {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        std::thread::sleep(Duration::from_millis(10));
+        self.0.write(b)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
+
+impl std::io::Seek for SlowFile {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.0.seek(to)
+    }
+}
+
 #[test]
 fn a_full_queue_makes_the_loop_wait_and_count_never_drop() {
-    // a 1-entry queue cannot keep up with the loop: waits are counted, no message is lost
+    // a 1-segment queue in front of a slow disk: the loop waits and counts, nothing is lost
     let sc = Scenario::load("fig4_4").unwrap();
     let dir = tmp("queue");
     let path = dir.join("run.mcap");
     let cfg = sim::outputs::record::RecordConfig {
-        queue_capacity: 1,
+        queue_segments: 1,
         ..Default::default()
     };
-    let mut rec = sim::outputs::record::Recorder::start(&path, &sc, 1, cfg).unwrap();
+    let slow = Box::new(SlowFile(std::fs::File::create(&path).unwrap()));
+    let mut rec =
+        sim::outputs::record::Recorder::start_with_sink(&path, slow, &sc, 1, cfg).unwrap();
     let res = sim::experiments::run_observed(&sc, 1, &mut |_| {}, &mut rec).unwrap();
     let stats = rec.finish().unwrap();
     assert!(stats.queue_full_waits > 0, "{stats:?}");
-    assert!(stats.to_string().contains("WRITER FELL BEHIND"));
+    assert!(stats.to_string().contains("DISK FELL BEHIND"), "{stats}");
     let (msgs, err) = read_stream(&path);
     assert!(err.is_none());
     let n = msgs.iter().filter(|m| m.0 == "/irb6/v0/state").count();

@@ -1,6 +1,6 @@
 //! What a run leaves behind: its folder ([`run_to_dir`]: `metrics.json`, CSV traces, PNG
 //! plots, `run.mcap`), the plots ([`plot`]), the MCAP recording ([`record`], a
-//! [`crate::experiments::CycleObserver`] with its writer thread) and its Foxglove 3-D channels
+//! [`crate::experiments::CycleObserver`] with its `mcap-io` thread) and its Foxglove 3-D channels
 //! ([`scene3d`]), the live Foxglove server (`foxglove_live`, feature `foxglove-live`), and
 //! the run's text summary (`RunResult::summary`).
 //!

@@ -25,7 +25,9 @@
 //!   Written at the variant's first cycle and then once per simulated second
 //!   ([`scene_every`]), so a viewer that seeks still finds it.
 //!
-//! Written by the recorder's writer thread (off the hot path): the loop only queues records.
+//! Written by the recorder on the loop's thread (`outputs/record/three_d.rs`), each message
+//! built once per variant and then set in place ([`set_frame_transforms`], [`set_force_arrows`],
+//! [`set_scene_time`]), so a cycle allocates nothing.
 
 use foxglove::schemas::{
     ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, Duration, FrameTransform,
@@ -162,22 +164,35 @@ pub fn frame_transforms(
     origins: &[Iso; 6],
     q_rad: &[f64; 5],
 ) -> FrameTransforms {
-    let transforms = chain(origins, q_rad)
-        .iter()
-        .enumerate()
-        .map(|(k, t)| FrameTransform {
-            timestamp: Some(timestamp(t_ns)),
+    let transforms = (0..7)
+        .map(|k| FrameTransform {
             parent_frame_id: if k == 0 {
                 "world".to_owned()
             } else {
                 frames[k - 1].clone()
             },
             child_frame_id: frames[k].clone(),
-            translation: Some(v3(t.t_mm.map(|x| x / 1e3))),
-            rotation: Some(quat(t.quaternion_xyzw())),
+            ..Default::default()
         })
         .collect();
-    FrameTransforms { transforms }
+    let mut m = FrameTransforms { transforms };
+    set_frame_transforms(&mut m, t_ns, origins, q_rad);
+    m
+}
+
+/// Sets a [`frame_transforms`] message to another cycle's time and joint angles, in place
+/// (the frame ids kept; nothing allocated): the message [`frame_transforms`] builds for them.
+pub fn set_frame_transforms(
+    m: &mut FrameTransforms,
+    t_ns: u64,
+    origins: &[Iso; 6],
+    q_rad: &[f64; 5],
+) {
+    for (f, t) in m.transforms.iter_mut().zip(chain(origins, q_rad).iter()) {
+        f.timestamp = Some(timestamp(t_ns));
+        f.translation = Some(v3(t.t_mm.map(|x| x / 1e3)));
+        f.rotation = Some(quat(t.quaternion_xyzw()));
+    }
 }
 
 /// The `foxglove.JointStates` message of one cycle: `joint1 … joint5`, rad (the URDF's
@@ -340,23 +355,45 @@ pub fn force_arrows(
     measured_n: [f64; 3],
     reference_n: [f64; 3],
 ) -> SceneUpdate {
-    let from = tool_mm.map(|x| x / 1e3);
     let base = frame_id(variant, LINKS[0]);
-    let mut m = entity(t_ns, base.clone(), "force", false);
-    m.arrows.extend(arrow(
-        from,
-        force_in_base_n(mode, measured_n),
-        [0.9, 0.1, 0.1, 1.0],
-    ));
-    let mut r = entity(t_ns, base, "force_ref", false);
-    r.arrows.extend(arrow(
-        from,
-        force_in_base_n(mode, reference_n),
-        [0.1, 0.8, 0.2, 0.7],
-    ));
-    SceneUpdate {
+    let mut entities = vec![
+        entity(t_ns, base.clone(), "force", false),
+        entity(t_ns, base, "force_ref", false),
+    ];
+    for e in &mut entities {
+        e.arrows.reserve(1);
+    }
+    let mut m = SceneUpdate {
         deletions: Vec::new(),
-        entities: vec![m, r],
+        entities,
+    };
+    set_force_arrows(&mut m, t_ns, tool_mm, mode, [measured_n, reference_n]);
+    m
+}
+
+/// Sets a [`force_arrows`] message to another cycle's time, tool point and forces
+/// (`[measured, reference]`), in place (nothing allocated): the message [`force_arrows`]
+/// builds for them.
+pub fn set_force_arrows(
+    m: &mut SceneUpdate,
+    t_ns: u64,
+    tool_mm: [f64; 3],
+    mode: u32,
+    forces_n: [[f64; 3]; 2],
+) {
+    const RGBA: [[f64; 4]; 2] = [[0.9, 0.1, 0.1, 1.0], [0.1, 0.8, 0.2, 0.7]];
+    let from = tool_mm.map(|x| x / 1e3);
+    for ((e, f), rgba) in m.entities.iter_mut().zip(forces_n).zip(RGBA) {
+        e.timestamp = Some(timestamp(t_ns));
+        e.arrows.clear();
+        e.arrows.extend(arrow(from, force_in_base_n(mode, f), rgba));
+    }
+}
+
+/// Sets the time of a [`scene_update`] message (its only part that changes), in place.
+pub fn set_scene_time(m: &mut SceneUpdate, t_ns: u64) {
+    for e in &mut m.entities {
+        e.timestamp = Some(timestamp(t_ns));
     }
 }
 
@@ -463,5 +500,36 @@ mod tests {
         );
         let one_dof = force_in_base_n(firmware::Mode::ForceZ1Dof.code(), [0.0, 0.0, 10.0]);
         assert_eq!(one_dof, [0.0, 0.0, -10.0]);
+    }
+
+    /// The in-place setters give the message a fresh build gives, whatever the message held
+    /// before (another time, other angles, an arrow drawn or not).
+    #[test]
+    fn messages_set_in_place_are_those_built_afresh() {
+        let robot = firmware_robot();
+        let o = urdf::joint_origins(&robot);
+        let mut tf = frame_transforms(1, &frame_ids(2), &o, &[0.1; 5]);
+        let mut arrows = force_arrows(1, 2, [1.0; 3], 0, [0.0, 0.0, 5.0], [0.0; 3]);
+        let mut scene = scene_update(1, 2, &robot, None);
+        let mode_1dof = firmware::Mode::ForceZ1Dof.code();
+        let cases = [
+            (
+                7,
+                [0.3, 0.1, -0.2, 0.4, 0.5],
+                0,
+                [0.0, -3.0, -4.0],
+                [0.0; 3],
+            ),
+            (9, [f64::NAN; 5], mode_1dof, [0.0; 3], [1.0, 2.0, 3.0]),
+            (11, [0.0; 5], 0, [f64::INFINITY; 3], [0.0, 0.0, -10.0]),
+        ];
+        for (t, q, mode, f, r) in cases {
+            set_frame_transforms(&mut tf, t, &o, &q);
+            assert_eq!(tf, frame_transforms(t, &frame_ids(2), &o, &q));
+            set_force_arrows(&mut arrows, t, [4.0, 5.0, 6.0], mode, [f, r]);
+            assert_eq!(arrows, force_arrows(t, 2, [4.0, 5.0, 6.0], mode, f, r));
+            set_scene_time(&mut scene, t);
+            assert_eq!(scene, scene_update(t, 2, &robot, None));
+        }
     }
 }

@@ -28,7 +28,7 @@ pub fn bus_topic(index: usize) -> String {
     format!("/irb6/v{index}/bus")
 }
 
-/// The bus channel's state in the writer thread.
+/// The bus channel's state in the writer.
 #[derive(Debug, Default)]
 pub(super) struct BusChannel {
     schema: Option<u16>,

@@ -3,10 +3,12 @@
 //!
 //! A message costs one 31-byte header write and its payload, encoded straight into a reused
 //! buffer (or copied there once), plus one entry in its channel's reused message index. When
-//! the file closes the chunk, the whole chunk is compressed in **one** call (lz4 frame or zstd level 1, or stored as it is),
-//! written as one Chunk record followed by one MessageIndex record (op 0x07) per channel with
-//! messages in it, and its [`ChunkIndex`] is kept for the summary. The bytes are those the
-//! `mcap` crate 0.26 writes for the same calls when uncompressed (`tests` in
+//! the file closes the chunk, the whole chunk is compressed in **one** call (lz4 frame or zstd
+//! level 1, or stored as it is), written as one Chunk record followed by one MessageIndex
+//! record (op 0x07) per channel with messages in it, and its Chunk Index record (op 0x08) is
+//! appended to the summary's bytes. Every buffer is reused from chunk to chunk, so closing a
+//! chunk allocates nothing (but when the summary's bytes outgrow their room). The bytes are
+//! those the `mcap` crate 0.26 writes for the same calls when uncompressed (`tests` in
 //! [`super::mcap_file`] compares them).
 
 use std::io::{self, Write};
@@ -133,37 +135,6 @@ impl<W: Write> Out<W> {
     }
 }
 
-/// The summary's entry for a written chunk (Chunk Index, op 0x08).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub(super) struct ChunkIndex {
-    pub(super) message_start_time: u64,
-    pub(super) message_end_time: u64,
-    pub(super) chunk_start_offset: u64,
-    pub(super) chunk_length: u64,
-    /// (channel id, file offset of its MessageIndex record), by channel id
-    pub(super) message_index_offsets: Vec<(u16, u64)>,
-    pub(super) message_index_length: u64,
-    pub(super) compressed_size: u64,
-    pub(super) uncompressed_size: u64,
-}
-
-impl ChunkIndex {
-    /// Appends the Chunk Index record.
-    pub(super) fn put(&self, b: &mut Vec<u8>, compression: &str) {
-        put_record(b, op::CHUNK_INDEX, |b| {
-            put(b, self.message_start_time.to_le_bytes());
-            put(b, self.message_end_time.to_le_bytes());
-            put(b, self.chunk_start_offset.to_le_bytes());
-            put(b, self.chunk_length.to_le_bytes());
-            put_u16_u64_map(b, &self.message_index_offsets);
-            put(b, self.message_index_length.to_le_bytes());
-            put_str(b, compression);
-            put(b, self.compressed_size.to_le_bytes());
-            put(b, self.uncompressed_size.to_le_bytes());
-        });
-    }
-}
-
 /// The open chunk: its records (uncompressed), time bounds and per-channel message indexes,
 /// all in buffers reused from chunk to chunk.
 pub(super) struct ChunkBuf {
@@ -182,6 +153,9 @@ pub(super) struct ChunkBuf {
     /// the compressed chunk, and the records written after the chunk's data
     zbuf: Vec<u8>,
     tail: Vec<u8>,
+    /// the Chunk record's header, and the MessageIndex offsets of the chunk being closed
+    head: Vec<u8>,
+    offsets: Vec<(u16, u64)>,
 }
 
 impl ChunkBuf {
@@ -202,6 +176,8 @@ impl ChunkBuf {
             zstd,
             zbuf: Vec::new(),
             tail: Vec::with_capacity(1024),
+            head: Vec::with_capacity(64),
+            offsets: Vec::with_capacity(16),
         })
     }
 
@@ -298,8 +274,13 @@ impl ChunkBuf {
     }
 
     /// Writes the open chunk to `out` (the Chunk record, then its MessageIndex records by
-    /// channel id), empties the buffers for the next chunk and returns the chunk's index.
-    pub(super) fn finish<W: Write>(&mut self, out: &mut Out<W>) -> io::Result<ChunkIndex> {
+    /// channel id), appends its Chunk Index record to `index_records` (the summary's) and
+    /// empties the buffers for the next chunk.
+    pub(super) fn finish<W: Write>(
+        &mut self,
+        out: &mut Out<W>,
+        index_records: &mut Vec<u8>,
+    ) -> io::Result<()> {
         self.compress()?;
         let uncompressed_size = self.used as u64;
         let mut hashed = crc32fast::Hasher::new();
@@ -312,18 +293,19 @@ impl ChunkBuf {
         };
         let name = self.compression.name();
         let (start, end) = self.bounds.unwrap_or((0, 0));
-        let mut head = Vec::with_capacity(64);
+        let head = &mut self.head;
+        head.clear();
         head.push(op::CHUNK);
         let record_len = 8 + 8 + 8 + 4 + 4 + name.len() as u64 + 8 + data.len() as u64;
-        put(&mut head, record_len.to_le_bytes());
-        put(&mut head, start.to_le_bytes());
-        put(&mut head, end.to_le_bytes());
-        put(&mut head, uncompressed_size.to_le_bytes());
-        put(&mut head, uncompressed_crc.to_le_bytes());
-        put_str(&mut head, name);
-        put(&mut head, (data.len() as u64).to_le_bytes());
+        put(head, record_len.to_le_bytes());
+        put(head, start.to_le_bytes());
+        put(head, end.to_le_bytes());
+        put(head, uncompressed_size.to_le_bytes());
+        put(head, uncompressed_crc.to_le_bytes());
+        put_str(head, name);
+        put(head, (data.len() as u64).to_le_bytes());
         let chunk_start_offset = out.pos;
-        out.put(&head)?;
+        out.put(head)?;
         if self.compression == ChunkCompression::None {
             out.put_hashed(data, &hashed)?; // the data section's CRC of the same bytes
         } else {
@@ -333,12 +315,13 @@ impl ChunkBuf {
         let chunk_length = out.pos - chunk_start_offset;
         // the message indexes, one record per channel with messages, by channel id
         self.tail.clear();
-        let mut offsets = Vec::new();
+        self.offsets.clear();
         for (ch, entries) in self.index.iter_mut().enumerate() {
             if entries.is_empty() {
                 continue;
             }
-            offsets.push((ch as u16, out.pos + self.tail.len() as u64));
+            self.offsets
+                .push((ch as u16, out.pos + self.tail.len() as u64));
             put_record(&mut self.tail, op::MESSAGE_INDEX, |b| {
                 put(b, (ch as u16).to_le_bytes());
                 put(b, ((entries.len() * 16) as u32).to_le_bytes());
@@ -350,18 +333,20 @@ impl ChunkBuf {
             entries.clear();
         }
         out.put(&self.tail)?;
+        put_record(index_records, op::CHUNK_INDEX, |b| {
+            put(b, start.to_le_bytes());
+            put(b, end.to_le_bytes());
+            put(b, chunk_start_offset.to_le_bytes());
+            put(b, chunk_length.to_le_bytes());
+            put_u16_u64_map(b, &self.offsets);
+            put(b, (self.tail.len() as u64).to_le_bytes());
+            put_str(b, name);
+            put(b, compressed_size.to_le_bytes());
+            put(b, uncompressed_size.to_le_bytes());
+        });
         self.used = 0;
         self.open = false;
         self.bounds = None;
-        Ok(ChunkIndex {
-            message_start_time: start,
-            message_end_time: end,
-            chunk_start_offset,
-            chunk_length,
-            message_index_offsets: offsets,
-            message_index_length: self.tail.len() as u64,
-            compressed_size,
-            uncompressed_size,
-        })
+        Ok(())
     }
 }

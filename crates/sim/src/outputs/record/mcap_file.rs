@@ -18,12 +18,16 @@ use mcap::records::MessageHeader;
 use mcap::{McapError, McapResult};
 
 use super::chunk::ChunkCompression;
-use super::chunk::{ChunkBuf, ChunkIndex, Out, op, put, put_record, put_str, put_str_map};
+use super::chunk::{ChunkBuf, Out, op, put, put_record, put_str, put_str_map};
 
 /// Where a recording goes: a file, or (fault injection, `Recorder::start_with_sink`) any
 /// seekable writer.
 pub trait Sink: Write + Seek + Send {}
 impl<T: Write + Seek + Send> Sink for T {}
+
+/// Room reserved for the summary's Chunk Index records, bytes: ≈ 1 000 chunk indexes (a
+/// 64 MB file of the default 64 KiB chunks) before the first reallocation.
+const CHUNK_INDEX_ROOM: usize = 128 * 1024;
 
 /// The file's opening and closing magic.
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
@@ -98,7 +102,11 @@ pub(super) struct McapFile {
     opts: WriteOptions,
     schemas: Vec<SchemaRec>,
     channels: Vec<ChannelRec>,
-    chunk_indexes: Vec<ChunkIndex>,
+    /// the summary's Chunk Index records, one per written chunk (reserved for
+    /// [`CHUNK_INDEX_ROOM`] bytes: a chunk closes without allocating until then), and their
+    /// number
+    chunk_index_records: Vec<u8>,
+    chunks: u32,
     attachment_indexes: Vec<AttachmentIndex>,
     /// (offset, length, name) of each metadata record
     metadata_indexes: Vec<(u64, u64, String)>,
@@ -126,7 +134,8 @@ impl McapFile {
             opts,
             schemas: Vec::new(),
             channels: Vec::new(),
-            chunk_indexes: Vec::new(),
+            chunk_index_records: Vec::with_capacity(CHUNK_INDEX_ROOM),
+            chunks: 0,
             attachment_indexes: Vec::new(),
             metadata_indexes: Vec::new(),
             bounds: None,
@@ -157,8 +166,9 @@ impl McapFile {
     /// Writes the open chunk, if any.
     fn close_chunk(&mut self) -> io::Result<()> {
         if self.chunk.is_open() {
-            let index = self.chunk.finish(&mut self.out)?;
-            self.chunk_indexes.push(index);
+            self.chunk
+                .finish(&mut self.out, &mut self.chunk_index_records)?;
+            self.chunks += 1;
         }
         Ok(())
     }
@@ -376,11 +386,8 @@ impl McapFile {
             }
         });
         group(&mut b, op::STATISTICS, &|b| self.put_statistics(b));
-        let name = self.opts.compression.name();
         group(&mut b, op::CHUNK_INDEX, &|b| {
-            for c in &self.chunk_indexes {
-                c.put(b, name);
-            }
+            b.extend_from_slice(&self.chunk_index_records);
         });
         group(&mut b, op::ATTACHMENT_INDEX, &|b| {
             for a in &self.attachment_indexes {
@@ -427,7 +434,7 @@ impl McapFile {
             put(b, (self.channels.len() as u32).to_le_bytes());
             put(b, (self.attachment_indexes.len() as u32).to_le_bytes());
             put(b, (self.metadata_indexes.len() as u32).to_le_bytes());
-            put(b, (self.chunk_indexes.len() as u32).to_le_bytes());
+            put(b, self.chunks.to_le_bytes());
             put(b, start.to_le_bytes());
             put(b, end.to_le_bytes());
             super::chunk::put_u16_u64_map(b, &counts);

@@ -35,36 +35,43 @@
 //!   [`super::scene3d`]; and once, at time 0, the URDF as the attachment
 //!   [`URDF_ATTACHMENT`] and on [`ROBOT_DESCRIPTION_TOPIC`].
 //! - Metadata records: `irb6_run` at the start (scenario, title, kind, seed, crate version,
-//!   controller period, variant labels, chunk size, queue capacity) and `irb6_recording` at
-//!   the end (messages per channel kind, the times the loop had to wait for the writer).
+//!   controller period, variant labels, chunk size, the I/O queue's segments, compression)
+//!   and `irb6_recording` at the end (messages per channel kind).
 //! - Messages are proto3's canonical encoding ([`proto`]): a single value at its default (0)
 //!   is left out and read back as 0 by every decoder.
 //! - Log time = publish time = the record's `time_s` in ns (each variant's clock starts near
 //!   0, so variants overlay in Foxglove; state times increase strictly; log times never
 //!   decrease, events of one cycle share its time).
 //!
-//! # Off the hot path
-//! [`Recorder`] is a [`CycleObserver`]: each cycle copies the [`StateRecord`] (no
-//! allocation) into a bounded [`std::sync::mpsc::sync_channel`] of
-//! [`RecordConfig::queue_capacity`] entries; a writer thread turns records into protobuf,
-//! detects events and writes the MCAP file. If the queue is full the loop **waits** (no
-//! message is ever dropped) and counts the waits: [`RecordStats::queue_full_waits`], shown
-//! in the run summary (not in the file: it depends on the machine's timing, and the file must be
+//! # Where the work runs
+//! [`Recorder`] is a [`CycleObserver`]. Each cycle the profile's writer encodes the record on
+//! the loop's thread, straight into the open chunk: the state and wrench messages, the joint
+//! states, the events, the chunk's index and CRC (the per-cycle messages allocate nothing; the
+//! ≈ 30 Hz and 1 Hz 3-D messages and the log lines build the SDK's message types, which do).
+//! The file's bytes gather in segments of [`SEGMENT_BYTES`], which the `mcap-io` thread writes
+//! into the file (`io_thread.rs`), so the loop never waits for the disk: only when
+//! [`RecordConfig::queue_segments`] segments are already waiting does it **wait** (nothing is
+//! ever dropped), counting the waits: [`RecordStats::queue_full_waits`], shown in the run
+//! summary (not in the file: it depends on the machine's timing, and the file must be
 //! byte-identical for the same scenario and seed).
 //!
+//! Encoding on the loop's thread is the cheaper place: a cycle's messages are ≈ 1 500
+//! instructions over a record still in the cache, while handing each 720-byte record to a
+//! writer thread (the design before) cost the copy, the thread switches and, above all, the
+//! writer's pass over whole batches of records evicting the loop's working set from the
+//! cache: the crate README's "What recording costs" has the figures.
+//!
 //! # A killed run
-//! A chunk is closed and handed to the OS once its uncompressed size reaches
+//! A chunk is closed and handed on once its uncompressed size reaches
 //! [`RecordConfig::chunk_size_bytes`] (default [`DEFAULT_CHUNK_SIZE_BYTES`] = 64 KiB ≈ 65
 //! cycles ≈ 0.3 s simulated of the 4.9 ms firmware cycle: ≈ 1 KB of protobuf per cycle with
-//! the state, wrench and joint states). A SIGKILLed run leaves every
-//! finished chunk readable by a streaming reader (no summary, no end magic: the reader
-//! reports the truncation after the last complete chunk); lost are the open chunk, the
-//! 64 KiB write buffer, the file's block buffer (less than [`DIRECT_WRITE_BYTES`] + 4 KiB:
-//! `direct.rs`) and the cycles not yet handed to the writer (the loop's batch of at
-//! most [`BATCH`] cycles or [`BATCH_SPAN_S`] of controller time, and the queued batches if the
-//! writer had fallen behind). (`sim run` records into the run's partial folder,
-//! `.<name>.partial-<pid>`, so a killed run's file stays there, never under the final name:
-//! `outputs/staging.rs`.)
+//! the state, wrench and joint states). A SIGKILLed run leaves every chunk that reached the
+//! file readable by a streaming reader (no summary, no end magic: the reader reports the
+//! truncation after the last complete chunk); lost are the open chunk, the open segment
+//! (less than [`SEGMENT_BYTES`]), the segments still queued if the disk had fallen behind,
+//! and the file's block buffer (less than [`DIRECT_WRITE_BYTES`] + 4 KiB: `direct.rs`).
+//! (`sim run` records into the run's partial folder, `.<name>.partial-<pid>`, so a killed
+//! run's file stays there, never under the final name: `outputs/staging.rs`.)
 //!
 //! ```
 //! let dir = std::env::temp_dir().join(format!("sim-record-doc-{}", std::process::id()));
@@ -79,9 +86,10 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | `mod.rs` | [`Recorder`] (the loop's side: copies records into batches), [`RecordConfig`] |
+//! | `mod.rs` | [`Recorder`] (drives the profile's writer each cycle), [`RecordConfig`] |
 //! | `stats.rs` | [`RecordStats`]: what a finished recording wrote |
-//! | `queue.rs` | the loop → writer protocol: messages, batches, the writer thread's loop |
+//! | `record_writer.rs` | what a profile's writer does with each call of the recorder |
+//! | `io_thread.rs` | the `mcap-io` thread: the file's bytes in segments, written off the loop |
 //! | `writer.rs` | the foxglove profile's writer: channels, events, the 3-D channels, the summary; [`RecordStats`] |
 //! | `schema.rs` | the state, wrench and command messages (protobuf) and their field lists |
 //! | `proto.rs` | protobuf wire helpers and the `FileDescriptorSet` of a field list |
@@ -96,8 +104,6 @@
 //! | `bus.rs` | the `/irb6/v<i>/bus` channel: the firmware's port accesses (`--record-bus`, `docs/bus-trace.md`) |
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
-use std::thread::JoinHandle;
 
 use firmware::StateRecord;
 
@@ -111,9 +117,10 @@ mod chunk;
 pub mod decode;
 mod direct;
 mod events;
+mod io_thread;
 mod mcap_file;
 pub mod proto;
-mod queue;
+mod record_writer;
 pub mod ros2;
 mod schema;
 mod stats;
@@ -124,8 +131,9 @@ pub use bus::{BUS_MESSAGE_ENCODING, BUS_SCHEMA, BUS_SCHEMA_ENCODING, BUS_SCHEMA_
 pub use chan::Sink;
 pub use direct::{DIRECT_WRITE_BYTES, DirectFile};
 pub use events::TimeBase;
-pub use queue::{BATCH, BATCH_SPAN_S, batch_cycles};
-use queue::{Batch, Msg, Pool, writer_thread};
+pub use io_thread::SEGMENT_BYTES;
+use io_thread::{IoStats, IoThread};
+use record_writer::RecordWriter;
 pub use schema::{
     COMMAND_SCHEMA_NAME, FORCE_TORQUE, STATE_SCHEMA_NAME, StateAt, StateFields, VEC3,
     WRENCH_SCHEMA_NAME, command_descriptor, command_fields, composite_of, state_descriptor,
@@ -138,16 +146,17 @@ use writer::{Level, Writer, out_err};
 
 /// Default uncompressed chunk size, bytes (see the module docs, "A killed run").
 pub const DEFAULT_CHUNK_SIZE_BYTES: u64 = 64 * 1024;
-/// Default queue capacity, records (≈ 20 s of 4.9 ms cycles).
-pub const DEFAULT_QUEUE_CAPACITY: usize = 4096;
+/// Default room of the queue to the `mcap-io` thread, segments of [`SEGMENT_BYTES`]
+/// (1 MiB: ≈ 0.5 s of an 8 kHz chapter-4 recording, ≈ 5 s of a firmware one).
+pub const DEFAULT_QUEUE_SEGMENTS: usize = 16;
 /// Recorder settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RecordConfig {
     /// Target uncompressed chunk size, bytes (≥ 1024).
     pub chunk_size_bytes: u64,
-    /// Capacity of the loop → writer queue, records (≥ 1; rounded up to whole batches of
-    /// [`batch_cycles`] of the scenario's controller period).
-    pub queue_capacity: usize,
+    /// Room of the queue to the `mcap-io` thread, segments of [`SEGMENT_BYTES`] (≥ 1): how
+    /// far the disk may fall behind before the loop waits ([`RecordStats::queue_full_waits`]).
+    pub queue_segments: usize,
     /// What the file is written for ([`Profile`]; default `foxglove`).
     pub profile: Profile,
     /// Chunk compression (default none: the cheapest to write, [`ChunkCompression`]).
@@ -168,34 +177,55 @@ impl Default for RecordConfig {
     fn default() -> Self {
         Self {
             chunk_size_bytes: DEFAULT_CHUNK_SIZE_BYTES,
-            queue_capacity: DEFAULT_QUEUE_CAPACITY,
+            queue_segments: DEFAULT_QUEUE_SEGMENTS,
             profile: Profile::Foxglove,
             compression: ChunkCompression::None,
         }
     }
 }
 
-/// Records a run into an MCAP file through a writer thread (module docs).
-#[derive(Debug)]
+/// Records a run into an MCAP file: the profile's writer encodes on the loop's thread, the
+/// `mcap-io` thread writes the file (module docs).
 pub struct Recorder {
-    tx: Option<SyncSender<Msg>>,
-    handle: Option<JoinHandle<Result<RecordStats, SimError>>>,
+    /// the profile's writer (`None` once it has failed or finished)
+    writer: Option<Box<dyn RecordWriter>>,
+    /// the error that stopped the writer ([`Recorder::finish`] returns it)
+    error: Option<SimError>,
+    /// the `mcap-io` thread's counts
+    io: IoStats,
     path: PathBuf,
-    queue_full_waits: u64,
-    writer_gone: bool,
-    /// the cycles not yet sent (capacity `batch_cycles`, never exceeded)
-    batch: Batch,
-    /// cycles per batch ([`batch_cycles`] of the scenario's controller period)
-    batch_cycles: usize,
-    /// the batches not in use (the writer gives each written one back)
-    pool: Pool,
-    /// whether the firmware's bus traffic is recorded, and the segments not yet sent
-    bus: Option<Vec<u8>>,
+    /// whether the firmware's bus traffic is recorded
+    record_bus: bool,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("path", &self.path)
+            .field("writing", &self.writer.is_some())
+            .field("error", &self.error)
+            .field("record_bus", &self.record_bus)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The recorder's configuration refused, with what was wrong.
+fn check_config(path: &Path, cfg: &RecordConfig) -> Result<(), SimError> {
+    if cfg.chunk_size_bytes < 1024 || cfg.queue_segments == 0 {
+        return Err(out_err(
+            path,
+            format!(
+                "invalid recorder config: chunk {} B (≥ 1024), queue {} segments (≥ 1)",
+                cfg.chunk_size_bytes, cfg.queue_segments
+            ),
+        ));
+    }
+    Ok(())
 }
 
 impl Recorder {
     /// Creates `path` (and its folder), writes the header, schemas and the `irb6_run`
-    /// metadata, and starts the writer thread.
+    /// metadata, and starts the `mcap-io` thread.
     ///
     /// # Errors
     /// [`SimError::Output`] if the file cannot be created or the configuration is invalid.
@@ -205,15 +235,7 @@ impl Recorder {
         seed: u64,
         cfg: RecordConfig,
     ) -> Result<Self, SimError> {
-        if cfg.chunk_size_bytes < 1024 || cfg.queue_capacity == 0 {
-            return Err(out_err(
-                path,
-                format!(
-                    "invalid recorder config: chunk {} B (≥ 1024), queue {} (≥ 1)",
-                    cfg.chunk_size_bytes, cfg.queue_capacity
-                ),
-            ));
-        }
+        check_config(path, &cfg)?;
         if let Some(d) = path.parent() {
             std::fs::create_dir_all(d).map_err(|e| out_err(d, e))?;
         }
@@ -222,10 +244,12 @@ impl Recorder {
     }
 
     /// As [`Recorder::start`], writing into `sink` (e.g. a writer that fails like a full
-    /// disk, for fault injection); `path` only names the recording in errors and stats.
+    /// disk, for fault injection) on the `mcap-io` thread; `path` only names the recording in
+    /// errors and stats.
     ///
     /// # Errors
-    /// [`SimError::Output`] if the header cannot be written.
+    /// [`SimError::Output`] if the configuration is invalid, the thread cannot be started or
+    /// the header cannot be written.
     pub fn start_with_sink(
         path: &Path,
         sink: Box<dyn Sink>,
@@ -233,40 +257,23 @@ impl Recorder {
         seed: u64,
         cfg: RecordConfig,
     ) -> Result<Self, SimError> {
-        if cfg.chunk_size_bytes < 1024 || cfg.queue_capacity == 0 {
-            return Err(out_err(path, "invalid recorder config"));
-        }
-        let sizes = (cfg.chunk_size_bytes, cfg.queue_capacity, cfg.compression);
-        let cycles = batch_cycles(sc.controller_dt_s);
-        let slots = cfg.queue_capacity.div_ceil(cycles);
-        let (tx, rx) = sync_channel(slots);
-        // full from the start: the loop never allocates a batch (`slots` queued and one being
-        // written leave one spare when the loop takes its next, after each send; the loop's
-        // first batch is its own)
-        let pool = Pool::new(slots + 2, cycles);
-        let writer_pool = pool.clone();
-        let thread = std::thread::Builder::new().name("mcap-writer".to_owned());
-        let handle = match cfg.profile {
-            Profile::Foxglove => {
-                let writer = Writer::create(path, sink, sc, seed, sizes)?;
-                thread.spawn(move || writer_thread(&rx, &writer_pool, writer))
-            }
-            Profile::Ros2 => {
-                let writer = ros2::writer::Ros2Writer::create(path, sink, sc, seed, sizes)?;
-                thread.spawn(move || writer_thread(&rx, &writer_pool, writer))
-            }
-        }
-        .map_err(|e| out_err(path, e))?;
+        check_config(path, &cfg)?;
+        let io = IoThread::spawn(sink, cfg.queue_segments).map_err(|e| out_err(path, e))?;
+        let stats = io.stats();
+        let sink: Box<dyn Sink> = Box::new(io);
+        let sizes = (cfg.chunk_size_bytes, cfg.queue_segments, cfg.compression);
+        let writer: Box<dyn RecordWriter> = match cfg.profile {
+            Profile::Foxglove => Box::new(Writer::create(path, sink, sc, seed, sizes)?),
+            Profile::Ros2 => Box::new(ros2::writer::Ros2Writer::create(
+                path, sink, sc, seed, sizes,
+            )?),
+        };
         Ok(Self {
-            tx: Some(tx),
-            handle: Some(handle),
+            writer: Some(writer),
+            error: None,
+            io: stats,
             path: path.to_path_buf(),
-            queue_full_waits: 0,
-            writer_gone: false,
-            batch: Batch::with_capacity(cycles),
-            batch_cycles: cycles,
-            pool,
-            bus: None,
+            record_bus: false,
         })
     }
 
@@ -277,141 +284,95 @@ impl Recorder {
     }
 
     /// Records the firmware's bus traffic too (the `/irb6/v<i>/bus` channel, `bus.rs`) if `on`.
-    pub fn set_record_bus(&mut self, on: bool) {
-        self.bus = on.then(Vec::new);
+    pub const fn set_record_bus(&mut self, on: bool) {
+        self.record_bus = on;
     }
 
-    fn flush_batch(&mut self) {
-        if let Some(b) = &mut self.bus
-            && !b.is_empty()
-        {
-            let bytes = std::mem::replace(b, Vec::with_capacity(b.capacity()));
-            self.send(Msg::Bus(bytes));
-        }
-        if !self.batch.is_empty() {
-            // sent first, then the next one taken: once the send is through, the queue holds
-            // at most `slots` batches and the writer one, so the pool has one left (taken
-            // before the send, a full queue left the pool empty and `take` allocated)
-            let batch = std::mem::take(&mut self.batch);
-            self.send(Msg::Cycles { batch });
-            self.batch = self.pool.take();
-        }
-    }
-
-    fn send(&mut self, m: Msg) {
-        let Some(tx) = &self.tx else { return };
-        let r = match tx.try_send(m) {
-            Ok(()) => Ok(()),
-            Err(TrySendError::Full(m)) => {
-                self.queue_full_waits += 1;
-                tx.send(m).map_err(|_| ())
-            }
-            Err(TrySendError::Disconnected(_)) => Err(()),
+    /// Runs `f` on the writer; its first error stops the writer (kept for
+    /// [`Recorder::finish`]), after which nothing more is written.
+    fn with_writer(&mut self, f: impl FnOnce(&mut dyn RecordWriter) -> Result<(), SimError>) {
+        let Some(w) = self.writer.as_deref_mut() else {
+            return;
         };
-        if r.is_err() {
-            // the writer thread stopped on an I/O error: `finish` reports it
-            self.writer_gone = true;
-            self.tx = None;
+        if let Err(e) = f(w) {
+            self.error = Some(e);
+            self.writer = None;
         }
     }
 
-    /// `true` once the writer thread has stopped on an error (a full disk, a write error):
-    /// nothing sent afterwards reaches the file; [`Recorder::finish`] reports the error.
+    /// `true` once the writer has stopped on an error (a full disk, a write error): nothing
+    /// written afterwards reaches the file; [`Recorder::finish`] reports the error.
     #[must_use]
     pub const fn writer_failed(&self) -> bool {
-        self.writer_gone
+        self.error.is_some()
     }
 
     /// Writes an event of the simulator into the current variant's `foxglove.Log` channel,
     /// after every cycle observed so far (`time_s`: the cycle's firmware time). Allocates
     /// (events are rare); a no-op once the writer has failed.
     pub fn log_event(&mut self, time_s: f64, error: bool, message: &str) {
-        self.flush_batch();
-        self.send(Msg::Event {
-            time_s,
-            level: if error { Level::Error } else { Level::Warning },
-            message: message.to_owned(),
-        });
+        let level = if error { Level::Error } else { Level::Warning };
+        self.with_writer(|w| w.record_event(time_s, level, message));
     }
 
-    /// Waits until the writer has written everything sent so far into the file (the open
-    /// chunk closed, the buffer flushed to the OS). `false` if the writer has failed.
+    /// Waits until everything written so far is in the file (the open chunk closed, the
+    /// bytes flushed to the OS by the `mcap-io` thread). `false` if the writer has failed.
     pub fn sync(&mut self) -> bool {
-        self.flush_batch();
-        let (tx, rx) = sync_channel(1);
-        self.send(Msg::Sync(tx));
-        !self.writer_gone && rx.recv().unwrap_or(false)
+        self.with_writer(|w| w.flush());
+        !self.writer_failed()
     }
 
-    /// Ends the recording: the writer drains the queue, writes the `irb6_recording`
-    /// metadata and the summary section, and closes the file.
+    /// Ends the recording: writes the `irb6_recording` metadata and the summary section,
+    /// closes the file and waits for the `mcap-io` thread to write it.
     ///
     /// # Errors
-    /// [`SimError::Output`] for any write error of the writer thread.
+    /// [`SimError::Output`] for the first write error of the recording.
     pub fn finish(mut self) -> Result<RecordStats, SimError> {
-        self.flush_batch();
-        let waits = self.queue_full_waits;
-        self.send(Msg::Finish {
-            queue_full_waits: waits,
-        });
-        self.tx = None;
-        let h = self.handle.take();
-        match h.map(JoinHandle::join) {
-            Some(Ok(r)) => r,
-            Some(Err(_)) => Err(out_err(&self.path, "the MCAP writer thread panicked")),
-            None => Err(out_err(&self.path, "recorder already finished")),
+        if let Some(e) = self.error.take() {
+            return Err(e);
         }
+        let Some(mut w) = self.writer.take() else {
+            return Err(out_err(&self.path, "recorder already finished"));
+        };
+        let mut stats = w.close()?;
+        // the sink goes with the writer: the `mcap-io` thread writes what is left and ends
+        drop(w);
+        stats.queue_full_waits = self.io.waits();
+        stats.io_cpu_ns = self.io.cpu_ns();
+        Ok(stats)
     }
 }
 
 impl Drop for Recorder {
     fn drop(&mut self) {
-        // not finished: let the writer close the file properly (summary included)
-        if self.tx.is_some() {
-            self.flush_batch();
-            let waits = self.queue_full_waits;
-            self.send(Msg::Finish {
-                queue_full_waits: waits,
-            });
-        }
-        self.tx = None;
-        if let Some(h) = self.handle.take() {
-            let _ = h.join();
+        // not finished: close the file properly (summary included)
+        if let Some(mut w) = self.writer.take() {
+            let _ = w.close();
         }
     }
 }
 
 impl CycleObserver for Recorder {
     fn begin_variant(&mut self, index: usize, variant: &Variant) {
-        self.send(Msg::Begin {
-            index,
-            label: variant.label.clone(),
-        });
+        self.with_writer(|w| w.begin_variant(index, &variant.label));
     }
     fn cycle(&mut self, rec: &StateRecord, contact_normal_n: f64) {
-        self.batch.push((*rec, contact_normal_n));
-        if self.batch.len() >= self.batch_cycles {
-            self.flush_batch();
-        }
+        self.with_writer(|w| w.record_cycle(rec, contact_normal_n));
     }
     fn command(&mut self, event: &crate::command::CommandEvent) {
-        // after the cycles before it, so the log stays in time order
-        self.flush_batch();
-        self.send(Msg::Command(*event));
+        self.with_writer(|w| w.record_command(event));
     }
     fn wants_bus(&self) -> bool {
-        self.bus.is_some()
+        self.record_bus
     }
     fn bus(&mut self, segments: &[u8]) {
-        if let Some(b) = &mut self.bus {
-            b.extend_from_slice(segments);
+        if self.record_bus {
+            self.with_writer(|w| w.record_bus(segments));
         }
     }
     fn end_variant(&mut self, _index: usize, outcome: Result<usize, &SimError>) {
-        self.flush_batch();
-        self.send(Msg::End {
-            error: outcome.err().map(ToString::to_string),
-        });
+        let error = outcome.err().map(ToString::to_string);
+        self.with_writer(|w| w.end_variant(error.as_deref()));
     }
 }
 
@@ -425,7 +386,7 @@ mod tests {
         let p = std::env::temp_dir().join("never-created-bad-config.mcap");
         let cfg = RecordConfig {
             chunk_size_bytes: 10,
-            queue_capacity: 1,
+            queue_segments: 1,
             ..RecordConfig::default()
         };
         assert!(Recorder::start(&p, &sc, 1, cfg).is_err());

@@ -1,5 +1,5 @@
-//! What a finished recording wrote ([`RecordStats`]): the writer thread's result, shown by
-//! `sim run` after the run.
+//! What a finished recording wrote ([`RecordStats`]): [`super::Recorder::finish`]'s result,
+//! shown by `sim run` after the run.
 
 use std::path::PathBuf;
 
@@ -26,13 +26,14 @@ pub struct RecordStats {
     pub force_messages: u64,
     /// Bus trace segments (`/irb6/v<i>/bus`, recorded with `--record-bus`).
     pub bus_messages: u64,
-    /// Times the loop found the queue full and waited for the writer (one per batch of
-    /// [`super::batch_cycles`] cycles; 0 = the writer always kept up).
+    /// Times the loop found the queue to the `mcap-io` thread full and waited for the disk
+    /// (0 = the disk always kept up).
     pub queue_full_waits: u64,
-    /// CPU time the writer thread used, ns (encoding and writing the whole file; Linux:
-    /// `/proc/thread-self/schedstat`, `None` elsewhere). Like `queue_full_waits` it depends
-    /// on the machine, so it is reported, never written into the file.
-    pub writer_cpu_ns: Option<u64>,
+    /// CPU time the `mcap-io` thread used, ns (writing the file; the encoding runs on the
+    /// loop's thread; Linux: `/proc/thread-self/schedstat`, `None` elsewhere). Like
+    /// `queue_full_waits` it depends on the machine, so it is reported, never written into
+    /// the file.
+    pub io_cpu_ns: Option<u64>,
 }
 
 /// CPU time the calling thread has used so far, ns (Linux: the scheduler's own account in
@@ -53,16 +54,16 @@ impl std::fmt::Display for RecordStats {
             self.path.display()
         )?;
         if self.queue_full_waits == 0 {
-            write!(f, "the writer kept up (no waits)")?;
+            write!(f, "the disk kept up (no waits)")?;
         } else {
             write!(
                 f,
-                "WRITER FELL BEHIND: the loop waited for it {} times (nothing dropped)",
+                "DISK FELL BEHIND: the loop waited for the I/O thread {} times (nothing dropped)",
                 self.queue_full_waits
             )?;
         }
-        match self.writer_cpu_ns {
-            Some(ns) => write!(f, "; writer thread CPU {:.1} ms", ns as f64 / 1e6),
+        match self.io_cpu_ns {
+            Some(ns) => write!(f, "; I/O thread CPU {:.1} ms", ns as f64 / 1e6),
             None => Ok(()),
         }
     }
@@ -72,20 +73,20 @@ impl std::fmt::Display for RecordStats {
 mod tests {
     use super::*;
 
-    /// The summary line names the writer's CPU time in ms when it is known, and nothing
+    /// The summary line names the I/O thread's CPU time in ms when it is known, and nothing
     /// otherwise; on Linux a thread's CPU time is read and grows with work.
     #[test]
-    fn the_summary_line_gives_the_writer_cpu_time_when_known() {
+    fn the_summary_line_gives_the_io_thread_cpu_time_when_known() {
         let mut s = RecordStats {
             path: PathBuf::from("r.mcap"),
             state_messages: 3,
             ..RecordStats::default()
         };
-        assert!(s.to_string().ends_with("the writer kept up (no waits)"));
-        s.writer_cpu_ns = Some(23_750_000);
+        assert!(s.to_string().ends_with("the disk kept up (no waits)"));
+        s.io_cpu_ns = Some(23_750_000);
         assert!(
             s.to_string()
-                .ends_with("(no waits); writer thread CPU 23.8 ms"),
+                .ends_with("(no waits); I/O thread CPU 23.8 ms"),
             "{s}"
         );
         if cfg!(target_os = "linux") {

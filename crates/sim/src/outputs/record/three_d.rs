@@ -46,17 +46,18 @@ pub(super) struct ThreeD {
     robot: kinematics::Irb6,
     /// the chain's fixed joint origins
     origins: [twin::urdf::Iso; 6],
-    /// frame ids of the current variant
-    frames: [String; 7],
     buf: Vec<u8>,
-    /// the joint-states message, reused: names built once, positions and time set per cycle
+    /// the current variant's messages, reused: built at its start (names, frame ids, the
+    /// scene), their times, angles and forces set in place, so a cycle allocates nothing
     joints: JointStates,
+    tf: FrameTransforms,
+    arrows: SceneUpdate,
+    scene: SceneUpdate,
     surface: Option<([f64; 3], [f64; 3])>,
     tf_every: u64,
     scene_every: u64,
     /// cycle index in the variant
     index: u64,
-    variant: usize,
     pub(super) counts: Counts,
 }
 
@@ -91,14 +92,15 @@ impl ThreeD {
             channels: None,
             robot,
             origins: twin::urdf::joint_origins(&robot),
-            frames: scene3d::frame_ids(0),
             buf: Vec::with_capacity(2048),
             joints: scene3d::joint_states(0, &[0.0; 5]),
+            tf: FrameTransforms::default(),
+            arrows: SceneUpdate::default(),
+            scene: SceneUpdate::default(),
             surface: scene3d::surface_of(sc, &robot),
             tf_every: scene3d::decimation(sc.controller_dt_s),
             scene_every: scene3d::scene_every(sc.controller_dt_s),
             index: 0,
-            variant: 0,
             counts: Counts::default(),
         }))
     }
@@ -117,9 +119,11 @@ impl ThreeD {
             joints: ch(joints_s, "joints")?,
             force: ch(scene_s, "force")?,
         });
-        self.frames = scene3d::frame_ids(index);
+        let origins = &self.origins;
+        self.tf = scene3d::frame_transforms(0, &scene3d::frame_ids(index), origins, &[0.0; 5]);
+        self.arrows = scene3d::force_arrows(0, index, [0.0; 3], 0, [0.0; 3], [0.0; 3]);
+        self.scene = scene3d::scene_update(0, index, &self.robot, self.surface);
         self.index = 0;
-        self.variant = index;
         Ok(())
     }
 
@@ -145,8 +149,8 @@ impl ThreeD {
         ch.joints.put(w, t, &self.buf)?;
         self.counts.joints += 1;
         if i.is_multiple_of(self.tf_every) {
-            let tf = scene3d::frame_transforms(t, &self.frames, &self.origins, &rec.q_rad);
-            encode_sdk(&mut self.buf, &tf);
+            scene3d::set_frame_transforms(&mut self.tf, t, &self.origins, &rec.q_rad);
+            encode_sdk(&mut self.buf, &self.tf);
             ch.tf.put(w, t, &self.buf)?;
             self.counts.transforms += 1;
             let tool = scene3d::chain(&self.origins, &rec.q_rad)
@@ -154,14 +158,15 @@ impl ThreeD {
                 .fold(twin::urdf::Iso::IDENTITY, |a, b| a.mul(b))
                 .t_mm;
             let f = [0, 1, 2].map(|k| rec.force_n[k]);
-            let arrows = scene3d::force_arrows(t, self.variant, tool, rec.mode, f, rec.force_ref_n);
-            encode_sdk(&mut self.buf, &arrows);
+            let forces = [f, rec.force_ref_n];
+            scene3d::set_force_arrows(&mut self.arrows, t, tool, rec.mode, forces);
+            encode_sdk(&mut self.buf, &self.arrows);
             ch.force.put(w, t, &self.buf)?;
             self.counts.forces += 1;
         }
         if i.is_multiple_of(self.scene_every) {
-            let s = scene3d::scene_update(t, self.variant, &self.robot, self.surface);
-            encode_sdk(&mut self.buf, &s);
+            scene3d::set_scene_time(&mut self.scene, t);
+            encode_sdk(&mut self.buf, &self.scene);
             ch.scene.put(w, t, &self.buf)?;
             self.counts.scenes += 1;
         }

@@ -1,6 +1,8 @@
-//! The recorder's writer thread: turns the queued records into protobuf messages, detects events (mode
-//! changes, contact made/lost, new fault bits), writes the channels, the 3-D channels and
-//! the summary of `run.mcap`. The queue's messages ([`Msg`]) are its protocol with the loop.
+//! The foxglove profile's writer, driven on the loop's thread by [`super::Recorder`]
+//! ([`super::record_writer::RecordWriter`]): turns each cycle's record into protobuf
+//! messages, detects events (mode changes, contact made/lost, new fault bits), writes the
+//! channels, the 3-D channels and the summary of `run.mcap` (the bytes reach the file on the
+//! `mcap-io` thread: [`super::io_thread`]).
 
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -91,13 +93,13 @@ pub use super::events::time_ns;
 impl Writer {
     /// Creates the MCAP writer on `sink`: header, the state, log and wrench schemas, the 3-D
     /// schemas and the robot of an experiment with an arm, the `irb6_run` metadata (the
-    /// recorder's chunk size, queue capacity and chunk compression).
+    /// recorder's chunk size, I/O queue's segments and chunk compression).
     pub(super) fn create(
         path: &Path,
         sink: Box<dyn Sink>,
         sc: &Scenario,
         seed: u64,
-        (chunk_size_bytes, queue_capacity, compression): (u64, usize, ChunkCompression),
+        (chunk_size_bytes, queue_segments, compression): (u64, usize, ChunkCompression),
     ) -> Result<Self, SimError> {
         let e = |e: mcap::McapError| out_err(path, chain(&e));
         let mut w = write_options(chunk_size_bytes, compression)
@@ -113,7 +115,7 @@ impl Writer {
         let three_d = ThreeD::add(&mut w, sc).map_err(e)?;
         w.write_metadata(&mcap::records::Metadata {
             name: "irb6_run".to_owned(),
-            metadata: run_metadata(sc, seed, (chunk_size_bytes, queue_capacity, compression)),
+            metadata: run_metadata(sc, seed, (chunk_size_bytes, queue_segments, compression)),
         })
         .map_err(e)?;
         Ok(Self {
@@ -313,7 +315,7 @@ impl Writer {
         self.log(t, lvl, &m)
     }
 
-    fn finish(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
+    fn finish(&mut self) -> Result<RecordStats, SimError> {
         if let Some(td) = &self.three_d {
             let c = td.counts;
             self.stats.transform_messages = c.transforms;
@@ -321,11 +323,10 @@ impl Writer {
             self.stats.joint_messages = c.joints;
             self.stats.force_messages = c.forces;
         }
-        self.stats.queue_full_waits = queue_full_waits;
         self.stats.path = self.path.clone();
-        // `queue_full_waits` depends on the machine's timing, not on the run: it is reported
-        // (RecordStats, the run's summary line) but never written into the file, which must be
-        // byte-identical for the same scenario and seed.
+        // the I/O thread's waits and CPU time depend on the machine's timing, not on the run:
+        // the recorder adds them to the stats (the run's summary line), never to the file,
+        // which must be byte-identical for the same scenario and seed
         self.stats.bus_messages = self.bus.messages;
         let s = &self.stats;
         let mut meta: BTreeMap<String, String> = [
@@ -367,7 +368,7 @@ pub(super) fn write_options(
 pub(super) fn run_metadata(
     sc: &Scenario,
     seed: u64,
-    (chunk_size_bytes, queue_capacity, compression): (u64, usize, ChunkCompression),
+    (chunk_size_bytes, queue_segments, compression): (u64, usize, ChunkCompression),
 ) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
     meta.insert("scenario".to_owned(), sc.name.clone());
@@ -386,7 +387,7 @@ pub(super) fn run_metadata(
             .unwrap_or_default(),
     );
     meta.insert("chunk_size_bytes".to_owned(), chunk_size_bytes.to_string());
-    meta.insert("queue_capacity".to_owned(), queue_capacity.to_string());
+    meta.insert("queue_segments".to_owned(), queue_segments.to_string());
     let c = compression.name();
     meta.insert(
         "compression".to_owned(),
@@ -395,7 +396,7 @@ pub(super) fn run_metadata(
     meta
 }
 
-impl super::queue::RecordWriter for Writer {
+impl super::record_writer::RecordWriter for Writer {
     fn begin_variant(&mut self, index: usize, label: &str) -> Result<(), SimError> {
         self.begin(index, label)
     }
@@ -424,7 +425,7 @@ impl super::queue::RecordWriter for Writer {
     fn flush(&mut self) -> Result<(), SimError> {
         self.w.flush().map_err(|e| self.err(chain(&e)))
     }
-    fn close(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
-        self.finish(queue_full_waits)
+    fn close(&mut self) -> Result<RecordStats, SimError> {
+        self.finish()
     }
 }

@@ -40,7 +40,7 @@
 //! | `setpoint_out_of_range` | `SET_FORCE_AXES (0, 0, force_n)` through [`crate::command::handle`] | rejected at once (`OutOfRange`, beyond the firmware's force limit, the service's limit too) | continue with the old reference |
 //! | `surface_edge` | the table ends under the tool | contact lost (flag); the firmware re-approaches | continue (approach) |
 //! | `stiffness_change` | the table's stiffness × `factor` | none needed: the adaptive law re-converges | continue |
-//! | `recording_disk_full` / `recording_write_error` | the MCAP sink fails every write from the fault on | the recorder's writer thread stops ([`crate::outputs::record::Recorder::writer_failed`]) | the robot continues; the run reports the recording error naming the file |
+//! | `recording_disk_full` / `recording_write_error` | the MCAP sink fails every write from the fault on | the recorder's writer stops ([`crate::outputs::record::Recorder::writer_failed`]) | the robot continues; the run reports the recording error naming the file |
 //! | `subscriber_killed` | the iceoryx2 subscriber process is SIGKILLed | none needed | the publisher continues, nothing is recorded differently |
 //!
 //! A SIGKILLed simulator is covered by `tests/live_mcap.rs`

@@ -223,7 +223,7 @@ pub(super) struct Observed<'a> {
     pub(super) rec_finite: bool,
     /// The firmware (its fault log).
     pub(super) fw: &'a Firmware,
-    /// The recorder's writer thread has stopped on an error.
+    /// The recorder's writer has stopped on an error.
     pub(super) writer_failed: bool,
 }
 

@@ -256,9 +256,9 @@ impl FaultRun {
             Injection::RecordingDiskFull | Injection::RecordingWriteError => {
                 // the event goes in first: it is the last thing the healthy sink takes
                 // the disk fills up right after the injection event reached it: the
-                // writer is synced first so the campaign is deterministic (a disk that
-                // fills at an arbitrary moment also loses the open chunk and the write
-                // buffer, ≤ chunk + 64 KiB: docs/errata/sim.md)
+                // recorder is synced first so the campaign is deterministic (a disk that
+                // fills at an arbitrary moment also loses the open chunk, the open segment
+                // and the file's block buffer: docs/errata/sim.md)
                 self.recorder.log_event(t, true, &msg);
                 self.recorder.sync();
                 self.fail.store(true, Ordering::Relaxed);

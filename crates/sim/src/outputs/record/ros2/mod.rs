@@ -8,7 +8,7 @@
 //! | `cdr.rs` | the CDR encoder (little-endian, encapsulation header, alignment) |
 //! | `msgs.rs` | the `.msg` definitions (the `ros2msg` schemas) and each message's encoder |
 //! | `qos.rs` | the `offered_qos_profiles` channel metadata (rosbag2's QoS YAML) |
-//! | `writer.rs` | the writer thread: topics, frames, the URDF, `/rosout` |
+//! | `writer.rs` | the profile's writer: topics, frames, the URDF, `/rosout` |
 
 pub mod cdr;
 pub mod msgs;

@@ -1,5 +1,5 @@
-//! The writer thread of the `ros2` profile: the same queue protocol as the default writer
-//! ([`super::super::writer::Msg`]), the same log lines ([`super::super::events`]) and the same
+//! The writer of the `ros2` profile: the same calls as the default writer
+//! ([`super::super::record_writer::RecordWriter`], on the loop's thread), the same log lines ([`super::super::events`]) and the same
 //! transforms ([`crate::outputs::scene3d`]), written as `ros2msg`/`cdr` channels:
 //!
 //! | topic (variant 0; variant `i ≥ 1` under `/v<i>`) | type | rate |
@@ -22,7 +22,7 @@ use firmware::StateRecord;
 
 use super::super::chan::{Chan, McapW, Sink};
 use super::super::events::{self, Level, TimeBase};
-use super::super::queue::RecordWriter;
+use super::super::record_writer::RecordWriter;
 use super::super::writer::{
     ChunkCompression, RecordStats, chain, out_err, run_metadata, time_ns, write_options,
 };
@@ -72,6 +72,9 @@ struct Arm {
     tf_every: u64,
     joints: Chan,
     tf: Chan,
+    /// the current variant's transforms, built at its start and set in place each time
+    /// (nothing allocated in a cycle)
+    transforms: foxglove::schemas::FrameTransforms,
 }
 
 /// The channels of the current variant.
@@ -111,7 +114,7 @@ impl Ros2Writer {
         sink: Box<dyn Sink>,
         sc: &Scenario,
         seed: u64,
-        (chunk_size_bytes, queue_capacity, compression): (u64, usize, ChunkCompression),
+        (chunk_size_bytes, queue_segments, compression): (u64, usize, ChunkCompression),
     ) -> Result<Self, SimError> {
         let e = |e: mcap::McapError| out_err(path, chain(&e));
         let mut w = write_options(chunk_size_bytes, compression)
@@ -161,11 +164,12 @@ impl Ros2Writer {
                 tf_every: scene3d::decimation(sc.controller_dt_s),
                 joints: Chan::new(0),
                 tf: Chan::new(0),
+                transforms: foxglove::schemas::FrameTransforms::default(),
             })
         } else {
             None
         };
-        let mut meta = run_metadata(sc, seed, (chunk_size_bytes, queue_capacity, compression));
+        let mut meta = run_metadata(sc, seed, (chunk_size_bytes, queue_segments, compression));
         meta.insert("profile".to_owned(), "ros2".to_owned());
         w.write_metadata(&mcap::records::Metadata {
             name: "irb6_run".to_owned(),
@@ -218,12 +222,13 @@ impl Ros2Writer {
             Ok::<_, mcap::McapError>((chs, arm))
         })();
         let (chs, arm_chs) = r.map_err(|e| self.err(&e))?;
+        self.frames = twin::urdf::LINKS.map(|l| frame(index, l));
         if let (Some(a), Some((j, t))) = (&mut self.arm, arm_chs) {
             a.joints = j;
             a.tf = t;
+            a.transforms = scene3d::frame_transforms(0, &self.frames, &a.origins, &[0.0; 5]);
         }
         self.channels = Some(chs);
-        self.frames = twin::urdf::LINKS.map(|l| frame(index, l));
         self.prev = None;
         self.z_contact = events::ZContact::default();
         self.last_time_ns = 0;
@@ -295,8 +300,8 @@ impl Ros2Writer {
             a.joints.put(w, t, buf)?;
             self.stats.joint_messages += 1;
             if i.is_multiple_of(a.tf_every) {
-                let tf = scene3d::frame_transforms(t, &self.frames, &a.origins, &rec.q_rad);
-                msgs::tf_message(buf, t, &tf);
+                scene3d::set_frame_transforms(&mut a.transforms, t, &a.origins, &rec.q_rad);
+                msgs::tf_message(buf, t, &a.transforms);
                 a.tf.put(w, t, buf)?;
                 self.stats.transform_messages += 1;
             }
@@ -305,8 +310,7 @@ impl Ros2Writer {
         r.map_err(|e: mcap::McapError| out_err(&self.path, chain(&e)))
     }
 
-    fn finish(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
-        self.stats.queue_full_waits = queue_full_waits;
+    fn finish(&mut self) -> Result<RecordStats, SimError> {
         self.stats.path = self.path.clone();
         let s = &self.stats;
         let meta: BTreeMap<String, String> = [
@@ -365,7 +369,7 @@ impl RecordWriter for Ros2Writer {
     fn flush(&mut self) -> Result<(), SimError> {
         self.w.flush().map_err(|e| self.err(&e))
     }
-    fn close(&mut self, queue_full_waits: u64) -> Result<RecordStats, SimError> {
-        self.finish(queue_full_waits)
+    fn close(&mut self) -> Result<RecordStats, SimError> {
+        self.finish()
     }
 }

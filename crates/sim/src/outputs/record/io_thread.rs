@@ -1,0 +1,369 @@
+//! The file's I/O on a thread of its own ([`IoThread`]): the recorder encodes every message on
+//! the loop's thread; the bytes gather in [`SEGMENT_BYTES`] segments, and a thread named
+//! `mcap-io` writes each full segment into the file (`run.mcap`: [`super::DirectFile`]), so the
+//! loop never waits for the disk, only for a full queue of segments
+//! ([`IoThread::waits`]).
+//!
+//! - **Bounded:** `queue_segments` segments wait at most; the segments travel as `Vec`s and
+//!   come back emptied for reuse, last in first out, so the loop refills the segment the
+//!   thread has just written, still in the cache: while the disk keeps up a run touches two
+//!   or three segments. All `queue_segments` + 2 there can be (the queued ones, the one being
+//!   written, the loop's) are reserved at the start (address space only: a segment's memory is
+//!   first touched when it is filled), so handing one over never allocates.
+//! - **[`Write::flush`]** hands the open segment over and waits until the thread has flushed
+//!   the file: every byte written so far has reached the OS.
+//! - **An I/O error** (a full disk) stops the thread; the loop gets the error at its next
+//!   hand-over or flush, with the OS's message, and every later write fails the same way.
+
+use std::io::{self, Seek, SeekFrom, Write};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::JoinHandle;
+
+use super::chan::Sink;
+
+/// Bytes handed to the I/O thread at once: the default chunk size, so the thread wakes about
+/// once a chunk.
+pub const SEGMENT_BYTES: usize = 256 * 1024;
+
+/// What the loop asks of the I/O thread.
+enum Job {
+    /// write these bytes (then give the buffer back)
+    Write(Vec<u8>),
+    /// flush the file and answer with the result
+    Flush(SyncSender<io::Result<()>>),
+}
+
+/// What the I/O thread did, and the segments not in use, shared with the loop's side.
+#[derive(Debug, Default)]
+struct Shared {
+    /// emptied segments, the last given back on top
+    free: Mutex<Vec<Vec<u8>>>,
+    /// times the loop found the queue full and waited
+    waits: AtomicU64,
+    /// the thread's CPU time at its end, ns (`u64::MAX`: unknown or not ended)
+    cpu_ns: AtomicU64,
+}
+
+/// The loop's side: a [`Sink`] whose bytes reach the inner sink on the `mcap-io` thread
+/// (module docs).
+pub struct IoThread {
+    /// the open segment (capacity [`SEGMENT_BYTES`], never exceeded)
+    buf: Vec<u8>,
+    /// bytes written so far (the file's position)
+    pos: u64,
+    tx: Option<SyncSender<Job>>,
+    handle: Option<JoinHandle<io::Result<()>>>,
+    shared: Arc<Shared>,
+    /// the error that stopped the thread (kind, message), for every later call
+    failed: Option<(io::ErrorKind, String)>,
+}
+
+impl IoThread {
+    /// Starts the `mcap-io` thread writing into `sink`, with room for `queue_segments` (≥ 1)
+    /// segments in its queue.
+    ///
+    /// # Errors
+    /// The OS's error if the thread cannot be started.
+    pub fn spawn(sink: Box<dyn Sink>, queue_segments: usize) -> io::Result<Self> {
+        let n = queue_segments.max(1);
+        let (tx, rx) = sync_channel::<Job>(n);
+        let free = (0..=n).map(|_| Vec::with_capacity(SEGMENT_BYTES)).collect();
+        let shared = Arc::new(Shared {
+            free: Mutex::new(free),
+            cpu_ns: AtomicU64::new(u64::MAX),
+            ..Shared::default()
+        });
+        let sh = Arc::clone(&shared);
+        let handle = std::thread::Builder::new()
+            .name("mcap-io".to_owned())
+            .spawn(move || io_loop(sink, &rx, &sh))?;
+        Ok(Self {
+            buf: Vec::with_capacity(SEGMENT_BYTES),
+            pos: 0,
+            tx: Some(tx),
+            handle: Some(handle),
+            shared,
+            failed: None,
+        })
+    }
+
+    /// A handle on the thread's counts, readable after this sink is gone.
+    pub(super) fn stats(&self) -> IoStats {
+        IoStats(Arc::clone(&self.shared))
+    }
+
+    /// Hands the open segment (if it holds anything) to the thread and takes an empty one.
+    fn hand_over(&mut self) -> io::Result<()> {
+        if self.buf.is_empty() {
+            return Ok(());
+        }
+        let full = std::mem::take(&mut self.buf);
+        // sent first, then the next one taken: the one the thread gave back last
+        self.send(Job::Write(full))?;
+        self.buf = self.shared.take();
+        Ok(())
+    }
+
+    fn send(&mut self, job: Job) -> io::Result<()> {
+        let Some(tx) = &self.tx else {
+            return Err(self.stopped());
+        };
+        let r = match tx.try_send(job) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Full(job)) => {
+                self.shared.waits.fetch_add(1, Ordering::Relaxed);
+                tx.send(job).map_err(|_| ())
+            }
+            Err(TrySendError::Disconnected(_)) => Err(()),
+        };
+        r.map_err(|()| self.stopped())
+    }
+
+    /// The error that stopped the thread (joined once to learn it).
+    fn stopped(&mut self) -> io::Error {
+        self.tx = None;
+        if self.failed.is_none() {
+            let e = match self.handle.take().map(JoinHandle::join) {
+                Some(Ok(Err(e))) => (e.kind(), e.to_string()),
+                Some(Err(_)) => (io::ErrorKind::Other, "the MCAP I/O thread panicked".into()),
+                _ => (
+                    io::ErrorKind::Other,
+                    "the MCAP I/O thread has stopped".into(),
+                ),
+            };
+            self.failed = Some(e);
+        }
+        let (kind, m) = self
+            .failed
+            .clone()
+            .unwrap_or((io::ErrorKind::Other, String::new()));
+        io::Error::new(kind, m)
+    }
+}
+
+impl Shared {
+    /// The segment given back last, or a new one if none is free (which cannot happen: the
+    /// pool holds every segment there can be).
+    fn take(&self) -> Vec<u8> {
+        let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
+        free.pop()
+            .unwrap_or_else(|| Vec::with_capacity(SEGMENT_BYTES))
+    }
+
+    /// Gives `b` back, emptied.
+    fn give(&self, mut b: Vec<u8>) {
+        b.clear();
+        let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
+        free.push(b);
+    }
+}
+
+/// The I/O thread's counts ([`IoThread::stats`]).
+#[derive(Debug, Clone)]
+pub(super) struct IoStats(Arc<Shared>);
+
+impl IoStats {
+    /// Times the loop waited for a full queue.
+    pub(super) fn waits(&self) -> u64 {
+        self.0.waits.load(Ordering::Relaxed)
+    }
+
+    /// The thread's CPU time, ns, once it has ended (`None` before, or where unknown).
+    pub(super) fn cpu_ns(&self) -> Option<u64> {
+        Some(self.0.cpu_ns.load(Ordering::Acquire)).filter(|&n| n != u64::MAX)
+    }
+}
+
+/// The thread: writes each segment, gives it back, answers flushes; stops at the first error
+/// (returned), or when the loop's side is gone.
+fn io_loop(mut sink: Box<dyn Sink>, rx: &Receiver<Job>, shared: &Shared) -> io::Result<()> {
+    let r = (|| {
+        for job in rx {
+            match job {
+                Job::Write(b) => {
+                    sink.write_all(&b)?;
+                    shared.give(b);
+                }
+                Job::Flush(ack) => {
+                    let r = sink.flush();
+                    let copy = match &r {
+                        Ok(()) => Ok(()),
+                        Err(e) => Err(io::Error::new(e.kind(), e.to_string())),
+                    };
+                    let _ = ack.send(r);
+                    copy?;
+                }
+            }
+        }
+        sink.flush()
+    })();
+    drop(sink);
+    let ns = super::stats::thread_cpu_ns().unwrap_or(u64::MAX);
+    shared.cpu_ns.store(ns, Ordering::Release);
+    r
+}
+
+impl Write for IoThread {
+    fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+        if self.tx.is_none() {
+            return Err(self.stopped());
+        }
+        let n = b.len().min(SEGMENT_BYTES - self.buf.len());
+        self.buf.extend_from_slice(&b[..n]);
+        self.pos += n as u64;
+        if self.buf.len() == SEGMENT_BYTES {
+            self.hand_over()?;
+        }
+        Ok(n)
+    }
+
+    /// Hands the open segment over and waits until the file is flushed to the OS.
+    fn flush(&mut self) -> io::Result<()> {
+        self.hand_over()?;
+        let (ack, done) = sync_channel(1);
+        self.send(Job::Flush(ack))?;
+        match done.recv() {
+            Ok(r) => r,
+            Err(_) => Err(self.stopped()),
+        }
+    }
+}
+
+/// Only the position can be asked (`SeekFrom::Current(0)`): the file is written in order.
+impl Seek for IoThread {
+    fn seek(&mut self, to: SeekFrom) -> io::Result<u64> {
+        match to {
+            SeekFrom::Current(0) => Ok(self.pos),
+            _ => Err(io::Error::new(
+                io::ErrorKind::Unsupported,
+                "run.mcap is written in order: only its position can be asked",
+            )),
+        }
+    }
+}
+
+impl Drop for IoThread {
+    /// What is still held goes to the thread, which writes it, flushes and ends.
+    fn drop(&mut self) {
+        let _ = self.hand_over();
+        self.tx = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Cursor;
+    use std::sync::Mutex as StdMutex;
+
+    /// A sink the test can read back: the bytes written, and whether a flush reached it;
+    /// it fails every write once `fail_after` bytes have been written.
+    #[derive(Clone, Default)]
+    struct Probe {
+        bytes: Arc<StdMutex<Vec<u8>>>,
+        flushes: Arc<AtomicU64>,
+        fail_after: Option<usize>,
+    }
+
+    impl Write for Probe {
+        fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+            let mut v = self.bytes.lock().unwrap();
+            if self.fail_after.is_some_and(|n| v.len() + b.len() > n) {
+                return Err(io::Error::new(
+                    io::ErrorKind::StorageFull,
+                    "No space left on device",
+                ));
+            }
+            v.extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            self.flushes.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        }
+    }
+
+    impl Seek for Probe {
+        fn seek(&mut self, _: SeekFrom) -> io::Result<u64> {
+            Ok(self.bytes.lock().unwrap().len() as u64)
+        }
+    }
+
+    fn bytes(n: usize, seed: u8) -> Vec<u8> {
+        (0..n)
+            .map(|i| (i as u8).wrapping_mul(29).wrapping_add(seed))
+            .collect()
+    }
+
+    /// Writes of every size (tiny, a segment, several at once) with flushes between: after
+    /// each flush the sink holds exactly the bytes written, in order, and has been flushed;
+    /// after the drop, everything; the position is the bytes written.
+    #[test]
+    fn the_sink_gets_the_bytes_in_order_and_a_flush_waits_for_them() {
+        let probe = Probe::default();
+        let mut io = IoThread::spawn(Box::new(probe.clone()), 2).unwrap();
+        let mut want = Vec::new();
+        let sizes = [1, 100, SEGMENT_BYTES - 101, 7, 3 * SEGMENT_BYTES + 5, 4096];
+        for (k, &n) in sizes.iter().enumerate() {
+            let b = bytes(n, k as u8);
+            io.write_all(&b).unwrap();
+            want.extend_from_slice(&b);
+            assert_eq!(io.stream_position().unwrap(), want.len() as u64);
+            if k % 2 == 1 {
+                io.flush().unwrap();
+                assert_eq!(*probe.bytes.lock().unwrap(), want, "after write {k}");
+                assert!(probe.flushes.load(Ordering::Relaxed) >= 1);
+            }
+        }
+        let stats = io.stats();
+        drop(io);
+        assert_eq!(*probe.bytes.lock().unwrap(), want);
+        if cfg!(target_os = "linux") {
+            assert!(
+                stats.cpu_ns().is_some(),
+                "the thread's CPU time is known once it ended"
+            );
+        }
+    }
+
+    /// A sink that fails (a full disk) stops the thread: the loop gets the OS's error at its
+    /// next hand-over or flush, and every later write and flush fails with the same message.
+    #[test]
+    fn a_failing_sink_s_error_reaches_the_loop_and_every_later_call() {
+        let probe = Probe {
+            fail_after: Some(SEGMENT_BYTES + 10),
+            ..Probe::default()
+        };
+        let mut io = IoThread::spawn(Box::new(probe), 1).unwrap();
+        io.write_all(&bytes(SEGMENT_BYTES, 1)).unwrap(); // handed over, written
+        io.write_all(&bytes(SEGMENT_BYTES, 2)).unwrap(); // handed over, refused
+        let e = io.flush().unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::StorageFull, "{e}");
+        assert!(e.to_string().contains("No space left"), "{e}");
+        for _ in 0..2 {
+            let w = io.write_all(&[0; 10]).unwrap_err();
+            assert!(w.to_string().contains("No space left"), "{w}");
+            assert!(
+                io.flush()
+                    .unwrap_err()
+                    .to_string()
+                    .contains("No space left")
+            );
+        }
+    }
+
+    /// Only the position can be asked.
+    #[test]
+    fn only_the_position_can_be_asked() {
+        let mut io = IoThread::spawn(Box::new(Cursor::new(Vec::new())), 1).unwrap();
+        io.write_all(b"abc").unwrap();
+        assert_eq!(io.seek(SeekFrom::Current(0)).unwrap(), 3);
+        let e = io.seek(SeekFrom::Start(0)).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::Unsupported);
+    }
+}
