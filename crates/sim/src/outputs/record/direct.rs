@@ -30,7 +30,8 @@ const BLOCK: usize = 4096;
 
 /// Bytes gathered before the whole blocks among them are written: fewer, larger writes cost
 /// less per byte (64 KiB writes saved nothing in `fig4_5`; 256 KiB and 1 MiB saved about the
-/// same), and at the firmware rates 256 KiB is about the 0.5 s a queued batch holds.
+/// same). It is also the recorder's segment (`io_thread.rs`): the `mcap-io` thread wakes once
+/// per direct write.
 pub const DIRECT_WRITE_BYTES: usize = 256 * 1024;
 
 /// Room of the buffer: a write of up to this much beyond [`DIRECT_WRITE_BYTES`] is taken

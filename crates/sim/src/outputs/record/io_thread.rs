@@ -23,9 +23,12 @@ use std::thread::JoinHandle;
 
 use super::chan::Sink;
 
-/// Bytes handed to the I/O thread at once: the default chunk size, so the thread wakes about
-/// once a chunk.
-pub const SEGMENT_BYTES: usize = 256 * 1024;
+/// Bytes handed to the I/O thread at once: one direct write of the file
+/// ([`super::DIRECT_WRITE_BYTES`]), so the thread wakes once per write (≈ 65 times in a
+/// recorded `fig4_5`; segments of 64 KiB woke it 4 times as often and cost 0.2–0.6 % more of
+/// the run's CPU time, 24 pairs). A killed run loses at most one open segment: ≈ 0.1 s of an
+/// 8 kHz chapter-4 recording, ≈ 1.3 s of a firmware one.
+pub const SEGMENT_BYTES: usize = super::DIRECT_WRITE_BYTES;
 
 /// What the loop asks of the I/O thread.
 enum Job {
@@ -362,7 +365,7 @@ mod tests {
     fn only_the_position_can_be_asked() {
         let mut io = IoThread::spawn(Box::new(Cursor::new(Vec::new())), 1).unwrap();
         io.write_all(b"abc").unwrap();
-        assert_eq!(io.seek(SeekFrom::Current(0)).unwrap(), 3);
+        assert_eq!(io.stream_position().unwrap(), 3);
         let e = io.seek(SeekFrom::Start(0)).unwrap_err();
         assert_eq!(e.kind(), io::ErrorKind::Unsupported);
     }
