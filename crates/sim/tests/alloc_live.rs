@@ -19,6 +19,18 @@ fn allocations(f: impl FnOnce()) -> usize {
     testkit::alloc::count(f).1
 }
 
+/// The 1 000 counted cycles after the warm-up: 4.9 ms apart, the joints moving and a force on
+/// every axis (the transforms and force arrows change every time they are written).
+fn counted_cycles(rec: &mut sim::outputs::record::Recorder, r: &mut StateRecord) {
+    for n in WARM_UP..WARM_UP + 1000 {
+        r.time_s = f64::from(n) * 0.0049;
+        r.cycle = u64::from(n);
+        r.q_rad = [0.001 * f64::from(n); 5];
+        r.force_n = [1.0, 2.0, f64::from(n) * 0.01, 0.0];
+        rec.cycle(r, 1.0);
+    }
+}
+
 #[test]
 fn recorder_cycles_do_not_allocate_publisher_only_iceoryx2s_loan() {
     let sc = Scenario::load("fig5_2").unwrap();
@@ -41,15 +53,7 @@ fn recorder_cycles_do_not_allocate_publisher_only_iceoryx2s_loan() {
         rec.cycle(&r, 1.0);
         live.cycle(&r, 1.0);
     }
-    let n_rec = allocations(|| {
-        for n in WARM_UP..WARM_UP + 1000 {
-            r.time_s = f64::from(n) * 0.0049;
-            r.cycle = n as u64;
-            r.q_rad = [0.001 * f64::from(n); 5];
-            r.force_n = [1.0, 2.0, f64::from(n) * 0.01, 0.0];
-            rec.cycle(&r, 1.0);
-        }
-    });
+    let n_rec = allocations(|| counted_cycles(&mut rec, &mut r));
     let n_live = allocations(|| {
         for n in WARM_UP + 1000..WARM_UP + 2000 {
             r.time_s = f64::from(n) * 0.0049;
@@ -94,15 +98,7 @@ fn ros2_recorder_cycles_do_not_allocate() {
         r.time_s = f64::from(n) * 0.0049;
         rec.cycle(&r, 1.0);
     }
-    let n_rec = allocations(|| {
-        for n in WARM_UP..WARM_UP + 1000 {
-            r.time_s = f64::from(n) * 0.0049;
-            r.cycle = n as u64;
-            r.q_rad = [0.001 * f64::from(n); 5];
-            r.force_n = [1.0, 2.0, f64::from(n) * 0.01, 0.0];
-            rec.cycle(&r, 1.0);
-        }
-    });
+    let n_rec = allocations(|| counted_cycles(&mut rec, &mut r));
     assert_eq!(n_rec, 0, "ros2 recorder allocations in 1000 cycles");
     rec.end_variant(0, Ok(WARM_UP as usize + 1000));
     let stats = rec.finish().unwrap();

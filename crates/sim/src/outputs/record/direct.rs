@@ -162,13 +162,19 @@ impl Write for DirectFile {
 /// Only the position can be asked (`SeekFrom::Current(0)`): the file is written in order.
 impl Seek for DirectFile {
     fn seek(&mut self, to: SeekFrom) -> io::Result<u64> {
-        match to {
-            SeekFrom::Current(0) => Ok(self.base + self.len as u64),
-            _ => Err(io::Error::new(
-                io::ErrorKind::Unsupported,
-                "run.mcap is written in order: only its position can be asked",
-            )),
-        }
+        position_only(self.base + self.len as u64, to)
+    }
+}
+
+/// The seek of a sink written in order, at position `pos`: `SeekFrom::Current(0)` gives `pos`,
+/// any other is refused with the reason.
+pub(super) fn position_only(pos: u64, to: SeekFrom) -> io::Result<u64> {
+    match to {
+        SeekFrom::Current(0) => Ok(pos),
+        _ => Err(io::Error::new(
+            io::ErrorKind::Unsupported,
+            "run.mcap is written in order: only its position can be asked",
+        )),
     }
 }
 

@@ -237,13 +237,7 @@ impl Write for IoThread {
 /// Only the position can be asked (`SeekFrom::Current(0)`): the file is written in order.
 impl Seek for IoThread {
     fn seek(&mut self, to: SeekFrom) -> io::Result<u64> {
-        match to {
-            SeekFrom::Current(0) => Ok(self.pos),
-            _ => Err(io::Error::new(
-                io::ErrorKind::Unsupported,
-                "run.mcap is written in order: only its position can be asked",
-            )),
-        }
+        super::direct::position_only(self.pos, to)
     }
 }
 
