@@ -19,9 +19,10 @@
 //!
 //! Criterion times the two halves of a pair a few seconds apart, so a change of the machine's
 //! speed between them shows in their ratio. After the groups, the bench therefore runs
-//! `RECORD_CPU_PAIRS` (default 20; 1 with `--test`) alternating unrecorded/recorded pairs of
-//! each kind and prints one line per kind: the median of the pairs' ratios and the ratio of
-//! their lowest quarters (`scripts/record_cpu.py` does the same with whole processes).
+//! `RECORD_CPU_PAIRS` (default 20; 1 in criterion's test mode) alternating
+//! unrecorded/recorded pairs of each kind and prints one line per kind: the median of the
+//! pairs' ratios and the ratio of their lowest quarters (`scripts/record_cpu.py` does the
+//! same with whole processes).
 //!
 //! Kinds: `chapter4` = `fig4_5` (chapter-4 model, 0.125 ms controller = 8 kHz, 3 variants,
 //! 48 000 state messages), `firmware_1dof` = `fig5_4` (§5.1 1-DOF through the firmware,
@@ -171,10 +172,12 @@ fn interleaved(pairs: usize) {
 
 criterion_group!(benches, record_cost);
 
-/// Pairs of the interleaved pass ([`interleaved`]): `RECORD_CPU_PAIRS`, default 20 (1 with
-/// `--test`, the CI's smoke run).
+/// Pairs of the interleaved pass ([`interleaved`]): `RECORD_CPU_PAIRS`, default 20; 1 in
+/// criterion's test mode (the CI's smoke run, `cargo test --benches`, which starts the bench
+/// without `--bench`; or `cargo bench -- --test`).
 fn pairs() -> usize {
-    if std::env::args().any(|a| a == "--test") {
+    let args: Vec<String> = std::env::args().collect();
+    if !args.iter().any(|a| a == "--bench") || args.iter().any(|a| a == "--test") {
         return 1;
     }
     std::env::var("RECORD_CPU_PAIRS")
