@@ -91,29 +91,45 @@ impl DirectFile {
             return Ok(());
         }
         let bytes = &self.raw[self.at..self.at + whole];
-        let refused = match &self.direct {
-            Some(d) => match d.write_all_at(bytes, self.base) {
-                Ok(()) => false,
-                Err(e) if e.raw_os_error() == Some(libc::EINVAL) => true,
-                Err(e) => return Err(e),
-            },
-            None => {
-                self.plain.write_all_at(bytes, self.base)?;
-                false
-            }
-        };
-        if refused {
-            // the device takes no direct write here: this and every later write go through
-            // the page cache
-            self.direct = None;
-            self.plain.write_all_at(bytes, self.base)?;
-        }
+        put_at(&mut self.direct, &self.plain, bytes, self.base)?;
         self.raw
             .copy_within(self.at + whole..self.at + self.len, self.at);
         self.len -= whole;
         self.base += whole as u64;
         Ok(())
     }
+
+    /// Writes `b` next, straight from where it is when it can go so (nothing held, `b` whole
+    /// blocks at a 4 KiB-aligned address: the `mcap-io` thread's segments), else through the
+    /// buffer as [`Write::write_all`]. The file's bytes are the same either way.
+    ///
+    /// # Errors
+    /// The OS's error of the write.
+    pub fn write_from(&mut self, b: &[u8]) -> io::Result<()> {
+        let whole = self.len == 0 && b.len().is_multiple_of(BLOCK);
+        if !(whole && (b.as_ptr() as usize).is_multiple_of(BLOCK)) {
+            return self.write_all(b);
+        }
+        put_at(&mut self.direct, &self.plain, b, self.base)?;
+        self.base += b.len() as u64;
+        self.unflushed |= !b.is_empty();
+        Ok(())
+    }
+}
+
+/// Writes `bytes` at file offset `at`: with `O_DIRECT` through `direct` while the device takes
+/// it (a refusal, `EINVAL`, turns `direct` off for good), else through `plain`.
+fn put_at(direct: &mut Option<File>, plain: &File, bytes: &[u8], at: u64) -> io::Result<()> {
+    if let Some(d) = direct {
+        match d.write_all_at(bytes, at) {
+            Ok(()) => return Ok(()),
+            // the device takes no direct write here: this and every later write go through
+            // the page cache
+            Err(e) if e.raw_os_error() == Some(libc::EINVAL) => *direct = None,
+            Err(e) => return Err(e),
+        }
+    }
+    plain.write_all_at(bytes, at)
 }
 
 /// The file opened again with `O_DIRECT` (Linux), or `None` where it is refused.
@@ -257,6 +273,34 @@ mod tests {
         }
         f.flush().unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b);
+        remove(&p);
+    }
+
+    /// Whole aligned blocks written from where they are, mixed with ordinary writes and
+    /// flushes (after which nothing aligned is taken directly until the buffer is empty):
+    /// the file is the bytes written, in order.
+    #[test]
+    fn writes_from_aligned_memory_give_the_same_file() {
+        let (p, mut f) = new_file("d.bin");
+        let mut raw = vec![0u8; 4 * BLOCK + BLOCK];
+        let at = raw.as_ptr().align_offset(BLOCK);
+        let mut want = Vec::new();
+        for k in 0..6u8 {
+            let block = &mut raw[at..at + 4 * BLOCK];
+            block.copy_from_slice(&bytes(4 * BLOCK, k));
+            f.write_from(&raw[at..at + 4 * BLOCK]).unwrap();
+            want.extend_from_slice(&raw[at..at + 4 * BLOCK]);
+            if k == 2 {
+                let odd = bytes(777, 40);
+                f.write_from(&odd).unwrap(); // not whole blocks: through the buffer
+                want.extend_from_slice(&odd);
+                f.flush().unwrap();
+                assert_eq!(std::fs::read(&p).unwrap(), want);
+            }
+            assert_eq!(f.stream_position().unwrap(), want.len() as u64);
+        }
+        drop(f);
+        assert_eq!(std::fs::read(&p).unwrap(), want);
         remove(&p);
     }
 }

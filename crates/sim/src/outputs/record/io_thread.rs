@@ -12,6 +12,12 @@
 //!   first touched when it is filled), so handing one over never allocates.
 //! - **[`Write::flush`]** hands the open segment over and waits until the thread has flushed
 //!   the file: every byte written so far has reached the OS.
+//! - **No copy on the way to the disk:** a segment's bytes sit at a 4 KiB-aligned address, so
+//!   the thread writes each full segment of `run.mcap` straight from the loop's memory
+//!   ([`DirectFile::write_from`]; before, it copied each into the file's block buffer: its
+//!   share of a recorded chapter-4 run fell from ≈ 0.026 to ≈ 0.020 on two cores, 20 pairs).
+//!   After a flush (a latched fault, `Recorder::sync`) the segments no longer fall on block
+//!   boundaries of the file and go through the buffer, as before.
 //! - **An I/O error** (a full disk) stops the thread; the loop gets the error at its next
 //!   hand-over or flush, with the OS's message, and every later write fails the same way.
 
@@ -22,6 +28,10 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 
 use super::chan::Sink;
+use super::direct::DirectFile;
+
+/// The alignment of a segment's bytes in memory (the file's direct-write block), bytes.
+const ALIGN: usize = 4096;
 
 /// Bytes handed to the I/O thread at once: one direct write of the file
 /// ([`super::DIRECT_WRITE_BYTES`]), so the thread wakes once per write (≈ 65 times in a
@@ -30,10 +40,71 @@ use super::chan::Sink;
 /// 8 kHz chapter-4 recording, ≈ 1.3 s of a firmware one.
 pub const SEGMENT_BYTES: usize = super::DIRECT_WRITE_BYTES;
 
+/// A segment: up to [`SEGMENT_BYTES`] of the file's bytes at a 4 KiB-aligned address, so a
+/// full one goes to the disk straight from where the loop wrote it ([`DirectFile::write_from`]).
+struct Segment {
+    raw: Vec<u8>,
+    /// where the aligned bytes start in `raw`
+    at: usize,
+    len: usize,
+}
+
+impl std::fmt::Debug for Segment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Segment({} bytes)", self.len)
+    }
+}
+
+impl Segment {
+    /// An empty segment (its memory reserved, first touched when filled).
+    fn new() -> Self {
+        let raw = vec![0u8; SEGMENT_BYTES + ALIGN];
+        // (an offset the allocator cannot give leaves it unaligned: then copied, not lost)
+        let at = raw.as_ptr().align_offset(ALIGN).min(ALIGN);
+        Self { raw, at, len: 0 }
+    }
+
+    fn bytes(&self) -> &[u8] {
+        &self.raw[self.at..self.at + self.len]
+    }
+
+    /// Appends as much of `b` as fits; returns how much.
+    fn push(&mut self, b: &[u8]) -> usize {
+        let n = b.len().min(SEGMENT_BYTES - self.len);
+        let at = self.at + self.len;
+        self.raw[at..at + n].copy_from_slice(&b[..n]);
+        self.len += n;
+        n
+    }
+}
+
+/// Where the I/O thread writes: `run.mcap` itself (full segments straight from their memory),
+/// or any other sink (fault injection, tests).
+enum Target {
+    File(DirectFile),
+    Other(Box<dyn Sink>),
+}
+
+impl Target {
+    fn write(&mut self, b: &[u8]) -> io::Result<()> {
+        match self {
+            Self::File(f) => f.write_from(b),
+            Self::Other(s) => s.write_all(b),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match self {
+            Self::File(f) => f.flush(),
+            Self::Other(s) => s.flush(),
+        }
+    }
+}
+
 /// What the loop asks of the I/O thread.
 enum Job {
-    /// write these bytes (then give the buffer back)
-    Write(Vec<u8>),
+    /// write these bytes (then give the segment back)
+    Write(Segment),
     /// flush the file and answer with the result
     Flush(SyncSender<io::Result<()>>),
 }
@@ -42,7 +113,7 @@ enum Job {
 #[derive(Debug, Default)]
 struct Shared {
     /// emptied segments, the last given back on top
-    free: Mutex<Vec<Vec<u8>>>,
+    free: Mutex<Vec<Segment>>,
     /// times the loop found the queue full and waited
     waits: AtomicU64,
     /// the thread's CPU time at its end, ns (`u64::MAX`: unknown or not ended)
@@ -52,8 +123,8 @@ struct Shared {
 /// The loop's side: a [`Sink`] whose bytes reach the inner sink on the `mcap-io` thread
 /// (module docs).
 pub struct IoThread {
-    /// the open segment (capacity [`SEGMENT_BYTES`], never exceeded)
-    buf: Vec<u8>,
+    /// the open segment (`None` only after a failed hand-over)
+    buf: Option<Segment>,
     /// bytes written so far (the file's position)
     pos: u64,
     tx: Option<SyncSender<Job>>,
@@ -70,9 +141,22 @@ impl IoThread {
     /// # Errors
     /// The OS's error if the thread cannot be started.
     pub fn spawn(sink: Box<dyn Sink>, queue_segments: usize) -> io::Result<Self> {
+        Self::spawn_on(Target::Other(sink), queue_segments)
+    }
+
+    /// As [`IoThread::spawn`], writing `run.mcap` itself: each full segment goes to the disk
+    /// straight from its memory (no copy).
+    ///
+    /// # Errors
+    /// The OS's error if the thread cannot be started.
+    pub fn spawn_file(file: DirectFile, queue_segments: usize) -> io::Result<Self> {
+        Self::spawn_on(Target::File(file), queue_segments)
+    }
+
+    fn spawn_on(target: Target, queue_segments: usize) -> io::Result<Self> {
         let n = queue_segments.max(1);
         let (tx, rx) = sync_channel::<Job>(n);
-        let free = (0..=n).map(|_| Vec::with_capacity(SEGMENT_BYTES)).collect();
+        let free = (0..=n).map(|_| Segment::new()).collect();
         let shared = Arc::new(Shared {
             free: Mutex::new(free),
             cpu_ns: AtomicU64::new(u64::MAX),
@@ -81,9 +165,9 @@ impl IoThread {
         let sh = Arc::clone(&shared);
         let handle = std::thread::Builder::new()
             .name("mcap-io".to_owned())
-            .spawn(move || io_loop(sink, &rx, &sh))?;
+            .spawn(move || io_loop(target, &rx, &sh))?;
         Ok(Self {
-            buf: Vec::with_capacity(SEGMENT_BYTES),
+            buf: Some(Segment::new()),
             pos: 0,
             tx: Some(tx),
             handle: Some(handle),
@@ -99,13 +183,12 @@ impl IoThread {
 
     /// Hands the open segment (if it holds anything) to the thread and takes an empty one.
     fn hand_over(&mut self) -> io::Result<()> {
-        if self.buf.is_empty() {
+        let Some(full) = self.buf.take_if(|b| b.len > 0) else {
             return Ok(());
-        }
-        let full = std::mem::take(&mut self.buf);
+        };
         // sent first, then the next one taken: the one the thread gave back last
         self.send(Job::Write(full))?;
-        self.buf = self.shared.take();
+        self.buf = Some(self.shared.take());
         Ok(())
     }
 
@@ -149,15 +232,14 @@ impl IoThread {
 impl Shared {
     /// The segment given back last, or a new one if none is free (which cannot happen: the
     /// pool holds every segment there can be).
-    fn take(&self) -> Vec<u8> {
+    fn take(&self) -> Segment {
         let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
-        free.pop()
-            .unwrap_or_else(|| Vec::with_capacity(SEGMENT_BYTES))
+        free.pop().unwrap_or_else(Segment::new)
     }
 
     /// Gives `b` back, emptied.
-    fn give(&self, mut b: Vec<u8>) {
-        b.clear();
+    fn give(&self, mut b: Segment) {
+        b.len = 0;
         let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
         free.push(b);
     }
@@ -181,12 +263,12 @@ impl IoStats {
 
 /// The thread: writes each segment, gives it back, answers flushes; stops at the first error
 /// (returned), or when the loop's side is gone.
-fn io_loop(mut sink: Box<dyn Sink>, rx: &Receiver<Job>, shared: &Shared) -> io::Result<()> {
+fn io_loop(mut sink: Target, rx: &Receiver<Job>, shared: &Shared) -> io::Result<()> {
     let r = (|| {
         for job in rx {
             match job {
                 Job::Write(b) => {
-                    sink.write_all(&b)?;
+                    sink.write(b.bytes())?;
                     shared.give(b);
                 }
                 Job::Flush(ack) => {
@@ -210,13 +292,12 @@ fn io_loop(mut sink: Box<dyn Sink>, rx: &Receiver<Job>, shared: &Shared) -> io::
 
 impl Write for IoThread {
     fn write(&mut self, b: &[u8]) -> io::Result<usize> {
-        if self.tx.is_none() {
+        let (true, Some(seg)) = (self.tx.is_some(), self.buf.as_mut()) else {
             return Err(self.stopped());
-        }
-        let n = b.len().min(SEGMENT_BYTES - self.buf.len());
-        self.buf.extend_from_slice(&b[..n]);
+        };
+        let n = seg.push(b);
         self.pos += n as u64;
-        if self.buf.len() == SEGMENT_BYTES {
+        if seg.len == SEGMENT_BYTES {
             self.hand_over()?;
         }
         Ok(n)

@@ -240,7 +240,8 @@ impl Recorder {
             std::fs::create_dir_all(d).map_err(|e| out_err(d, e))?;
         }
         let file = DirectFile::create(path).map_err(|e| out_err(path, e))?;
-        Self::start_with_sink(path, Box::new(file), sc, seed, cfg)
+        let io = IoThread::spawn_file(file, cfg.queue_segments).map_err(|e| out_err(path, e))?;
+        Self::start_on(path, io, sc, seed, cfg)
     }
 
     /// As [`Recorder::start`], writing into `sink` (e.g. a writer that fails like a full
@@ -259,6 +260,17 @@ impl Recorder {
     ) -> Result<Self, SimError> {
         check_config(path, &cfg)?;
         let io = IoThread::spawn(sink, cfg.queue_segments).map_err(|e| out_err(path, e))?;
+        Self::start_on(path, io, sc, seed, cfg)
+    }
+
+    /// Writes the header, schemas and metadata through `io` and returns the recorder.
+    fn start_on(
+        path: &Path,
+        io: IoThread,
+        sc: &Scenario,
+        seed: u64,
+        cfg: RecordConfig,
+    ) -> Result<Self, SimError> {
         let stats = io.stats();
         let sink: Box<dyn Sink> = Box::new(io);
         let sizes = (cfg.chunk_size_bytes, cfg.queue_segments, cfg.compression);
