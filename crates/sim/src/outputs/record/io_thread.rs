@@ -8,8 +8,8 @@
 //!   come back emptied for reuse, last in first out, so the loop refills the segment the
 //!   thread has just written, still in the cache: while the disk keeps up a run touches two
 //!   or three segments. All `queue_segments` + 2 there can be (the queued ones, the one being
-//!   written, the loop's) are reserved at the start (address space only: a segment's memory is
-//!   first touched when it is filled), so handing one over never allocates.
+//!   written, the loop's) are reserved at the start (not zeroed: a segment's memory is first
+//!   touched when it is filled), so handing one over never allocates.
 //! - **[`Write::flush`]** hands the open segment over and waits until the thread has flushed
 //!   the file: every byte written so far has reached the OS.
 //! - **No copy on the way to the disk:** a segment's bytes sit at a 4 KiB-aligned address, so
@@ -43,38 +43,47 @@ pub const SEGMENT_BYTES: usize = super::DIRECT_WRITE_BYTES;
 /// A segment: up to [`SEGMENT_BYTES`] of the file's bytes at a 4 KiB-aligned address, so a
 /// full one goes to the disk straight from where the loop wrote it ([`DirectFile::write_from`]).
 struct Segment {
+    /// `at` bytes of padding, then the segment's bytes; its capacity (`at` + [`SEGMENT_BYTES`]
+    /// at most) is never exceeded, so the bytes never move
     raw: Vec<u8>,
     /// where the aligned bytes start in `raw`
     at: usize,
-    len: usize,
 }
 
 impl std::fmt::Debug for Segment {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Segment({} bytes)", self.len)
+        write!(f, "Segment({} bytes)", self.len())
     }
 }
 
 impl Segment {
-    /// An empty segment (its memory reserved, first touched when filled).
+    /// An empty segment (its memory reserved, not touched: it is first written when filled).
     fn new() -> Self {
-        let raw = vec![0u8; SEGMENT_BYTES + ALIGN];
+        let mut raw: Vec<u8> = Vec::with_capacity(SEGMENT_BYTES + ALIGN);
         // (an offset the allocator cannot give leaves it unaligned: then copied, not lost)
         let at = raw.as_ptr().align_offset(ALIGN).min(ALIGN);
-        Self { raw, at, len: 0 }
+        raw.resize(at, 0);
+        Self { raw, at }
+    }
+
+    fn len(&self) -> usize {
+        self.raw.len() - self.at
     }
 
     fn bytes(&self) -> &[u8] {
-        &self.raw[self.at..self.at + self.len]
+        &self.raw[self.at..]
     }
 
     /// Appends as much of `b` as fits; returns how much.
     fn push(&mut self, b: &[u8]) -> usize {
-        let n = b.len().min(SEGMENT_BYTES - self.len);
-        let at = self.at + self.len;
-        self.raw[at..at + n].copy_from_slice(&b[..n]);
-        self.len += n;
+        let n = b.len().min(SEGMENT_BYTES - self.len());
+        self.raw.extend_from_slice(&b[..n]);
         n
+    }
+
+    /// Empties it (the memory kept).
+    fn clear(&mut self) {
+        self.raw.truncate(self.at);
     }
 }
 
@@ -183,7 +192,7 @@ impl IoThread {
 
     /// Hands the open segment (if it holds anything) to the thread and takes an empty one.
     fn hand_over(&mut self) -> io::Result<()> {
-        let Some(full) = self.buf.take_if(|b| b.len > 0) else {
+        let Some(full) = self.buf.take_if(|b| b.len() > 0) else {
             return Ok(());
         };
         // sent first, then the next one taken: the one the thread gave back last
@@ -239,7 +248,7 @@ impl Shared {
 
     /// Gives `b` back, emptied.
     fn give(&self, mut b: Segment) {
-        b.len = 0;
+        b.clear();
         let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
         free.push(b);
     }
@@ -297,7 +306,7 @@ impl Write for IoThread {
         };
         let n = seg.push(b);
         self.pos += n as u64;
-        if seg.len == SEGMENT_BYTES {
+        if seg.len() == SEGMENT_BYTES {
             self.hand_over()?;
         }
         Ok(n)
@@ -433,6 +442,21 @@ mod tests {
                     .contains("No space left")
             );
         }
+    }
+
+    /// A segment's bytes start 4 KiB-aligned and stay where they are as it fills (so a full
+    /// one can go to the disk straight from its memory); emptied, it is reused in place.
+    #[test]
+    fn a_segment_is_aligned_and_its_bytes_never_move() {
+        let mut seg = Segment::new();
+        let p = seg.bytes().as_ptr();
+        assert_eq!(p as usize % ALIGN, 0);
+        assert_eq!(seg.push(&bytes(1000, 1)), 1000);
+        assert_eq!(seg.push(&bytes(SEGMENT_BYTES, 2)), SEGMENT_BYTES - 1000);
+        assert_eq!((seg.len(), seg.bytes().as_ptr()), (SEGMENT_BYTES, p));
+        assert_eq!(seg.push(&[7]), 0, "a full segment takes nothing more");
+        seg.clear();
+        assert_eq!((seg.len(), seg.bytes().as_ptr()), (0, p));
     }
 
     /// Only the position can be asked.
