@@ -6,7 +6,9 @@
 //! 16.6 MB; through the page cache that was ≈ 1.5 % of the whole run's CPU time in the writer
 //! thread's kernel copy alone. Here the bytes gather in one 4 KiB-aligned buffer, and each time
 //! it holds [`DIRECT_WRITE_BYTES`], its whole blocks are written straight from it to the file
-//! (one `pwrite` with `O_DIRECT`) and the last partial block moves to the front.
+//! (one `pwrite` with `O_DIRECT`) and the last partial block moves to the front. Whole blocks
+//! that already sit 4 KiB-aligned in memory (the recorder's `mcap-io` segments) are written
+//! straight from there while the buffer is empty ([`DirectFile::write_from`]): no copy at all.
 //!
 //! - **[`std::io::Write::flush`]** (the recorder's: a newly latched fault, `Recorder::sync`, the
 //!   file's end) writes the partial tail too, through a second, ordinary descriptor, so every
@@ -202,7 +204,7 @@ impl Drop for DirectFile {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// A new file `name` in a folder of this test process, and that folder (removed after).
@@ -218,7 +220,8 @@ mod tests {
         let _ = std::fs::remove_dir_all(p.parent().unwrap());
     }
 
-    fn bytes(n: usize, seed: u8) -> Vec<u8> {
+    /// `n` bytes of a pattern that differs with `seed` (test data of the file's writers).
+    pub(in super::super) fn bytes(n: usize, seed: u8) -> Vec<u8> {
         (0..n)
             .map(|i| (i as u8).wrapping_mul(31).wrapping_add(seed))
             .collect()

@@ -344,6 +344,7 @@ impl Drop for IoThread {
 
 #[cfg(test)]
 mod tests {
+    use super::super::direct::tests::bytes;
     use super::*;
     use std::io::Cursor;
     use std::sync::Mutex as StdMutex;
@@ -379,12 +380,6 @@ mod tests {
         fn seek(&mut self, _: SeekFrom) -> io::Result<u64> {
             Ok(self.bytes.lock().unwrap().len() as u64)
         }
-    }
-
-    fn bytes(n: usize, seed: u8) -> Vec<u8> {
-        (0..n)
-            .map(|i| (i as u8).wrapping_mul(29).wrapping_add(seed))
-            .collect()
     }
 
     /// Writes of every size (tiny, a segment, several at once) with flushes between: after

@@ -57,9 +57,10 @@
 //!
 //! Encoding on the loop's thread is the cheaper place: a cycle's messages are ≈ 1 500
 //! instructions over a record still in the cache, while handing each 720-byte record to a
-//! writer thread (the design before) cost the copy, the thread switches and, above all, the
-//! writer's pass over whole batches of records evicting the loop's working set from the
-//! cache: the crate README's "Recording cost, measured as CPU time" has the figures.
+//! writer thread (the design before) cost the copy, the thread switches and the writer's pass
+//! over whole batches of records evicting the loop's working set from the cache (the loop
+//! ran 0.5 % more instructions but 1–6 % more CPU time): the crate README's "Recording cost,
+//! measured as CPU time" has the figures.
 //!
 //! # A killed run
 //! A chunk is closed and handed on once its uncompressed size reaches
